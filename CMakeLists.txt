@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.20)
+project(osgRelief VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(OSGRELIEF_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(OSGRELIEF_BUILD_EXAMPLES "Build the example programs" ON)
+
+include(GNUInstallDirs)
+
+# Every dependency comes from Debian bookworm packages (DESIGN.md section 1).
+find_package(OpenSceneGraph 3.6 REQUIRED COMPONENTS osgDB osgUtil osgGA osgViewer)
+find_package(OpenThreads REQUIRED)
+find_package(glm REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(OpenImageIO REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(Threads REQUIRED)
+if(OSGRELIEF_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  find_package(benchmark REQUIRED)
+endif()
+
+# FindOpenSceneGraph gives variables, not targets; wrap them once so every target links the same way.
+include(cmake/OpenSceneGraphTargets.cmake)
+
+set(OSGRELIEF_WARNINGS -Wall -Wextra)
+
+add_subdirectory(src/osgRelief)
+add_subdirectory(scenes)
+if(OSGRELIEF_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(OSGRELIEF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Install and export: find_package(osgRelief) + osgRelief::osgRelief from the install tree.
+include(CMakePackageConfigHelpers)
+install(EXPORT osgReliefTargets
+        NAMESPACE osgRelief::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/osgRelief)
+configure_package_config_file(cmake/osgReliefConfig.cmake.in
+        ${CMAKE_CURRENT_BINARY_DIR}/osgReliefConfig.cmake
+        INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/osgRelief)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/osgReliefConfigVersion.cmake
+        COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/osgReliefConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/osgReliefConfigVersion.cmake
+              cmake/OpenSceneGraphTargets.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/osgRelief)

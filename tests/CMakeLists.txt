@@ -1,0 +1,29 @@
+include(GoogleTest)
+
+# One GoogleTest binary per area; labels: unit (CPU), gl (headless EGL), bench (reports).
+function(osgrelief_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE osgRelief::osgRelief osgReliefScenes GTest::gtest GTest::gtest_main)
+  target_compile_options(${name} PRIVATE ${OSGRELIEF_WARNINGS})
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+osgrelief_test(test_heightfield unit test_heightfield.cpp)
+osgrelief_test(test_intersection unit test_intersection.cpp)
+osgrelief_test(test_safety_radius unit test_safety_radius.cpp)
+osgrelief_test(test_projection unit test_projection.cpp)
+
+# A project outside this tree finds the installed package and links osgRelief::osgRelief.
+add_test(NAME install_consumer
+         COMMAND ${CMAKE_COMMAND}
+                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install_consumer
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.cmake)
+set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300)
+
+# The CPU report in its quick form: well formed, every figure finite.
+add_test(NAME bench_cpu_quick
+         COMMAND osgreliefbench --cpu --quick --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_quick.csv
+                 --precompute-csv ${CMAKE_CURRENT_BINARY_DIR}/bench_quick_precompute.csv --check)
+set_tests_properties(bench_cpu_quick PROPERTIES LABELS bench TIMEOUT 300)
