@@ -1,1 +1,542 @@
-int main(){}
+// osgreliefbench: cost and accuracy of the relief intersection methods.
+//
+//   osgreliefbench --cpu [--csv FILE] [--precompute-csv FILE] [--markdown FILE] [--quick]
+//                  [--stride N] [--threads N] [--check]
+//
+// --cpu runs the CPU reference of every method over the reference heightfields (scenes/),
+// against `analytic`, and prints Markdown tables; the CSV files hold every figure.
+#include <osgRelief/Heightfield>
+#include <osgRelief/Intersection>
+#include <osgRelief/MinMaxPyramid>
+#include <osgRelief/SafetyRadius>
+#include <osgRelief/Version>
+
+#include "ReferenceHeightfields.h"
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/matrix.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+using namespace osgRelief;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Options
+{
+    bool cpu = false, quick = false, check = false;
+    std::string csv, precomputeCsv, markdown;
+    int stride = 4;
+    int threads = 0;
+    std::vector<int> resolutions, angles;
+};
+
+bool parseList(const char* s, std::vector<int>& out, int lo, int hi)
+{
+    out.clear();
+    std::stringstream in(s);
+    for (std::string item; std::getline(in, item, ',');)
+    {
+        char* end = nullptr;
+        const long v = std::strtol(item.c_str(), &end, 10);
+        if (item.empty() || *end || v < lo || v > hi) return false;
+        out.push_back(int(v));
+    }
+    return !out.empty();
+}
+
+void usage(std::ostream& out)
+{
+    out << "usage: osgreliefbench --cpu [--csv FILE] [--precompute-csv FILE] [--markdown FILE]\n"
+           "                      [--quick] [--stride N] [--threads N] [--check]\n"
+           "  --cpu               CPU reference of every method against analytic (no GL)\n"
+           "  --csv FILE          one row per heightfield, resolution, angle, method, epsilon\n"
+           "  --precompute-csv F  safety-radius precompute times\n"
+           "  --markdown FILE     also write the printed report to FILE\n"
+           "  --quick             32^2 and 64^2 at 45 degrees only, every 16th pixel (seconds)\n"
+           "  --stride N          cast one ray per N x N pixels of the 800x600 image (default 4)\n"
+           "  --threads N         threads for the precompute (default: all)\n"
+           "  --resolutions LIST  e.g. 64,256 (default 32,64,128,256,512,1024,4096; 4096 only\n"
+           "                      for robust, maxmip and analytic)\n"
+           "  --angles LIST       view angles from the vertical in degrees (default 0,45,80)\n"
+           "  --check             exit 1 unless every figure is finite and in range\n";
+}
+
+bool parseInt(const char* s, int& v)
+{
+    char* end = nullptr;
+    const long x = std::strtol(s, &end, 10);
+    if (!s[0] || *end || x < 1 || x > 1 << 20) return false;
+    v = int(x);
+    return true;
+}
+
+std::string machineDescription()
+{
+    std::string model = "unknown CPU";
+    std::ifstream cpu("/proc/cpuinfo");
+    for (std::string line; std::getline(cpu, line);)
+        if (line.rfind("model name", 0) == 0)
+        {
+            model = line.substr(line.find(':') + 2);
+            break;
+        }
+    std::ostringstream s;
+    s << model << ", " << std::thread::hardware_concurrency() << " hardware threads";
+#if defined(__VERSION__)
+    s << ", compiler " << __VERSION__;
+#endif
+    return s.str();
+}
+
+// One variant of a method as the report names it.
+struct Variant
+{
+    std::string name;   // CSV `method`
+    Method method;
+    double epsilon = 0.0;
+    ZeroRadius zero = ZeroRadius::StepExact;
+    bool hugeToo = false; // also run at the largest resolution
+};
+
+struct Row
+{
+    std::string heightfield;
+    int resolution;
+    int angle;
+    std::string method;
+    double epsilon;
+    int rays;
+    double fetchesMean, fetchesP99, missRate, falseHitRate, depthRmse, nsPerRay;
+    double depthMax, iterationsMean;
+    int exhausted;
+};
+
+struct PrecomputeRow
+{
+    int resolution;
+    double epsilon, seconds;
+    int threads;
+    std::string heightfield;
+    double meanRadius;
+};
+
+// The 800x600 view of the unit box: eye at `angle` degrees from the vertical, azimuth 30 degrees,
+// distance 3, vertical field of view 34 degrees so the bounding sphere fills the height.
+std::vector<Ray> cameraRays(int angleDeg, int stride)
+{
+    const double theta = glm::radians(double(angleDeg)), phi = glm::radians(30.0);
+    const glm::dvec3 centre(0.5);
+    const glm::dvec3 eye = centre + 3.0 * glm::dvec3(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+    const glm::dvec3 up = angleDeg < 1 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
+    const glm::dmat4 vp = glm::perspective(glm::radians(34.0), 800.0 / 600.0, 0.1, 10.0) * glm::lookAt(eye, centre, up);
+    const glm::dmat4 inv = glm::inverse(vp);
+    std::vector<Ray> rays;
+    for (int py = stride / 2; py < 600; py += stride)
+        for (int px = stride / 2; px < 800; px += stride)
+        {
+            const glm::dvec4 ndc((px + 0.5) / 400.0 - 1.0, (py + 0.5) / 300.0 - 1.0, 1.0, 1.0);
+            const glm::dvec4 far = inv * ndc;
+            const Ray r{eye, glm::normalize(glm::dvec3(far) / far.w - eye)};
+            double t0, t1;
+            if (clipToUnitBox(r, t0, t1)) rays.push_back(r);
+        }
+    return rays;
+}
+
+struct Prepared
+{
+    const Heightfield* field;
+    const MinMaxPyramid* pyramid;
+    std::map<double, SafetyRadius>* radii;
+};
+
+Hit cast(const Variant& v, const Prepared& p, const Ray& r)
+{
+    switch (v.method)
+    {
+        case Method::Binary: return intersectBinary(*p.field, r);
+        case Method::Exact: return intersectExact(*p.field, r);
+        case Method::Analytic: return intersectAnalytic(*p.field, r);
+        case Method::MaxMip: return intersectMaxMip(*p.field, *p.pyramid, r);
+        case Method::Robust:
+        {
+            RobustParams params;
+            params.zeroRadius = v.zero;
+            return intersectRobust(*p.field, p.radii->at(v.epsilon), r, params);
+        }
+    }
+    return Hit();
+}
+
+Row measure(const Variant& v, const Prepared& p, const std::vector<Ray>& rays, const std::vector<Hit>& reference)
+{
+    Row row{};
+    row.method = v.name;
+    row.epsilon = v.method == Method::Robust ? v.epsilon : 0.0;
+    row.rays = int(rays.size());
+    std::vector<Hit> hits(rays.size());
+    const auto start = Clock::now();
+    for (std::size_t k = 0; k < rays.size(); ++k) hits[k] = cast(v, p, rays[k]);
+    const double ns = std::chrono::duration<double, std::nano>(Clock::now() - start).count();
+    row.nsPerRay = rays.empty() ? 0.0 : ns / rays.size();
+
+    const double n = p.field->width();
+    std::vector<int> fetches;
+    fetches.reserve(rays.size());
+    double sumFetches = 0, sumIterations = 0, sumSq = 0, maxErr = 0;
+    int refHits = 0, refMisses = 0, misses = 0, falseHits = 0, both = 0;
+    for (std::size_t k = 0; k < rays.size(); ++k)
+    {
+        const Hit& h = hits[k];
+        fetches.push_back(h.fetches);
+        sumFetches += h.fetches;
+        sumIterations += h.iterations;
+        row.exhausted += h.exhausted ? 1 : 0;
+        if (reference[k].hit)
+        {
+            ++refHits;
+            if (!h.hit) ++misses;
+        }
+        else
+        {
+            ++refMisses;
+            if (h.hit) ++falseHits;
+        }
+        if (h.hit && reference[k].hit)
+        {
+            // The unit box is the view volume: normalized = world, a texel is 1/N.
+            const double e = glm::length(h.uvw - reference[k].uvw) * n;
+            sumSq += e * e;
+            maxErr = std::max(maxErr, e);
+            ++both;
+        }
+    }
+    std::sort(fetches.begin(), fetches.end());
+    row.fetchesMean = rays.empty() ? 0.0 : sumFetches / rays.size();
+    row.fetchesP99 = fetches.empty() ? 0.0 : fetches[std::min(fetches.size() - 1, std::size_t(0.99 * fetches.size()))];
+    row.iterationsMean = rays.empty() ? 0.0 : sumIterations / rays.size();
+    row.missRate = refHits ? double(misses) / refHits : 0.0;
+    row.falseHitRate = refMisses ? double(falseHits) / refMisses : 0.0;
+    row.depthRmse = both ? std::sqrt(sumSq / both) : 0.0;
+    row.depthMax = maxErr;
+    return row;
+}
+
+std::string fmt(double v, int precision = 3)
+{
+    std::ostringstream s;
+    s << std::setprecision(precision) << v;
+    return s.str();
+}
+
+bool writeAtomically(const std::string& path, const std::string& text)
+{
+    const std::string tmp = path + ".tmp";
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        if (!out) { std::cerr << "osgreliefbench: cannot write " << tmp << ": " << std::strerror(errno) << "\n"; return false; }
+        out << text;
+        out.flush();
+        if (!out) { std::cerr << "osgreliefbench: write to " << tmp << " failed: " << std::strerror(errno) << "\n"; return false; }
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    {
+        std::cerr << "osgreliefbench: cannot rename " << tmp << " to " << path << ": " << std::strerror(errno) << "\n";
+        std::remove(tmp.c_str());
+        return false;
+    }
+    return true;
+}
+
+const Row* find(const std::vector<Row>& rows, const std::string& hf, int res, int angle, const std::string& method, double eps)
+{
+    for (const Row& r : rows)
+        if (r.heightfield == hf && r.resolution == res && r.angle == angle && r.method == method && std::fabs(r.epsilon - eps) < 1e-12)
+            return &r;
+    return nullptr;
+}
+
+std::string variantLabel(const Variant& v)
+{
+    if (v.method != Method::Robust) return v.name;
+    return v.name + " e=" + fmt(v.epsilon);
+}
+
+int runCpu(const Options& opt)
+{
+    std::vector<int> resolutions = opt.quick ? std::vector<int>{32, 64} : std::vector<int>{32, 64, 128, 256, 512, 1024, 4096};
+    if (!opt.resolutions.empty()) resolutions = opt.resolutions;
+    const int hugeResolution = 4096;
+    std::vector<int> angles = opt.quick ? std::vector<int>{45} : std::vector<int>{0, 45, 80};
+    if (!opt.angles.empty()) angles = opt.angles;
+    const int stride = opt.quick ? 16 : opt.stride;
+    const int threads = std::max(1, opt.threads > 0 ? opt.threads : int(std::thread::hardware_concurrency()));
+    const double looseEps = 0.02;
+
+    const std::vector<Variant> variants = {
+        {"binary", Method::Binary},
+        {"exact", Method::Exact},
+        {"robust", Method::Robust, 0.0, ZeroRadius::StepExact, true},
+        {"robust", Method::Robust, looseEps, ZeroRadius::StepExact, false},
+        {"robust_clamp", Method::Robust, looseEps, ZeroRadius::ClampToOne, false},
+        {"maxmip", Method::MaxMip, 0.0, ZeroRadius::StepExact, true},
+        {"analytic", Method::Analytic, 0.0, ZeroRadius::StepExact, true},
+    };
+
+    std::vector<std::vector<Ray>> raysByAngle;
+    for (int a : angles) raysByAngle.push_back(cameraRays(a, stride));
+
+    std::vector<Row> rows;
+    std::vector<PrecomputeRow> precompute;
+    const auto runStart = Clock::now();
+    int step = 0;
+    const int steps = int(osgReliefScenes::referenceNames().size() * resolutions.size());
+    for (const std::string& name : osgReliefScenes::referenceNames())
+        for (int res : resolutions)
+        {
+            ++step;
+            const bool huge = res >= hugeResolution;
+            std::cerr << "[" << step << "/" << steps << "] " << name << " " << res << "x" << res << ": " << std::flush;
+            const Heightfield field = osgReliefScenes::reference(name, res);
+            const MinMaxPyramid pyramid(field);
+            std::map<double, SafetyRadius> radii;
+            for (double eps : {0.0, looseEps})
+            {
+                if (huge && eps != 0.0) continue; // the largest size: the exact variant only
+                SafetyRadiusParams sp;
+                sp.epsilon = eps;
+                sp.threads = threads;
+                const auto t0 = Clock::now();
+                SafetyRadius r = SafetyRadius::compute(field, sp);
+                const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+                double sum = 0;
+                for (std::uint8_t v : r.data()) sum += v;
+                precompute.push_back({res, eps, seconds, threads, name, sum / r.data().size()});
+                std::cerr << "radius(e=" << eps << ") " << fmt(seconds) << " s, " << std::flush;
+                radii.emplace(eps, std::move(r));
+            }
+            const Prepared prepared{&field, &pyramid, &radii};
+            for (std::size_t ai = 0; ai < angles.size(); ++ai)
+            {
+                const std::vector<Ray>& rays = raysByAngle[ai];
+                std::vector<Hit> reference(rays.size());
+                for (std::size_t k = 0; k < rays.size(); ++k) reference[k] = intersectAnalytic(field, rays[k]);
+                for (const Variant& v : variants)
+                {
+                    if (huge && !v.hugeToo) continue;
+                    Row row = measure(v, prepared, rays, reference);
+                    row.heightfield = name;
+                    row.resolution = res;
+                    row.angle = angles[ai];
+                    rows.push_back(row);
+                }
+                std::cerr << angles[ai] << "deg " << std::flush;
+            }
+            std::cerr << "(" << fmt(std::chrono::duration<double>(Clock::now() - runStart).count()) << " s so far)\n";
+        }
+    const double totalSeconds = std::chrono::duration<double>(Clock::now() - runStart).count();
+
+    // CSV files: the required columns first, in the required order; extra columns after them.
+    std::ostringstream csv;
+    csv << "heightfield,resolution,angle_deg,method,epsilon,rays,fetches_mean,fetches_p99,miss_rate,false_hit_rate,"
+           "depth_rmse_texels,ns_per_ray,depth_max_texels,iterations_mean,exhausted\n";
+    for (const Row& r : rows)
+        csv << r.heightfield << "," << r.resolution << "," << r.angle << "," << r.method << "," << r.epsilon << ","
+            << r.rays << "," << fmt(r.fetchesMean, 6) << "," << r.fetchesP99 << "," << fmt(r.missRate, 6) << ","
+            << fmt(r.falseHitRate, 6) << "," << fmt(r.depthRmse, 6) << "," << fmt(r.nsPerRay, 6) << ","
+            << fmt(r.depthMax, 6) << "," << fmt(r.iterationsMean, 6) << "," << r.exhausted << "\n";
+    std::ostringstream pcsv;
+    pcsv << "resolution,epsilon,seconds,threads,heightfield,mean_radius\n";
+    for (const PrecomputeRow& p : precompute)
+        pcsv << p.resolution << "," << p.epsilon << "," << fmt(p.seconds, 6) << "," << p.threads << "," << p.heightfield
+             << "," << fmt(p.meanRadius, 6) << "\n";
+    if (!opt.csv.empty() && !writeAtomically(opt.csv, csv.str())) return 1;
+    if (!opt.precomputeCsv.empty() && !writeAtomically(opt.precomputeCsv, pcsv.str())) return 1;
+
+    // The Markdown report.
+    std::ostringstream md;
+    const std::time_t now = std::time(nullptr);
+    char date[32];
+    std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
+    md << "### CPU reference, " << (opt.quick ? "quick run" : "full run") << " (osgRelief " << osgReliefGetVersion() << ", " << date << ")\n\n"
+       << "Machine: " << machineDescription() << ". Renderer: none (CPU reference of each method, "
+       << "one thread; the precompute on " << threads << "). View: 800x600, one ray per " << stride << "x" << stride
+       << " pixels (" << (raysByAngle.empty() ? 0 : raysByAngle[0].size()) << " rays at the first angle), unit box, "
+       << "azimuth 30 deg. Whole run: " << fmt(totalSeconds) << " s.\n\n";
+    const int mainAngle = 45;
+    md << "Mean fetches per ray at " << mainAngle << " deg (miss rate against analytic in brackets where not 0):\n\n";
+    md << "| heightfield | res |";
+    for (const Variant& v : variants) md << " " << variantLabel(v) << " |";
+    md << "\n|---|---|";
+    for (std::size_t k = 0; k < variants.size(); ++k) md << "---|";
+    md << "\n";
+    for (const std::string& name : osgReliefScenes::referenceNames())
+        for (int res : resolutions)
+        {
+            md << "| " << name << " | " << res << " |";
+            for (const Variant& v : variants)
+            {
+                const Row* r = find(rows, name, res, mainAngle, v.name, v.method == Method::Robust ? v.epsilon : 0.0);
+                if (!r) { md << " - |"; continue; }
+                md << " " << fmt(r->fetchesMean, 3);
+                if (r->missRate > 0) md << " (" << fmt(100.0 * r->missRate, 2) << "%)";
+                md << " |";
+            }
+            md << "\n";
+        }
+
+    // Targets of the foundation issue, computed from the rows above.
+    md << "\nTargets:\n\n";
+    const int big = opt.quick ? 64 : 1024, small = opt.quick ? 32 : 64;
+    for (const std::string& name : osgReliefScenes::referenceNames())
+    {
+        const Row* bin = find(rows, name, big, mainAngle, "binary", 0.0);
+        if (!bin) continue;
+        for (const Variant& v : variants)
+        {
+            if (v.method != Method::Robust) continue;
+            const Row* r = find(rows, name, big, mainAngle, v.name, v.epsilon);
+            const Row* r0 = find(rows, name, small, mainAngle, v.name, v.epsilon);
+            if (!r || !r0) continue;
+            const double ratio = r->fetchesMean / bin->fetchesMean, flat = r->fetchesMean / r0->fetchesMean;
+            md << "- " << name << ", " << variantLabel(v) << ": " << fmt(ratio, 3) << "x binary's fetches at " << big
+               << "^2 (target <= 1.3: " << (ratio <= 1.3 ? "met" : "not met") << "); " << big << "^2 / " << small
+               << "^2 = " << fmt(flat, 3) << " (target <= 1.3: " << (flat <= 1.3 ? "met" : "not met") << ")\n";
+        }
+        for (const char* exactName : {"maxmip", "robust"})
+        {
+            const Row* r = find(rows, name, big, mainAngle, exactName, 0.0);
+            if (!r) continue;
+            const double ratio = r->fetchesMean / bin->fetchesMean;
+            md << "- " << name << ", exact method " << exactName << (std::strcmp(exactName, "robust") == 0 ? " e=0 (exact zero-radius steps)" : "")
+               << ": miss rate " << fmt(r->missRate, 3) << ", " << fmt(ratio, 3) << "x binary's fetches at " << big
+               << "^2 (target miss 0 and <= 2x: " << (r->missRate == 0 && ratio <= 2.0 ? "met" : "not met") << ")\n";
+        }
+    }
+    for (int res : {256, 1024})
+        for (const PrecomputeRow& p : precompute)
+            if (p.resolution == res && p.epsilon == 0.0)
+            {
+                const double limit = res == 256 ? 2.0 : 30.0;
+                md << "- safety radius " << p.heightfield << " " << res << "^2, e=0: " << fmt(p.seconds, 3) << " s on "
+                   << p.threads << " threads (target < " << limit << " s: " << (p.seconds < limit ? "met" : "not met") << ")\n";
+            }
+
+    md << "\nSafety-radius precompute (seconds, " << threads << " threads):\n\n| heightfield | res | e=0 | e=" << looseEps
+       << " | mean radius e=0 |\n|---|---|---|---|---|\n";
+    for (const std::string& name : osgReliefScenes::referenceNames())
+        for (int res : resolutions)
+        {
+            const PrecomputeRow *a = nullptr, *b = nullptr;
+            for (const PrecomputeRow& p : precompute)
+                if (p.heightfield == name && p.resolution == res) (p.epsilon == 0.0 ? a : b) = &p;
+            if (a)
+                md << "| " << name << " | " << res << " | " << fmt(a->seconds) << " | " << (b ? fmt(b->seconds) : "-")
+                   << " | " << fmt(a->meanRadius) << " |\n";
+        }
+    std::cout << md.str() << std::flush;
+    if (!opt.markdown.empty() && !writeAtomically(opt.markdown, md.str())) return 1;
+
+    if (opt.check)
+    {
+        int bad = 0;
+        for (const Row& r : rows)
+        {
+            const double figures[] = {r.fetchesMean, r.fetchesP99, r.missRate, r.falseHitRate, r.depthRmse, r.nsPerRay, r.depthMax, r.iterationsMean};
+            bool ok = r.rays > 0 && r.exhausted == 0;
+            for (double f : figures) ok = ok && std::isfinite(f) && f >= 0.0;
+            ok = ok && r.missRate <= 1.0 && r.falseHitRate <= 1.0;
+            // The exact methods must be exact.
+            if ((r.method == "maxmip" || r.method == "analytic" || (r.method == "robust" && r.epsilon == 0.0)) && r.missRate > 0.0) ok = false;
+            if (!ok)
+            {
+                ++bad;
+                std::cerr << "osgreliefbench: --check: bad row " << r.heightfield << " " << r.resolution << " " << r.angle
+                          << " " << r.method << " e=" << r.epsilon << "\n";
+            }
+        }
+        if (rows.empty()) { std::cerr << "osgreliefbench: --check: no rows\n"; return 1; }
+        if (bad) return 1;
+        std::cerr << "osgreliefbench: --check: " << rows.size() << " rows, all figures finite and in range\n";
+    }
+    return 0;
+}
+
+}
+
+int main(int argc, char** argv)
+{
+    Options opt;
+    for (int i = 1; i < argc; ++i)
+    {
+        const std::string a = argv[i];
+        auto value = [&](const char* what) -> const char* {
+            if (i + 1 >= argc) { std::cerr << "osgreliefbench: " << a << " needs " << what << "\n"; std::exit(2); }
+            return argv[++i];
+        };
+        if (a == "--cpu") opt.cpu = true;
+        else if (a == "--quick") opt.quick = true;
+        else if (a == "--check") opt.check = true;
+        else if (a == "--csv") opt.csv = value("a file name");
+        else if (a == "--precompute-csv") opt.precomputeCsv = value("a file name");
+        else if (a == "--markdown") opt.markdown = value("a file name");
+        else if (a == "--stride" || a == "--threads")
+        {
+            const char* v = value("a positive integer");
+            if (!parseInt(v, a == "--stride" ? opt.stride : opt.threads))
+            {
+                std::cerr << "osgreliefbench: " << a << " expects a positive integer, got '" << v << "'\n";
+                return 2;
+            }
+        }
+        else if (a == "--resolutions" || a == "--angles")
+        {
+            const char* v = value("a comma-separated list");
+            const bool ok = a == "--resolutions" ? parseList(v, opt.resolutions, 1, 8192) : parseList(v, opt.angles, 0, 89);
+            if (!ok)
+            {
+                std::cerr << "osgreliefbench: " << a << " expects a comma-separated list of integers in range, got '" << v << "'\n";
+                return 2;
+            }
+        }
+        else if (a == "--help" || a == "-h") { usage(std::cout); return 0; }
+        else
+        {
+            std::cerr << "osgreliefbench: unknown argument '" << a << "'\n";
+            usage(std::cerr);
+            return 2;
+        }
+    }
+    if (!opt.cpu)
+    {
+        std::cerr << "osgreliefbench: choose a report: --cpu (the GL reports come with the renderer)\n";
+        usage(std::cerr);
+        return 2;
+    }
+    try
+    {
+        return runCpu(opt);
+    }
+    catch (const std::exception& e)
+    {
+        std::cerr << "osgreliefbench: " << e.what() << "\n";
+        return 1;
+    }
+}

@@ -69,57 +69,177 @@ bool violates(const Bin& a, double B, double sbLo, double sbHi, double P, bool s
     return ratio * -beta > -alpha;
 }
 
-// Radius for rays whose major axis is x (both senses), at texel (i, j).
-int radiusXMajor(const Heightfield& f, const MinMaxPyramid& pyr, int i, int j,
-                 double eps, int maxRadius, int wedges, std::vector<Bin>& bins)
+// A plane h = gx x + gy y subtracted from the surface. Any line minus a plane is still a line
+// along a ray, so "above, more than epsilon below, above again" means the same for the residual
+// surface as for the surface; bounding the residual of a good local plane is much tighter on
+// smooth slopes, and the flat plane is best over flat ground with cliffs.
+struct Plane
 {
-    // Lowest surface point on the texel's centreline segment x = i, |y - j| <= 1/2.
-    const double hc = f.clampedAt(i, j);
-    const double P = std::min({hc, 0.5 * (hc + f.clampedAt(i, j - 1)), 0.5 * (hc + f.clampedAt(i, j + 1))});
+    double gx = 0.0, gy = 0.0;
+    double at(double x, double y) const { return gx * x + gy * y; }
+};
 
-    int best = maxRadius;
-    for (int dir = 1; dir >= -1; dir -= 2)
-        for (int k = 0; k < wedges; ++k)
+// Bounds of the residual surface over a rectangle of texel coordinates. A bilinear patch minus
+// a plane is still bilinear, hence linear along each axis: over a sub-rectangle of one cell its
+// extremes are at the sub-rectangle's corners. Small regions get exact bounds that way, large
+// ones the pyramid's (looser) ones.
+void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane& plane, double x0, double x1,
+                 double y0, double y1, double& lo, double& hi)
+{
+    x0 = std::clamp(x0, -1.0, double(f.width()));
+    x1 = std::clamp(x1, -1.0, double(f.width()));
+    y0 = std::clamp(y0, -1.0, double(f.height()));
+    y1 = std::clamp(y1, -1.0, double(f.height()));
+    const int cx0 = int(std::floor(x0)), cy0 = int(std::floor(y0));
+    const int cx1 = std::max(cx0, int(std::ceil(x1)) - 1), cy1 = std::max(cy0, int(std::ceil(y1)) - 1);
+    if ((cx1 - cx0 + 1) * (cy1 - cy0 + 1) > 12)
+    {
+        float l, h;
+        pyr.bound(x0, x1, y0, y1, l, h);
+        const double p0 = plane.at(x0, y0), p1 = plane.at(x1, y0), p2 = plane.at(x0, y1), p3 = plane.at(x1, y1);
+        lo = l - std::max({p0, p1, p2, p3});
+        hi = h - std::min({p0, p1, p2, p3});
+        return;
+    }
+    lo = 2.0;
+    hi = -1.0;
+    for (int cy = cy0; cy <= cy1; ++cy)
+        for (int cx = cx0; cx <= cx1; ++cx)
         {
-            const double mLo = -1.0 + 2.0 * k / wedges, mHi = -1.0 + 2.0 * (k + 1) / wedges;
-            bins.clear();
-            double maxA = -std::numeric_limits<double>::infinity();
-            for (int sLo = 0; sLo < best;)
+            const double h00 = f.clampedAt(cx, cy), h10 = f.clampedAt(cx + 1, cy);
+            const double h01 = f.clampedAt(cx, cy + 1), h11 = f.clampedAt(cx + 1, cy + 1);
+            const double ax = std::max(x0, double(cx)) - cx, bx = std::min(x1, double(cx + 1)) - cx;
+            const double ay = std::max(y0, double(cy)) - cy, by = std::min(y1, double(cy + 1)) - cy;
+            // Along y at the two x ends of the sub-rectangle, then at its two y ends.
+            const double e0 = h00 + (h10 - h00) * ax, e1 = h00 + (h10 - h00) * bx;
+            const double f0 = h01 + (h11 - h01) * ax, f1 = h01 + (h11 - h01) * bx;
+            const double X0 = cx + ax, X1 = cx + bx, Y0 = cy + ay, Y1 = cy + by;
+            for (double v : {e0 + (f0 - e0) * ay - plane.at(X0, Y0), e0 + (f0 - e0) * by - plane.at(X0, Y1),
+                             e1 + (f1 - e1) * ay - plane.at(X1, Y0), e1 + (f1 - e1) * by - plane.at(X1, Y1)})
             {
-                const int sHi = std::min(sLo + binLength(sLo), maxRadius);
-                const double x0 = dir > 0 ? i + sLo : i - sHi, x1 = dir > 0 ? i + sHi : i - sLo;
-                const double y0 = j - 0.5 + std::min(mLo * sLo, mLo * sHi);
-                const double y1 = j + 0.5 + std::max(mHi * sLo, mHi * sHi);
-                float lo, hi;
-                pyr.bound(x0, x1, y0, y1, lo, hi);
-                const double B = lo;
-                bins.push_back(Bin{hi - eps, double(sLo), double(sHi)});
-                maxA = std::max(maxA, bins.back().A);
-                bool bad = false;
-                if (maxA > std::min(P, B))
-                    for (std::size_t a = 0; a < bins.size() && !bad; ++a)
-                        bad = violates(bins[a], B, sLo, sHi, P, a + 1 == bins.size());
-                if (bad) { best = sLo; break; }
-                sLo = sHi;
+                lo = std::min(lo, v);
+                hi = std::max(hi, v);
             }
-            if (best == 0) return 0;
         }
-    return best;
 }
 
-// x-major radii of every texel of f, into out (row-major, f's size).
+// Lowest surface point on the centreline segments x = i, |y - j| <= 1/2 of a block of texels.
+// The residual is linear along each segment, so its minimum is at an end or the centre.
+double lowestStart(const Heightfield& f, const Plane& plane, int i0, int i1, int j0, int j1)
+{
+    double P = std::numeric_limits<double>::infinity();
+    for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i)
+        {
+            const double hc = f.clampedAt(i, j);
+            P = std::min({P, hc - plane.at(i, j), 0.5 * (hc + f.clampedAt(i, j - 1)) - plane.at(i, j - 0.5),
+                          0.5 * (hc + f.clampedAt(i, j + 1)) - plane.at(i, j + 0.5)});
+        }
+    return P;
+}
+
+constexpr int kMaxBins = 40;
+
+// One wedge of directions in one sense along x: the bins it has walked so far.
+struct Walk
+{
+    int dir;
+    double mLo, mHi;
+    int count = 0;
+    double maxA = -std::numeric_limits<double>::infinity();
+    Bin bins[kMaxBins];
+};
+
+// x-major radius valid for every texel of the block [i0, i1] x [j0, j1]: the rays start anywhere
+// on those texels' centreline segments, so each bin's region spans the whole block. All wedges
+// walk in lockstep, bin by bin, so the first violation anywhere ends the work.
+int radiusXMajor(const Heightfield& f, const MinMaxPyramid& pyr, const Plane& plane, int i0, int i1, int j0,
+                 int j1, double eps, int maxRadius, int wedges)
+{
+    const double P = lowestStart(f, plane, i0, i1, j0, j1);
+    Walk walks[2 * 64];
+    const int nWalks = 2 * wedges;
+    for (int w = 0; w < nWalks; ++w)
+    {
+        const int k = w / 2;
+        walks[w].dir = w % 2 == 0 ? 1 : -1;
+        walks[w].mLo = -1.0 + 2.0 * k / wedges;
+        walks[w].mHi = -1.0 + 2.0 * (k + 1) / wedges;
+    }
+    for (int sLo = 0, bin = 0; sLo < maxRadius; ++bin)
+    {
+        const int sHi = std::min(sLo + binLength(sLo), maxRadius);
+        for (int w = 0; w < nWalks; ++w)
+        {
+            Walk& wk = walks[w];
+            const double x0 = wk.dir > 0 ? i0 + sLo : i0 - sHi, x1 = wk.dir > 0 ? i1 + sHi : i1 - sLo;
+            const double y0 = j0 - 0.5 + std::min(wk.mLo * sLo, wk.mLo * sHi);
+            const double y1 = j1 + 0.5 + std::max(wk.mHi * sLo, wk.mHi * sHi);
+            double lo, hi;
+            regionBound(f, pyr, plane, x0, x1, y0, y1, lo, hi);
+            const double B = lo;
+            wk.bins[bin] = Bin{hi - eps, double(sLo), double(sHi)};
+            wk.count = bin + 1;
+            wk.maxA = std::max(wk.maxA, wk.bins[bin].A);
+            if (wk.maxA > std::min(P, B))
+                for (int a = 0; a <= bin; ++a)
+                    if (violates(wk.bins[a], B, sLo, sHi, P, a == bin)) return sLo;
+        }
+        sLo = sHi;
+    }
+    return maxRadius;
+}
+
+// x-major radii of every texel of f, into out (row-major, f's size). Blocks of up to 32 x 32
+// texels first: where a block's radius at epsilon 0 is at least 4 times its side, its texels
+// share the block's radius (a lower bound of each texel's own, close to it relative to its
+// size); elsewhere the block splits, down to single texels.
 void computeXMajor(const Heightfield& f, const SafetyRadiusParams& params, std::vector<int>& out,
                    const std::function<void(int)>& rowDone)
 {
     const MinMaxPyramid pyr(f);
     out.assign(f.size(), 0);
-    detail::parallelFor(f.height(), params.threads, [&](int j) {
-        std::vector<Bin> bins;
-        bins.reserve(64);
-        for (int i = 0; i < f.width(); ++i)
-            out[std::size_t(j) * f.width() + i] =
-                radiusXMajor(f, pyr, i, j, params.epsilon, params.maxRadius, params.wedges, bins);
-        rowDone(j);
+    const int W = f.width(), H = f.height();
+    constexpr int kTop = 32;
+    // The block's radius at epsilon (flat and own-slope references; both valid, keep the larger).
+    auto blockRadius = [&](int i0, int i1, int j0, int j1, int flatAtEpsilon) {
+        int r = flatAtEpsilon >= 0 ? flatAtEpsilon
+                                   : radiusXMajor(f, pyr, Plane(), i0, i1, j0, j1, params.epsilon, params.maxRadius, params.wedges);
+        const int jc = (j0 + j1) / 2, ic = (i0 + i1) / 2;
+        const Plane slope{(f.clampedAt(i1 + 1, jc) - f.clampedAt(i0 - 1, jc)) / (i1 - i0 + 2.0),
+                          (f.clampedAt(ic, j1 + 1) - f.clampedAt(ic, j0 - 1)) / (j1 - j0 + 2.0)};
+        if (r < params.maxRadius && (slope.gx != 0.0 || slope.gy != 0.0))
+            r = std::max(r, radiusXMajor(f, pyr, slope, i0, i1, j0, j1, params.epsilon, params.maxRadius, params.wedges));
+        return r;
+    };
+    // Whether a block keeps one radius is decided at epsilon = 0, so the decisions do not depend
+    // on epsilon and every texel's radius stays non-decreasing in epsilon.
+    std::function<void(int, int, int)> solve = [&](int i0, int j0, int size) {
+        const int i1 = std::min(i0 + size, W) - 1, j1 = std::min(j0 + size, H) - 1;
+        if (i0 > i1 || j0 > j1) return;
+        int r = -1;
+        if (size > 1)
+        {
+            const int r0 = radiusXMajor(f, pyr, Plane(), i0, i1, j0, j1, 0.0, params.maxRadius, params.wedges);
+            if (r0 < 4 * size)
+            {
+                const int half = size / 2;
+                solve(i0, j0, half);
+                solve(i0 + half, j0, half);
+                solve(i0, j0 + half, half);
+                solve(i0 + half, j0 + half, half);
+                return;
+            }
+            if (params.epsilon == 0.0) r = r0;
+        }
+        r = blockRadius(i0, i1, j0, j1, r);
+        for (int j = j0; j <= j1; ++j)
+            for (int i = i0; i <= i1; ++i) out[std::size_t(j) * W + i] = r;
+    };
+    const int blockRows = (H + kTop - 1) / kTop;
+    detail::parallelFor(blockRows, params.threads, [&](int bj) {
+        for (int i0 = 0; i0 < W; i0 += kTop) solve(i0, bj * kTop, kTop);
+        for (int j = bj * kTop; j < std::min(H, (bj + 1) * kTop); ++j) rowDone(j);
     });
 }
 
