@@ -378,8 +378,9 @@ int runCpu(const Options& opt)
     md << "### CPU reference, " << (opt.quick ? "quick run" : "full run") << " (osgRelief " << osgReliefGetVersion() << ", " << date << ")\n\n"
        << "Machine: " << machineDescription() << ". Renderer: none (CPU reference of each method, "
        << "one thread; the precompute on " << threads << "). View: 800x600, one ray per " << stride << "x" << stride
-       << " pixels (" << (raysByAngle.empty() ? 0 : raysByAngle[0].size()) << " rays at the first angle), unit box, "
-       << "azimuth 30 deg. Whole run: " << fmt(totalSeconds) << " s.\n\n";
+       << " pixels that see the unit box (";
+    for (std::size_t a = 0; a < angles.size(); ++a) md << (a ? ", " : "") << raysByAngle[a].size() << " rays at " << angles[a] << " deg";
+    md << "), azimuth 30 deg. Whole run: " << fmt(totalSeconds) << " s.\n\n";
     const int mainAngle = 45;
     md << "Mean fetches per ray at " << mainAngle << " deg (miss rate against analytic in brackets where not 0):\n\n";
     md << "| heightfield | res |";
@@ -440,7 +441,7 @@ int runCpu(const Options& opt)
             }
 
     md << "\nSafety-radius precompute (seconds, " << threads << " threads):\n\n| heightfield | res | e=0 | e=" << looseEps
-       << " | mean radius e=0 |\n|---|---|---|---|---|\n";
+       << " | mean radius e=0 | mean radius e=" << looseEps << " |\n|---|---|---|---|---|---|\n";
     for (const std::string& name : osgReliefScenes::referenceNames())
         for (int res : resolutions)
         {
@@ -449,7 +450,7 @@ int runCpu(const Options& opt)
                 if (p.heightfield == name && p.resolution == res) (p.epsilon == 0.0 ? a : b) = &p;
             if (a)
                 md << "| " << name << " | " << res << " | " << fmt(a->seconds) << " | " << (b ? fmt(b->seconds) : "-")
-                   << " | " << fmt(a->meanRadius) << " |\n";
+                   << " | " << fmt(a->meanRadius) << " | " << (b ? fmt(b->meanRadius) : "-") << " |\n";
         }
     std::cout << md.str() << std::flush;
     if (!opt.markdown.empty() && !writeAtomically(opt.markdown, md.str())) return 1;

@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# osgRelief set-up. Two commands, each complete on a fresh Debian bookworm machine:
+#   ./run.sh demo   install what is needed, build, and show the demo
+#   ./run.sh test   install what is needed, build, and run the whole test suite (ctest)
+# Environment: BUILD_DIR (default ./build), JOBS (default 2), BUILD_TYPE (default RelWithDebInfo).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")"
+
+BUILD_DIR=${BUILD_DIR:-build}
+JOBS=${JOBS:-2}
+BUILD_TYPE=${BUILD_TYPE:-RelWithDebInfo}
+
+# Debian bookworm packages only (DESIGN.md section 1). openimageio-tools is there because
+# OpenImageIO's CMake package refers to its programs.
+PACKAGES=(
+  build-essential cmake pkg-config
+  libopenscenegraph-dev openscenegraph
+  libglm-dev libtinygltf-dev
+  libopenimageio-dev openimageio-tools
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev
+  libgtest-dev libbenchmark-dev
+)
+
+log() { printf '==> %s\n' "$*"; }
+
+install_packages() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then
+    log "Debian packages: all ${#PACKAGES[@]} present"
+    return
+  fi
+  log "Debian packages: installing ${missing[*]}"
+  local sudo=""
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "run.sh: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+    sudo=sudo
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -q
+  $sudo apt-get install -y -q --no-install-recommends "${PACKAGES[@]}"
+}
+
+configure_and_build() {
+  log "configure ($BUILD_TYPE) in $BUILD_DIR"
+  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE="$BUILD_TYPE" >"$BUILD_DIR.configure.log" 2>&1 \
+    || { cat "$BUILD_DIR.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
+  log "build with $JOBS jobs"
+  cmake --build "$BUILD_DIR" -j "$JOBS"
+}
+
+cmd=${1:-}
+case "$cmd" in
+  demo)
+    install_packages
+    configure_and_build
+    mkdir -p "$BUILD_DIR/report"
+    log "CPU cost/accuracy report (about 5 minutes on 2 cores); CSV files in $BUILD_DIR/report"
+    "$BUILD_DIR/examples/osgreliefbench" --cpu \
+      --csv "$BUILD_DIR/report/cpu.csv" \
+      --precompute-csv "$BUILD_DIR/report/cpu_precompute.csv" \
+      --markdown "$BUILD_DIR/report/cpu.md"
+    ;;
+  test)
+    install_packages
+    configure_and_build
+    log "ctest"
+    ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
+    ;;
+  *)
+    echo "usage: ./run.sh demo | ./run.sh test" >&2
+    exit 2
+    ;;
+esac
