@@ -1,5 +1,5 @@
 set(OSGRELIEF_PUBLIC_HEADERS
-    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection)
+    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext)
 
 add_library(osgRelief SHARED
     Version.cpp
@@ -11,6 +11,7 @@ add_library(osgRelief SHARED
     SafetyRadius.cpp
     ReliefProjection.cpp
     Parallel.cpp
+    HeadlessContext.cpp
     ${OSGRELIEF_PUBLIC_HEADERS})
 add_library(osgRelief::osgRelief ALIAS osgRelief)
 
@@ -22,7 +23,8 @@ set_target_properties(osgRelief PROPERTIES
 target_include_directories(osgRelief PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(osgRelief PUBLIC osgRelief::OpenSceneGraph glm::glm PRIVATE Threads::Threads)
+# EGL for the headless context; libOpenGL (GLVND) so GL entry points resolve to the EGL context.
+target_link_libraries(osgRelief PUBLIC osgRelief::OpenSceneGraph glm::glm PRIVATE OpenGL::EGL OpenGL::OpenGL Threads::Threads)
 
 install(TARGETS osgRelief EXPORT osgReliefTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

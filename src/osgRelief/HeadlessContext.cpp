@@ -1,0 +1,273 @@
+#include <osgRelief/HeadlessContext>
+
+#include <osg/GL>
+#include <osg/Notify>
+#include <osgViewer/Viewer>
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <vector>
+
+namespace osgRelief {
+
+namespace {
+
+bool hasExtension(const char* list, const char* name)
+{
+    if (!list) return false;
+    const std::size_t n = std::strlen(name);
+    for (const char* p = list; (p = std::strstr(p, name)); p += n)
+        if ((p == list || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0')) return true;
+    return false;
+}
+
+std::string eglErrorName(EGLint e)
+{
+    switch (e)
+    {
+        case EGL_SUCCESS: return "EGL_SUCCESS";
+        case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
+        case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
+        case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
+        case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
+        case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
+        case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
+        case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
+        case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
+        case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
+        default:
+        {
+            std::ostringstream s;
+            s << "EGL error 0x" << std::hex << e;
+            return s.str();
+        }
+    }
+}
+
+// Displays to try, best first: hardware devices, then Mesa's surfaceless platform.
+struct Candidate
+{
+    EGLDisplay display;
+    std::string platform;
+};
+
+std::vector<Candidate> candidateDisplays(std::string& notes)
+{
+    std::vector<Candidate> out;
+    const char* clientExts = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+    if (!clientExts)
+    {
+        notes += "EGL has no client extensions (EGL 1.5 or EGL_EXT_client_extensions needed); ";
+        return out;
+    }
+    auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    if (!getPlatformDisplay)
+    {
+        notes += "eglGetPlatformDisplayEXT is missing; ";
+        return out;
+    }
+    const char* forced = std::getenv("OSGRELIEF_EGL_PLATFORM");
+    const std::string force = forced ? forced : "";
+    if (force != "surfaceless" && hasExtension(clientExts, "EGL_EXT_platform_device"))
+    {
+        auto queryDevices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+        auto queryDeviceString = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
+        EGLDeviceEXT devices[16];
+        EGLint count = 0;
+        if (queryDevices && queryDevices(16, devices, &count))
+            for (EGLint d = 0; d < count; ++d)
+            {
+                const char* exts = queryDeviceString ? queryDeviceString(devices[d], EGL_EXTENSIONS) : nullptr;
+                // Mesa lists its software rasterizer as a device too; surfaceless is the same thing.
+                if (hasExtension(exts, "EGL_MESA_device_software")) continue;
+                EGLDisplay dpy = getPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[d], nullptr);
+                if (dpy != EGL_NO_DISPLAY) out.push_back({dpy, "device"});
+            }
+    }
+    if (force != "device" && hasExtension(clientExts, "EGL_MESA_platform_surfaceless"))
+    {
+        EGLDisplay dpy = getPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+        if (dpy != EGL_NO_DISPLAY) out.push_back({dpy, "surfaceless"});
+    }
+    if (out.empty())
+    {
+        if (force == "device") notes += "OSGRELIEF_EGL_PLATFORM=device but EGL lists no hardware device; ";
+        else if (force == "surfaceless") notes += "OSGRELIEF_EGL_PLATFORM=surfaceless but EGL_MESA_platform_surfaceless is missing; ";
+        else notes += "no EGL hardware device and no EGL_MESA_platform_surfaceless; ";
+    }
+    return out;
+}
+
+// The window OSG sees: every makeCurrent is the real eglMakeCurrent, with its real result.
+class EGLWindow : public osgViewer::GraphicsWindowEmbedded
+{
+public:
+    EGLWindow(osg::GraphicsContext::Traits* traits, const HeadlessContext* context)
+        : osgViewer::GraphicsWindowEmbedded(traits), _context(context) {}
+
+    bool valid() const override { return _context.valid(); }
+    bool realizeImplementation() override { return true; }
+    bool isRealizedImplementation() const override { return true; }
+    bool makeCurrentImplementation() override { return _context->makeCurrent(); }
+    bool releaseContextImplementation() override { return _context->release(); }
+    void swapBuffersImplementation() override {}
+    void closeImplementation() override {}
+
+private:
+    osg::ref_ptr<const HeadlessContext> _context;
+};
+
+}
+
+osg::ref_ptr<HeadlessContext> HeadlessContext::create(std::string& error, const Options& options)
+{
+    std::string notes;
+    for (const Candidate& c : candidateDisplays(notes))
+    {
+        EGLint major = 0, minor = 0;
+        if (!eglInitialize(c.display, &major, &minor))
+        {
+            notes += c.platform + ": eglInitialize failed (" + eglErrorName(eglGetError()) + "); ";
+            continue;
+        }
+        if (!eglBindAPI(EGL_OPENGL_API))
+        {
+            notes += c.platform + ": no desktop OpenGL API (" + eglErrorName(eglGetError()) + "); ";
+            eglTerminate(c.display);
+            continue;
+        }
+        const char* exts = eglQueryString(c.display, EGL_EXTENSIONS);
+        EGLConfig config = nullptr;
+        if (!hasExtension(exts, "EGL_KHR_no_config_context"))
+        {
+            const EGLint attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+            EGLint n = 0;
+            if (!eglChooseConfig(c.display, attribs, &config, 1, &n) || n < 1)
+            {
+                notes += c.platform + ": no OpenGL config; ";
+                eglTerminate(c.display);
+                continue;
+            }
+        }
+        if (!hasExtension(exts, "EGL_KHR_surfaceless_context"))
+        {
+            notes += c.platform + ": no EGL_KHR_surfaceless_context; ";
+            eglTerminate(c.display);
+            continue;
+        }
+        // Compatibility profile: OSG's fixed-function state and our shaders together.
+        EGLContext ctx = EGL_NO_CONTEXT;
+        EGLint lastError = EGL_SUCCESS;
+        const int versions[][2] = {{4, 6}, {4, 5}, {4, 3}, {4, 1}, {3, 3}};
+        for (const auto& v : versions)
+        {
+            if (v[0] < options.minMajor || (v[0] == options.minMajor && v[1] < options.minMinor)) continue;
+            lastError = EGL_BAD_MATCH;
+            const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, v[0], EGL_CONTEXT_MINOR_VERSION, v[1],
+                                      EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
+                                      EGL_NONE};
+            ctx = eglCreateContext(c.display, config, EGL_NO_CONTEXT, attribs);
+            if (ctx != EGL_NO_CONTEXT) break;
+            lastError = eglGetError();
+        }
+        if (ctx == EGL_NO_CONTEXT)
+        {
+            std::ostringstream s;
+            s << c.platform << ": no OpenGL " << options.minMajor << "." << options.minMinor
+              << "+ compatibility context ("
+              << (lastError == EGL_SUCCESS ? std::string("newer than any this library asks for, 4.6") : eglErrorName(lastError)) << "); ";
+            notes += s.str();
+            eglTerminate(c.display);
+            continue;
+        }
+        if (!eglMakeCurrent(c.display, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx))
+        {
+            notes += c.platform + ": eglMakeCurrent failed (" + eglErrorName(eglGetError()) + "); ";
+            eglDestroyContext(c.display, ctx);
+            eglTerminate(c.display);
+            continue;
+        }
+        osg::ref_ptr<HeadlessContext> hc = new HeadlessContext;
+        hc->_display = c.display;
+        hc->_context = ctx;
+        hc->_platform = c.platform;
+        auto str = [](GLenum e) { const GLubyte* s = glGetString(e); return s ? std::string(reinterpret_cast<const char*>(s)) : std::string(); };
+        hc->_vendor = str(GL_VENDOR);
+        hc->_renderer = str(GL_RENDERER);
+        hc->_version = str(GL_VERSION);
+        std::sscanf(hc->_version.c_str(), "%d.%d", &hc->_major, &hc->_minor);
+        if (hc->_major < options.minMajor || (hc->_major == options.minMajor && hc->_minor < options.minMinor))
+        {
+            std::ostringstream s;
+            s << c.platform << ": OpenGL is '" << hc->_version << "', " << options.minMajor << "." << options.minMinor << " needed; ";
+            notes += s.str();
+            continue; // the destructor releases it
+        }
+        OSG_INFO << "osgRelief: headless OpenGL: " << hc->description() << std::endl;
+        error.clear();
+        return hc;
+    }
+    error = "osgRelief::HeadlessContext: no headless OpenGL context: " + (notes.empty() ? std::string("EGL found nothing") : notes.substr(0, notes.size() - 2));
+    OSG_WARN << error << std::endl;
+    return nullptr;
+}
+
+HeadlessContext::~HeadlessContext()
+{
+    if (_display)
+    {
+        if (eglGetCurrentContext() == static_cast<EGLContext>(_context))
+            eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+        if (_context) eglDestroyContext(static_cast<EGLDisplay>(_display), static_cast<EGLContext>(_context));
+        // The display is shared by every context on it within the process; leave it initialized.
+    }
+}
+
+bool HeadlessContext::makeCurrent() const
+{
+    return eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE,
+                          static_cast<EGLContext>(_context)) == EGL_TRUE;
+}
+
+bool HeadlessContext::release() const
+{
+    return eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT) == EGL_TRUE;
+}
+
+std::string HeadlessContext::description() const
+{
+    return _renderer + ", OpenGL " + _version + " (EGL " + _platform + ")";
+}
+
+osg::ref_ptr<osgViewer::GraphicsWindow> HeadlessContext::createWindow(int width, int height)
+{
+    osg::ref_ptr<osg::GraphicsContext::Traits> traits = new osg::GraphicsContext::Traits;
+    traits->x = 0;
+    traits->y = 0;
+    traits->width = width;
+    traits->height = height;
+    traits->windowDecoration = false;
+    traits->doubleBuffer = false;
+    traits->pbuffer = true;
+    return new EGLWindow(traits.get(), this);
+}
+
+void HeadlessContext::setUpViewer(osgViewer::Viewer& viewer, int width, int height)
+{
+    osg::ref_ptr<osgViewer::GraphicsWindow> window = createWindow(width, height);
+    viewer.setThreadingModel(osgViewer::ViewerBase::SingleThreaded);
+    osg::Camera* camera = viewer.getCamera();
+    camera->setGraphicsContext(window.get());
+    camera->setViewport(0, 0, width, height);
+    camera->setProjectionMatrixAsPerspective(30.0, double(width) / height, 1.0, 1000.0);
+    // No default framebuffer to draw to or read from: cameras render into FBOs.
+    camera->setDrawBuffer(GL_COLOR_ATTACHMENT0_EXT);
+    camera->setReadBuffer(GL_COLOR_ATTACHMENT0_EXT);
+    viewer.setReleaseContextAtEndOfFrameHint(false);
+}
+
+}
