@@ -13,6 +13,8 @@
 
 #include "ReferenceHeightfields.h"
 
+#include <OpenImageIO/imageio.h>
+
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/matrix.hpp>
@@ -41,7 +43,7 @@ namespace {
 struct Options
 {
     bool cpu = false, quick = false, check = false;
-    std::string csv, precomputeCsv, markdown;
+    std::string csv, precomputeCsv, markdown, radiusPng;
     int stride = 4;
     int threads = 0;
     std::vector<int> resolutions, angles;
@@ -75,7 +77,9 @@ void usage(std::ostream& out)
            "  --resolutions LIST  e.g. 64,256 (default 32,64,128,256,512,1024,4096; 4096 only\n"
            "                      for robust, maxmip and analytic)\n"
            "  --angles LIST       view angles from the vertical in degrees (default 0,45,80)\n"
-           "  --check             exit 1 unless every figure is finite and in range\n";
+           "  --check             exit 1 unless every figure is finite and in range\n"
+           "  --radius-png FILE   picture of the safety radius (paper Fig. 12): rows terrain, grid,\n"
+           "                      needles at 256^2; columns height, radius at e=0, 0.02, 0.1\n";
 }
 
 bool parseInt(const char* s, int& v)
@@ -277,6 +281,59 @@ std::string variantLabel(const Variant& v)
 {
     if (v.method != Method::Robust) return v.name;
     return v.name + " e=" + fmt(v.epsilon);
+}
+
+// Grey-level montage: per heightfield, its heights, then its radii at three epsilons (white =
+// 32 texels or more), like the paper's Fig. 12. Written through OpenImageIO, atomically.
+int writeRadiusPicture(const std::string& path, int threads)
+{
+    const int n = 256, cols = 4;
+    const std::vector<double> eps = {0.0, 0.02, 0.1};
+    const std::vector<std::string>& names = osgReliefScenes::referenceNames();
+    const int W = cols * n + (cols - 1) * 4, H = int(names.size()) * n + (int(names.size()) - 1) * 4;
+    std::vector<unsigned char> pixels(std::size_t(W) * H, 255);
+    for (std::size_t row = 0; row < names.size(); ++row)
+    {
+        const Heightfield f = osgReliefScenes::reference(names[row], n);
+        auto put = [&](int col, auto value) {
+            for (int j = 0; j < n; ++j)
+                for (int i = 0; i < n; ++i)
+                {
+                    // Image rows go down; v goes up.
+                    const int x = col * (n + 4) + i, y = int(row) * (n + 4) + (n - 1 - j);
+                    pixels[std::size_t(y) * W + x] = (unsigned char)std::lround(255.0 * std::clamp(value(i, j), 0.0, 1.0));
+                }
+        };
+        put(0, [&](int i, int j) { return double(f.at(i, j)); });
+        for (std::size_t e = 0; e < eps.size(); ++e)
+        {
+            SafetyRadiusParams sp;
+            sp.epsilon = eps[e];
+            sp.threads = threads;
+            const SafetyRadius r = SafetyRadius::compute(f, sp);
+            put(int(e) + 1, [&](int i, int j) { return r.at(i, j) / 32.0; });
+        }
+        std::cerr << "radius picture: " << names[row] << " done\n";
+    }
+    const std::string tmp = path + ".tmp.png";
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out) { std::cerr << "osgreliefbench: cannot write " << path << ": " << OIIO::geterror() << "\n"; return 1; }
+    OIIO::ImageSpec spec(W, H, 1, OIIO::TypeDesc::UINT8);
+    spec.attribute("Software", std::string("osgreliefbench ") + osgReliefGetVersion());
+    if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) || !out->close())
+    {
+        std::cerr << "osgreliefbench: writing " << tmp << " failed: " << out->geterror() << "\n";
+        std::remove(tmp.c_str());
+        return 1;
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    {
+        std::cerr << "osgreliefbench: cannot rename " << tmp << " to " << path << ": " << std::strerror(errno) << "\n";
+        std::remove(tmp.c_str());
+        return 1;
+    }
+    std::cerr << "radius picture: " << path << " (" << W << "x" << H << ")\n";
+    return 0;
 }
 
 int runCpu(const Options& opt)
@@ -498,6 +555,7 @@ int main(int argc, char** argv)
         else if (a == "--csv") opt.csv = value("a file name");
         else if (a == "--precompute-csv") opt.precomputeCsv = value("a file name");
         else if (a == "--markdown") opt.markdown = value("a file name");
+        else if (a == "--radius-png") opt.radiusPng = value("a file name");
         else if (a == "--stride" || a == "--threads")
         {
             const char* v = value("a positive integer");
@@ -524,6 +582,19 @@ int main(int argc, char** argv)
             usage(std::cerr);
             return 2;
         }
+    }
+    if (!opt.radiusPng.empty())
+    {
+        try
+        {
+            if (const int rc = writeRadiusPicture(opt.radiusPng, opt.threads)) return rc;
+        }
+        catch (const std::exception& e)
+        {
+            std::cerr << "osgreliefbench: " << e.what() << "\n";
+            return 1;
+        }
+        if (!opt.cpu) return 0;
     }
     if (!opt.cpu)
     {
