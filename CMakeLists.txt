@@ -28,6 +28,7 @@ endif()
 
 # FindOpenSceneGraph gives variables, not targets; wrap them once so every target links the same way.
 include(cmake/OpenSceneGraphTargets.cmake)
+include(cmake/OpenImageIOTarget.cmake)
 
 set(OSGRELIEF_WARNINGS -Wall -Wextra)
 

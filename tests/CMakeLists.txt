@@ -25,6 +25,13 @@ add_test(NAME install_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300)
 
+# Google Benchmark: ns per ray of each method (prints figures; fails only if it cannot run).
+add_executable(bench_methods bench_methods.cpp)
+target_link_libraries(bench_methods PRIVATE osgRelief::osgRelief osgReliefScenes benchmark::benchmark)
+target_compile_options(bench_methods PRIVATE ${OSGRELIEF_WARNINGS})
+add_test(NAME bench_methods COMMAND bench_methods --benchmark_min_time=0.05)
+set_tests_properties(bench_methods PROPERTIES LABELS bench TIMEOUT 300)
+
 # The CPU report in its quick form: well formed, every figure finite.
 add_test(NAME bench_cpu_quick
          COMMAND osgreliefbench --cpu --quick --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_quick.csv
