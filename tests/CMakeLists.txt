@@ -12,6 +12,7 @@ osgrelief_test(test_heightfield unit test_heightfield.cpp)
 osgrelief_test(test_intersection unit test_intersection.cpp)
 osgrelief_test(test_safety_radius unit test_safety_radius.cpp)
 osgrelief_test(test_projection unit test_projection.cpp)
+osgrelief_test(test_relief_asset unit test_relief_asset.cpp)
 osgrelief_test(test_headless_gl gl test_headless_gl.cpp)
 # GL lookups go through the GL library the binary itself links; keep it despite --as-needed.
 target_link_libraries(test_headless_gl PRIVATE -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)

@@ -1,5 +1,5 @@
 set(OSGRELIEF_PUBLIC_HEADERS
-    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext)
+    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext ReliefAsset)
 
 add_library(osgRelief SHARED
     Version.cpp
@@ -12,6 +12,7 @@ add_library(osgRelief SHARED
     ReliefProjection.cpp
     Parallel.cpp
     HeadlessContext.cpp
+    ReliefAsset.cpp
     ${OSGRELIEF_PUBLIC_HEADERS})
 add_library(osgRelief::osgRelief ALIAS osgRelief)
 

@@ -1,0 +1,553 @@
+#include <osgRelief/ReliefAsset>
+
+#include <osg/Notify>
+
+#include <glm/matrix.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <unistd.h>
+
+namespace osgRelief {
+
+// File layout, version 1, little-endian (README "The .relief asset"):
+//   "OSGRLF\r\n", u32 version, then chunks: 4-byte tag, u32 length, payload.
+//   ASET  u32 flags (bit 0: 8-bit heights and normals), source (u32 length + bytes),
+//         f64 x3 bounds min, f64 x3 bounds max, u32 method count, u8 methods
+//   VIEW  u32 index, u32 kind, f64 x16 world-to-normalized (column-major), u32 width, u32 height,
+//         f64 texel size, f64 max discrepancy, f64 radius epsilon, u32 parts (1 normals, 2 radius,
+//         4 colour), u32 colour width, u32 colour height
+//   HGHT  u32 index, heights (f32 or u8 unorm) row by row
+//   NORM  u32 index, normals (f32 x3 or s8 x3)
+//   RADI  u32 index, u8 radii
+//   COLR  u32 index, u8 RGBA
+//   END   u32 CRC-32 of every byte before this chunk
+namespace {
+
+const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
+constexpr std::uint32_t kQuantized = 1u;
+constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u;
+constexpr std::uint32_t kMaxSize = 16384;
+constexpr std::uint32_t kMaxSource = 4096;
+
+std::uint32_t crc32(const std::uint8_t* data, std::size_t n)
+{
+    // Built once, thread-safely, on first use.
+    static const std::vector<std::uint32_t> table = [] {
+        std::vector<std::uint32_t> t(256);
+        for (std::uint32_t i = 0; i < 256; ++i)
+        {
+            std::uint32_t c = i;
+            for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xedb88320u ^ (c >> 1) : c >> 1;
+            t[i] = c;
+        }
+        return t;
+    }();
+    std::uint32_t c = 0xffffffffu;
+    for (std::size_t i = 0; i < n; ++i) c = table[(c ^ data[i]) & 0xffu] ^ (c >> 8);
+    return c ^ 0xffffffffu;
+}
+
+struct Writer
+{
+    std::vector<std::uint8_t> out;
+    void bytes(const void* p, std::size_t n) { const auto* b = static_cast<const std::uint8_t*>(p); out.insert(out.end(), b, b + n); }
+    void u8(std::uint8_t v) { out.push_back(v); }
+    void u32(std::uint32_t v) { for (int k = 0; k < 4; ++k) out.push_back(std::uint8_t(v >> (8 * k))); }
+    void f32(float v) { std::uint32_t u; std::memcpy(&u, &v, 4); u32(u); }
+    void f64(double v) { std::uint64_t u; std::memcpy(&u, &v, 8); for (int k = 0; k < 8; ++k) out.push_back(std::uint8_t(u >> (8 * k))); }
+    std::size_t begin(const char tag[4]) { bytes(tag, 4); u32(0); return out.size(); }
+    void end(std::size_t start)
+    {
+        const std::uint32_t n = std::uint32_t(out.size() - start);
+        for (int k = 0; k < 4; ++k) out[start - 4 + k] = std::uint8_t(n >> (8 * k));
+    }
+};
+
+// Reads one chunk's payload; every failure names the field.
+struct Reader
+{
+    const std::uint8_t* p;
+    std::size_t n, at = 0;
+    std::string field;
+    std::string error;
+
+    bool need(std::size_t k, const char* what)
+    {
+        if (!error.empty()) return false;
+        if (n - at < k)
+        {
+            std::ostringstream s;
+            s << field << ": " << what << " needs " << k << " bytes but only " << (n - at) << " remain in the chunk";
+            error = s.str();
+            return false;
+        }
+        return true;
+    }
+    std::uint32_t u32(const char* what)
+    {
+        if (!need(4, what)) return 0;
+        std::uint32_t v = 0;
+        for (int k = 0; k < 4; ++k) v |= std::uint32_t(p[at + k]) << (8 * k);
+        at += 4;
+        return v;
+    }
+    double f64(const char* what)
+    {
+        if (!need(8, what)) return 0.0;
+        std::uint64_t u = 0;
+        for (int k = 0; k < 8; ++k) u |= std::uint64_t(p[at + k]) << (8 * k);
+        at += 8;
+        double v;
+        std::memcpy(&v, &u, 8);
+        return v;
+    }
+    float f32(const char* what)
+    {
+        const std::uint32_t u = u32(what);
+        float v;
+        std::memcpy(&v, &u, 4);
+        return v;
+    }
+    std::uint8_t u8(const char* what)
+    {
+        if (!need(1, what)) return 0;
+        return p[at++];
+    }
+    void fail(const std::string& what)
+    {
+        if (error.empty()) error = field + ": " + what;
+    }
+    void done()
+    {
+        if (error.empty() && at != n)
+        {
+            std::ostringstream s;
+            s << field << ": " << (n - at) << " bytes left over at the end of the chunk";
+            error = s.str();
+        }
+    }
+};
+
+std::string viewField(std::uint32_t index, const char* what)
+{
+    std::ostringstream s;
+    s << "view " << index << " " << what;
+    return s.str();
+}
+
+std::string num(double v)
+{
+    std::ostringstream s;
+    s << v;
+    return s.str();
+}
+
+}
+
+ReliefProjection ReliefView::projection() const
+{
+    const glm::dmat4 toWorld = glm::inverse(worldToNormalized);
+    if (kind == ReliefProjection::Kind::Orthographic)
+    {
+        const glm::dvec3 o(toWorld[3]);
+        return ReliefProjection::orthographic(o, glm::dvec3(toWorld[0]), glm::dvec3(toWorld[1]), glm::dvec3(toWorld[2]));
+    }
+    // A frustum rebuilt from its matrix: base centre, edges, normal, apex and far distances.
+    auto world = [&](double u, double v, double w) {
+        const glm::dvec4 h = toWorld * glm::dvec4(u, v, w, 1.0);
+        return glm::dvec3(h) / h.w;
+    };
+    const glm::dvec3 c = world(0.5, 0.5, 0.0), cf = world(0.5, 0.5, 1.0);
+    const glm::dvec3 uEdge = world(1.0, 0.5, 0.0) - world(0.0, 0.5, 0.0), vEdge = world(0.5, 1.0, 0.0) - world(0.5, 0.0, 0.0);
+    const glm::dvec3 n = glm::normalize(glm::cross(uEdge, vEdge));
+    const double height = glm::dot(cf - c, n);
+    // The far face is larger by (apex + height) / apex.
+    const double ratio = glm::length(world(1.0, 0.5, 1.0) - world(0.0, 0.5, 1.0)) / glm::length(uEdge);
+    const double apex = height / (ratio - 1.0);
+    return ReliefProjection::reverseFrustum(c, uEdge, vEdge, n, apex, height);
+}
+
+std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const ReliefWriteOptions& options)
+{
+    Writer w;
+    w.bytes(kMagic, 8);
+    w.u32(kReliefAssetVersion);
+    {
+        const std::size_t c = w.begin("ASET");
+        w.u32(options.quantize8 ? kQuantized : 0u);
+        w.u32(std::uint32_t(asset.source.size()));
+        w.bytes(asset.source.data(), asset.source.size());
+        for (int k = 0; k < 3; ++k) w.f64(asset.boundsMin[k]);
+        for (int k = 0; k < 3; ++k) w.f64(asset.boundsMax[k]);
+        w.u32(std::uint32_t(asset.methods.size()));
+        for (Method m : asset.methods) w.u8(std::uint8_t(m));
+        w.end(c);
+    }
+    for (std::uint32_t i = 0; i < asset.views.size(); ++i)
+    {
+        const ReliefView& v = asset.views[i];
+        const std::uint32_t parts = (v.normals.empty() ? 0u : kHasNormals) | (v.radius.empty() ? 0u : kHasRadius) |
+                                    (v.colorRGBA.empty() ? 0u : kHasColor);
+        std::size_t c = w.begin("VIEW");
+        w.u32(i);
+        w.u32(v.kind == ReliefProjection::Kind::Orthographic ? 0u : 1u);
+        for (int col = 0; col < 4; ++col)
+            for (int row = 0; row < 4; ++row) w.f64(v.worldToNormalized[col][row]);
+        w.u32(std::uint32_t(v.heights.width()));
+        w.u32(std::uint32_t(v.heights.height()));
+        w.f64(v.texelSize);
+        w.f64(v.maxDiscrepancy);
+        w.f64(v.radiusEpsilon);
+        w.u32(parts);
+        w.u32(std::uint32_t(v.colorRGBA.empty() ? 0 : v.colorWidth));
+        w.u32(std::uint32_t(v.colorRGBA.empty() ? 0 : v.colorHeight));
+        w.end(c);
+
+        c = w.begin("HGHT");
+        w.u32(i);
+        for (float h : v.heights.data())
+        {
+            if (options.quantize8) w.u8(std::uint8_t(std::lround(std::clamp(h, 0.0f, 1.0f) * 255.0f)));
+            else w.f32(h);
+        }
+        w.end(c);
+        if (parts & kHasNormals)
+        {
+            c = w.begin("NORM");
+            w.u32(i);
+            for (const glm::vec3& n : v.normals)
+                for (int k = 0; k < 3; ++k)
+                {
+                    if (options.quantize8) w.u8(std::uint8_t(std::int8_t(std::lround(std::clamp(n[k], -1.0f, 1.0f) * 127.0f))));
+                    else w.f32(n[k]);
+                }
+            w.end(c);
+        }
+        if (parts & kHasRadius)
+        {
+            c = w.begin("RADI");
+            w.u32(i);
+            w.bytes(v.radius.data(), v.radius.size());
+            w.end(c);
+        }
+        if (parts & kHasColor)
+        {
+            c = w.begin("COLR");
+            w.u32(i);
+            w.bytes(v.colorRGBA.data(), v.colorRGBA.size());
+            w.end(c);
+        }
+    }
+    const std::uint32_t crc = crc32(w.out.data(), w.out.size());
+    const std::size_t c = w.begin("END ");
+    w.u32(crc);
+    w.end(c);
+    return std::move(w.out);
+}
+
+bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& result,
+                      std::string& error)
+{
+    auto fail = [&](const std::string& what) {
+        error = name + ": " + what;
+        return false;
+    };
+    if (size < 12)
+        return fail("header: the file is " + std::to_string(size) + " bytes, too short for a .relief header (12 bytes)");
+    if (std::memcmp(data, kMagic, 8) != 0) return fail("header: not a .relief file (its first 8 bytes are not \"OSGRLF\\r\\n\")");
+    const std::uint32_t version = std::uint32_t(data[8]) | std::uint32_t(data[9]) << 8 | std::uint32_t(data[10]) << 16 |
+                                  std::uint32_t(data[11]) << 24;
+    if (version != kReliefAssetVersion)
+        return fail("header: version " + std::to_string(version) + " is not supported (this library reads version " +
+                    std::to_string(kReliefAssetVersion) + ")");
+
+    ReliefAsset asset;
+    bool quantized = false, haveAsset = false, haveEnd = false;
+    struct Parts { bool view = false, heights = false, normals = false, radius = false, color = false; std::uint32_t flags = 0; };
+    std::vector<Parts> seen;
+    std::size_t at = 12;
+    while (at < size)
+    {
+        if (size - at < 8)
+            return fail("chunk at offset " + std::to_string(at) + ": truncated chunk header (" + std::to_string(size - at) + " bytes)");
+        char tagc[5] = {char(data[at]), char(data[at + 1]), char(data[at + 2]), char(data[at + 3]), 0};
+        std::string tag = tagc;
+        for (char& ch : tag)
+            if (ch < 32 || ch > 126) ch = '?';
+        const std::uint32_t len = std::uint32_t(data[at + 4]) | std::uint32_t(data[at + 5]) << 8 |
+                                  std::uint32_t(data[at + 6]) << 16 | std::uint32_t(data[at + 7]) << 24;
+        if (len > size - at - 8)
+            return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": length " + std::to_string(len) +
+                        " runs past the end of the file (" + std::to_string(size) + " bytes): the file is truncated");
+        Reader r{data + at + 8, len, 0, std::string(), std::string()};
+        if (tag == "END ")
+        {
+            r.field = "checksum (END)";
+            const std::uint32_t stored = r.u32("CRC-32");
+            r.done();
+            if (!r.error.empty()) return fail(r.error);
+            const std::uint32_t actual = crc32(data, at);
+            if (stored != actual)
+            {
+                std::ostringstream s;
+                s << "checksum (END): stored 0x" << std::hex << stored << " but the content gives 0x" << actual << ": the file is corrupt";
+                return fail(s.str());
+            }
+            if (at + 8 + len != size) return fail("checksum (END): " + std::to_string(size - at - 8 - len) + " bytes after the end chunk");
+            haveEnd = true;
+            break;
+        }
+        if (tag == "ASET")
+        {
+            r.field = "asset header (ASET)";
+            if (haveAsset) return fail("asset header (ASET): appears twice");
+            haveAsset = true;
+            const std::uint32_t flags = r.u32("flags");
+            if (flags & ~kQuantized) r.fail("unknown flags 0x" + std::to_string(flags));
+            quantized = flags & kQuantized;
+            const std::uint32_t n = r.u32("source length");
+            if (n > kMaxSource) r.fail("source path is " + std::to_string(n) + " bytes, more than " + std::to_string(kMaxSource));
+            if (r.need(n, "source path"))
+            {
+                asset.source.assign(reinterpret_cast<const char*>(r.p + r.at), n);
+                r.at += n;
+                if (asset.source.find('\0') != std::string::npos) r.fail("source path contains a NUL byte");
+            }
+            for (int k = 0; k < 3; ++k) asset.boundsMin[k] = r.f64("bounds min");
+            for (int k = 0; k < 3; ++k) asset.boundsMax[k] = r.f64("bounds max");
+            for (int k = 0; k < 3 && r.error.empty(); ++k)
+                if (!std::isfinite(asset.boundsMin[k]) || !std::isfinite(asset.boundsMax[k]) || asset.boundsMin[k] > asset.boundsMax[k])
+                    r.fail("bounds axis " + std::to_string(k) + " is [" + num(asset.boundsMin[k]) + ", " + num(asset.boundsMax[k]) +
+                           "], expected finite min <= max");
+            const std::uint32_t m = r.u32("method count");
+            if (m > 5) r.fail("method count " + std::to_string(m) + " is more than the 5 methods there are");
+            for (std::uint32_t k = 0; k < m && r.error.empty(); ++k)
+            {
+                const std::uint8_t v = r.u8("method");
+                if (v > std::uint8_t(Method::MaxMip)) r.fail("method " + std::to_string(k) + " has unknown code " + std::to_string(v));
+                else asset.methods.push_back(Method(v));
+            }
+            r.done();
+            if (!r.error.empty()) return fail(r.error);
+        }
+        else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR")
+        {
+            r.field = "chunk '" + tag + "'";
+            const std::uint32_t index = r.u32("view index");
+            if (!r.error.empty()) return fail(r.error);
+            if (tag == "VIEW")
+            {
+                r.field = viewField(index, "header (VIEW)");
+                if (index != asset.views.size()) return fail(r.field + ": views must come in order, expected index " + std::to_string(asset.views.size()));
+                ReliefView v;
+                const std::uint32_t kind = r.u32("kind");
+                if (kind > 1) r.fail("kind " + std::to_string(kind) + " is neither 0 (orthographic) nor 1 (perspective)");
+                v.kind = kind == 0 ? ReliefProjection::Kind::Orthographic : ReliefProjection::Kind::Perspective;
+                for (int col = 0; col < 4; ++col)
+                    for (int row = 0; row < 4; ++row) v.worldToNormalized[col][row] = r.f64("matrix");
+                const std::uint32_t w = r.u32("width"), h = r.u32("height");
+                v.texelSize = r.f64("texel size");
+                v.maxDiscrepancy = r.f64("max discrepancy");
+                v.radiusEpsilon = r.f64("radius epsilon");
+                const std::uint32_t parts = r.u32("parts");
+                const std::uint32_t cw = r.u32("colour width"), ch = r.u32("colour height");
+                r.done();
+                if (r.error.empty())
+                {
+                    bool finiteMatrix = true;
+                    for (int col = 0; col < 4; ++col)
+                        for (int row = 0; row < 4; ++row) finiteMatrix = finiteMatrix && std::isfinite(v.worldToNormalized[col][row]);
+                    const double det = finiteMatrix ? glm::determinant(v.worldToNormalized) : 0.0;
+                    if (!finiteMatrix || !(std::fabs(det) > 1e-300) || !std::isfinite(det)) r.fail("world-to-normalized matrix is not finite and invertible");
+                    else if (w < 1 || h < 1 || w > kMaxSize || h > kMaxSize)
+                        r.fail("size " + std::to_string(w) + "x" + std::to_string(h) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
+                    else if (parts & ~(kHasNormals | kHasRadius | kHasColor)) r.fail("unknown parts 0x" + std::to_string(parts));
+                    else if ((parts & kHasColor) && (cw < 1 || ch < 1 || cw > kMaxSize || ch > kMaxSize))
+                        r.fail("colour size " + std::to_string(cw) + "x" + std::to_string(ch) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
+                    else if (!(parts & kHasColor) && (cw || ch)) r.fail("colour size given but no colour part");
+                    else if (!std::isfinite(v.texelSize) || v.texelSize < 0.0) r.fail("texel size " + num(v.texelSize) + " is not a finite value >= 0");
+                    else if (!std::isfinite(v.maxDiscrepancy) || v.maxDiscrepancy < 0.0) r.fail("max discrepancy " + num(v.maxDiscrepancy) + " is not a finite value >= 0");
+                    else if (!(v.radiusEpsilon >= 0.0 && v.radiusEpsilon <= 1.0)) r.fail("radius epsilon " + num(v.radiusEpsilon) + " is out of range [0, 1]");
+                }
+                if (!r.error.empty()) return fail(r.error);
+                v.heights = Heightfield(int(w), int(h));
+                v.colorWidth = int(cw);
+                v.colorHeight = int(ch);
+                asset.views.push_back(std::move(v));
+                Parts ps;
+                ps.view = true;
+                ps.flags = parts;
+                seen.push_back(ps);
+                at += 8 + len;
+                continue;
+            }
+            if (index >= asset.views.size())
+                return fail("chunk '" + tag + "': view index " + std::to_string(index) + " has no VIEW chunk before it");
+            ReliefView& v = asset.views[index];
+            Parts& ps = seen[index];
+            const std::size_t texels = v.heights.size();
+            auto expect = [&](std::size_t bytes, const char* what) {
+                if (r.n - r.at != bytes)
+                {
+                    std::ostringstream s;
+                    s << (r.n - r.at) << " bytes, expected " << bytes << " for " << v.heights.width() << "x" << v.heights.height() << " " << what;
+                    r.fail(s.str());
+                    return false;
+                }
+                return true;
+            };
+            if (tag == "HGHT")
+            {
+                r.field = viewField(index, "heights (HGHT)");
+                if (ps.heights) return fail(r.field + ": appears twice");
+                ps.heights = true;
+                if (expect(texels * (quantized ? 1 : 4), quantized ? "unorm8" : "float32"))
+                    for (int j = 0; j < v.heights.height() && r.error.empty(); ++j)
+                        for (int i = 0; i < v.heights.width() && r.error.empty(); ++i)
+                        {
+                            const float h = quantized ? r.u8("height") / 255.0f : r.f32("height");
+                            if (!std::isfinite(h) || h < 0.0f || h > 1.0f)
+                                r.fail("texel (" + std::to_string(i) + ", " + std::to_string(j) + ") is " + num(h) + ", expected a finite value in [0, 1]");
+                            v.heights.at(i, j) = h;
+                        }
+            }
+            else if (tag == "NORM")
+            {
+                r.field = viewField(index, "normals (NORM)");
+                if (!(ps.flags & kHasNormals)) return fail(r.field + ": present but the view header lists no normals");
+                if (ps.normals) return fail(r.field + ": appears twice");
+                ps.normals = true;
+                if (expect(texels * 3 * (quantized ? 1 : 4), quantized ? "snorm8 x3" : "float32 x3"))
+                {
+                    v.normals.resize(texels);
+                    for (std::size_t t = 0; t < texels && r.error.empty(); ++t)
+                    {
+                        for (int k = 0; k < 3; ++k)
+                            v.normals[t][k] = quantized ? std::max(-1.0f, float(std::int8_t(r.u8("normal"))) / 127.0f) : r.f32("normal");
+                        const float len2 = v.normals[t].x * v.normals[t].x + v.normals[t].y * v.normals[t].y + v.normals[t].z * v.normals[t].z;
+                        if (!std::isfinite(len2) || len2 > 1.1f)
+                            r.fail("texel " + std::to_string(t) + " has a normal of squared length " + num(len2) + ", expected at most 1");
+                    }
+                }
+            }
+            else if (tag == "RADI")
+            {
+                r.field = viewField(index, "safety radius (RADI)");
+                if (!(ps.flags & kHasRadius)) return fail(r.field + ": present but the view header lists no safety radius");
+                if (ps.radius) return fail(r.field + ": appears twice");
+                ps.radius = true;
+                if (expect(texels, "u8"))
+                {
+                    v.radius.assign(r.p + r.at, r.p + r.n);
+                    r.at = r.n;
+                }
+            }
+            else
+            {
+                r.field = viewField(index, "colour (COLR)");
+                if (!(ps.flags & kHasColor)) return fail(r.field + ": present but the view header lists no colour");
+                if (ps.color) return fail(r.field + ": appears twice");
+                ps.color = true;
+                const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
+                if (r.n - r.at != bytes)
+                    r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
+                           std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA8");
+                else
+                {
+                    v.colorRGBA.assign(r.p + r.at, r.p + r.n);
+                    r.at = r.n;
+                }
+            }
+            r.done();
+            if (!r.error.empty()) return fail(r.error);
+        }
+        else
+            return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": unknown in version " + std::to_string(kReliefAssetVersion));
+        at += 8 + len;
+    }
+    if (!haveEnd) return fail("end (END): missing: the file is truncated");
+    if (!haveAsset) return fail("asset header (ASET): missing");
+    bool robust = std::find(asset.methods.begin(), asset.methods.end(), Method::Robust) != asset.methods.end();
+    for (std::size_t i = 0; i < seen.size(); ++i)
+    {
+        const Parts& ps = seen[i];
+        const std::uint32_t index = std::uint32_t(i);
+        if (!ps.heights) return fail(viewField(index, "heights (HGHT)") + ": missing");
+        if ((ps.flags & kHasNormals) && !ps.normals) return fail(viewField(index, "normals (NORM)") + ": missing");
+        if ((ps.flags & kHasRadius) && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing");
+        if ((ps.flags & kHasColor) && !ps.color) return fail(viewField(index, "colour (COLR)") + ": missing");
+        if (robust && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing, but the asset lists the robust method");
+    }
+    result = std::move(asset);
+    error.clear();
+    return true;
+}
+
+bool readReliefAsset(const std::string& path, ReliefAsset& asset, std::string& error)
+{
+    std::ifstream in(path, std::ios::binary);
+    if (!in)
+    {
+        error = path + ": cannot open: " + std::strerror(errno);
+        return false;
+    }
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (in.bad())
+    {
+        error = path + ": read failed: " + std::strerror(errno);
+        return false;
+    }
+    return parseReliefAsset(bytes.data(), bytes.size(), path, asset, error);
+}
+
+bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, std::string& error, const ReliefWriteOptions& options)
+{
+    for (std::size_t i = 0; i < asset.views.size(); ++i)
+    {
+        const ReliefView& v = asset.views[i];
+        const std::string bad = v.heights.validate();
+        auto refuse = [&](const std::string& what) {
+            error = path + ": view " + std::to_string(i) + " " + what + "; nothing written";
+            OSG_WARN << "osgRelief: " << error << std::endl;
+            return false;
+        };
+        if (!bad.empty()) return refuse("heights: " + bad);
+        if (!v.normals.empty() && v.normals.size() != v.heights.size()) return refuse("normals: count " + std::to_string(v.normals.size()) + " differs from the texel count " + std::to_string(v.heights.size()));
+        if (!v.radius.empty() && v.radius.size() != v.heights.size()) return refuse("safety radius: count " + std::to_string(v.radius.size()) + " differs from the texel count " + std::to_string(v.heights.size()));
+        if (!v.colorRGBA.empty() && v.colorRGBA.size() != std::size_t(v.colorWidth) * v.colorHeight * 4)
+            return refuse("colour: " + std::to_string(v.colorRGBA.size()) + " bytes for " + std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA");
+    }
+    const std::vector<std::uint8_t> bytes = encodeReliefAsset(asset, options);
+    const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f)
+    {
+        error = tmp + ": cannot create: " + std::strerror(errno) + "; nothing written";
+        return false;
+    }
+    const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+    const int writeErrno = errno;
+    const bool closed = std::fclose(f) == 0;
+    if (!ok || !closed)
+    {
+        error = tmp + ": write failed: " + std::strerror(ok ? errno : writeErrno) + "; " + path + " left as it was";
+        std::remove(tmp.c_str());
+        return false;
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    {
+        error = path + ": cannot replace it with " + tmp + ": " + std::strerror(errno);
+        std::remove(tmp.c_str());
+        return false;
+    }
+    return true;
+}
+
+}

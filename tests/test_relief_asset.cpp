@@ -1,0 +1,316 @@
+// The .relief asset: bit-exact round trip, atomic writes, and a clear error for every malformed file.
+#include <osgRelief/ReliefAsset>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+using namespace osgRelief;
+namespace fs = std::filesystem;
+
+namespace {
+
+ReliefAsset sampleAsset()
+{
+    ReliefAsset a;
+    a.source = "meshes/car.glb";
+    a.boundsMin = {-1.0, -2.0, 0.0};
+    a.boundsMax = {1.0, 2.0, 1.5};
+    a.methods = {Method::Robust, Method::MaxMip};
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (int k = 0; k < 2; ++k)
+    {
+        ReliefView v;
+        const ReliefProjection p = k == 0 ? ReliefProjection::box(a.boundsMin, a.boundsMax)
+                                          : ReliefProjection::reverseFrustum({0, 0, 0}, {2, 0, 0}, {0, 4, 0}, {0, 0, 1}, 3.0, 1.5);
+        v.kind = p.kind();
+        v.worldToNormalized = p.worldToNormalized();
+        v.heights = Heightfield(k == 0 ? 16 : 7, k == 0 ? 8 : 5);
+        for (float& h : v.heights.data()) h = u(rng);
+        for (std::size_t t = 0; t < v.heights.size(); ++t)
+        {
+            glm::vec3 n(u(rng) - 0.5f, u(rng) - 0.5f, u(rng));
+            v.normals.push_back(n / std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z));
+            v.radius.push_back(std::uint8_t(u(rng) * 255));
+        }
+        v.radiusEpsilon = 0.02;
+        v.colorWidth = 2 * v.heights.width();
+        v.colorHeight = 2 * v.heights.height();
+        for (int b = 0; b < v.colorWidth * v.colorHeight * 4; ++b) v.colorRGBA.push_back(std::uint8_t(rng()));
+        v.texelSize = 0.125;
+        v.maxDiscrepancy = 0.01;
+        a.views.push_back(std::move(v));
+    }
+    return a;
+}
+
+struct TempDir
+{
+    fs::path path;
+    TempDir() : path(fs::temp_directory_path() / ("osgrelief_asset_" + std::to_string(::getpid())))
+    {
+        fs::remove_all(path);
+        fs::create_directories(path);
+    }
+    ~TempDir() { fs::remove_all(path); }
+};
+
+// The chunks of an encoded file, to build broken ones: (offset, tag, length).
+struct Chunk { std::size_t at; std::string tag; std::uint32_t len; };
+std::vector<Chunk> chunks(const std::vector<std::uint8_t>& b)
+{
+    std::vector<Chunk> out;
+    for (std::size_t at = 12; at + 8 <= b.size();)
+    {
+        std::uint32_t len;
+        std::memcpy(&len, &b[at + 4], 4);
+        out.push_back({at, std::string(reinterpret_cast<const char*>(&b[at]), 4), len});
+        at += 8 + len;
+    }
+    return out;
+}
+
+// Recomputes the END chunk's checksum so the parser reaches the deeper checks.
+void reseal(std::vector<std::uint8_t>& b)
+{
+    const std::vector<Chunk> cs = chunks(b);
+    ASSERT_FALSE(cs.empty());
+    const Chunk& end = cs.back();
+    ASSERT_EQ(end.tag, "END ");
+    // CRC-32 (IEEE), the same as the file's.
+    std::uint32_t c = 0xffffffffu;
+    for (std::size_t i = 0; i < end.at; ++i)
+    {
+        c ^= b[i];
+        for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xedb88320u ^ (c >> 1) : c >> 1;
+    }
+    c ^= 0xffffffffu;
+    std::memcpy(&b[end.at + 8], &c, 4);
+}
+
+std::vector<std::uint8_t> without(std::vector<std::uint8_t> b, const std::string& tag, int nth = 0)
+{
+    for (const Chunk& c : chunks(b))
+        if (c.tag == tag && nth-- == 0)
+        {
+            b.erase(b.begin() + c.at, b.begin() + c.at + 8 + c.len);
+            break;
+        }
+    if (tag != "END ") reseal(b);
+    return b;
+}
+
+std::string parseError(const std::vector<std::uint8_t>& b)
+{
+    ReliefAsset a;
+    std::string error;
+    EXPECT_FALSE(parseReliefAsset(b.data(), b.size(), "x.relief", a, error));
+    return error;
+}
+
+void expectSame(const ReliefAsset& a, const ReliefAsset& b)
+{
+    EXPECT_EQ(a.source, b.source);
+    EXPECT_EQ(a.boundsMin, b.boundsMin);
+    EXPECT_EQ(a.boundsMax, b.boundsMax);
+    EXPECT_EQ(a.methods, b.methods);
+    ASSERT_EQ(a.views.size(), b.views.size());
+    for (std::size_t i = 0; i < a.views.size(); ++i)
+    {
+        const ReliefView &x = a.views[i], &y = b.views[i];
+        EXPECT_EQ(x.kind, y.kind);
+        EXPECT_EQ(x.worldToNormalized, y.worldToNormalized);
+        EXPECT_EQ(x.heights.width(), y.heights.width());
+        EXPECT_EQ(x.heights.data(), y.heights.data());
+        EXPECT_EQ(x.normals, y.normals);
+        EXPECT_EQ(x.radius, y.radius);
+        EXPECT_EQ(x.radiusEpsilon, y.radiusEpsilon);
+        EXPECT_EQ(x.colorWidth, y.colorWidth);
+        EXPECT_EQ(x.colorRGBA, y.colorRGBA);
+        EXPECT_EQ(x.texelSize, y.texelSize);
+        EXPECT_EQ(x.maxDiscrepancy, y.maxDiscrepancy);
+    }
+}
+
+}
+
+TEST(ReliefAsset, RoundTripIsBitExact)
+{
+    TempDir dir;
+    const ReliefAsset a = sampleAsset();
+    const std::string path = (dir.path / "car.relief").string();
+    std::string error;
+    ASSERT_TRUE(writeReliefAsset(a, path, error)) << error;
+    ReliefAsset b;
+    ASSERT_TRUE(readReliefAsset(path, b, error)) << error;
+    expectSame(a, b);
+    EXPECT_EQ(encodeReliefAsset(a), encodeReliefAsset(b));
+    // Nothing but the asset in the folder: the temporary file was renamed.
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()), 1);
+}
+
+TEST(ReliefAsset, FrustumViewRebuildsItsProjection)
+{
+    const ReliefAsset a = sampleAsset();
+    const ReliefProjection p = a.views[1].projection();
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) EXPECT_NEAR(p.worldToNormalized()[c][r], a.views[1].worldToNormalized[c][r], 1e-9);
+    const ReliefProjection o = a.views[0].projection();
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) EXPECT_NEAR(o.worldToNormalized()[c][r], a.views[0].worldToNormalized[c][r], 1e-12);
+}
+
+TEST(ReliefAsset, EightBitQuantization)
+{
+    const ReliefAsset a = sampleAsset();
+    ReliefWriteOptions q;
+    q.quantize8 = true;
+    const std::vector<std::uint8_t> small = encodeReliefAsset(a, q), full = encodeReliefAsset(a);
+    EXPECT_LT(small.size(), full.size());
+    ReliefAsset b;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(small.data(), small.size(), "q.relief", b, error)) << error;
+    for (std::size_t i = 0; i < a.views.size(); ++i)
+    {
+        for (std::size_t t = 0; t < a.views[i].heights.size(); ++t)
+        {
+            EXPECT_NEAR(a.views[i].heights.data()[t], b.views[i].heights.data()[t], 0.5 / 255 + 1e-7);
+            for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.views[i].normals[t][k], b.views[i].normals[t][k], 0.5 / 127 + 1e-6);
+        }
+        EXPECT_EQ(a.views[i].radius, b.views[i].radius);
+    }
+    // The paper's figure: 128^2 at 8 bits, height + normal + radius, 80 KB.
+    ReliefAsset big;
+    ReliefView v;
+    v.heights = Heightfield(128, 128);
+    v.normals.assign(128 * 128, glm::vec3(0, 0, 1));
+    v.radius.assign(128 * 128, 1);
+    big.views.push_back(v);
+    const std::size_t bytes = encodeReliefAsset(big, q).size();
+    EXPECT_LT(bytes, 5u * 128 * 128 + 512);
+}
+
+TEST(ReliefAsset, EveryTruncationIsAnErrorNamingTheFile)
+{
+    const std::vector<std::uint8_t> b = encodeReliefAsset(sampleAsset());
+    for (std::size_t n = 0; n < b.size(); ++n)
+    {
+        ReliefAsset a;
+        std::string error;
+        ASSERT_FALSE(parseReliefAsset(b.data(), n, "cut.relief", a, error)) << n;
+        ASSERT_EQ(error.rfind("cut.relief: ", 0), 0u) << error;
+        ASSERT_TRUE(a.views.empty());
+    }
+}
+
+TEST(ReliefAsset, MalformedFilesGetFieldLevelErrors)
+{
+    const ReliefAsset good = sampleAsset();
+    const std::vector<std::uint8_t> b = encodeReliefAsset(good);
+    {
+        std::vector<std::uint8_t> x = b;
+        x[0] = 'X';
+        EXPECT_NE(parseError(x).find("not a .relief file"), std::string::npos);
+    }
+    {
+        std::vector<std::uint8_t> x = b;
+        x[8] = 7;
+        EXPECT_NE(parseError(x).find("version 7 is not supported"), std::string::npos);
+    }
+    {
+        std::vector<std::uint8_t> x = b;
+        x[x.size() / 2] ^= 0x40;
+        EXPECT_NE(parseError(x).find("checksum"), std::string::npos);
+    }
+    EXPECT_NE(parseError(without(b, "HGHT", 1)).find("view 1 heights (HGHT): missing"), std::string::npos);
+    EXPECT_NE(parseError(without(b, "RADI", 0)).find("view 0 safety radius (RADI): missing"), std::string::npos);
+    EXPECT_NE(parseError(without(b, "ASET")).find("asset header (ASET): missing"), std::string::npos);
+    EXPECT_NE(parseError(without(b, "END ")).find("END"), std::string::npos);
+    {
+        // A wrong size: one texel fewer in view 0's heights.
+        std::vector<std::uint8_t> x = b;
+        for (const Chunk& c : chunks(x))
+            if (c.tag == "HGHT")
+            {
+                const std::uint32_t len = c.len - 4;
+                std::memcpy(&x[c.at + 4], &len, 4);
+                x.erase(x.begin() + c.at + 8 + c.len - 4, x.begin() + c.at + 8 + c.len);
+                break;
+            }
+        reseal(x);
+        const std::string e = parseError(x);
+        EXPECT_NE(e.find("view 0 heights (HGHT): 508 bytes, expected 512 for 16x8 float32"), std::string::npos) << e;
+    }
+    {
+        // NaN and out-of-range heights, written past the writer's own check.
+        ReliefAsset bad = good;
+        bad.views[1].heights.at(3, 2) = NAN;
+        const std::string e = parseError(encodeReliefAsset(bad));
+        EXPECT_NE(e.find("view 1 heights (HGHT): texel (3, 2) is nan"), std::string::npos) << e;
+        bad.views[1].heights.at(3, 2) = 2.5f;
+        EXPECT_NE(parseError(encodeReliefAsset(bad)).find("is 2.5"), std::string::npos);
+    }
+    {
+        ReliefAsset bad = good;
+        bad.views[0].radius.clear();
+        EXPECT_NE(parseError(encodeReliefAsset(bad)).find("lists the robust method"), std::string::npos);
+    }
+    {
+        ReliefAsset bad = good;
+        bad.views[0].worldToNormalized = glm::dmat4(0.0);
+        EXPECT_NE(parseError(encodeReliefAsset(bad)).find("not finite and invertible"), std::string::npos);
+    }
+    {
+        std::vector<std::uint8_t> x = b;
+        const Chunk c = chunks(x)[1];
+        std::memcpy(&x[c.at], "ZZZZ", 4);
+        reseal(x);
+        EXPECT_NE(parseError(x).find("chunk 'ZZZZ'"), std::string::npos);
+    }
+}
+
+TEST(ReliefAsset, RandomCorruptionNeverCrashes)
+{
+    // A small in-test fuzz: flip bytes and reseal the checksum so the parser's field checks run.
+    const std::vector<std::uint8_t> b = encodeReliefAsset(sampleAsset());
+    std::mt19937 rng(17);
+    int rejected = 0;
+    for (int n = 0; n < 3000; ++n)
+    {
+        std::vector<std::uint8_t> x = b;
+        const int flips = 1 + int(rng() % 4);
+        for (int k = 0; k < flips; ++k) x[12 + rng() % (x.size() - 24)] = std::uint8_t(rng());
+        if (chunks(x).empty() || chunks(x).back().tag != "END ") continue;
+        reseal(x);
+        ReliefAsset a;
+        std::string error;
+        if (!parseReliefAsset(x.data(), x.size(), "f.relief", a, error)) ++rejected;
+    }
+    EXPECT_GT(rejected, 100);
+}
+
+TEST(ReliefAsset, FailedWritesLeaveTheOldFile)
+{
+    TempDir dir;
+    const std::string path = (dir.path / "a.relief").string();
+    std::string error;
+    ASSERT_TRUE(writeReliefAsset(sampleAsset(), path, error)) << error;
+    const auto before = fs::file_size(path);
+    ReliefAsset bad = sampleAsset();
+    bad.views[0].heights.at(1, 1) = NAN;
+    EXPECT_FALSE(writeReliefAsset(bad, path, error));
+    EXPECT_NE(error.find("view 0 heights"), std::string::npos) << error;
+    EXPECT_EQ(fs::file_size(path), before);
+    EXPECT_FALSE(writeReliefAsset(sampleAsset(), (dir.path / "no" / "such" / "dir.relief").string(), error));
+    EXPECT_NE(error.find("no/such/dir.relief"), std::string::npos) << error;
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()), 1);
+    ReliefAsset a;
+    EXPECT_FALSE(readReliefAsset((dir.path / "missing.relief").string(), a, error));
+    EXPECT_NE(error.find("missing.relief: cannot open"), std::string::npos) << error;
+}
