@@ -14,8 +14,11 @@ osgrelief_test(test_safety_radius unit test_safety_radius.cpp)
 osgrelief_test(test_projection unit test_projection.cpp)
 osgrelief_test(test_relief_asset unit test_relief_asset.cpp)
 osgrelief_test(test_headless_gl gl test_headless_gl.cpp)
+osgrelief_test(test_baker gl test_baker.cpp)
 # GL lookups go through the GL library the binary itself links; keep it despite --as-needed.
-target_link_libraries(test_headless_gl PRIVATE -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
+foreach(t test_headless_gl test_baker)
+  target_link_libraries(${t} PRIVATE -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
+endforeach()
 
 # A project outside this tree finds the installed package and links osgRelief::osgRelief.
 add_test(NAME install_consumer

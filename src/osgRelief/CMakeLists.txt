@@ -1,5 +1,5 @@
 set(OSGRELIEF_PUBLIC_HEADERS
-    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext ReliefAsset)
+    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext ReliefAsset ReliefBaker)
 
 add_library(osgRelief SHARED
     Version.cpp
@@ -13,6 +13,7 @@ add_library(osgRelief SHARED
     Parallel.cpp
     HeadlessContext.cpp
     ReliefAsset.cpp
+    ReliefBaker.cpp
     ${OSGRELIEF_PUBLIC_HEADERS})
 add_library(osgRelief::osgRelief ALIAS osgRelief)
 

@@ -1,0 +1,330 @@
+// Baking analytic meshes on the headless GPU context, checked against a CPU ray cast of the mesh.
+#include <osgRelief/HeadlessContext>
+#include <osgRelief/ReliefBaker>
+
+#include <osg/Geode>
+#include <osg/Geometry>
+#include <osg/Material>
+#include <osgUtil/LineSegmentIntersector>
+
+#include <glm/geometric.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace osgRelief;
+
+namespace {
+
+// Triangle-soup builder with outward normals.
+struct Mesh
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
+    osg::ref_ptr<osg::Vec3Array> n = new osg::Vec3Array;
+    void tri(const osg::Vec3& a, const osg::Vec3& b, const osg::Vec3& c)
+    {
+        osg::Vec3 nn = (b - a) ^ (c - a);
+        nn.normalize();
+        for (const osg::Vec3& p : {a, b, c}) { v->push_back(p); n->push_back(nn); }
+    }
+    void quad(const osg::Vec3& a, const osg::Vec3& b, const osg::Vec3& c, const osg::Vec3& d) { tri(a, b, c); tri(a, c, d); }
+    void box(const osg::Vec3& lo, const osg::Vec3& hi)
+    {
+        const osg::Vec3 p[8] = {{lo.x(), lo.y(), lo.z()}, {hi.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), lo.z()}, {lo.x(), hi.y(), lo.z()},
+                                {lo.x(), lo.y(), hi.z()}, {hi.x(), lo.y(), hi.z()}, {hi.x(), hi.y(), hi.z()}, {lo.x(), hi.y(), hi.z()}};
+        quad(p[0], p[3], p[2], p[1]);
+        quad(p[4], p[5], p[6], p[7]);
+        quad(p[0], p[1], p[5], p[4]);
+        quad(p[1], p[2], p[6], p[5]);
+        quad(p[2], p[3], p[7], p[6]);
+        quad(p[3], p[0], p[4], p[7]);
+    }
+    osg::ref_ptr<osg::Geode> node(const osg::Vec4& colour = osg::Vec4(0.8f, 0.5f, 0.2f, 1.0f))
+    {
+        osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+        g->setVertexArray(v.get());
+        g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
+        g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())));
+        osg::ref_ptr<osg::Material> m = new osg::Material;
+        m->setDiffuse(osg::Material::FRONT_AND_BACK, colour);
+        g->getOrCreateStateSet()->setAttribute(m.get());
+        osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+        geode->addDrawable(g.get());
+        return geode;
+    }
+};
+
+Mesh sphere(const osg::Vec3& c, float r, int slices = 48, int stacks = 24)
+{
+    Mesh m;
+    auto p = [&](int i, int j) {
+        const double th = M_PI * j / stacks, ph = 2 * M_PI * i / slices;
+        return c + osg::Vec3(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)) * r;
+    };
+    for (int j = 0; j < stacks; ++j)
+        for (int i = 0; i < slices; ++i)
+        {
+            if (j > 0) m.tri(p(i, j), p(i, j + 1), p(i + 1, j + 1)); // wound outward
+            if (j + 1 < stacks) m.tri(p(i, j), p(i + 1, j + 1), p(i + 1, j));
+        }
+    return m;
+}
+
+Mesh staircase()
+{
+    Mesh m;
+    for (int s = 0; s < 4; ++s) m.box({0.25f * s, 0.0f, 0.0f}, {0.25f * s + 0.25f, 1.0f, 0.25f * (s + 1)});
+    return m;
+}
+
+// Hollow square tube along x: outer side 1, wall 0.2, open ends.
+Mesh tube()
+{
+    Mesh m;
+    const float a = 0.5f, b = 0.3f, L = 1.5f;
+    auto wall = [&](Mesh& into, float y0, float z0, float y1, float z1, bool out) {
+        if (out) into.quad({-L, y0, z0}, {L, y0, z0}, {L, y1, z1}, {-L, y1, z1});
+        else into.quad({-L, y0, z0}, {-L, y1, z1}, {L, y1, z1}, {L, y0, z0});
+    };
+    wall(m, -a, a, a, a, false);   // top
+    wall(m, a, -a, -a, -a, false); // bottom
+    wall(m, a, a, a, -a, false);   // +y side
+    wall(m, -a, -a, -a, a, false); // -y side
+    // inner faces and end rings
+    wall(m, -b, b, b, b, true);
+    wall(m, b, -b, -b, -b, true);
+    wall(m, b, b, b, -b, true);
+    wall(m, -b, -b, -b, b, true);
+    return m;
+}
+
+osg::ref_ptr<HeadlessContext> context()
+{
+    static osg::ref_ptr<HeadlessContext> ctx;
+    if (!ctx)
+    {
+        std::string error;
+        ctx = HeadlessContext::create(error);
+        EXPECT_TRUE(ctx.valid()) << error;
+    }
+    return ctx;
+}
+
+// CPU ray cast along the view's projection line through texel centre (i, j): the normalized
+// height of the first mesh hit from the far face, 0 when none.
+double castHeight(osg::Node* node, const ReliefView& view, double u, double v)
+{
+    const ReliefProjection p = view.projection();
+    const glm::dvec3 top = p.toWorld({u, v, 1.0}), bottom = p.toWorld({u, v, 0.0});
+    osg::ref_ptr<osgUtil::LineSegmentIntersector> isect =
+        new osgUtil::LineSegmentIntersector(osg::Vec3d(top.x, top.y, top.z), osg::Vec3d(bottom.x, bottom.y, bottom.z));
+    osgUtil::IntersectionVisitor iv(isect.get());
+    node->accept(iv);
+    if (!isect->containsIntersections()) return 0.0;
+    const osg::Vec3d w = isect->getFirstIntersection().getWorldIntersectPoint();
+    return p.toNormalized({w.x(), w.y(), w.z()}).z;
+}
+
+// Every interior texel's baked height equals the CPU cast at its centre, or lies between the
+// casts half a texel away (an edge between texel centres).
+void expectHeightsMatchCast(osg::Node* node, const ReliefView& view, const char* what)
+{
+    const Heightfield& h = view.heights;
+    const int W = h.width(), H = h.height();
+    int mismatches = 0;
+    for (int j = 1; j < H - 1; ++j)
+        for (int i = 1; i < W - 1; ++i)
+        {
+            const double u = (i + 0.5) / W, v = (j + 0.5) / H;
+            const double baked = h.at(i, j), cast = castHeight(node, view, u, v);
+            if (std::fabs(baked - cast) < 1e-3) continue;
+            double lo = cast, hi = cast;
+            for (int k = 0; k < 4; ++k)
+            {
+                const double c = castHeight(node, view, u + (k == 0 ? 0.5 : k == 1 ? -0.5 : 0.0) / W, v + (k == 2 ? 0.5 : k == 3 ? -0.5 : 0.0) / H);
+                lo = std::min(lo, c);
+                hi = std::max(hi, c);
+            }
+            if (baked < lo - 1e-3 || baked > hi + 1e-3)
+            {
+                if (++mismatches < 5) ADD_FAILURE() << what << ": texel (" << i << ", " << j << ") baked " << baked << ", cast " << cast;
+            }
+        }
+    EXPECT_EQ(mismatches, 0) << what;
+}
+
+BakeOptions options(BakeLayout layout, int n = 48)
+{
+    BakeOptions o;
+    o.layout = layout;
+    o.depthResolution = n;
+    o.colorResolution = 2 * n;
+    o.methods = {Method::Robust, Method::MaxMip};
+    return o;
+}
+
+}
+
+TEST(Baker, BoxSphereStaircaseMatchACpuRayCastWithinHalfATexel)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    ReliefBaker baker(ctx.get());
+    Mesh box;
+    box.box({0.0f, 0.0f, 0.0f}, {2.0f, 1.0f, 0.5f});
+    const std::pair<const char*, osg::ref_ptr<osg::Node>> cases[] = {
+        {"box", box.node()}, {"sphere", sphere({0, 0, 0}, 1.0f).node()}, {"staircase", staircase().node()}};
+    for (const auto& c : cases)
+    {
+        ReliefAsset asset;
+        BakeReport report;
+        std::string error;
+        ASSERT_TRUE(baker.bake(c.second.get(), options(BakeLayout::Box), asset, report, error)) << error;
+        ASSERT_EQ(asset.views.size(), 1u);
+        const ReliefView& v = asset.views[0];
+        EXPECT_TRUE(v.heights.hasZeroBorder());
+        EXPECT_EQ(v.radius.size(), v.heights.size());
+        EXPECT_EQ(v.normals.size(), v.heights.size());
+        EXPECT_EQ(int(v.colorRGBA.size()), 96 * 96 * 4);
+        expectHeightsMatchCast(c.second.get(), v, c.first);
+        std::cout << c.first << ": " << report.text();
+    }
+}
+
+TEST(Baker, BoxTopIsFlatWithUpwardNormalsAndItsColour)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    Mesh box;
+    box.box({0.0f, 0.0f, 0.0f}, {2.0f, 1.0f, 0.5f});
+    ReliefBaker baker(ctx.get());
+    ReliefAsset asset;
+    BakeReport report;
+    std::string error;
+    ASSERT_TRUE(baker.bake(box.node(osg::Vec4(0.8f, 0.5f, 0.2f, 1.0f)).get(), options(BakeLayout::Box), asset, report, error)) << error;
+    const ReliefView& v = asset.views[0];
+    const int n = v.heights.width();
+    // The centre texel is on the top face: w = 1, normal +z, the material's diffuse colour.
+    EXPECT_NEAR(v.heights.at(n / 2, n / 2), 1.0, 1e-5);
+    const glm::vec3 nz = v.normals[std::size_t(n / 2) * n + n / 2];
+    EXPECT_NEAR(nz.z, 1.0, 1e-4);
+    const int cn = v.colorWidth;
+    const std::uint8_t* px = &v.colorRGBA[(std::size_t(cn / 2) * cn + cn / 2) * 4];
+    EXPECT_NEAR(px[0], 204, 2);
+    EXPECT_NEAR(px[1], 128, 2);
+    EXPECT_NEAR(px[2], 51, 2);
+    // One texel of zero border beyond the footprint, and the discrepancy within a texel.
+    EXPECT_EQ(v.heights.at(0, n / 2), 0.0f);
+    EXPECT_GT(v.heights.at(1, n / 2), 0.99f);
+    EXPECT_LE(v.maxDiscrepancy, 1.5 * v.texelSize);
+    EXPECT_GT(v.texelSize, 0.0);
+}
+
+TEST(Baker, Cube6CoversAHollowTubeThatOneBoxCannot)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    osg::ref_ptr<osg::Node> node = tube().node();
+    ReliefBaker baker(ctx.get());
+    auto coverage = [&](BakeLayout layout) {
+        ReliefAsset asset;
+        BakeReport report;
+        std::string error;
+        EXPECT_TRUE(baker.bake(node.get(), options(layout, 64), asset, report, error)) << error;
+        std::cout << bakeLayoutName(layout) << ": " << report.text();
+        // Fraction of points on the outer faces within 1.5 texels of some view's surface.
+        int near = 0, total = 0;
+        for (int face = 0; face < 4; ++face)
+            for (int i = 0; i < 30; ++i)
+                for (int k = 0; k < 10; ++k)
+                {
+                    const double x = -1.45 + 2.9 * i / 29.0, t = -0.45 + 0.9 * k / 9.0;
+                    const glm::dvec3 q = face == 0 ? glm::dvec3(x, t, 0.5) : face == 1 ? glm::dvec3(x, t, -0.5)
+                                       : face == 2 ? glm::dvec3(x, 0.5, t) : glm::dvec3(x, -0.5, t);
+                    ++total;
+                    for (const ReliefView& v : asset.views)
+                    {
+                        const ReliefProjection pr = v.projection();
+                        const glm::dvec3 nq = pr.toNormalized(q);
+                        if (nq.x < 0 || nq.x > 1 || nq.y < 0 || nq.y > 1) continue;
+                        const glm::dvec3 s = pr.toWorld({nq.x, nq.y, v.heights.sampleUV(nq.x, nq.y)});
+                        if (glm::length(s - q) <= 1.5 * v.texelSize) { ++near; break; }
+                    }
+                }
+        return double(near) / total;
+    };
+    const double box = coverage(BakeLayout::Box), cube = coverage(BakeLayout::Cube6);
+    std::cout << "outer surface within 1.5 texels of a view: box " << box << ", cube6 " << cube << std::endl;
+    EXPECT_LT(box, 0.6);
+    EXPECT_GT(cube, 0.97);
+}
+
+TEST(Baker, AutoKeepsOneBoxForAHeightfieldAndDropsEmptyViews)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    ReliefBaker baker(ctx.get());
+    {
+        ReliefAsset asset;
+        BakeReport report;
+        std::string error;
+        Mesh box;
+        box.box({0.0f, 0.0f, 0.0f}, {2.0f, 1.0f, 0.5f});
+        ASSERT_TRUE(baker.bake(box.node().get(), options(BakeLayout::Auto), asset, report, error)) << error;
+        EXPECT_EQ(asset.views.size(), 1u);
+        ASSERT_FALSE(report.leftOut.empty());
+        EXPECT_NE(report.text().find("heightfield over its base"), std::string::npos) << report.text();
+    }
+    {
+        // Two small tables far apart on x: not a heightfield (the undersides of the tops), and
+        // the cube views toward +-y and +-z hold nothing.
+        Mesh m;
+        for (float x : {-1.0f, 1.0f})
+        {
+            m.box({x - 0.25f, -0.25f, 0.1f}, {x + 0.25f, 0.25f, 0.15f});
+            for (float dx : {-0.2f, 0.15f})
+                for (float dy : {-0.2f, 0.15f}) m.box({x + dx, dy, -0.15f}, {x + dx + 0.05f, dy + 0.05f, 0.1f});
+        }
+        ReliefAsset asset;
+        BakeReport report;
+        std::string error;
+        ASSERT_TRUE(baker.bake(m.node().get(), options(BakeLayout::Auto), asset, report, error)) << error;
+        EXPECT_EQ(asset.views.size(), 2u) << report.text();
+        int empty = 0;
+        for (const std::string& l : report.leftOut) empty += l.find("holds nothing") != std::string::npos;
+        EXPECT_EQ(empty, 4) << report.text();
+        EXPECT_NE(report.text().find("not a heightfield"), std::string::npos);
+    }
+}
+
+TEST(Baker, BadInputGetsAClearError)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    ReliefBaker baker(ctx.get());
+    ReliefAsset asset;
+    BakeReport report;
+    std::string error;
+    osg::ref_ptr<osg::Group> empty = new osg::Group;
+    EXPECT_FALSE(baker.bake(empty.get(), options(BakeLayout::Box), asset, report, error));
+    EXPECT_NE(error.find("no triangles"), std::string::npos) << error;
+    BakeOptions bad = options(BakeLayout::Box);
+    bad.depthResolution = 1;
+    Mesh box;
+    box.box({0, 0, 0}, {1, 1, 1});
+    EXPECT_FALSE(baker.bake(box.node().get(), bad, asset, report, error));
+    EXPECT_NE(error.find("depthResolution 1"), std::string::npos) << error;
+    // NaN and infinite vertices are left out and reported; the rest bakes.
+    Mesh mixed;
+    mixed.box({0, 0, 0}, {1, 1, 1});
+    mixed.tri({NAN, 0, 0}, {1, 0, 0}, {0, 1, 0});
+    mixed.tri({INFINITY, 0, 0}, {1, 0, 0}, {0, 1, 0});
+    ASSERT_TRUE(baker.bake(mixed.node().get(), options(BakeLayout::Box), asset, report, error)) << error;
+    EXPECT_NE(report.text().find("2 triangles with NaN or infinite vertices"), std::string::npos) << report.text();
+    // A zero-thickness box (a flat square) still bakes: the thin side gets a small thickness.
+    Mesh flat;
+    flat.quad({0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0});
+    ASSERT_TRUE(baker.bake(flat.node().get(), options(BakeLayout::Box), asset, report, error)) << error;
+    EXPECT_GT(asset.views[0].heights.at(24, 24), 0.0f);
+}
