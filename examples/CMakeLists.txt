@@ -2,3 +2,8 @@ add_executable(osgreliefbench osgreliefbench/osgreliefbench.cpp)
 target_link_libraries(osgreliefbench PRIVATE osgRelief::osgRelief osgReliefScenes osgRelief::OpenImageIO Threads::Threads)
 target_compile_options(osgreliefbench PRIVATE ${OSGRELIEF_WARNINGS})
 install(TARGETS osgreliefbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(osgreliefbake osgreliefbake/osgreliefbake.cpp)
+target_link_libraries(osgreliefbake PRIVATE osgRelief::osgRelief)
+target_compile_options(osgreliefbake PRIVATE ${OSGRELIEF_WARNINGS})
+install(TARGETS osgreliefbake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

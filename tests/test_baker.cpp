@@ -269,9 +269,8 @@ TEST(Baker, AutoKeepsOneBoxForAHeightfieldAndDropsEmptyViews)
         ReliefAsset asset;
         BakeReport report;
         std::string error;
-        Mesh box;
-        box.box({0.0f, 0.0f, 0.0f}, {2.0f, 1.0f, 0.5f});
-        ASSERT_TRUE(baker.bake(box.node().get(), options(BakeLayout::Auto), asset, report, error)) << error;
+        // Overlapping boxes: their inner faces are held by no view and do not decide.
+        ASSERT_TRUE(baker.bake(staircase().node().get(), options(BakeLayout::Auto), asset, report, error)) << error;
         EXPECT_EQ(asset.views.size(), 1u);
         ASSERT_FALSE(report.leftOut.empty());
         EXPECT_NE(report.text().find("heightfield over its base"), std::string::npos) << report.text();

@@ -267,13 +267,12 @@ struct Rendered
 // Gap from mesh samples to one view's relief solid {w <= h(u, v)}, in world units: the nearest
 // of its top-surface points within a texel around the sample's (u, v), and of its base (w = 0,
 // where covered). An upper bound of the true distance: farther surface points are not searched.
-double measureDiscrepancy(const std::vector<glm::dvec3>& corners, const ReliefProjection& p, const Heightfield& h,
-                          const std::vector<int>& owner, int self)
+double distanceToRelief(const glm::dvec3& q, const ReliefProjection& p, const Heightfield& h)
 {
-    double worst = 0.0;
     const double W = h.width(), H = h.height();
-    auto sampleOf = [&](const glm::dvec3& q) -> double {
+    {
         const glm::dvec3 n = p.toNormalized(q);
+        if (!std::isfinite(n.x) || !std::isfinite(n.y) || !std::isfinite(n.z)) return std::numeric_limits<double>::infinity();
         double best = std::numeric_limits<double>::infinity();
         // On a wall: the surface crosses the sample's height between a neighbour above it and
         // one below it, so a surface point lies between the two at that height.
@@ -289,17 +288,20 @@ double measureDiscrepancy(const std::vector<glm::dvec3>& corners, const ReliefPr
                 (top >= n.z ? nearestAbove : nearestBelow) = std::min(top >= n.z ? nearestAbove : nearestBelow, atHeight);
             }
         return std::min(best, std::max(nearestAbove, nearestBelow));
-    };
+    }
+}
+
+// The mesh samples: each triangle's corners and centroid.
+std::vector<glm::dvec3> meshSamples(const std::vector<glm::dvec3>& corners)
+{
+    std::vector<glm::dvec3> s;
+    s.reserve(corners.size() / 3 * 4);
     for (std::size_t t = 0; t + 2 < corners.size(); t += 3)
     {
-        const glm::dvec3 samples[4] = {corners[t], corners[t + 1], corners[t + 2], (corners[t] + corners[t + 1] + corners[t + 2]) / 3.0};
-        for (int k = 0; k < 4; ++k)
-        {
-            if (owner[t / 3 * 4 + k] != self) continue;
-            worst = std::max(worst, sampleOf(samples[k]));
-        }
+        s.insert(s.end(), {corners[t], corners[t + 1], corners[t + 2]});
+        s.push_back((corners[t] + corners[t + 1] + corners[t + 2]) / 3.0);
     }
-    return worst;
+    return s;
 }
 
 }
@@ -441,58 +443,68 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     }
     report.gpuSeconds = std::chrono::duration<double>(Clock::now() - gpuStart).count();
 
-    // Which view owns each mesh sample: the one whose volume holds it (cube6 partitions the cube;
-    // the box view owns everything when it is planned).
-    const std::size_t samples = corners.size() / 3 * 4;
-    auto assignOwners = [&](std::size_t first, std::size_t last) {
-        std::vector<int> owner(samples, -1);
-        for (std::size_t t = 0; t + 2 < corners.size(); t += 3)
+    // Which view owns each mesh sample: the one whose volume holds it (cube6 partitions the cube).
+    const std::vector<glm::dvec3> samples = meshSamples(corners);
+    auto ownerOf = [&](const glm::dvec3& q, std::size_t first, std::size_t last) {
+        int owner = -1;
+        double best = std::numeric_limits<double>::infinity();
+        for (std::size_t k = first; k < last; ++k)
         {
-            const glm::dvec3 s[4] = {corners[t], corners[t + 1], corners[t + 2], (corners[t] + corners[t + 1] + corners[t + 2]) / 3.0};
-            for (int q = 0; q < 4; ++q)
-            {
-                double best = std::numeric_limits<double>::infinity();
-                for (std::size_t k = first; k < last; ++k)
-                {
-                    const glm::dvec3 nq = plan[k].projection.toNormalized(s[q]);
-                    // Distance outside the unit cube; 0 inside.
-                    double out = 0.0;
-                    for (int a = 0; a < 3; ++a) out = std::max({out, -nq[a], nq[a] - 1.0});
-                    if (std::isfinite(out) && out < best) { best = out; owner[t / 3 * 4 + q] = int(k); }
-                }
-            }
+            const glm::dvec3 nq = plan[k].projection.toNormalized(q);
+            double out = 0.0; // distance outside the unit cube; 0 inside
+            for (int a = 0; a < 3; ++a) out = std::max({out, -nq[a], nq[a] - 1.0});
+            if (std::isfinite(out) && out < best) { best = out; owner = int(k); }
         }
         return owner;
     };
+    auto texelOf = [&](std::size_t k) {
+        const ReliefProjection& p = plan[k].projection;
+        return glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
+    };
 
     const auto cpuStart = Clock::now();
+    progress("measure views", 0.55);
     std::size_t first = 0, last = plan.size();
+    const std::size_t cubeFirst = layout == BakeLayout::Auto ? 1 : 0;
     std::vector<double> discrepancy(plan.size(), 0.0);
+    std::vector<double> boxGap(samples.size(), 0.0);
+    std::vector<bool> held(samples.size(), false);
+    for (std::size_t q = 0; q < samples.size(); ++q)
+    {
+        const int k = ownerOf(samples[q], cubeFirst, plan.size());
+        if (k < 0) continue;
+        const double d = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights);
+        discrepancy[k] = std::max(discrepancy[k], d);
+        held[q] = d <= 1.5 * texelOf(k);
+        if (cubeFirst) boxGap[q] = distanceToRelief(samples[q], plan[0].projection, rendered[0].heights);
+    }
     if (layout == BakeLayout::Auto)
     {
-        progress("measure box view", 0.55);
-        const std::vector<int> owner = assignOwners(0, 1);
-        discrepancy[0] = measureDiscrepancy(corners, plan[0].projection, rendered[0].heights, owner, 0);
-        const double texel = glm::length(plan[0].projection.toWorld({1.0 / o.depthResolution, 0, 1}) - plan[0].projection.toWorld({0, 0, 1}));
-        if (discrepancy[0] <= 1.5 * texel && rendered[0].borderTexels == 0)
+        // The box view suffices when it holds, within 1.5 of its texels, every mesh sample that
+        // the six cube views hold: then the object is a heightfield over its base. Samples no
+        // view holds (faces inside the mesh, hidden geometry) do not decide.
+        double worst = 0.0, all = 0.0;
+        for (std::size_t q = 0; q < samples.size(); ++q)
+        {
+            all = std::max(all, boxGap[q]);
+            if (held[q]) worst = std::max(worst, boxGap[q]);
+        }
+        discrepancy[0] = all;
+        const double limit = 1.5 * texelOf(0);
+        std::ostringstream why;
+        if (worst <= limit && rendered[0].borderTexels == 0)
         {
             last = 1;
-            report.leftOut.push_back("the six cube views: the object is a heightfield over its base (every mesh sample within " +
-                                     std::to_string(discrepancy[0]) + " of the box view's surface, 1.5 texels = " + std::to_string(1.5 * texel) + ")");
+            why << "the six cube views: the object is a heightfield over its base (every sample the cube views hold is within "
+                << worst << " of the box view's surface; 1.5 texels = " << limit << ")";
         }
         else
         {
             first = 1;
-            report.leftOut.push_back("the box view: mesh samples up to " + std::to_string(discrepancy[0]) +
-                                     " from its surface (more than 1.5 texels): not a heightfield over its base");
+            why << "the box view: samples the cube views hold lie up to " << worst << " from its surface (more than 1.5 texels = "
+                << limit << "): not a heightfield over its base";
         }
-    }
-    if (layout != BakeLayout::Auto || first == 1)
-    {
-        progress("measure views", 0.6);
-        const std::vector<int> owner = assignOwners(first, last);
-        for (std::size_t k = first; k < last; ++k)
-            discrepancy[k] = measureDiscrepancy(corners, plan[k].projection, rendered[k].heights, owner, int(k));
+        report.leftOut.push_back(why.str());
     }
 
     asset = ReliefAsset();
