@@ -271,7 +271,7 @@ TEST(Baker, AutoKeepsOneBoxForAHeightfieldAndDropsEmptyViews)
         std::string error;
         // Overlapping boxes: their inner faces are held by no view and do not decide.
         ASSERT_TRUE(baker.bake(staircase().node().get(), options(BakeLayout::Auto), asset, report, error)) << error;
-        EXPECT_EQ(asset.views.size(), 1u);
+        EXPECT_EQ(asset.views.size(), 1u) << report.text();
         ASSERT_FALSE(report.leftOut.empty());
         EXPECT_NE(report.text().find("heightfield over its base"), std::string::npos) << report.text();
     }

@@ -267,7 +267,7 @@ struct Rendered
 // Gap from mesh samples to one view's relief solid {w <= h(u, v)}, in world units: the nearest
 // of its top-surface points within a texel around the sample's (u, v), and of its base (w = 0,
 // where covered). An upper bound of the true distance: farther surface points are not searched.
-double distanceToRelief(const glm::dvec3& q, const ReliefProjection& p, const Heightfield& h)
+double distanceToRelief(const glm::dvec3& q, const ReliefProjection& p, const Heightfield& h, bool overlapped)
 {
     const double W = h.width(), H = h.height();
     {
@@ -281,6 +281,10 @@ double distanceToRelief(const glm::dvec3& q, const ReliefProjection& p, const He
             for (int di = -4; di <= 4; ++di)
             {
                 const double u = n.x + 0.25 * di / W, v = n.y + 0.25 * dj / H;
+                // Where views overlap (cube6), the ramps up from the forced-zero border are no
+                // surface: they would cross the neighbour's interior.
+                const double ring = overlapped ? 1.5 : 0.0;
+                if (u < ring / W || u > 1.0 - ring / W || v < ring / H || v > 1.0 - ring / H) continue;
                 const double top = h.sampleUV(u, v);
                 best = std::min(best, glm::length(p.toWorld({u, v, top}) - q));
                 if (top > 0.0) best = std::min(best, glm::length(p.toWorld({u, v, 0.0}) - q));
@@ -443,7 +447,8 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     }
     report.gpuSeconds = std::chrono::duration<double>(Clock::now() - gpuStart).count();
 
-    // Which view owns each mesh sample: the one whose volume holds it (cube6 partitions the cube).
+    // Which view owns each mesh sample: the one it lies deepest inside (the padded cube6 views
+    // overlap by a texel; the deepest is the pyramid that holds it).
     const std::vector<glm::dvec3> samples = meshSamples(corners);
     auto ownerOf = [&](const glm::dvec3& q, std::size_t first, std::size_t last) {
         int owner = -1;
@@ -451,9 +456,12 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
         for (std::size_t k = first; k < last; ++k)
         {
             const glm::dvec3 nq = plan[k].projection.toNormalized(q);
-            double out = 0.0; // distance outside the unit cube; 0 inside
-            for (int a = 0; a < 3; ++a) out = std::max({out, -nq[a], nq[a] - 1.0});
-            if (std::isfinite(out) && out < best) { best = out; owner = int(k); }
+            // Signed distance to the (u, v) square's boundary, negative inside; outside the
+            // [0, 1] range of w it is positive too.
+            double score = std::max({-nq.x, nq.x - 1.0, -nq.y, nq.y - 1.0});
+            if (nq.z < 0.0) score = std::max(score, -nq.z);
+            if (nq.z > 1.0) score = std::max(score, nq.z - 1.0);
+            if (std::isfinite(score) && score < best) { best = score; owner = int(k); }
         }
         return owner;
     };
@@ -473,10 +481,11 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     {
         const int k = ownerOf(samples[q], cubeFirst, plan.size());
         if (k < 0) continue;
-        const double d = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights);
+        const bool overlapped = layout == BakeLayout::Cube6 || layout == BakeLayout::Auto;
+        const double d = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights, overlapped);
         discrepancy[k] = std::max(discrepancy[k], d);
         held[q] = d <= 1.5 * texelOf(k);
-        if (cubeFirst) boxGap[q] = distanceToRelief(samples[q], plan[0].projection, rendered[0].heights);
+        if (cubeFirst) boxGap[q] = distanceToRelief(samples[q], plan[0].projection, rendered[0].heights, false);
     }
     if (layout == BakeLayout::Auto)
     {
