@@ -33,6 +33,7 @@ include(cmake/OpenImageIOTarget.cmake)
 set(OSGRELIEF_WARNINGS -Wall -Wextra)
 
 add_subdirectory(src/osgRelief)
+add_subdirectory(osgplugin)
 add_subdirectory(scenes)
 if(OSGRELIEF_BUILD_EXAMPLES)
   add_subdirectory(examples)

@@ -1,11 +1,13 @@
 include(GoogleTest)
 
 # One GoogleTest binary per area; labels: unit (CPU), gl (headless EGL), bench (reports).
+# Every test finds this build's osgDB plugins through OSG_LIBRARY_PATH, as a user would.
 function(osgrelief_test name label)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE osgRelief::osgRelief osgReliefScenes GTest::gtest GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${OSGRELIEF_WARNINGS})
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS ${label} ENVIRONMENT "OSG_LIBRARY_PATH=${PROJECT_BINARY_DIR}/lib")
 endfunction()
 
 osgrelief_test(test_heightfield unit test_heightfield.cpp)
@@ -13,6 +15,8 @@ osgrelief_test(test_intersection unit test_intersection.cpp)
 osgrelief_test(test_safety_radius unit test_safety_radius.cpp)
 osgrelief_test(test_projection unit test_projection.cpp)
 osgrelief_test(test_relief_asset unit test_relief_asset.cpp)
+osgrelief_test(test_gltf unit test_gltf.cpp)
+add_dependencies(test_gltf osgdb_gltf osgdb_glb)
 osgrelief_test(test_headless_gl gl test_headless_gl.cpp)
 osgrelief_test(test_baker gl test_baker.cpp)
 # GL lookups go through the GL library the binary itself links; keep it despite --as-needed.

@@ -1,0 +1,399 @@
+// osgdb_gltf: glTF 2.0 (.gltf with embedded or external buffers, .glb) into an OSG graph, through
+// tinygltf. Node hierarchy with matrices and TRS, all index types, triangles/strips/fans (and
+// points and lines), normals (generated where absent), texcoords, vertex colours, base colour
+// factor and texture. A malformed file gets one error naming the field and the value.
+#include <osg/Geode>
+#include <osg/Geometry>
+#include <osg/Image>
+#include <osg/Material>
+#include <osg/MatrixTransform>
+#include <osg/Texture2D>
+#include <osgDB/FileNameUtils>
+#include <osgDB/FileUtils>
+#include <osgDB/Registry>
+#include <osgUtil/SmoothingVisitor>
+
+#include <tiny_gltf.h>
+
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace {
+
+struct Failure
+{
+    std::string what;
+};
+
+[[noreturn]] void fail(const std::string& what) { throw Failure{what}; }
+
+std::string str(std::size_t v) { return std::to_string(v); }
+
+const char* componentName(int c)
+{
+    switch (c)
+    {
+        case TINYGLTF_COMPONENT_TYPE_BYTE: return "BYTE";
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return "UNSIGNED_BYTE";
+        case TINYGLTF_COMPONENT_TYPE_SHORT: return "SHORT";
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return "UNSIGNED_SHORT";
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return "UNSIGNED_INT";
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: return "FLOAT";
+        default: return "unknown";
+    }
+}
+
+class Converter
+{
+public:
+    explicit Converter(const tinygltf::Model& m) : _m(m) {}
+
+    osg::ref_ptr<osg::Node> scene()
+    {
+        if (_m.scenes.empty()) fail("no scene: the file defines no scenes");
+        const int s = _m.defaultScene >= 0 ? _m.defaultScene : 0;
+        if (s >= int(_m.scenes.size())) fail("scene: default scene " + str(s) + " does not exist (" + str(_m.scenes.size()) + " scenes)");
+        osg::ref_ptr<osg::Group> root = new osg::Group;
+        root->setName(_m.scenes[s].name);
+        for (int n : _m.scenes[s].nodes) root->addChild(node(n, 0).get());
+        return root;
+    }
+
+private:
+    const tinygltf::Model& _m;
+    std::set<int> _path;
+    std::map<int, osg::ref_ptr<osg::Texture2D>> _textures;
+
+    osg::ref_ptr<osg::Node> node(int index, int depth)
+    {
+        if (index < 0 || index >= int(_m.nodes.size())) fail("node " + std::to_string(index) + ": does not exist (" + str(_m.nodes.size()) + " nodes)");
+        if (_path.count(index) || depth > 1000) fail("node " + std::to_string(index) + ": the node hierarchy has a cycle");
+        _path.insert(index);
+        const tinygltf::Node& n = _m.nodes[index];
+        osg::ref_ptr<osg::MatrixTransform> xf = new osg::MatrixTransform;
+        xf->setName(n.name);
+        xf->setMatrix(localMatrix(n, index));
+        if (n.mesh >= 0) xf->addChild(mesh(n.mesh).get());
+        for (int c : n.children) xf->addChild(node(c, depth + 1).get());
+        _path.erase(index);
+        return xf;
+    }
+
+    osg::Matrixd localMatrix(const tinygltf::Node& n, int index)
+    {
+        auto finite = [&](const std::vector<double>& v, const char* field) {
+            for (double x : v)
+                if (!std::isfinite(x)) fail("node " + std::to_string(index) + " " + field + ": has a value that is not finite");
+        };
+        if (!n.matrix.empty())
+        {
+            if (n.matrix.size() != 16) fail("node " + std::to_string(index) + " matrix: has " + str(n.matrix.size()) + " values, expected 16");
+            finite(n.matrix, "matrix");
+            // glTF is column-major for column vectors: the same memory layout as OSG's.
+            return osg::Matrixd(n.matrix.data());
+        }
+        osg::Matrixd m;
+        if (!n.scale.empty())
+        {
+            if (n.scale.size() != 3) fail("node " + std::to_string(index) + " scale: has " + str(n.scale.size()) + " values, expected 3");
+            finite(n.scale, "scale");
+            m = osg::Matrixd::scale(n.scale[0], n.scale[1], n.scale[2]);
+        }
+        if (!n.rotation.empty())
+        {
+            if (n.rotation.size() != 4) fail("node " + std::to_string(index) + " rotation: has " + str(n.rotation.size()) + " values, expected 4");
+            finite(n.rotation, "rotation");
+            m = m * osg::Matrixd::rotate(osg::Quat(n.rotation[0], n.rotation[1], n.rotation[2], n.rotation[3]));
+        }
+        if (!n.translation.empty())
+        {
+            if (n.translation.size() != 3) fail("node " + std::to_string(index) + " translation: has " + str(n.translation.size()) + " values, expected 3");
+            finite(n.translation, "translation");
+            m = m * osg::Matrixd::translate(n.translation[0], n.translation[1], n.translation[2]);
+        }
+        return m; // OSG's row-vector convention: scale, then rotate, then translate (T R S)
+    }
+
+    // Reads accessor `a` as `components` floats per element (normalized integers mapped to [0, 1]
+    // or [-1, 1]); `field` names it in errors.
+    std::vector<float> floats(int a, int components, const std::string& field, bool allowNormalized)
+    {
+        const tinygltf::Accessor& acc = accessor(a, field);
+        const int have = tinygltf::GetNumComponentsInType(std::uint32_t(acc.type));
+        if (have != components && !(components == 4 && have == 3))
+            fail(field + ": accessor " + std::to_string(a) + " has " + std::to_string(have) + " components per element, expected " + std::to_string(components));
+        const bool isFloat = acc.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
+        if (!isFloat && !(allowNormalized && acc.normalized))
+            fail(field + ": accessor " + std::to_string(a) + " has component type " + componentName(acc.componentType) +
+                 (allowNormalized ? ", expected FLOAT or a normalized integer type" : ", expected FLOAT"));
+        std::vector<float> out(acc.count * std::size_t(components), 1.0f);
+        const std::uint8_t* base;
+        std::size_t stride;
+        bytesOf(acc, a, field, base, stride);
+        for (std::size_t e = 0; e < acc.count; ++e)
+            for (int c = 0; c < have; ++c)
+            {
+                const std::uint8_t* p = base + e * stride;
+                float v = 0.0f;
+                switch (acc.componentType)
+                {
+                    case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&v, p + 4 * c, 4); break;
+                    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = p[c] / 255.0f; break;
+                    case TINYGLTF_COMPONENT_TYPE_BYTE: v = std::max(-1.0f, std::int8_t(p[c]) / 127.0f); break;
+                    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t s; std::memcpy(&s, p + 2 * c, 2); v = s / 65535.0f; break; }
+                    case TINYGLTF_COMPONENT_TYPE_SHORT: { std::int16_t s; std::memcpy(&s, p + 2 * c, 2); v = std::max(-1.0f, s / 32767.0f); break; }
+                    default: fail(field + ": accessor " + std::to_string(a) + " has unsupported component type " + std::to_string(acc.componentType));
+                }
+                out[e * components + c] = v;
+            }
+        return out;
+    }
+
+    std::vector<std::uint32_t> indices(int a, const std::string& field)
+    {
+        const tinygltf::Accessor& acc = accessor(a, field);
+        if (acc.type != TINYGLTF_TYPE_SCALAR) fail(field + ": accessor " + std::to_string(a) + " is not SCALAR");
+        int size = 0;
+        switch (acc.componentType)
+        {
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: size = 1; break;
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: size = 2; break;
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: size = 4; break;
+            default: fail(field + ": accessor " + std::to_string(a) + " has component type " + componentName(acc.componentType) +
+                          ", expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+        }
+        const std::uint8_t* base;
+        std::size_t stride;
+        bytesOf(acc, a, field, base, stride);
+        std::vector<std::uint32_t> out(acc.count);
+        for (std::size_t e = 0; e < acc.count; ++e)
+        {
+            const std::uint8_t* p = base + e * stride;
+            if (size == 1) out[e] = p[0];
+            else if (size == 2) { std::uint16_t s; std::memcpy(&s, p, 2); out[e] = s; }
+            else std::memcpy(&out[e], p, 4);
+        }
+        return out;
+    }
+
+    const tinygltf::Accessor& accessor(int a, const std::string& field)
+    {
+        if (a < 0 || a >= int(_m.accessors.size())) fail(field + ": accessor " + std::to_string(a) + " does not exist (" + str(_m.accessors.size()) + " accessors)");
+        const tinygltf::Accessor& acc = _m.accessors[a];
+        if (acc.sparse.isSparse) fail(field + ": accessor " + std::to_string(a) + " is sparse, which this reader does not support");
+        return acc;
+    }
+
+    // Checks the accessor's byte range against its view and buffer.
+    void bytesOf(const tinygltf::Accessor& acc, int a, const std::string& field, const std::uint8_t*& base, std::size_t& stride)
+    {
+        if (acc.bufferView < 0 || acc.bufferView >= int(_m.bufferViews.size()))
+            fail(field + ": accessor " + std::to_string(a) + " refers to buffer view " + std::to_string(acc.bufferView) + ", which does not exist");
+        const tinygltf::BufferView& bv = _m.bufferViews[acc.bufferView];
+        if (bv.buffer < 0 || bv.buffer >= int(_m.buffers.size()))
+            fail(field + ": buffer view " + std::to_string(acc.bufferView) + " refers to buffer " + std::to_string(bv.buffer) + ", which does not exist");
+        const tinygltf::Buffer& buf = _m.buffers[bv.buffer];
+        const int elementSize = tinygltf::GetComponentSizeInBytes(std::uint32_t(acc.componentType)) *
+                                tinygltf::GetNumComponentsInType(std::uint32_t(acc.type));
+        if (elementSize <= 0) fail(field + ": accessor " + std::to_string(a) + " has an invalid type or component type");
+        stride = bv.byteStride ? bv.byteStride : std::size_t(elementSize);
+        const std::size_t need = acc.count == 0 ? 0 : (acc.count - 1) * stride + std::size_t(elementSize);
+        if (acc.count > (std::size_t(1) << 31) || bv.byteOffset > buf.data.size() || acc.byteOffset > bv.byteLength ||
+            need > bv.byteLength - acc.byteOffset || bv.byteLength > buf.data.size() - bv.byteOffset)
+            fail(field + ": accessor " + std::to_string(a) + " needs " + str(need) + " bytes at offset " + str(bv.byteOffset + acc.byteOffset) +
+                 " of buffer " + std::to_string(bv.buffer) + ", which has " + str(buf.data.size()) + " (view " + std::to_string(acc.bufferView) +
+                 " is " + str(bv.byteLength) + " bytes): the buffer is missing or too short");
+        base = buf.data.data() + bv.byteOffset + acc.byteOffset;
+    }
+
+    osg::ref_ptr<osg::Node> mesh(int index)
+    {
+        if (index < 0 || index >= int(_m.meshes.size())) fail("mesh " + std::to_string(index) + ": does not exist (" + str(_m.meshes.size()) + " meshes)");
+        const tinygltf::Mesh& mesh = _m.meshes[index];
+        osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+        geode->setName(mesh.name);
+        for (std::size_t p = 0; p < mesh.primitives.size(); ++p)
+            geode->addDrawable(primitive(mesh.primitives[p], "mesh " + std::to_string(index) + " primitive " + str(p)).get());
+        return geode;
+    }
+
+    osg::ref_ptr<osg::Geometry> primitive(const tinygltf::Primitive& prim, const std::string& where)
+    {
+        auto attr = prim.attributes.find("POSITION");
+        if (attr == prim.attributes.end()) fail(where + ": has no POSITION attribute");
+        const std::vector<float> pos = floats(attr->second, 3, where + " POSITION", false);
+        const std::size_t n = pos.size() / 3;
+        osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array(n);
+        for (std::size_t i = 0; i < n; ++i)
+        {
+            (*v)[i].set(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]);
+            if (!(*v)[i].valid() || !std::isfinite((*v)[i].x()) || !std::isfinite((*v)[i].y()) || !std::isfinite((*v)[i].z()))
+            {
+                std::ostringstream s;
+                s << where << " POSITION: vertex " << i << " is (" << pos[3 * i] << ", " << pos[3 * i + 1] << ", " << pos[3 * i + 2] << "), not finite";
+                fail(s.str());
+            }
+        }
+        osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+        g->setVertexArray(v.get());
+
+        bool haveNormals = false;
+        if ((attr = prim.attributes.find("NORMAL")) != prim.attributes.end())
+        {
+            const std::vector<float> nn = floats(attr->second, 3, where + " NORMAL", false);
+            if (nn.size() != pos.size()) fail(where + " NORMAL: " + str(nn.size() / 3) + " normals for " + str(n) + " vertices");
+            osg::ref_ptr<osg::Vec3Array> na = new osg::Vec3Array(n);
+            for (std::size_t i = 0; i < n; ++i) (*na)[i].set(nn[3 * i], nn[3 * i + 1], nn[3 * i + 2]);
+            g->setNormalArray(na.get(), osg::Array::BIND_PER_VERTEX);
+            haveNormals = true;
+        }
+        int texcoordSet = 0;
+        const tinygltf::Material* mat = nullptr;
+        if (prim.material >= 0)
+        {
+            if (prim.material >= int(_m.materials.size())) fail(where + ": material " + std::to_string(prim.material) + " does not exist");
+            mat = &_m.materials[prim.material];
+            texcoordSet = std::max(0, mat->pbrMetallicRoughness.baseColorTexture.texCoord);
+        }
+        if ((attr = prim.attributes.find("TEXCOORD_" + std::to_string(texcoordSet))) != prim.attributes.end())
+        {
+            const std::vector<float> t = floats(attr->second, 2, where + " TEXCOORD_" + std::to_string(texcoordSet), true);
+            if (t.size() / 2 != n) fail(where + " TEXCOORD: " + str(t.size() / 2) + " texcoords for " + str(n) + " vertices");
+            osg::ref_ptr<osg::Vec2Array> ta = new osg::Vec2Array(n);
+            for (std::size_t i = 0; i < n; ++i) (*ta)[i].set(t[2 * i], t[2 * i + 1]);
+            g->setTexCoordArray(0, ta.get(), osg::Array::BIND_PER_VERTEX);
+        }
+        if ((attr = prim.attributes.find("COLOR_0")) != prim.attributes.end())
+        {
+            const std::vector<float> c = floats(attr->second, 4, where + " COLOR_0", true);
+            if (c.size() / 4 != n) fail(where + " COLOR_0: " + str(c.size() / 4) + " colours for " + str(n) + " vertices");
+            osg::ref_ptr<osg::Vec4Array> ca = new osg::Vec4Array(n);
+            for (std::size_t i = 0; i < n; ++i) (*ca)[i].set(c[4 * i], c[4 * i + 1], c[4 * i + 2], c[4 * i + 3]);
+            g->setColorArray(ca.get(), osg::Array::BIND_PER_VERTEX);
+        }
+
+        GLenum mode;
+        switch (prim.mode)
+        {
+            case TINYGLTF_MODE_POINTS: mode = GL_POINTS; break;
+            case TINYGLTF_MODE_LINE: mode = GL_LINES; break;
+            case TINYGLTF_MODE_LINE_LOOP: mode = GL_LINE_LOOP; break;
+            case TINYGLTF_MODE_LINE_STRIP: mode = GL_LINE_STRIP; break;
+            case -1:
+            case TINYGLTF_MODE_TRIANGLES: mode = GL_TRIANGLES; break;
+            case TINYGLTF_MODE_TRIANGLE_STRIP: mode = GL_TRIANGLE_STRIP; break;
+            case TINYGLTF_MODE_TRIANGLE_FAN: mode = GL_TRIANGLE_FAN; break;
+            default: fail(where + ": mode " + std::to_string(prim.mode) + " is not a glTF primitive mode (0 to 6)");
+        }
+        if (prim.indices >= 0)
+        {
+            const std::vector<std::uint32_t> idx = indices(prim.indices, where + " indices");
+            for (std::size_t k = 0; k < idx.size(); ++k)
+                if (idx[k] >= n)
+                    fail(where + " indices: index " + std::to_string(idx[k]) + " at position " + str(k) + " is out of range (" + str(n) + " vertices)");
+            osg::ref_ptr<osg::DrawElementsUInt> de = new osg::DrawElementsUInt(mode, idx.begin(), idx.end());
+            g->addPrimitiveSet(de.get());
+        }
+        else
+            g->addPrimitiveSet(new osg::DrawArrays(mode, 0, GLsizei(n)));
+
+        if (mat) applyMaterial(*g, *mat, where);
+        if (!haveNormals && (mode == GL_TRIANGLES || mode == GL_TRIANGLE_STRIP || mode == GL_TRIANGLE_FAN))
+            osgUtil::SmoothingVisitor::smooth(*g);
+        return g;
+    }
+
+    void applyMaterial(osg::Geometry& g, const tinygltf::Material& m, const std::string& where)
+    {
+        const std::vector<double>& f = m.pbrMetallicRoughness.baseColorFactor;
+        osg::Vec4 colour(1, 1, 1, 1);
+        if (f.size() == 4) colour.set(float(f[0]), float(f[1]), float(f[2]), float(f[3]));
+        osg::ref_ptr<osg::Material> om = new osg::Material;
+        om->setDiffuse(osg::Material::FRONT_AND_BACK, colour);
+        om->setAmbient(osg::Material::FRONT_AND_BACK, colour * 0.2f);
+        osg::StateSet* ss = g.getOrCreateStateSet();
+        ss->setAttribute(om.get());
+        if (m.doubleSided) ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
+        const int t = m.pbrMetallicRoughness.baseColorTexture.index;
+        if (t >= 0) ss->setTextureAttributeAndModes(0, texture(t, where).get());
+    }
+
+    osg::ref_ptr<osg::Texture2D> texture(int t, const std::string& where)
+    {
+        auto found = _textures.find(t);
+        if (found != _textures.end()) return found->second;
+        if (t >= int(_m.textures.size())) fail(where + " base colour texture: texture " + std::to_string(t) + " does not exist");
+        const int src = _m.textures[t].source;
+        if (src < 0 || src >= int(_m.images.size())) fail(where + " base colour texture: image " + std::to_string(src) + " does not exist");
+        const tinygltf::Image& im = _m.images[src];
+        if (im.width <= 0 || im.height <= 0 || im.image.empty() || (im.component != 3 && im.component != 4) || im.bits != 8 ||
+            im.image.size() != std::size_t(im.width) * im.height * im.component)
+            fail(where + " base colour texture: image " + std::to_string(src) + " is " + std::to_string(im.width) + "x" +
+                 std::to_string(im.height) + " with " + std::to_string(im.component) + " components of " + std::to_string(im.bits) +
+                 " bits, expected decoded 8-bit RGB or RGBA pixels");
+        osg::ref_ptr<osg::Image> img = new osg::Image;
+        const GLenum format = im.component == 4 ? GL_RGBA : GL_RGB;
+        unsigned char* data = new unsigned char[im.image.size()];
+        std::memcpy(data, im.image.data(), im.image.size());
+        img->setImage(im.width, im.height, 1, format, format, GL_UNSIGNED_BYTE, data, osg::Image::USE_NEW_DELETE);
+        // Uploaded as decoded, row 0 (the image's top) at t = 0: that is where glTF puts v = 0.
+        osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(img.get());
+        tex->setWrap(osg::Texture::WRAP_S, osg::Texture::REPEAT);
+        tex->setWrap(osg::Texture::WRAP_T, osg::Texture::REPEAT);
+        tex->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR_MIPMAP_LINEAR);
+        _textures[t] = tex;
+        return tex;
+    }
+};
+
+}
+
+class ReaderWriterGLTF : public osgDB::ReaderWriter
+{
+public:
+    ReaderWriterGLTF()
+    {
+        supportsExtension("gltf", "glTF 2.0 (JSON, embedded or external buffers)");
+        supportsExtension("glb", "glTF 2.0 binary");
+    }
+
+    const char* className() const override { return "glTF 2.0 reader (osgRelief, tinygltf)"; }
+
+    ReadResult readNode(const std::string& file, const Options* options) const override
+    {
+        const std::string ext = osgDB::getLowerCaseFileExtension(file);
+        if (!acceptsExtension(ext)) return ReadResult::FILE_NOT_HANDLED;
+        const std::string path = osgDB::findDataFile(file, options);
+        if (path.empty()) return ReadResult::FILE_NOT_FOUND;
+
+        tinygltf::TinyGLTF loader;
+        tinygltf::Model model;
+        std::string err, warn;
+        const bool ok = ext == "glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, path)
+                                     : loader.LoadASCIIFromFile(&model, &err, &warn, path);
+        if (!warn.empty()) OSG_NOTICE << "osgdb_gltf: " << path << ": " << warn << std::endl;
+        if (!ok) return ReadResult(path + ": " + (err.empty() ? std::string("tinygltf could not parse it") : err));
+        try
+        {
+            Converter c(model);
+            osg::ref_ptr<osg::Node> root = c.scene();
+            root->setName(root->getName().empty() ? osgDB::getSimpleFileName(path) : root->getName());
+            return root.release();
+        }
+        catch (const Failure& f)
+        {
+            OSG_WARN << "osgdb_gltf: " << path << ": " << f.what << std::endl;
+            return ReadResult(path + ": " + f.what);
+        }
+    }
+};
+
+// osgDB looks for osgdb_<extension>: the same reader is built as osgdb_gltf and osgdb_glb.
+#ifdef OSGRELIEF_GLB_PLUGIN
+REGISTER_OSGPLUGIN(glb, ReaderWriterGLTF)
+#else
+REGISTER_OSGPLUGIN(gltf, ReaderWriterGLTF)
+#endif

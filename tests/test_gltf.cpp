@@ -1,0 +1,255 @@
+// osgdb_gltf, found through OSG_LIBRARY_PATH from the build tree, on glTF files made here.
+#include <osg/Geode>
+#include <osg/Geometry>
+#include <osg/Material>
+#include <osg/MatrixTransform>
+#include <osgDB/ReadFile>
+#include <osgDB/Registry>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string base64(const std::vector<std::uint8_t>& d)
+{
+    static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    for (std::size_t i = 0; i < d.size(); i += 3)
+    {
+        const std::uint32_t v = std::uint32_t(d[i]) << 16 | (i + 1 < d.size() ? std::uint32_t(d[i + 1]) << 8 : 0) |
+                                (i + 2 < d.size() ? d[i + 2] : 0);
+        out += t[v >> 18 & 63];
+        out += t[v >> 12 & 63];
+        out += i + 1 < d.size() ? t[v >> 6 & 63] : '=';
+        out += i + 2 < d.size() ? t[v & 63] : '=';
+    }
+    return out;
+}
+
+// A unit quad (4 vertices, 2 triangles) in a node with a translation, under a parent with a matrix.
+struct Quad
+{
+    int indexType = 5123; // UNSIGNED_SHORT
+    int mode = 4;
+    std::vector<std::uint32_t> index{0, 1, 2, 0, 2, 3};
+    float positions[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+    std::string positionType = "VEC3";
+    bool scene = true;
+
+    std::vector<std::uint8_t> buffer() const
+    {
+        std::vector<std::uint8_t> b(48);
+        std::memcpy(b.data(), positions, 48);
+        const int size = indexType == 5121 ? 1 : indexType == 5123 ? 2 : 4;
+        for (std::uint32_t i : index)
+            for (int k = 0; k < size; ++k) b.push_back(std::uint8_t(i >> (8 * k)));
+        while (b.size() % 4) b.push_back(0);
+        return b;
+    }
+    std::string json(const std::string& bufferEntry) const
+    {
+        const int size = indexType == 5121 ? 1 : indexType == 5123 ? 2 : 4;
+        std::ostringstream j;
+        j << "{\"asset\":{\"version\":\"2.0\"},";
+        if (scene) j << "\"scene\":0,\"scenes\":[{\"nodes\":[0]}],";
+        else j << "\"scenes\":[],";
+        j << "\"nodes\":[{\"matrix\":[1,0,0,0, 0,1,0,0, 0,0,1,0, 10,0,0,1],\"children\":[1]},"
+             "{\"translation\":[1,2,3],\"mesh\":0}],"
+             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1,\"mode\":" << mode << ",\"material\":0}]}],"
+             "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.5,0.25,1.0,1.0]}}],"
+             "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":" << (positionType == "VEC3" ? 4 : 6) << ",\"type\":\"" << positionType
+          << "\",\"min\":[0,0,0],\"max\":[1,1,0]},"
+             "{\"bufferView\":1,\"componentType\":" << indexType << ",\"count\":" << index.size() << ",\"type\":\"SCALAR\"}],"
+             "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48},"
+             "{\"buffer\":0,\"byteOffset\":48,\"byteLength\":" << index.size() * size << "}],"
+             "\"buffers\":[" << bufferEntry << "]}";
+        return j.str();
+    }
+    std::string embedded() const
+    {
+        const std::vector<std::uint8_t> b = buffer();
+        return json("{\"byteLength\":" + std::to_string(b.size()) + ",\"uri\":\"data:application/octet-stream;base64," + base64(b) + "\"}");
+    }
+    std::vector<std::uint8_t> glb() const
+    {
+        const std::vector<std::uint8_t> bin = buffer();
+        std::string js = json("{\"byteLength\":" + std::to_string(bin.size()) + "}");
+        while (js.size() % 4) js += ' ';
+        std::vector<std::uint8_t> out;
+        auto u32 = [&](std::uint32_t v) { for (int k = 0; k < 4; ++k) out.push_back(std::uint8_t(v >> (8 * k))); };
+        u32(0x46546C67);
+        u32(2);
+        u32(std::uint32_t(12 + 8 + js.size() + 8 + bin.size()));
+        u32(std::uint32_t(js.size()));
+        u32(0x4E4F534A);
+        out.insert(out.end(), js.begin(), js.end());
+        u32(std::uint32_t(bin.size()));
+        u32(0x004E4942);
+        out.insert(out.end(), bin.begin(), bin.end());
+        return out;
+    }
+};
+
+struct Files
+{
+    fs::path dir = fs::temp_directory_path() / ("osgrelief_gltf_" + std::to_string(::getpid()));
+    Files() { fs::create_directories(dir); }
+    ~Files() { fs::remove_all(dir); }
+    std::string write(const std::string& name, const std::string& text)
+    {
+        std::ofstream(dir / name, std::ios::binary) << text;
+        return (dir / name).string();
+    }
+    std::string write(const std::string& name, const std::vector<std::uint8_t>& bytes)
+    {
+        std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+        return (dir / name).string();
+    }
+};
+
+osgDB::ReaderWriter::ReadResult read(const std::string& path)
+{
+    return osgDB::Registry::instance()->readNode(path, nullptr);
+}
+
+const osg::Geometry* firstGeometry(osg::Node* n, osg::Matrixd& world)
+{
+    if (osg::MatrixTransform* m = dynamic_cast<osg::MatrixTransform*>(n)) world = m->getMatrix() * world;
+    if (osg::Geode* g = n->asGeode()) return g->getNumDrawables() ? g->getDrawable(0)->asGeometry() : nullptr;
+    if (osg::Group* g = n->asGroup())
+        for (unsigned i = 0; i < g->getNumChildren(); ++i)
+            if (const osg::Geometry* r = firstGeometry(g->getChild(i), world)) return r;
+    return nullptr;
+}
+
+}
+
+TEST(Gltf, PluginComesFromTheBuildTree)
+{
+    const char* path = std::getenv("OSG_LIBRARY_PATH");
+    ASSERT_TRUE(path && *path) << "ctest sets OSG_LIBRARY_PATH to the build tree's lib folder";
+    osgDB::ReaderWriter* rw = osgDB::Registry::instance()->getReaderWriterForExtension("glb");
+    ASSERT_NE(rw, nullptr);
+    EXPECT_NE(std::string(rw->className()).find("osgRelief"), std::string::npos);
+}
+
+TEST(Gltf, EmbeddedExternalAndBinaryLoadTheSameQuad)
+{
+    Files f;
+    Quad q;
+    const std::vector<std::uint8_t> bin = q.buffer();
+    f.write("quad.bin", bin);
+    const std::string paths[] = {f.write("embedded.gltf", q.embedded()),
+                                 f.write("external.gltf", q.json("{\"byteLength\":" + std::to_string(bin.size()) + ",\"uri\":\"quad.bin\"}")),
+                                 f.write("quad.glb", q.glb())};
+    for (const std::string& p : paths)
+    {
+        osg::ref_ptr<osg::Node> node = osgDB::readRefNodeFile(p);
+        ASSERT_TRUE(node.valid()) << p;
+        osg::Matrixd world;
+        const osg::Geometry* g = firstGeometry(node.get(), world);
+        ASSERT_NE(g, nullptr) << p;
+        const osg::Vec3Array* v = dynamic_cast<const osg::Vec3Array*>(g->getVertexArray());
+        ASSERT_TRUE(v && v->size() == 4u) << p;
+        // The parent's matrix (x + 10) and the child's TRS translation (1, 2, 3).
+        const osg::Vec3d corner = osg::Vec3d((*v)[2]) * world;
+        EXPECT_NEAR(corner.x(), 12.0, 1e-9) << p;
+        EXPECT_NEAR(corner.y(), 3.0, 1e-9) << p;
+        EXPECT_NEAR(corner.z(), 3.0, 1e-9) << p;
+        ASSERT_EQ(g->getNumPrimitiveSets(), 1u);
+        EXPECT_EQ(g->getPrimitiveSet(0)->getNumIndices(), 6u);
+        // Normals generated where absent; the base colour factor as the diffuse colour.
+        ASSERT_NE(g->getNormalArray(), nullptr) << p;
+        EXPECT_NEAR((*static_cast<const osg::Vec3Array*>(g->getNormalArray()))[0].z(), 1.0, 1e-6);
+        const osg::Material* m = dynamic_cast<const osg::Material*>(g->getStateSet()->getAttribute(osg::StateAttribute::MATERIAL));
+        ASSERT_NE(m, nullptr);
+        EXPECT_NEAR(m->getDiffuse(osg::Material::FRONT).y(), 0.25, 1e-6);
+    }
+}
+
+TEST(Gltf, AllIndexTypesAndStripAndFanModes)
+{
+    Files f;
+    for (int type : {5121, 5123, 5125})
+    {
+        Quad q;
+        q.indexType = type;
+        ASSERT_TRUE(read(f.write("t" + std::to_string(type) + ".gltf", q.embedded())).validNode()) << type;
+    }
+    for (int mode : {5, 6})
+    {
+        Quad q;
+        q.mode = mode;
+        q.index = {0, 1, 3, 2};
+        if (mode == 6) q.index = {0, 1, 2, 3};
+        osg::ref_ptr<osg::Node> n = read(f.write("m" + std::to_string(mode) + ".gltf", q.embedded())).getNode();
+        ASSERT_TRUE(n.valid()) << mode;
+        osg::Matrixd w;
+        const osg::Geometry* g = firstGeometry(n.get(), w);
+        ASSERT_NE(g, nullptr);
+        EXPECT_EQ(g->getPrimitiveSet(0)->getMode(), GLenum(mode == 5 ? GL_TRIANGLE_STRIP : GL_TRIANGLE_FAN));
+    }
+}
+
+TEST(Gltf, MalformedFilesGetClearErrors)
+{
+    Files f;
+    auto error = [&](const std::string& name, const std::string& text) {
+        osgDB::ReaderWriter::ReadResult r = read(f.write(name, text));
+        EXPECT_FALSE(r.validNode()) << name;
+        return r.message();
+    };
+    {
+        Quad q;
+        q.index = {0, 1, 9, 0, 2, 3};
+        const std::string e = error("range.gltf", q.embedded());
+        EXPECT_NE(e.find("index 9 at position 2 is out of range (4 vertices)"), std::string::npos) << e;
+        EXPECT_NE(e.find("range.gltf"), std::string::npos) << e;
+    }
+    {
+        Quad q;
+        const std::string e = error("nobuffer.gltf", q.json("{\"byteLength\":64,\"uri\":\"missing.bin\"}"));
+        EXPECT_NE(e.find("missing.bin"), std::string::npos) << e;
+    }
+    {
+        Quad q;
+        q.positionType = "VEC2";
+        const std::string e = error("type.gltf", q.embedded());
+        EXPECT_NE(e.find("POSITION: accessor 0 has 2 components per element, expected 3"), std::string::npos) << e;
+    }
+    {
+        Quad q;
+        q.positions[4] = INFINITY;
+        const std::string e = error("inf.gltf", q.embedded());
+        EXPECT_NE(e.find("vertex 1 is (1, inf, 0), not finite"), std::string::npos) << e;
+    }
+    {
+        Quad q;
+        q.scene = false;
+        const std::string e = error("noscene.gltf", q.embedded());
+        EXPECT_NE(e.find("no scene"), std::string::npos) << e;
+    }
+    {
+        const std::string e = error("garbage.gltf", "{ this is not json");
+        EXPECT_FALSE(e.empty());
+        std::vector<std::uint8_t> g(64, 0x41);
+        EXPECT_FALSE(read(f.write("garbage.glb", g)).validNode());
+    }
+    {
+        // A buffer view past the end of its buffer.
+        Quad q;
+        std::string j = q.embedded();
+        const std::string from = "\"byteOffset\":48,\"byteLength\":12";
+        j.replace(j.find(from), from.size(), "\"byteOffset\":48,\"byteLength\":4000");
+        const std::string e = error("short.gltf", j);
+        EXPECT_NE(e.find("indices: accessor 1"), std::string::npos) << e;
+    }
+}
