@@ -116,14 +116,15 @@ osg::ref_ptr<HeadlessContext> context()
 double castHeight(osg::Node* node, const ReliefView& view, double u, double v)
 {
     const ReliefProjection p = view.projection();
-    const glm::dvec3 top = p.toWorld({u, v, 1.0}), bottom = p.toWorld({u, v, 0.0});
+    // From just beyond the far face, so a surface lying on it is not at the segment's very start.
+    const glm::dvec3 top = p.toWorld({u, v, 1.0 + 1e-4}), bottom = p.toWorld({u, v, 0.0});
     osg::ref_ptr<osgUtil::LineSegmentIntersector> isect =
         new osgUtil::LineSegmentIntersector(osg::Vec3d(top.x, top.y, top.z), osg::Vec3d(bottom.x, bottom.y, bottom.z));
     osgUtil::IntersectionVisitor iv(isect.get());
     node->accept(iv);
     if (!isect->containsIntersections()) return 0.0;
     const osg::Vec3d w = isect->getFirstIntersection().getWorldIntersectPoint();
-    return p.toNormalized({w.x(), w.y(), w.z()}).z;
+    return std::min(1.0, p.toNormalized({w.x(), w.y(), w.z()}).z);
 }
 
 // Every interior texel's baked height equals the CPU cast at its centre, or lies between the
@@ -233,6 +234,8 @@ TEST(Baker, Cube6CoversAHollowTubeThatOneBoxCannot)
         std::string error;
         EXPECT_TRUE(baker.bake(node.get(), options(layout, 64), asset, report, error)) << error;
         std::cout << bakeLayoutName(layout) << ": " << report.text();
+        // Each view's heights are the mesh's along its own projection lines, frusta included.
+        for (const ReliefView& v : asset.views) expectHeightsMatchCast(node.get(), v, bakeLayoutName(layout));
         // Fraction of points on the outer faces within 1.5 texels of some view's surface.
         int near = 0, total = 0;
         for (int face = 0; face < 4; ++face)

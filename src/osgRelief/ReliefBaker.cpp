@@ -577,7 +577,9 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     }
     report.cpuSeconds = std::chrono::duration<double>(Clock::now() - cpuStart).count();
     progress("done", 1.0);
-    if (asset.views.empty()) return fail("every view is empty: nothing of the node lies inside its bounding volume");
+    bool anything = false;
+    for (const BakeReport::View& v : report.views) anything = anything || v.coverage > 0.0;
+    if (!anything) return fail(std::string("every view is empty: nothing of the node lies inside the ") + bakeLayoutName(layout) + " layout's volume");
     return true;
 }
 

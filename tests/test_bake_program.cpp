@@ -1,0 +1,85 @@
+// osgreliefbake as a user runs it: exit status, the asset it writes, nothing left on failure.
+#include <osgRelief/ReliefAsset>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Dir
+{
+    fs::path path = fs::temp_directory_path() / ("osgrelief_bakeprog_" + std::to_string(::getpid()));
+    Dir() { fs::create_directories(path / "out"); }
+    ~Dir() { fs::remove_all(path); }
+};
+
+int run(const std::string& args)
+{
+    const std::string cmd = std::string(OSGRELIEFBAKE) + " " + args + " > /dev/null 2>&1";
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// An L-shaped building of two overlapping boxes, as OBJ (read by OSG's own obj plugin).
+void writeObj(const fs::path& p)
+{
+    std::ofstream o(p);
+    int base = 0;
+    auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1) {
+        for (double z : {z0, z1})
+            for (auto xy : {std::pair{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}) o << "v " << xy.first << " " << xy.second << " " << z << "\n";
+        const int f[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+        for (const auto& q : f) o << "f " << base + q[0] + 1 << " " << base + q[1] + 1 << " " << base + q[2] + 1 << " " << base + q[3] + 1 << "\n";
+        base += 8;
+    };
+    box(0, 0, 0, 4, 1, 3);
+    box(0, 1, 0, 1, 3, 1.5);
+}
+
+}
+
+TEST(BakeProgram, BakesAnObjIntoAnAssetThatRecordsItsSource)
+{
+    Dir d;
+    writeObj(d.path / "lshape.obj");
+    const fs::path out = d.path / "out" / "lshape.relief";
+    ASSERT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --depth-res 64 --color-res 64 --epsilon 0.02"), 0);
+    osgRelief::ReliefAsset asset;
+    std::string error;
+    ASSERT_TRUE(osgRelief::readReliefAsset(out.string(), asset, error)) << error;
+    EXPECT_EQ(asset.source, "../lshape.obj");
+    EXPECT_EQ(asset.views.size(), 1u) << "auto: a building is a heightfield over its base";
+    EXPECT_EQ(asset.views[0].heights.width(), 64);
+    EXPECT_EQ(asset.views[0].radiusEpsilon, 0.02);
+    EXPECT_FALSE(asset.views[0].radius.empty());
+    // cube6 on request, 8-bit, binary and exact only: no radius.
+    ASSERT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --layout cube6 --depth-res 32 --color-res 0 --methods binary,exact --quantize8 --quiet"), 0);
+    ASSERT_TRUE(osgRelief::readReliefAsset(out.string(), asset, error)) << error;
+    EXPECT_EQ(asset.views.size(), 6u);
+    EXPECT_TRUE(asset.views[0].radius.empty());
+    EXPECT_TRUE(asset.views[0].colorRGBA.empty());
+}
+
+TEST(BakeProgram, FailsCleanlyAndLeavesNothing)
+{
+    Dir d;
+    writeObj(d.path / "lshape.obj");
+    const fs::path out = d.path / "out" / "x.relief";
+    EXPECT_EQ(run(""), 2);
+    EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --layout pyramid"), 2);
+    EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --depth-res 1"), 2);
+    EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --methods binary,fast"), 2);
+    EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --frustum 1,2,3"), 2);
+    EXPECT_EQ(run((d.path / "missing.obj").string() + " " + out.string()), 1);
+    EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + (d.path / "no" / "dir" / "x.relief").string()), 1);
+    EXPECT_TRUE(fs::is_empty(d.path / "out"));
+    // A frustum that misses the object bakes nothing and says so.
+    EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --layout frustum --frustum 100,100,100,1,0,0,0,1,0,0,0,1,1,1"), 1);
+    EXPECT_TRUE(fs::is_empty(d.path / "out"));
+}
