@@ -1,9 +1,10 @@
 add_executable(osgreliefbench osgreliefbench/osgreliefbench.cpp)
-target_link_libraries(osgreliefbench PRIVATE osgRelief::osgRelief osgReliefScenes osgRelief::OpenImageIO Threads::Threads)
+target_link_libraries(osgreliefbench PRIVATE osgRelief::osgRelief osgReliefScenes osgRelief::OpenImageIO Threads::Threads
+                      -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 target_compile_options(osgreliefbench PRIVATE ${OSGRELIEF_WARNINGS})
 install(TARGETS osgreliefbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(osgreliefbake osgreliefbake/osgreliefbake.cpp)
-target_link_libraries(osgreliefbake PRIVATE osgRelief::osgRelief)
+target_link_libraries(osgreliefbake PRIVATE osgRelief::osgRelief -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 target_compile_options(osgreliefbake PRIVATE ${OSGRELIEF_WARNINGS})
 install(TARGETS osgreliefbake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

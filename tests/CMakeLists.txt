@@ -43,6 +43,10 @@ target_compile_options(bench_methods PRIVATE ${OSGRELIEF_WARNINGS})
 add_test(NAME bench_methods COMMAND bench_methods --benchmark_min_time=0.05)
 set_tests_properties(bench_methods PROPERTIES LABELS bench TIMEOUT 300)
 
+# Bake time of a 100k-triangle mesh (cube6, 256^2 / 512^2) on the headless context.
+add_test(NAME bench_bake COMMAND osgreliefbench --bake)
+set_tests_properties(bench_bake PROPERTIES LABELS bench TIMEOUT 300)
+
 # The CPU report in its quick form: well formed, every figure finite.
 add_test(NAME bench_cpu_quick
          COMMAND osgreliefbench --cpu --quick --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_quick.csv

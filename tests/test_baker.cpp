@@ -324,6 +324,7 @@ TEST(Baker, BadInputGetsAClearError)
     mixed.tri({INFINITY, 0, 0}, {1, 0, 0}, {0, 1, 0});
     ASSERT_TRUE(baker.bake(mixed.node().get(), options(BakeLayout::Box), asset, report, error)) << error;
     EXPECT_NE(report.text().find("2 triangles with NaN or infinite vertices"), std::string::npos) << report.text();
+    EXPECT_GT(asset.views[0].heights.at(24, 24), 0.99f) << "the finite triangles of that geometry still bake";
     // A zero-thickness box (a flat square) still bakes: the thin side gets a small thickness.
     Mesh flat;
     flat.quad({0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0});

@@ -5,7 +5,9 @@
 //
 // --cpu runs the CPU reference of every method over the reference heightfields (scenes/),
 // against `analytic`, and prints Markdown tables; the CSV files hold every figure.
+#include <osgRelief/HeadlessContext>
 #include <osgRelief/Heightfield>
+#include <osgRelief/ReliefBaker>
 #include <osgRelief/Intersection>
 #include <osgRelief/MinMaxPyramid>
 #include <osgRelief/SafetyRadius>
@@ -14,6 +16,10 @@
 #include "ReferenceHeightfields.h"
 
 #include <OpenImageIO/imageio.h>
+
+#include <osg/Geode>
+#include <osg/Geometry>
+#include <osg/Material>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
@@ -42,7 +48,7 @@ namespace {
 
 struct Options
 {
-    bool cpu = false, quick = false, check = false;
+    bool cpu = false, quick = false, check = false, bake = false;
     std::string csv, precomputeCsv, markdown, radiusPng;
     int stride = 4;
     int threads = 0;
@@ -78,6 +84,8 @@ void usage(std::ostream& out)
            "                      for robust, maxmip and analytic)\n"
            "  --angles LIST       view angles from the vertical in degrees (default 0,45,80)\n"
            "  --check             exit 1 unless every figure is finite and in range\n"
+           "  --bake              bake time of a 100k-triangle mesh, cube6, 256^2 depth, 512^2\n"
+           "                      colour, split into GPU render and CPU precompute\n"
            "  --radius-png FILE   picture of the safety radius (paper Fig. 12): rows terrain, grid,\n"
            "                      needles at 256^2; columns height, radius at e=0, 0.02, 0.1\n";
 }
@@ -336,6 +344,67 @@ int writeRadiusPicture(const std::string& path, int threads)
     return 0;
 }
 
+// A bumpy sphere of slices x stacks x 2 triangles, for the bake benchmark.
+osg::ref_ptr<osg::Node> bumpySphere(int slices, int stacks)
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
+    osg::ref_ptr<osg::Vec3Array> n = new osg::Vec3Array;
+    for (int j = 0; j <= stacks; ++j)
+        for (int i = 0; i <= slices; ++i)
+        {
+            const double th = M_PI * j / stacks, ph = 2 * M_PI * i / slices;
+            const osg::Vec3 d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+            const float r = 1.0f + 0.08f * float(std::sin(9 * ph) * std::sin(7 * th));
+            v->push_back(d * r);
+            n->push_back(d);
+        }
+    osg::ref_ptr<osg::DrawElementsUInt> tris = new osg::DrawElementsUInt(GL_TRIANGLES);
+    for (int j = 0; j < stacks; ++j)
+        for (int i = 0; i < slices; ++i)
+        {
+            const unsigned a = j * (slices + 1) + i, b = a + 1, c = a + slices + 1, d = c + 1;
+            for (unsigned k : {a, c, d, a, d, b}) tris->push_back(k);
+        }
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(v.get());
+    g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(tris.get());
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.7f, 0.6f, 0.5f, 1.0f));
+    g->getOrCreateStateSet()->setAttribute(m.get());
+    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+    geode->addDrawable(g.get());
+    return geode;
+}
+
+int runBake(const Options& opt)
+{
+    const int slices = 250, stacks = 200;
+    osg::ref_ptr<osg::Node> mesh = bumpySphere(slices, stacks);
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    if (!ctx) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+    ReliefBaker baker(ctx.get());
+    BakeOptions o;
+    o.layout = BakeLayout::Cube6;
+    o.depthResolution = 256;
+    o.colorResolution = 512;
+    o.methods = {Method::Robust, Method::MaxMip};
+    o.threads = opt.threads;
+    ReliefAsset asset;
+    BakeReport report;
+    // Twice: the first run pays for shader compilation and driver start-up.
+    for (int run = 0; run < 2; ++run)
+        if (!baker.bake(mesh.get(), o, asset, report, error)) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+    std::cout << "### Bake benchmark\n\n" << 2 * slices * stacks << " triangles, cube6, 256^2 depth, 512^2 colour, robust (e=0) and maxmip; "
+              << "second of two runs. Machine: " << machineDescription() << ". Renderer: " << ctx->description() << ".\n\n"
+              << "| GPU render (s) | CPU precompute (s) | measuring (s) | views | asset bytes |\n|---|---|---|---|---|\n| "
+              << fmt(report.gpuSeconds) << " | " << fmt(report.cpuSeconds) << " | " << fmt(report.measureSeconds) << " | "
+              << report.views.size() << " | " << encodeReliefAsset(asset).size() << " |\n\n";
+    std::cout << report.text();
+    return 0;
+}
+
 int runCpu(const Options& opt)
 {
     std::vector<int> resolutions = opt.quick ? std::vector<int>{32, 64} : std::vector<int>{32, 64, 128, 256, 512, 1024, 4096};
@@ -552,6 +621,7 @@ int main(int argc, char** argv)
         if (a == "--cpu") opt.cpu = true;
         else if (a == "--quick") opt.quick = true;
         else if (a == "--check") opt.check = true;
+        else if (a == "--bake") opt.bake = true;
         else if (a == "--csv") opt.csv = value("a file name");
         else if (a == "--precompute-csv") opt.precomputeCsv = value("a file name");
         else if (a == "--markdown") opt.markdown = value("a file name");
@@ -596,9 +666,14 @@ int main(int argc, char** argv)
         }
         if (!opt.cpu) return 0;
     }
+    if (opt.bake)
+    {
+        if (const int rc = runBake(opt)) return rc;
+        if (!opt.cpu) return 0;
+    }
     if (!opt.cpu)
     {
-        std::cerr << "osgreliefbench: choose a report: --cpu (the GL reports come with the renderer)\n";
+        std::cerr << "osgreliefbench: choose a report: --cpu or --bake (the GL rendering report comes with the renderer)\n";
         usage(std::cerr);
         return 2;
     }

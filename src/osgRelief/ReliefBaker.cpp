@@ -2,6 +2,8 @@
 #include <osgRelief/MinMaxPyramid>
 #include <osgRelief/SafetyRadius>
 
+#include "Parallel.h"
+
 #include <osg/ComputeBoundsVisitor>
 #include <osg/CullFace>
 #include <osg/Depth>
@@ -11,6 +13,7 @@
 #include <osg/Program>
 #include <osg/Texture>
 #include <osg/TriangleFunctor>
+#include <osg/TriangleIndexFunctor>
 #include <osgViewer/Viewer>
 
 #include <glm/geometric.hpp>
@@ -52,7 +55,8 @@ std::string BakeReport::text() const
           << v.texelSize << ", max discrepancy " << v.maxDiscrepancy << ", coverage " << 100.0 * v.coverage << "%, "
           << v.bytes << " bytes\n";
     for (const std::string& l : leftOut) s << "left out: " << l << "\n";
-    s << "time: " << gpuSeconds << " s GPU render, " << cpuSeconds << " s CPU precompute\n";
+    s << "time: " << gpuSeconds << " s GPU render, " << cpuSeconds << " s CPU precompute, " << measureSeconds
+      << " s measuring the views against the mesh\n";
     return s.str();
 }
 
@@ -127,6 +131,52 @@ private:
     std::vector<const osg::StateSet*> _stack;
     void push(const osg::StateSet* s) { if (s) _stack.push_back(s); }
     void pop(const osg::StateSet* s) { if (s) _stack.pop_back(); }
+};
+
+// On a copy of the graph: geometries with NaN or infinite vertices keep only their finite
+// triangles (OSG would cull the whole geometry, its bound being NaN); the bad vertices take the
+// value of a good one so the bound stays finite.
+struct CollectFiniteTriangles
+{
+    const osg::Vec3Array* v = nullptr;
+    std::vector<unsigned>* out = nullptr;
+    static bool finite(const osg::Vec3& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+    void operator()(unsigned a, unsigned b, unsigned c)
+    {
+        if (a >= v->size() || b >= v->size() || c >= v->size()) return;
+        if (finite((*v)[a]) && finite((*v)[b]) && finite((*v)[c])) out->insert(out->end(), {a, b, c});
+    }
+};
+
+class DropNonFiniteTriangles : public osg::NodeVisitor
+{
+public:
+    DropNonFiniteTriangles() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+    void apply(osg::Geometry& g) override
+    {
+        const osg::Vec3Array* v = dynamic_cast<const osg::Vec3Array*>(g.getVertexArray());
+        if (!v) return;
+        const osg::Vec3* good = nullptr;
+        bool bad = false;
+        for (const osg::Vec3& p : *v)
+        {
+            if (CollectFiniteTriangles::finite(p)) { if (!good) good = &p; }
+            else bad = true;
+        }
+        if (!bad) return;
+        std::vector<unsigned> kept;
+        osg::TriangleIndexFunctor<CollectFiniteTriangles> f;
+        f.v = v;
+        f.out = &kept;
+        g.accept(f);
+        osg::ref_ptr<osg::Vec3Array> fixed = new osg::Vec3Array(*v);
+        for (osg::Vec3& p : *fixed)
+            if (!CollectFiniteTriangles::finite(p)) p = good ? *good : osg::Vec3();
+        g.setVertexArray(fixed.get());
+        g.removePrimitiveSet(0, g.getNumPrimitiveSets());
+        if (!kept.empty()) g.addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, kept.begin(), kept.end()));
+        g.dirtyBound();
+    }
 };
 
 const char* kNormalVS = R"(#version 120
@@ -369,11 +419,18 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     const auto gpuStart = Clock::now();
     std::vector<Rendered> rendered(plan.size());
     {
+        // A copy to render: the node itself is left as it was.
+        osg::ref_ptr<osg::Node> graph = static_cast<osg::Node*>(node->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES |
+                                                                           osg::CopyOp::DEEP_COPY_STATESETS));
+        if (dropped)
+        {
+            DropNonFiniteTriangles clean;
+            graph->accept(clean);
+        }
         osg::ref_ptr<osg::Node> colourGraph;
         if (o.colorResolution > 0)
         {
-            colourGraph = static_cast<osg::Node*>(node->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES |
-                                                             osg::CopyOp::DEEP_COPY_STATESETS));
+            colourGraph = graph;
             TagColourSources tag;
             colourGraph->accept(tag);
         }
@@ -401,7 +458,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
             heightCam->attach(osg::Camera::DEPTH_BUFFER, depth.get());
             heightCam->attach(osg::Camera::COLOR_BUFFER, normals.get());
             heightCam->getOrCreateStateSet()->setAttributeAndModes(normalProgram.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-            heightCam->addChild(node);
+            heightCam->addChild(graph.get());
             root->addChild(heightCam.get());
 
             osg::ref_ptr<osg::Image> colour;
@@ -477,15 +534,25 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     std::vector<double> discrepancy(plan.size(), 0.0);
     std::vector<double> boxGap(samples.size(), 0.0);
     std::vector<bool> held(samples.size(), false);
+    std::vector<double> sampleGap(samples.size(), 0.0);
+    std::vector<int> sampleOwner(samples.size(), -1);
+    const bool overlapped = layout == BakeLayout::Cube6 || layout == BakeLayout::Auto;
+    const int chunk = 4096;
+    detail::parallelFor(int((samples.size() + chunk - 1) / chunk), o.threads, [&](int c) {
+        for (std::size_t q = std::size_t(c) * chunk; q < std::min(samples.size(), std::size_t(c + 1) * chunk); ++q)
+        {
+            const int k = ownerOf(samples[q], cubeFirst, plan.size());
+            sampleOwner[q] = k;
+            if (k >= 0) sampleGap[q] = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights, overlapped);
+            if (cubeFirst) boxGap[q] = distanceToRelief(samples[q], plan[0].projection, rendered[0].heights, false);
+        }
+    });
     for (std::size_t q = 0; q < samples.size(); ++q)
     {
-        const int k = ownerOf(samples[q], cubeFirst, plan.size());
+        const int k = sampleOwner[q];
         if (k < 0) continue;
-        const bool overlapped = layout == BakeLayout::Cube6 || layout == BakeLayout::Auto;
-        const double d = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights, overlapped);
-        discrepancy[k] = std::max(discrepancy[k], d);
-        held[q] = d <= 1.5 * texelOf(k);
-        if (cubeFirst) boxGap[q] = distanceToRelief(samples[q], plan[0].projection, rendered[0].heights, false);
+        discrepancy[k] = std::max(discrepancy[k], sampleGap[q]);
+        held[q] = sampleGap[q] <= 1.5 * texelOf(k);
     }
     if (layout == BakeLayout::Auto)
     {
@@ -516,6 +583,8 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
         report.leftOut.push_back(why.str());
     }
 
+    report.measureSeconds = std::chrono::duration<double>(Clock::now() - cpuStart).count();
+    const auto precomputeStart = Clock::now();
     asset = ReliefAsset();
     asset.boundsMin = {bb.xMin(), bb.yMin(), bb.zMin()};
     asset.boundsMax = {bb.xMax(), bb.yMax(), bb.zMax()};
@@ -541,7 +610,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
             continue;
         }
         // (In cube6 the border overlaps the neighbouring view, which holds that geometry.)
-        if (r.borderTexels && (layout == BakeLayout::Box || layout == BakeLayout::Frustum || k == 0))
+        if (r.borderTexels && (layout == BakeLayout::Box || layout == BakeLayout::Frustum || (layout == BakeLayout::Auto && k == 0)))
             report.leftOut.push_back("view " + plan[k].name + ": " + std::to_string(r.borderTexels) +
                                      " texels of geometry on the zero border (outside the view's padded volume)");
         progress("precompute " + plan[k].name, 0.65 + 0.35 * (k - first) / std::max<std::size_t>(1, last - first));
@@ -575,7 +644,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
         report.views.push_back(rv);
         asset.views.push_back(std::move(v));
     }
-    report.cpuSeconds = std::chrono::duration<double>(Clock::now() - cpuStart).count();
+    report.cpuSeconds = std::chrono::duration<double>(Clock::now() - precomputeStart).count();
     progress("done", 1.0);
     bool anything = false;
     for (const BakeReport::View& v : report.views) anything = anything || v.coverage > 0.0;
