@@ -3,6 +3,7 @@
 #include <osg/Geometry>
 #include <osg/Material>
 #include <osg/MatrixTransform>
+#include <osg/Texture2D>
 #include <osgDB/ReadFile>
 #include <osgDB/Registry>
 
@@ -252,4 +253,53 @@ TEST(Gltf, MalformedFilesGetClearErrors)
         const std::string e = error("short.gltf", j);
         EXPECT_NE(e.find("indices: accessor 1"), std::string::npos) << e;
     }
+}
+
+TEST(Gltf, BaseColourTextureAndTexcoords)
+{
+    // A 2x2 24-bit BMP (stb decodes it), red green / blue white, embedded as a data URI.
+    std::vector<std::uint8_t> bmp = {'B', 'M'};
+    auto u32 = [&](std::uint32_t v) { for (int k = 0; k < 4; ++k) bmp.push_back(std::uint8_t(v >> (8 * k))); };
+    auto u16 = [&](std::uint16_t v) { bmp.push_back(std::uint8_t(v)); bmp.push_back(std::uint8_t(v >> 8)); };
+    u32(54 + 16); u32(0); u32(54);
+    u32(40); u32(2); u32(2); u16(1); u16(24); u32(0); u32(16); u32(2835); u32(2835); u32(0); u32(0);
+    // Rows bottom-up, BGR, each padded to 4 bytes: bottom row blue, white; top row red, green.
+    for (std::uint8_t b : {255, 0, 0, 255, 255, 255, 0, 0, 0, 0, 255, 0, 255, 0, 0, 0}) bmp.push_back(b);
+
+    std::vector<std::uint8_t> buf(48 + 32 + 12);
+    const float pos[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, uv[8] = {0, 0, 1, 0, 1, 1, 0, 1};
+    const std::uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+    std::memcpy(buf.data(), pos, 48);
+    std::memcpy(buf.data() + 48, uv, 32);
+    std::memcpy(buf.data() + 80, idx, 12);
+    std::ostringstream j;
+    j << "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
+         "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1},\"indices\":2,\"material\":0}]}],"
+         "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}],"
+         "\"textures\":[{\"source\":0}],\"images\":[{\"uri\":\"data:image/bmp;base64," << base64(bmp) << "\"}],"
+         "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,1,0]},"
+         "{\"bufferView\":1,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
+         "{\"bufferView\":2,\"componentType\":5123,\"count\":6,\"type\":\"SCALAR\"}],"
+         "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":32},"
+         "{\"buffer\":0,\"byteOffset\":80,\"byteLength\":12}],"
+         "\"buffers\":[{\"byteLength\":92,\"uri\":\"data:application/octet-stream;base64," << base64(buf) << "\"}]}";
+    Files f;
+    osg::ref_ptr<osg::Node> n = osgDB::readRefNodeFile(f.write("textured.gltf", j.str()));
+    ASSERT_TRUE(n.valid());
+    osg::Matrixd w;
+    const osg::Geometry* g = firstGeometry(n.get(), w);
+    ASSERT_NE(g, nullptr);
+    const osg::Vec2Array* tc = dynamic_cast<const osg::Vec2Array*>(g->getTexCoordArray(0));
+    ASSERT_TRUE(tc && tc->size() == 4u);
+    EXPECT_EQ((*tc)[2], osg::Vec2(1, 1));
+    const osg::Texture2D* tex = dynamic_cast<const osg::Texture2D*>(g->getStateSet()->getTextureAttribute(0, osg::StateAttribute::TEXTURE));
+    ASSERT_NE(tex, nullptr);
+    const osg::Image* im = tex->getImage();
+    ASSERT_TRUE(im && im->s() == 2 && im->t() == 2);
+    // Row 0 is the image's top (glTF's v = 0): red, then green.
+    const unsigned char* p = im->data(0, 0);
+    const int comps = im->getPixelFormat() == GL_RGBA ? 4 : 3;
+    EXPECT_EQ(int(p[0]), 255);
+    EXPECT_EQ(int(p[1]), 0);
+    EXPECT_EQ(int(p[comps + 1]), 255) << "second texel of the top row is green";
 }
