@@ -1,5 +1,15 @@
+# Shaders from shaders/, embedded at build time (cmake/EmbedShaders.cmake).
+file(GLOB OSGRELIEF_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.vert ${PROJECT_SOURCE_DIR}/shaders/*.frag)
+set(OSGRELIEF_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/EmbeddedShaders.cpp)
+string(REPLACE ";" "|" OSGRELIEF_SHADER_LIST "${OSGRELIEF_SHADERS}")
+add_custom_command(OUTPUT ${OSGRELIEF_EMBEDDED}
+    COMMAND ${CMAKE_COMMAND} "-DSHADERS=${OSGRELIEF_SHADER_LIST}" -DOUTPUT=${OSGRELIEF_EMBEDDED} -P ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
+    VERBATIM
+    DEPENDS ${OSGRELIEF_SHADERS} ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
+    COMMENT "Embedding shaders")
+
 set(OSGRELIEF_PUBLIC_HEADERS
-    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext ReliefAsset ReliefBaker)
+    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext ReliefAsset ReliefBaker ShaderSource ReliefImposter)
 
 add_library(osgRelief SHARED
     Version.cpp
@@ -14,6 +24,9 @@ add_library(osgRelief SHARED
     HeadlessContext.cpp
     ReliefAsset.cpp
     ReliefBaker.cpp
+    ShaderSource.cpp
+    ReliefImposter.cpp
+    ${OSGRELIEF_EMBEDDED}
     ${OSGRELIEF_PUBLIC_HEADERS})
 add_library(osgRelief::osgRelief ALIAS osgRelief)
 

@@ -1,6 +1,7 @@
 #include <osgRelief/HeadlessContext>
 
 #include <osg/GL>
+#include <osg/GLObjects>
 #include <osg/Notify>
 #include <osgViewer/Viewer>
 
@@ -106,19 +107,29 @@ std::vector<Candidate> candidateDisplays(std::string& notes)
 class EGLWindow : public osgViewer::GraphicsWindowEmbedded
 {
 public:
-    EGLWindow(osg::GraphicsContext::Traits* traits, const HeadlessContext* context)
-        : osgViewer::GraphicsWindowEmbedded(traits), _context(context) {}
+    EGLWindow(osg::GraphicsContext::Traits* traits, const HeadlessContext* context, void* gl)
+        : osgViewer::GraphicsWindowEmbedded(traits), _context(context), _gl(gl)
+    {
+        // A recycled context id may still hold deletions queued by an earlier window; those
+        // names belonged to its own GL context, not to this one. Forget them.
+        if (getState()) osg::discardAllGLObjects(getState()->getContextID());
+    }
+    ~EGLWindow() override
+    {
+        if (_gl) _context->destroyContext(_gl);
+    }
 
-    bool valid() const override { return _context.valid(); }
+    bool valid() const override { return _context.valid() && _gl; }
     bool realizeImplementation() override { return true; }
     bool isRealizedImplementation() const override { return true; }
-    bool makeCurrentImplementation() override { return _context->makeCurrent(); }
+    bool makeCurrentImplementation() override { return _context->makeCurrent(_gl); }
     bool releaseContextImplementation() override { return _context->release(); }
     void swapBuffersImplementation() override {}
     void closeImplementation() override {}
 
 private:
     osg::ref_ptr<const HeadlessContext> _context;
+    void* _gl;
 };
 
 }
@@ -162,6 +173,7 @@ osg::ref_ptr<HeadlessContext> HeadlessContext::create(std::string& error, const 
         // Compatibility profile: OSG's fixed-function state and our shaders together.
         EGLContext ctx = EGL_NO_CONTEXT;
         EGLint lastError = EGL_SUCCESS;
+        int chosen[2] = {0, 0};
         const int versions[][2] = {{4, 6}, {4, 5}, {4, 3}, {4, 1}, {3, 3}};
         for (const auto& v : versions)
         {
@@ -171,7 +183,7 @@ osg::ref_ptr<HeadlessContext> HeadlessContext::create(std::string& error, const 
                                       EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
                                       EGL_NONE};
             ctx = eglCreateContext(c.display, config, EGL_NO_CONTEXT, attribs);
-            if (ctx != EGL_NO_CONTEXT) break;
+            if (ctx != EGL_NO_CONTEXT) { chosen[0] = v[0]; chosen[1] = v[1]; break; }
             lastError = eglGetError();
         }
         if (ctx == EGL_NO_CONTEXT)
@@ -195,6 +207,9 @@ osg::ref_ptr<HeadlessContext> HeadlessContext::create(std::string& error, const 
         hc->_display = c.display;
         hc->_context = ctx;
         hc->_platform = c.platform;
+        hc->_config = config;
+        hc->_requestedMajor = chosen[0];
+        hc->_requestedMinor = chosen[1];
         auto str = [](GLenum e) { const GLubyte* s = glGetString(e); return s ? std::string(reinterpret_cast<const char*>(s)) : std::string(); };
         hc->_vendor = str(GL_VENDOR);
         hc->_renderer = str(GL_RENDERER);
@@ -238,6 +253,32 @@ bool HeadlessContext::release() const
     return eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT) == EGL_TRUE;
 }
 
+void* HeadlessContext::createSiblingContext() const
+{
+    const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, _requestedMajor, EGL_CONTEXT_MINOR_VERSION, _requestedMinor,
+                              EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT, EGL_NONE};
+    eglBindAPI(EGL_OPENGL_API);
+    EGLContext ctx = eglCreateContext(static_cast<EGLDisplay>(_display), static_cast<EGLConfig>(_config), EGL_NO_CONTEXT, attribs);
+    if (ctx == EGL_NO_CONTEXT)
+    {
+        OSG_WARN << "osgRelief::HeadlessContext: eglCreateContext for a window failed (" << eglErrorName(eglGetError()) << ")" << std::endl;
+        return nullptr;
+    }
+    return ctx;
+}
+
+bool HeadlessContext::makeCurrent(void* context) const
+{
+    return eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE, static_cast<EGLContext>(context)) == EGL_TRUE;
+}
+
+void HeadlessContext::destroyContext(void* context) const
+{
+    if (eglGetCurrentContext() == static_cast<EGLContext>(context))
+        eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    eglDestroyContext(static_cast<EGLDisplay>(_display), static_cast<EGLContext>(context));
+}
+
 std::string HeadlessContext::description() const
 {
     return _renderer + ", OpenGL " + _version + " (EGL " + _platform + ")";
@@ -253,12 +294,15 @@ osg::ref_ptr<osgViewer::GraphicsWindow> HeadlessContext::createWindow(int width,
     traits->windowDecoration = false;
     traits->doubleBuffer = false;
     traits->pbuffer = true;
-    return new EGLWindow(traits.get(), this);
+    void* gl = createSiblingContext();
+    if (!gl) return nullptr;
+    return new EGLWindow(traits.get(), this, gl);
 }
 
 void HeadlessContext::setUpViewer(osgViewer::Viewer& viewer, int width, int height)
 {
     osg::ref_ptr<osgViewer::GraphicsWindow> window = createWindow(width, height);
+    if (!window) return;
     viewer.setThreadingModel(osgViewer::ViewerBase::SingleThreaded);
     osg::Camera* camera = viewer.getCamera();
     camera->setGraphicsContext(window.get());

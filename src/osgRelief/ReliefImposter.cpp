@@ -1,0 +1,162 @@
+#include <osgRelief/ReliefImposter>
+#include <osgRelief/MinMaxPyramid>
+#include <osgRelief/SafetyRadius>
+#include <osgRelief/ShaderSource>
+
+#include <osg/CullFace>
+#include <osg/Geode>
+#include <osg/Geometry>
+#include <osg/Program>
+#include <osg/Texture2D>
+
+#include <glm/gtc/type_ptr.hpp>
+#include <glm/matrix.hpp>
+
+#include <algorithm>
+
+namespace osgRelief {
+
+namespace {
+
+osg::ref_ptr<osg::Texture2D> floatTexture(int w, int h, const std::vector<float>& values)
+{
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    image->allocateImage(w, h, 1, GL_RED, GL_FLOAT);
+    image->setInternalTextureFormat(GL_R32F);
+    std::copy(values.begin(), values.end(), reinterpret_cast<float*>(image->data()));
+    osg::ref_ptr<osg::Texture2D> t = new osg::Texture2D(image.get());
+    t->setInternalFormat(GL_R32F);
+    t->setSourceFormat(GL_RED);
+    t->setSourceType(GL_FLOAT);
+    t->setFilter(osg::Texture::MIN_FILTER, osg::Texture::NEAREST);
+    t->setFilter(osg::Texture::MAG_FILTER, osg::Texture::NEAREST);
+    t->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
+    t->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
+    t->setResizeNonPowerOfTwoHint(false);
+    t->setUseHardwareMipMapGeneration(false);
+    return t;
+}
+
+osg::Matrixf toOsg(const glm::dmat4& m)
+{
+    return osg::Matrixf(osg::Matrixd(glm::value_ptr(m)));
+}
+
+// The proxy: the view's volume (the unit cube of normalized coordinates) in local space.
+osg::ref_ptr<osg::Geometry> proxy(const ReliefView& v)
+{
+    const glm::dmat4 toLocal = glm::inverse(v.worldToNormalized);
+    osg::ref_ptr<osg::Vec3Array> corners = new osg::Vec3Array;
+    for (int k = 0; k < 8; ++k)
+    {
+        const glm::dvec4 h = toLocal * glm::dvec4(k & 1, (k >> 1) & 1, (k >> 2) & 1, 1.0);
+        corners->push_back(osg::Vec3(float(h.x / h.w), float(h.y / h.w), float(h.z / h.w)));
+    }
+    // Outward-facing, counter-clockwise seen from outside, in normalized space.
+    const GLuint faces[36] = {0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4,
+                              2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5};
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(corners.get());
+    g->addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, 36, faces));
+    g->setUseDisplayList(false);
+    g->setUseVertexBufferObjects(true);
+    return g;
+}
+
+}
+
+ReliefImposter::ReliefImposter() = default;
+
+ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
+    : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius)
+{
+}
+
+ReliefImposter::~ReliefImposter() = default;
+
+bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
+{
+    if (asset.views.empty())
+    {
+        error = "osgRelief::ReliefImposter: the asset has no views";
+        return false;
+    }
+    removeChildren(0, getNumChildren());
+    _asset = std::make_shared<ReliefAsset>(asset);
+    osg::ref_ptr<osg::Program> program = new osg::Program;
+    program->setName("osgRelief_relief");
+    program->addShader(new osg::Shader(osg::Shader::VERTEX, shaderSource("relief.vert")));
+    program->addShader(new osg::Shader(osg::Shader::FRAGMENT, shaderSource("relief.frag")));
+    osg::StateSet* shared = getOrCreateStateSet();
+    shared->setAttributeAndModes(program.get());
+    // Back faces: fragments exist even with the eye inside the volume.
+    shared->setAttributeAndModes(new osg::CullFace(osg::CullFace::FRONT));
+
+    for (const ReliefView& v : _asset->views)
+    {
+        osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+        geode->addDrawable(proxy(v).get());
+        osg::StateSet* ss = geode->getOrCreateStateSet();
+        const int W = v.heights.width(), H = v.heights.height();
+        ss->setTextureAttribute(0, floatTexture(W, H, v.heights.data()).get());
+        ss->addUniform(new osg::Uniform("osgRelief_height", 0));
+        // Robust: the packed radius the walk reads (min over the texel and its +x, +y neighbours).
+        std::vector<float> packed(v.heights.size(), 0.0f);
+        if (!v.radius.empty())
+        {
+            SafetyRadius r(W, H, v.radiusEpsilon);
+            for (int j = 0; j < H; ++j)
+                for (int i = 0; i < W; ++i) r.set(i, j, v.radius[std::size_t(j) * W + i]);
+            for (int j = 0; j < H; ++j)
+                for (int i = 0; i < W; ++i) packed[std::size_t(j) * W + i] = float(r.packedAt(i, j));
+        }
+        ss->setTextureAttribute(1, floatTexture(W, H, packed).get());
+        ss->addUniform(new osg::Uniform("osgRelief_radius", 1));
+        // Maxmip: every pyramid level side by side in one texture.
+        const MinMaxPyramid pyramid(v.heights);
+        osg::ref_ptr<osg::Uniform> offsets = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelOffset", 16);
+        int width = 0;
+        for (int l = 0; l < pyramid.levels() && l < 16; ++l)
+        {
+            offsets->setElement(l, width);
+            width += pyramid.nodesX(l);
+        }
+        std::vector<float> atlas(std::size_t(width) * pyramid.nodesY(0), 0.0f);
+        for (int l = 0, x0 = 0; l < pyramid.levels() && l < 16; x0 += pyramid.nodesX(l), ++l)
+            for (int j = 0; j < pyramid.nodesY(l); ++j)
+                for (int i = 0; i < pyramid.nodesX(l); ++i) atlas[std::size_t(j) * width + x0 + i] = pyramid.maxAt(l, i, j);
+        ss->setTextureAttribute(2, floatTexture(width, pyramid.nodesY(0), atlas).get());
+        ss->addUniform(new osg::Uniform("osgRelief_pyramid", 2));
+        ss->addUniform(offsets.get());
+        ss->addUniform(new osg::Uniform("osgRelief_levels", std::min(pyramid.levels(), 16)));
+        ss->addUniform(new osg::Uniform("osgRelief_toNormalized", toOsg(v.worldToNormalized)));
+        ss->addUniform(new osg::Uniform("osgRelief_toLocal", toOsg(glm::inverse(v.worldToNormalized))));
+        addChild(geode.get());
+    }
+    applySettings();
+    return true;
+}
+
+void ReliefImposter::setMethod(Method method)
+{
+    _method = method;
+    applySettings();
+}
+
+void ReliefImposter::setClampZeroRadius(bool clamp)
+{
+    _clampZeroRadius = clamp;
+    applySettings();
+}
+
+void ReliefImposter::applySettings()
+{
+    osg::StateSet* ss = getOrCreateStateSet();
+    ss->setDefine("OSGRELIEF_METHOD", std::to_string(int(_method)));
+    const BinaryParams bp;
+    ss->getOrCreateUniform("osgRelief_linearSteps", osg::Uniform::INT)->set(bp.linearSteps);
+    ss->getOrCreateUniform("osgRelief_binarySteps", osg::Uniform::INT)->set(bp.binarySteps);
+    ss->getOrCreateUniform("osgRelief_clampZeroRadius", osg::Uniform::BOOL)->set(_clampZeroRadius);
+}
+
+}

@@ -1,0 +1,158 @@
+// ReliefImposter's shaders against the CPU reference of each method, pixel by pixel.
+#include <osgRelief/HeadlessContext>
+#include <osgRelief/Heightfield>
+#include <osgRelief/Intersection>
+#include <osgRelief/MinMaxPyramid>
+#include <osgRelief/ReliefImposter>
+#include <osgRelief/ReliefProjection>
+#include <osgRelief/SafetyRadius>
+
+#include "ReferenceHeightfields.h"
+
+#include <osgViewer/Viewer>
+
+#include <glm/geometric.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace osgRelief;
+
+namespace {
+
+ReliefAsset assetOf(const Heightfield& f)
+{
+    ReliefAsset a;
+    a.boundsMax = glm::dvec3(1.0);
+    a.methods = {Method::Robust, Method::MaxMip};
+    ReliefView v;
+    v.kind = ReliefProjection::Kind::Orthographic;
+    v.worldToNormalized = ReliefProjection::box(glm::dvec3(0.0), glm::dvec3(1.0)).worldToNormalized();
+    v.heights = f;
+    v.radius = SafetyRadius::compute(f).data();
+    a.views.push_back(v);
+    return a;
+}
+
+struct Frame
+{
+    osg::ref_ptr<osg::Image> colour, depth;
+    osg::Matrixd view, projection;
+};
+
+// One viewer for every frame: OSG keeps GL objects per context id, and a new viewer on the same
+// EGL context would get a recycled id whose objects the old one deleted.
+struct Renderer
+{
+    osgViewer::Viewer viewer;
+    Frame f;
+    int w, h;
+    Renderer(HeadlessContext* ctx, osg::Node* scene, int width, int height) : w(width), h(height)
+    {
+        ctx->setUpViewer(viewer, w, h);
+        f.colour = new osg::Image;
+        f.colour->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
+        f.colour->setInternalTextureFormat(GL_RGBA32F_ARB);
+        f.depth = new osg::Image;
+        f.depth->allocateImage(w, h, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
+        f.depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
+        osg::Camera* cam = viewer.getCamera();
+        cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+        cam->attach(osg::Camera::COLOR_BUFFER, f.colour.get());
+        cam->attach(osg::Camera::DEPTH_BUFFER, f.depth.get());
+        cam->setClearColor(osg::Vec4(0, 0, 0, 0));
+        cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
+        viewer.setSceneData(scene);
+        viewer.realize();
+    }
+    const Frame& render(double angleDeg)
+    {
+        const double th = osg::DegreesToRadians(angleDeg), ph = osg::DegreesToRadians(30.0);
+        const osg::Vec3d centre(0.5, 0.5, 0.3);
+        const osg::Vec3d eye = centre + osg::Vec3d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)) * 2.2;
+        f.view = osg::Matrixd::lookAt(eye, centre, angleDeg < 1 ? osg::Vec3d(0, 1, 0) : osg::Vec3d(0, 0, 1));
+        f.projection = osg::Matrixd::perspective(38.0, double(w) / h, 0.5, 10.0);
+        viewer.getCamera()->setViewMatrix(f.view);
+        viewer.getCamera()->setProjectionMatrix(f.projection);
+        viewer.frame();
+        return f;
+    }
+};
+
+struct Comparison
+{
+    int covered = 0, bothHit = 0, mismatched = 0, far = 0;
+    double maxDepthError = 0.0;
+};
+
+Comparison compare(const Heightfield& field, const Frame& f, Method method, int w, int h)
+{
+    const MinMaxPyramid pyramid(field);
+    const SafetyRadius radius = SafetyRadius::compute(field);
+    const osg::Matrixd vp = f.view * f.projection, inv = osg::Matrixd::inverse(vp);
+    const osg::Vec3d eye = osg::Matrixd::inverse(f.view).getTrans();
+    Comparison c;
+    const double n = field.width();
+    for (int py = 0; py < h; ++py)
+        for (int px = 0; px < w; ++px)
+        {
+            const osg::Vec3d farPoint = osg::Vec3d((px + 0.5) / w * 2 - 1, (py + 0.5) / h * 2 - 1, 1.0) * inv;
+            const osg::Vec3d d = farPoint - eye;
+            const Ray r{{eye.x(), eye.y(), eye.z()}, {d.x(), d.y(), d.z()}};
+            Hit cpu;
+            switch (method)
+            {
+                case Method::Binary: cpu = intersectBinary(field, r); break;
+                case Method::Exact: cpu = intersectExact(field, r); break;
+                case Method::Robust: cpu = intersectRobust(field, radius, r); break;
+                case Method::Analytic: cpu = intersectAnalytic(field, r); break;
+                case Method::MaxMip: cpu = intersectMaxMip(field, pyramid, r); break;
+            }
+            const float* rgba = reinterpret_cast<const float*>(f.colour->data(px, py));
+            const bool gpu = rgba[3] > 0.5f;
+            if (gpu || cpu.hit) ++c.covered;
+            if (gpu != cpu.hit) { ++c.mismatched; continue; }
+            if (!gpu) continue;
+            ++c.bothHit;
+            const glm::dvec3 g(rgba[0], rgba[1], rgba[2]);
+            if (glm::length(g - cpu.uvw) * n > 0.05) ++c.far;
+            else
+            {
+                const osg::Vec3d hp = osg::Vec3d(cpu.uvw.x, cpu.uvw.y, cpu.uvw.z) * vp;
+                const double depth = 0.5 * hp.z() + 0.5;
+                c.maxDepthError = std::max(c.maxDepthError, std::fabs(depth - *reinterpret_cast<const float*>(f.depth->data(px, py))));
+            }
+        }
+    return c;
+}
+
+}
+
+TEST(ReliefImposter, EveryMethodMatchesItsCpuReferencePerPixel)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    const int w = 160, h = 120;
+    for (const char* name : {"grid", "terrain"})
+    {
+        const Heightfield field = osgReliefScenes::reference(name, 48);
+        osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+        ASSERT_TRUE(imposter->setAsset(assetOf(field), error)) << error;
+        Renderer renderer(ctx.get(), imposter.get(), w, h);
+        for (Method m : {Method::Binary, Method::Exact, Method::Robust, Method::Analytic, Method::MaxMip})
+            for (double angle : {0.0, 45.0, 80.0})
+            {
+                imposter->setMethod(m);
+                const Frame& f = renderer.render(angle);
+                const Comparison c = compare(field, f, m, w, h);
+                std::cout << name << " " << methodName(m) << " " << angle << " deg: " << c.covered << " covered, " << c.mismatched
+                          << " hit/miss differ, " << c.far << " hits > 0.05 texel apart, max depth error " << c.maxDepthError << "\n";
+                EXPECT_GT(c.bothHit, 1000) << name << " " << methodName(m);
+                // float on the GPU, double on the CPU: only rays that graze an edge may differ.
+                EXPECT_LE(c.mismatched + c.far, c.covered / 200 + 2) << name << " " << methodName(m) << " " << angle;
+                EXPECT_LT(c.maxDepthError, 1e-4) << name << " " << methodName(m) << " " << angle;
+            }
+    }
+}
