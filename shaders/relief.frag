@@ -2,7 +2,7 @@
 // osgRelief: ray casting of one relief view per fragment. The same algorithms as the CPU
 // reference in src/osgRelief (Intersection.cpp, RobustSearch.cpp, MaxMipSearch.cpp), in float.
 // Every loop has a hard bound; every division by a ray component has a result for 0 and -0.
-#pragma import_defines(OSGRELIEF_METHOD)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT)
 
 #ifndef OSGRELIEF_METHOD
 #define OSGRELIEF_METHOD 3
@@ -19,6 +19,11 @@ uniform int osgRelief_levels;
 uniform int osgRelief_linearSteps;
 uniform int osgRelief_binarySteps;
 uniform bool osgRelief_clampZeroRadius;
+uniform sampler2D osgRelief_normals;  // RGB32F local-space unit normals, (0,0,0) where none
+uniform sampler2D osgRelief_color;    // RGBA8 albedo
+uniform bool osgRelief_hasNormals;
+uniform bool osgRelief_hasColor;
+uniform float osgRelief_inset;        // rays keep to u, v in [inset, 1 - inset]
 
 in vec3 osgRelief_local;
 out vec4 osgRelief_colour;
@@ -259,15 +264,17 @@ float intersectMaxMip(float t0, float t1)
     return INF;
 }
 
-// Clip to the unit box for t >= 0 (the eye may be inside); false when it misses.
+// Clip to the view's box [inset, 1 - inset]^2 x [0, 1] for t >= 0 (the eye may be inside);
+// false when it misses.
 bool clipUnitBox(vec3 o, vec3 d, out float t0, out float t1)
 {
     t0 = 0.0;
     t1 = INF;
     for (int a = 0; a < 3; ++a)
     {
-        if (d[a] == 0.0) { if (o[a] < 0.0 || o[a] > 1.0) return false; continue; }
-        float ta = (0.0 - o[a]) / d[a], tb = (1.0 - o[a]) / d[a];
+        float lo = a < 2 ? osgRelief_inset : 0.0, hi = a < 2 ? 1.0 - osgRelief_inset : 1.0;
+        if (d[a] == 0.0) { if (o[a] < lo || o[a] > hi) return false; continue; }
+        float ta = (lo - o[a]) / d[a], tb = (hi - o[a]) / d[a];
         t0 = max(t0, min(ta, tb));
         t1 = min(t1, max(ta, tb));
     }
@@ -307,5 +314,43 @@ void main()
     vec4 local = osgRelief_toLocal * vec4(hit, 1.0);
     vec4 clip = gl_ModelViewProjectionMatrix * vec4(local.xyz / local.w, 1.0);
     gl_FragDepth = 0.5 * (clip.z / clip.w) * (gl_DepthRange.far - gl_DepthRange.near) + 0.5 * (gl_DepthRange.near + gl_DepthRange.far);
-    osgRelief_colour = vec4(hit, 1.0);
+#ifdef OSGRELIEF_OUTPUT_HIT
+    osgRelief_colour = vec4(hit, 1.0); // debug: the hit in normalized coordinates
+#else
+    // Phong with OpenGL's light 0 and light model, as fixed-function lighting of the mesh:
+    // the baked colour stands for the material's ambient and diffuse colours.
+    vec4 albedo = osgRelief_hasColor ? texture(osgRelief_color, hit.xy) : vec4(0.8, 0.8, 0.8, 1.0);
+    // The surface drawn is the bilinear heightfield: its normal is the gradient of w - h(u, v)
+    // (the bilinear's own derivative in the hit's cell), carried to local space by the
+    // transposed Jacobian of the local -> normalized map.
+    vec2 p = clamp(vec2(hit.x * float(sz.x) - 0.5, hit.y * float(sz.y) - 0.5), vec2(-1.0), vec2(sz));
+    ivec2 cell = ivec2(floor(p));
+    vec2 fr = p - vec2(cell);
+    float c00 = texel(cell.x, cell.y), c10 = texel(cell.x + 1, cell.y), c01 = texel(cell.x, cell.y + 1), c11 = texel(cell.x + 1, cell.y + 1);
+    vec3 gradN = vec3(-((c10 - c00) * (1.0 - fr.y) + (c11 - c01) * fr.y) * float(sz.x),
+                      -((c01 - c00) * (1.0 - fr.x) + (c11 - c10) * fr.x) * float(sz.y), 1.0);
+    vec3 localHit = local.xyz / local.w;
+    vec4 Yh = osgRelief_toNormalized * vec4(localHit, 1.0);
+    vec3 f = Yh.xyz / Yh.w, geometric = vec3(0.0);
+    for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i)
+            geometric[j] += (osgRelief_toNormalized[j][i] - f[i] * osgRelief_toNormalized[j][3]) / Yh.w * gradN[i];
+    geometric = normalize(geometric);
+    // The baked normal is the mesh's on top of each texel; on a wall between texels (a cell
+    // whose height range spans, in local space, more than two texel widths) the heightfield's
+    // own normal is the one to use.
+    float range = max(max(c00, c10), max(c01, c11)) - min(min(c00, c10), min(c01, c11));
+    vec4 a0 = osgRelief_toLocal * vec4(hit, 1.0), a1 = osgRelief_toLocal * vec4(hit + vec3(1.0 / float(sz.x), 0.0, 0.0), 1.0);
+    vec4 a2 = osgRelief_toLocal * vec4(hit + vec3(0.0, 0.0, range), 1.0);
+    bool wall = length(a2.xyz / a2.w - a0.xyz / a0.w) > 2.0 * length(a1.xyz / a1.w - a0.xyz / a0.w);
+    vec3 baked = osgRelief_hasNormals ? texture(osgRelief_normals, hit.xy).xyz : vec3(0.0);
+    vec3 n = !wall && length(baked) > 0.0 ? normalize(baked) : geometric;
+    n = normalize(gl_NormalMatrix * n);
+    vec4 eyePos = gl_ModelViewMatrix * vec4(localHit, 1.0);
+    vec3 l = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz)
+                                                 : normalize(gl_LightSource[0].position.xyz - eyePos.xyz / eyePos.w);
+    if (dot(n, -eyePos.xyz) < 0.0) n = -n; // face the viewer
+    vec3 c = albedo.rgb * (gl_LightModel.ambient.rgb + gl_LightSource[0].ambient.rgb + gl_LightSource[0].diffuse.rgb * max(dot(n, l), 0.0));
+    osgRelief_colour = vec4(c, 1.0);
+#endif
 }

@@ -296,7 +296,7 @@ TEST(Baker, AutoKeepsOneBoxForAHeightfieldAndDropsEmptyViews)
         int empty = 0;
         for (const std::string& l : report.leftOut) empty += l.find("holds nothing") != std::string::npos;
         EXPECT_EQ(empty, 4) << report.text();
-        EXPECT_NE(report.text().find("not a heightfield"), std::string::npos);
+        EXPECT_NE(report.text().find("left out: the box view: it holds"), std::string::npos) << report.text();
     }
 }
 

@@ -140,6 +140,7 @@ TEST(ReliefImposter, EveryMethodMatchesItsCpuReferencePerPixel)
         const Heightfield field = osgReliefScenes::reference(name, 48);
         osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
         ASSERT_TRUE(imposter->setAsset(assetOf(field), error)) << error;
+        imposter->setOutputHit(true);
         Renderer renderer(ctx.get(), imposter.get(), w, h);
         for (Method m : {Method::Binary, Method::Exact, Method::Robust, Method::Analytic, Method::MaxMip})
             for (double angle : {0.0, 45.0, 80.0})

@@ -8,6 +8,9 @@
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/Heightfield>
 #include <osgRelief/ReliefBaker>
+#include <osgRelief/ReliefImposter>
+
+#include <osgViewer/Viewer>
 #include <osgRelief/Intersection>
 #include <osgRelief/MinMaxPyramid>
 #include <osgRelief/SafetyRadius>
@@ -49,7 +52,7 @@ namespace {
 struct Options
 {
     bool cpu = false, quick = false, check = false, bake = false;
-    std::string csv, precomputeCsv, markdown, radiusPng;
+    std::string csv, precomputeCsv, markdown, radiusPng, picture;
     int stride = 4;
     int threads = 0;
     std::vector<int> resolutions, angles;
@@ -84,6 +87,7 @@ void usage(std::ostream& out)
            "                      for robust, maxmip and analytic)\n"
            "  --angles LIST       view angles from the vertical in degrees (default 0,45,80)\n"
            "  --check             exit 1 unless every figure is finite and in range\n"
+           "  --picture FILE      PNG: meshes (left) beside their baked imposters (right)\n"
            "  --bake              bake time of a 100k-triangle mesh, cube6, 256^2 depth, 512^2\n"
            "                      colour, split into GPU render and CPU precompute\n"
            "  --radius-png FILE   picture of the safety radius (paper Fig. 12): rows terrain, grid,\n"
@@ -377,6 +381,99 @@ osg::ref_ptr<osg::Node> bumpySphere(int slices, int stacks)
     return geode;
 }
 
+// Boxes as one triangle mesh (a stepped tower with a cantilevered balcony: not a heightfield).
+osg::ref_ptr<osg::Node> tower()
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
+    osg::ref_ptr<osg::Vec3Array> n = new osg::Vec3Array;
+    auto quad = [&](osg::Vec3 a, osg::Vec3 b, osg::Vec3 c, osg::Vec3 d) {
+        osg::Vec3 nn = (b - a) ^ (c - a);
+        nn.normalize();
+        for (const osg::Vec3& p : {a, b, c, a, c, d}) { v->push_back(p); n->push_back(nn); }
+    };
+    auto box = [&](osg::Vec3 lo, osg::Vec3 hi) {
+        const osg::Vec3 p[8] = {{lo.x(), lo.y(), lo.z()}, {hi.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), lo.z()}, {lo.x(), hi.y(), lo.z()},
+                                {lo.x(), lo.y(), hi.z()}, {hi.x(), lo.y(), hi.z()}, {hi.x(), hi.y(), hi.z()}, {lo.x(), hi.y(), hi.z()}};
+        quad(p[0], p[3], p[2], p[1]); quad(p[4], p[5], p[6], p[7]); quad(p[0], p[1], p[5], p[4]);
+        quad(p[1], p[2], p[6], p[5]); quad(p[2], p[3], p[7], p[6]); quad(p[3], p[0], p[4], p[7]);
+    };
+    box({-1, -1, 0}, {1, 1, 1.2f});
+    box({-0.7f, -0.7f, 1.2f}, {0.7f, 0.7f, 2.2f});
+    box({-0.4f, -0.4f, 2.2f}, {0.4f, 0.4f, 2.8f});
+    box({1.0f, -0.5f, 0.7f}, {1.6f, 0.5f, 0.8f}); // balcony, open underneath
+    for (int k = 0; k < 4; ++k) box({-1.1f, -0.8f + 0.45f * k, 0.3f}, {-1.0f, -0.55f + 0.45f * k, 0.9f}); // window frames
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(v.get());
+    g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())));
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.85f, 0.75f, 0.6f, 1.0f));
+    g->getOrCreateStateSet()->setAttribute(m.get());
+    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+    geode->addDrawable(g.get());
+    return geode;
+}
+
+int writePicture(const std::string& path)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    if (!ctx) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+    const int w = 320, h = 240;
+    std::vector<osg::ref_ptr<osg::Node>> meshes = {bumpySphere(120, 80), tower()};
+    std::vector<unsigned char> pixels(std::size_t(2 * w) * h * meshes.size() * 4, 255);
+    osgViewer::Viewer viewer;
+    ctx->setUpViewer(viewer, w, h);
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    image->allocateImage(w, h, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+    osg::Camera* cam = viewer.getCamera();
+    cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+    cam->attach(osg::Camera::COLOR_BUFFER, image.get());
+    cam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
+    cam->setClearColor(osg::Vec4(0.82f, 0.86f, 0.9f, 1.0f));
+    osg::ref_ptr<osg::Group> root = new osg::Group;
+    viewer.setSceneData(root.get());
+    viewer.realize();
+    for (std::size_t row = 0; row < meshes.size(); ++row)
+    {
+        ReliefBaker baker(ctx.get());
+        BakeOptions o;
+        o.depthResolution = 256;
+        o.colorResolution = 256;
+        ReliefAsset asset;
+        BakeReport report;
+        if (!baker.bake(meshes[row].get(), o, asset, report, error)) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+        osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+        if (!imposter->setAsset(asset, error)) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+        const osg::BoundingSphere bs = meshes[row]->getBound();
+        const osg::Vec3d eye = bs.center() + osg::Vec3d(2.2, -2.6, 1.9) * (bs.radius() * 0.95);
+        cam->setViewMatrix(osg::Matrixd::lookAt(eye, osg::Vec3d(bs.center()), osg::Vec3d(0, 0, 1)));
+        cam->setProjectionMatrixAsPerspective(30.0, double(w) / h, 0.1 * bs.radius(), 20.0 * bs.radius());
+        for (int col = 0; col < 2; ++col)
+        {
+            root->removeChildren(0, root->getNumChildren());
+            root->addChild(col == 0 ? meshes[row].get() : static_cast<osg::Node*>(imposter.get()));
+            viewer.frame();
+            for (int y = 0; y < h; ++y)
+                std::memcpy(&pixels[((std::size_t(row) * h + (h - 1 - y)) * 2 * w + std::size_t(col) * w) * 4], image->data(0, y), std::size_t(w) * 4);
+        }
+        std::cerr << "picture: " << (row == 0 ? "bumpy sphere" : "tower") << ": " << asset.views.size() << " views\n";
+        root->removeChildren(0, root->getNumChildren());
+    }
+    auto out = OIIO::ImageOutput::create(path);
+    const std::string tmp = path + ".tmp.png";
+    OIIO::ImageSpec spec(2 * w, int(h * meshes.size()), 4, OIIO::TypeDesc::UINT8);
+    if (!out || !out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) || !out->close() ||
+        std::rename(tmp.c_str(), path.c_str()) != 0)
+    {
+        std::cerr << "osgreliefbench: writing " << path << " failed: " << (out ? out->geterror() : OIIO::geterror()) << "\n";
+        std::remove(tmp.c_str());
+        return 1;
+    }
+    std::cerr << "picture: " << path << "\n";
+    return 0;
+}
+
 int runBake(const Options& opt)
 {
     const int slices = 250, stacks = 200;
@@ -622,6 +719,7 @@ int main(int argc, char** argv)
         else if (a == "--quick") opt.quick = true;
         else if (a == "--check") opt.check = true;
         else if (a == "--bake") opt.bake = true;
+        else if (a == "--picture") opt.picture = value("a file name");
         else if (a == "--csv") opt.csv = value("a file name");
         else if (a == "--precompute-csv") opt.precomputeCsv = value("a file name");
         else if (a == "--markdown") opt.markdown = value("a file name");
@@ -665,6 +763,11 @@ int main(int argc, char** argv)
             return 1;
         }
         if (!opt.cpu) return 0;
+    }
+    if (!opt.picture.empty())
+    {
+        if (const int rc = writePicture(opt.picture)) return rc;
+        if (!opt.cpu && !opt.bake) return 0;
     }
     if (opt.bake)
     {

@@ -311,7 +311,8 @@ void HeadlessContext::setUpViewer(osgViewer::Viewer& viewer, int width, int heig
     // No default framebuffer to draw to or read from: cameras render into FBOs.
     camera->setDrawBuffer(GL_COLOR_ATTACHMENT0_EXT);
     camera->setReadBuffer(GL_COLOR_ATTACHMENT0_EXT);
-    viewer.setReleaseContextAtEndOfFrameHint(false);
+    // Make current every frame: other viewers (a baker, say) use contexts of their own.
+    viewer.setReleaseContextAtEndOfFrameHint(true);
 }
 
 }

@@ -21,8 +21,8 @@ namespace osgRelief {
 //   ASET  u32 flags (bit 0: 8-bit heights and normals), source (u32 length + bytes),
 //         f64 x3 bounds min, f64 x3 bounds max, u32 method count, u8 methods
 //   VIEW  u32 index, u32 kind, f64 x16 world-to-normalized (column-major), u32 width, u32 height,
-//         f64 texel size, f64 max discrepancy, f64 radius epsilon, u32 parts (1 normals, 2 radius,
-//         4 colour), u32 colour width, u32 colour height
+//         f64 texel size, f64 max discrepancy, f64 radius epsilon, f64 inset, u32 parts (1 normals,
+//         2 radius, 4 colour), u32 colour width, u32 colour height
 //   HGHT  u32 index, heights (f32 or u8 unorm) row by row
 //   NORM  u32 index, normals (f32 x3 or s8 x3)
 //   RADI  u32 index, u8 radii
@@ -205,6 +205,7 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
         w.f64(v.texelSize);
         w.f64(v.maxDiscrepancy);
         w.f64(v.radiusEpsilon);
+        w.f64(v.inset);
         w.u32(parts);
         w.u32(std::uint32_t(v.colorRGBA.empty() ? 0 : v.colorWidth));
         w.u32(std::uint32_t(v.colorRGBA.empty() ? 0 : v.colorHeight));
@@ -356,6 +357,7 @@ bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::str
                 v.texelSize = r.f64("texel size");
                 v.maxDiscrepancy = r.f64("max discrepancy");
                 v.radiusEpsilon = r.f64("radius epsilon");
+                v.inset = r.f64("inset");
                 const std::uint32_t parts = r.u32("parts");
                 const std::uint32_t cw = r.u32("colour width"), ch = r.u32("colour height");
                 r.done();
@@ -375,6 +377,7 @@ bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::str
                     else if (!std::isfinite(v.texelSize) || v.texelSize < 0.0) r.fail("texel size " + num(v.texelSize) + " is not a finite value >= 0");
                     else if (!std::isfinite(v.maxDiscrepancy) || v.maxDiscrepancy < 0.0) r.fail("max discrepancy " + num(v.maxDiscrepancy) + " is not a finite value >= 0");
                     else if (!(v.radiusEpsilon >= 0.0 && v.radiusEpsilon <= 1.0)) r.fail("radius epsilon " + num(v.radiusEpsilon) + " is out of range [0, 1]");
+                    else if (!(v.inset >= 0.0 && v.inset < 0.5)) r.fail("inset " + num(v.inset) + " is out of range [0, 0.5)");
                 }
                 if (!r.error.empty()) return fail(r.error);
                 v.heights = Heightfield(int(w), int(h));

@@ -256,6 +256,7 @@ struct PlannedView
 {
     std::string name;
     ReliefProjection projection;
+    bool cube = false; ///< one of the six cube views: a texel wider than its pyramid
 };
 
 // Widens a view's base by one texel each side so the zero border lies outside the object.
@@ -299,7 +300,7 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
             if (sign < 0) u = -u; // keep (u, v, n) right-handed
             const double d0 = s / 8.0;
             const double baseSide = 2.0 * s * d0 / s;
-            views.push_back({names[k], ReliefProjection::reverseFrustum(c + d0 * n, u * baseSide * pad, v * baseSide * pad, n, d0, s - d0)});
+            views.push_back({names[k], ReliefProjection::reverseFrustum(c + d0 * n, u * baseSide * pad, v * baseSide * pad, n, d0, s - d0), true});
         }
     }
     return views;
@@ -494,7 +495,9 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
                     const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
                     if (border && r.heights.at(i, j) > 0.0f) ++r.borderTexels;
                 }
-            r.heights.clearBorder();
+            // Box and frustum views: the zero border keeps side entries above the surface. The
+            // cube views keep their real heights there and are clipped to their pyramid instead.
+            if (!plan[k].cube) r.heights.clearBorder();
             if (colour.valid())
             {
                 r.colorRes = o.colorResolution;
@@ -560,13 +563,18 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
         // the six cube views hold: then the object is a heightfield over its base. Samples no
         // view holds (faces inside the mesh, hidden geometry) do not decide.
         double worst = 0.0, all = 0.0;
+        std::size_t heldByCube = 0, heldByBox = 0;
+        const double limit = 1.5 * texelOf(0);
         for (std::size_t q = 0; q < samples.size(); ++q)
         {
             all = std::max(all, boxGap[q]);
             if (held[q]) worst = std::max(worst, boxGap[q]);
+            heldByCube += held[q];
+            heldByBox += boxGap[q] <= limit;
         }
         discrepancy[0] = all;
-        const double limit = 1.5 * texelOf(0);
+        const double boxShare = double(heldByBox) / std::max<std::size_t>(1, samples.size());
+        const double cubeShare = double(heldByCube) / std::max<std::size_t>(1, samples.size());
         std::ostringstream why;
         if (worst <= limit && rendered[0].borderTexels == 0)
         {
@@ -574,11 +582,19 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
             why << "the six cube views: the object is a heightfield over its base (every sample the cube views hold is within "
                 << worst << " of the box view's surface; 1.5 texels = " << limit << ")";
         }
+        else if (boxShare >= cubeShare && rendered[0].borderTexels == 0)
+        {
+            // Neither holds everything; the box holds more of the mesh (cube6 fills what is not
+            // star-shaped from its centre, the box what lies under overhangs).
+            last = 1;
+            why << "the six cube views: the box view holds " << 100.0 * boxShare << "% of the mesh samples within 1.5 texels, the six "
+                << 100.0 * cubeShare << "%";
+        }
         else
         {
             first = 1;
-            why << "the box view: samples the cube views hold lie up to " << worst << " from its surface (more than 1.5 texels = "
-                << limit << "): not a heightfield over its base";
+            why << "the box view: it holds " << 100.0 * boxShare << "% of the mesh samples within 1.5 texels, the six cube views "
+                << 100.0 * cubeShare << "% (samples up to " << worst << " from the box surface)";
         }
         report.leftOut.push_back(why.str());
     }
@@ -633,6 +649,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
         // The largest texel: on the far face (a reverse frustum widens toward it).
         v.texelSize = glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
         v.maxDiscrepancy = discrepancy[k];
+        if (plan[k].cube) v.inset = 1.0 / o.depthResolution;
         BakeReport::View rv;
         rv.name = plan[k].name;
         rv.resolution = o.depthResolution;

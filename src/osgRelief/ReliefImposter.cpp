@@ -37,19 +37,56 @@ osg::ref_ptr<osg::Texture2D> floatTexture(int w, int h, const std::vector<float>
     return t;
 }
 
+osg::ref_ptr<osg::Texture2D> normalTexture(const ReliefView& v)
+{
+    const int W = v.heights.width(), H = v.heights.height();
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    image->allocateImage(W, H, 1, GL_RGB, GL_FLOAT);
+    image->setInternalTextureFormat(GL_RGB32F_ARB);
+    float* d = reinterpret_cast<float*>(image->data());
+    for (std::size_t t = 0; t < v.heights.size(); ++t)
+        for (int k = 0; k < 3; ++k) d[3 * t + k] = v.normals.empty() ? 0.0f : v.normals[t][k];
+    osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(image.get());
+    tex->setInternalFormat(GL_RGB32F_ARB);
+    tex->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR);
+    tex->setFilter(osg::Texture::MAG_FILTER, osg::Texture::LINEAR);
+    tex->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
+    tex->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
+    tex->setResizeNonPowerOfTwoHint(false);
+    return tex;
+}
+
+osg::ref_ptr<osg::Texture2D> colorTexture(const ReliefView& v)
+{
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    const int w = std::max(1, v.colorWidth), h = std::max(1, v.colorHeight);
+    image->allocateImage(w, h, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+    if (!v.colorRGBA.empty()) std::copy(v.colorRGBA.begin(), v.colorRGBA.end(), image->data());
+    else std::fill(image->data(), image->data() + 4, 204);
+    osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(image.get());
+    tex->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR);
+    tex->setFilter(osg::Texture::MAG_FILTER, osg::Texture::LINEAR);
+    tex->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
+    tex->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
+    tex->setResizeNonPowerOfTwoHint(false);
+    return tex;
+}
+
 osg::Matrixf toOsg(const glm::dmat4& m)
 {
     return osg::Matrixf(osg::Matrixd(glm::value_ptr(m)));
 }
 
-// The proxy: the view's volume (the unit cube of normalized coordinates) in local space.
+// The proxy: the view's volume (the unit cube of normalized coordinates, less the inset) in
+// local space.
 osg::ref_ptr<osg::Geometry> proxy(const ReliefView& v)
 {
     const glm::dmat4 toLocal = glm::inverse(v.worldToNormalized);
     osg::ref_ptr<osg::Vec3Array> corners = new osg::Vec3Array;
     for (int k = 0; k < 8; ++k)
     {
-        const glm::dvec4 h = toLocal * glm::dvec4(k & 1, (k >> 1) & 1, (k >> 2) & 1, 1.0);
+        const double lo = v.inset, hi = 1.0 - v.inset;
+        const glm::dvec4 h = toLocal * glm::dvec4(k & 1 ? hi : lo, (k >> 1) & 1 ? hi : lo, (k >> 2) & 1, 1.0);
         corners->push_back(osg::Vec3(float(h.x / h.w), float(h.y / h.w), float(h.z / h.w)));
     }
     // Outward-facing, counter-clockwise seen from outside, in normalized space.
@@ -68,7 +105,8 @@ osg::ref_ptr<osg::Geometry> proxy(const ReliefView& v)
 ReliefImposter::ReliefImposter() = default;
 
 ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
-    : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius)
+    : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
+      _outputHit(other._outputHit)
 {
 }
 
@@ -129,6 +167,13 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
         ss->addUniform(new osg::Uniform("osgRelief_pyramid", 2));
         ss->addUniform(offsets.get());
         ss->addUniform(new osg::Uniform("osgRelief_levels", std::min(pyramid.levels(), 16)));
+        ss->setTextureAttribute(3, normalTexture(v).get());
+        ss->addUniform(new osg::Uniform("osgRelief_normals", 3));
+        ss->addUniform(new osg::Uniform("osgRelief_hasNormals", !v.normals.empty()));
+        ss->setTextureAttribute(4, colorTexture(v).get());
+        ss->addUniform(new osg::Uniform("osgRelief_color", 4));
+        ss->addUniform(new osg::Uniform("osgRelief_hasColor", !v.colorRGBA.empty()));
+        ss->addUniform(new osg::Uniform("osgRelief_inset", float(v.inset)));
         ss->addUniform(new osg::Uniform("osgRelief_toNormalized", toOsg(v.worldToNormalized)));
         ss->addUniform(new osg::Uniform("osgRelief_toLocal", toOsg(glm::inverse(v.worldToNormalized))));
         addChild(geode.get());
@@ -149,10 +194,18 @@ void ReliefImposter::setClampZeroRadius(bool clamp)
     applySettings();
 }
 
+void ReliefImposter::setOutputHit(bool hit)
+{
+    _outputHit = hit;
+    applySettings();
+}
+
 void ReliefImposter::applySettings()
 {
     osg::StateSet* ss = getOrCreateStateSet();
     ss->setDefine("OSGRELIEF_METHOD", std::to_string(int(_method)));
+    if (_outputHit) ss->setDefine("OSGRELIEF_OUTPUT_HIT");
+    else ss->removeDefine("OSGRELIEF_OUTPUT_HIT");
     const BinaryParams bp;
     ss->getOrCreateUniform("osgRelief_linearSteps", osg::Uniform::INT)->set(bp.linearSteps);
     ss->getOrCreateUniform("osgRelief_binarySteps", osg::Uniform::INT)->set(bp.binarySteps);
