@@ -18,3 +18,6 @@ target_compile_definitions(osgdb_glb PRIVATE OSGRELIEF_GLB_PLUGIN)
 foreach(t osgdb_gltf osgdb_glb)
   target_link_libraries(${t} PRIVATE osgRelief::OpenSceneGraph TinyGLTF::TinyGLTF)
 endforeach()
+
+osgrelief_plugin(relief relief/ReaderWriterRelief.cpp)
+target_link_libraries(osgdb_relief PRIVATE osgRelief::osgRelief)

@@ -1,0 +1,67 @@
+// osgdb_relief through osgDB, found through OSG_LIBRARY_PATH from the build tree.
+#include <osgRelief/ReliefAsset>
+#include <osgRelief/ReliefImposter>
+
+#include <osgDB/ReadFile>
+#include <osgDB/Registry>
+#include <osgDB/WriteFile>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+namespace fs = std::filesystem;
+using namespace osgRelief;
+
+namespace {
+
+ReliefAsset smallAsset()
+{
+    ReliefAsset a;
+    a.boundsMax = glm::dvec3(1.0);
+    a.methods = {Method::MaxMip};
+    ReliefView v;
+    v.worldToNormalized = ReliefProjection::box(glm::dvec3(0.0), glm::dvec3(1.0)).worldToNormalized();
+    v.heights = Heightfield(8, 8);
+    v.heights.at(4, 4) = 0.5f;
+    a.views.push_back(v);
+    return a;
+}
+
+}
+
+TEST(ReliefPlugin, ReadsAnImposterAndWritesItsAssetBack)
+{
+    const fs::path dir = fs::temp_directory_path() / ("osgrelief_plugin_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const std::string in = (dir / "a.relief").string(), out = (dir / "b.relief").string();
+    std::string error;
+    ASSERT_TRUE(writeReliefAsset(smallAsset(), in, error)) << error;
+
+    osg::ref_ptr<osgDB::Options> opts = new osgDB::Options("method=exact");
+    osg::ref_ptr<osg::Node> node = osgDB::readRefNodeFile(in, opts.get());
+    ASSERT_TRUE(node.valid());
+    ReliefImposter* imposter = dynamic_cast<ReliefImposter*>(node.get());
+    ASSERT_NE(imposter, nullptr);
+    EXPECT_EQ(imposter->getMethod(), Method::Exact);
+    EXPECT_EQ(imposter->getNumChildren(), 1u);
+
+    ASSERT_TRUE(osgDB::writeNodeFile(*imposter, out));
+    ReliefAsset back;
+    ASSERT_TRUE(readReliefAsset(out, back, error)) << error;
+    EXPECT_EQ(encodeReliefAsset(back), encodeReliefAsset(smallAsset()));
+
+    // Errors name the file and the field or option.
+    osg::ref_ptr<osgDB::Options> bad = new osgDB::Options("method=fastest");
+    osgDB::ReaderWriter::ReadResult r = osgDB::Registry::instance()->readNode(in, bad.get());
+    EXPECT_FALSE(r.validNode());
+    EXPECT_NE(r.message().find("method=fastest"), std::string::npos) << r.message();
+    fs::resize_file(in, 40);
+    r = osgDB::Registry::instance()->readNode(in, nullptr);
+    EXPECT_FALSE(r.validNode());
+    EXPECT_NE(r.message().find("a.relief"), std::string::npos) << r.message();
+    osg::ref_ptr<osg::Group> plain = new osg::Group;
+    EXPECT_FALSE(osgDB::writeNodeFile(*plain, (dir / "c.relief").string()));
+    EXPECT_FALSE(fs::exists(dir / "c.relief"));
+    fs::remove_all(dir);
+}
