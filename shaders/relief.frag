@@ -1,8 +1,13 @@
 #version 330 compatibility
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_EXACT_DEPTH)
+#if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
+#extension GL_ARB_conservative_depth : enable
+// The hit is never in front of the front face drawn, so early depth testing can stay on.
+layout(depth_greater) out float gl_FragDepth;
+#endif
 // osgRelief: ray casting of one relief view per fragment. The same algorithms as the CPU
 // reference in src/osgRelief (Intersection.cpp, RobustSearch.cpp, MaxMipSearch.cpp), in float.
 // Every loop has a hard bound; every division by a ray component has a result for 0 and -0.
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT)
 
 #ifndef OSGRELIEF_METHOD
 #define OSGRELIEF_METHOD 3
@@ -312,8 +317,11 @@ void main()
     vec3 hit = no + t * nd;
     if (!(hit.z > GROUND)) discard;
     vec4 local = osgRelief_toLocal * vec4(hit, 1.0);
+#ifdef OSGRELIEF_EXACT_DEPTH
     vec4 clip = gl_ModelViewProjectionMatrix * vec4(local.xyz / local.w, 1.0);
     gl_FragDepth = 0.5 * (clip.z / clip.w) * (gl_DepthRange.far - gl_DepthRange.near) + 0.5 * (gl_DepthRange.near + gl_DepthRange.far);
+#endif
+    // Otherwise the proxy face's own depth: conservative (never behind the hit), discard on miss.
 #ifdef OSGRELIEF_OUTPUT_HIT
     osgRelief_colour = vec4(hit, 1.0); // debug: the hit in normalized coordinates
 #else

@@ -66,6 +66,15 @@ struct Renderer
         viewer.setSceneData(scene);
         viewer.realize();
     }
+    const Frame& look(const osg::Vec3d& eye, const osg::Vec3d& centre, double zNear)
+    {
+        f.view = osg::Matrixd::lookAt(eye, centre, osg::Vec3d(0, 0, 1));
+        f.projection = osg::Matrixd::perspective(60.0, double(w) / h, zNear, 10.0);
+        viewer.getCamera()->setViewMatrix(f.view);
+        viewer.getCamera()->setProjectionMatrix(f.projection);
+        viewer.frame();
+        return f;
+    }
     const Frame& render(double angleDeg)
     {
         const double th = osg::DegreesToRadians(angleDeg), ph = osg::DegreesToRadians(30.0);
@@ -141,6 +150,7 @@ TEST(ReliefImposter, EveryMethodMatchesItsCpuReferencePerPixel)
         osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
         ASSERT_TRUE(imposter->setAsset(assetOf(field), error)) << error;
         imposter->setOutputHit(true);
+        imposter->setExactDepth(true);
         Renderer renderer(ctx.get(), imposter.get(), w, h);
         for (Method m : {Method::Binary, Method::Exact, Method::Robust, Method::Analytic, Method::MaxMip})
             for (double angle : {0.0, 45.0, 80.0})
@@ -155,5 +165,51 @@ TEST(ReliefImposter, EveryMethodMatchesItsCpuReferencePerPixel)
                 EXPECT_LE(c.mismatched + c.far, c.covered / 200 + 2) << name << " " << methodName(m) << " " << angle;
                 EXPECT_LT(c.maxDepthError, 1e-4) << name << " " << methodName(m) << " " << angle;
             }
+    }
+}
+
+TEST(ReliefImposter, ConservativeDepthNeverInFrontOfTheHitAndEyeInsideStillDraws)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    const int w = 160, h = 120;
+    const Heightfield field = osgReliefScenes::reference("grid", 48);
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    ASSERT_TRUE(imposter->setAsset(assetOf(field), error)) << error;
+    imposter->setOutputHit(true);
+    imposter->setMethod(Method::Analytic);
+    Renderer renderer(ctx.get(), imposter.get(), w, h);
+
+    // Default: the proxy's front-face depth, which no hit is in front of; the same pixels drawn.
+    const Frame& f = renderer.render(45.0);
+    const osg::Matrixd vp = f.view * f.projection;
+    int covered = 0, behind = 0;
+    for (int py = 0; py < h; ++py)
+        for (int px = 0; px < w; ++px)
+        {
+            const float* rgba = reinterpret_cast<const float*>(f.colour->data(px, py));
+            if (rgba[3] < 0.5f) continue;
+            ++covered;
+            const osg::Vec3d hp = osg::Vec3d(rgba[0], rgba[1], rgba[2]) * vp;
+            if (*reinterpret_cast<const float*>(f.depth->data(px, py)) > 0.5 * hp.z() + 0.5 + 1e-6) ++behind;
+        }
+    EXPECT_GT(covered, 1000);
+    EXPECT_EQ(behind, 0) << "proxy depth must be conservative";
+    const Comparison c = compare(field, f, Method::Analytic, w, h);
+    EXPECT_EQ(c.mismatched, 0) << "conservative mode draws the same pixels";
+
+    // Eyes inside the volume, and just outside with the near plane cutting it: every pixel still
+    // matches the CPU reference with the ray starting at the eye.
+    for (const auto& setup : {std::pair{osg::Vec3d(0.55, 0.3, 0.7), osg::Vec3d(0.5, 0.9, 0.1)},
+                              std::pair{osg::Vec3d(0.06, 0.06, 0.95), osg::Vec3d(0.9, 0.9, 0.0)},
+                              std::pair{osg::Vec3d(0.5, -0.05, 0.6), osg::Vec3d(0.5, 1.0, 0.2)}})
+    {
+        const Frame& g = renderer.look(setup.first, setup.second, 0.1);
+        const Comparison ci = compare(field, g, Method::Analytic, w, h);
+        std::cout << "eye (" << setup.first.x() << ", " << setup.first.y() << ", " << setup.first.z() << "): " << ci.covered
+                  << " covered, " << ci.mismatched << " differ, " << ci.far << " far\n";
+        EXPECT_GT(ci.bothHit, 1000);
+        EXPECT_LE(ci.mismatched + ci.far, ci.covered / 200 + 2);
     }
 }

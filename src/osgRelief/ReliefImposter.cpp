@@ -4,6 +4,7 @@
 #include <osgRelief/ShaderSource>
 
 #include <osg/CullFace>
+#include <osgUtil/CullVisitor>
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/Program>
@@ -72,6 +73,50 @@ osg::ref_ptr<osg::Texture2D> colorTexture(const ReliefView& v)
     return tex;
 }
 
+// Chooses, per camera, between the view's front faces (conservative depth) and its back faces
+// (eye inside, or the near plane close enough to cut the volume). Reads only its own members.
+class ChooseFaces : public osg::NodeCallback
+{
+public:
+    ChooseFaces(const glm::dmat4& toNormalized, double inset, osg::StateSet* inside)
+        : _toNormalized(toNormalized), _inset(inset), _inside(inside) {}
+
+    void operator()(osg::Node* node, osg::NodeVisitor* nv) override
+    {
+        osgUtil::CullVisitor* cv = nv->asCullVisitor();
+        if (!cv) { traverse(node, nv); return; }
+        const osg::Matrixd& mv = *cv->getModelViewMatrix();
+        const osg::Matrixd& p = *cv->getProjectionMatrix();
+        bool inside = false;
+        const bool ortho = p(2, 3) == 0.0;
+        if (!ortho)
+        {
+            // The eye, and the near plane's distance as a margin around it.
+            const osg::Vec3d eye = osg::Vec3d(0, 0, 0) * osg::Matrixd::inverse(mv);
+            const double zNear = p(3, 2) / (p(2, 2) - 1.0);
+            const glm::dvec4 h = _toNormalized * glm::dvec4(eye.x(), eye.y(), eye.z(), 1.0);
+            if (std::fabs(h.w) > 1e-300)
+            {
+                const glm::dvec3 n = glm::dvec3(h) / h.w;
+                // Distance to the volume in normalized units, against the near plane in local units,
+                // compared through a local probe of the map's scale.
+                const glm::dvec4 hs = _toNormalized * glm::dvec4(eye.x() + std::fabs(zNear) * 2.0, eye.y(), eye.z(), 1.0);
+                const double margin = glm::length(glm::dvec3(hs) / hs.w - n) + 1e-9;
+                inside = n.x > _inset - margin && n.x < 1.0 - _inset + margin && n.y > _inset - margin &&
+                         n.y < 1.0 - _inset + margin && n.z > -margin && n.z < 1.0 + margin;
+            }
+        }
+        if (inside) cv->pushStateSet(_inside.get());
+        traverse(node, nv);
+        if (inside) cv->popStateSet();
+    }
+
+private:
+    glm::dmat4 _toNormalized;
+    double _inset;
+    osg::ref_ptr<osg::StateSet> _inside;
+};
+
 osg::Matrixf toOsg(const glm::dmat4& m)
 {
     return osg::Matrixf(osg::Matrixd(glm::value_ptr(m)));
@@ -106,7 +151,7 @@ ReliefImposter::ReliefImposter() = default;
 
 ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
-      _outputHit(other._outputHit)
+      _outputHit(other._outputHit), _exactDepth(other._exactDepth)
 {
 }
 
@@ -127,8 +172,11 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
     program->addShader(new osg::Shader(osg::Shader::FRAGMENT, shaderSource("relief.frag")));
     osg::StateSet* shared = getOrCreateStateSet();
     shared->setAttributeAndModes(program.get());
-    // Back faces: fragments exist even with the eye inside the volume.
-    shared->setAttributeAndModes(new osg::CullFace(osg::CullFace::FRONT));
+    shared->setAttributeAndModes(new osg::CullFace(osg::CullFace::BACK));
+    // For a view whose volume holds the eye: back faces, exact depth.
+    osg::ref_ptr<osg::StateSet> inside = new osg::StateSet;
+    inside->setAttributeAndModes(new osg::CullFace(osg::CullFace::FRONT), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+    inside->setDefine("OSGRELIEF_EXACT_DEPTH", osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
 
     for (const ReliefView& v : _asset->views)
     {
@@ -176,6 +224,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
         ss->addUniform(new osg::Uniform("osgRelief_inset", float(v.inset)));
         ss->addUniform(new osg::Uniform("osgRelief_toNormalized", toOsg(v.worldToNormalized)));
         ss->addUniform(new osg::Uniform("osgRelief_toLocal", toOsg(glm::inverse(v.worldToNormalized))));
+        geode->setCullCallback(new ChooseFaces(v.worldToNormalized, v.inset, inside.get()));
         addChild(geode.get());
     }
     applySettings();
@@ -194,6 +243,12 @@ void ReliefImposter::setClampZeroRadius(bool clamp)
     applySettings();
 }
 
+void ReliefImposter::setExactDepth(bool exact)
+{
+    _exactDepth = exact;
+    applySettings();
+}
+
 void ReliefImposter::setOutputHit(bool hit)
 {
     _outputHit = hit;
@@ -206,6 +261,8 @@ void ReliefImposter::applySettings()
     ss->setDefine("OSGRELIEF_METHOD", std::to_string(int(_method)));
     if (_outputHit) ss->setDefine("OSGRELIEF_OUTPUT_HIT");
     else ss->removeDefine("OSGRELIEF_OUTPUT_HIT");
+    if (_exactDepth) ss->setDefine("OSGRELIEF_EXACT_DEPTH");
+    else ss->removeDefine("OSGRELIEF_EXACT_DEPTH");
     const BinaryParams bp;
     ss->getOrCreateUniform("osgRelief_linearSteps", osg::Uniform::INT)->set(bp.linearSteps);
     ss->getOrCreateUniform("osgRelief_binarySteps", osg::Uniform::INT)->set(bp.binarySteps);
