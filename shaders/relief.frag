@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_EXACT_DEPTH)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE)
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
 #extension GL_ARB_conservative_depth : enable
 // The hit is never in front of the front face drawn, so early depth testing can stay on.
@@ -288,12 +288,19 @@ bool clipUnitBox(vec3 o, vec3 d, out float t0, out float t1)
 
 void main()
 {
-    // The viewing ray through this fragment, in local space: from the eye (perspective) or
-    // along the view direction (orthographic).
+    // The viewing ray through this fragment, in local space, in the direction away from the eye
+    // (perspective) or along the view direction (orthographic). It starts at the fragment, on
+    // the face where it enters the volume, so an eye on or behind a frustum's apex plane (where
+    // the projective map has no finite image) does no harm; from the eye itself only when the
+    // back faces are drawn because the eye is inside.
     vec4 e = gl_ModelViewMatrix * vec4(osgRelief_local, 1.0);
     bool ortho = gl_ProjectionMatrix[2][3] == 0.0;
-    vec3 lo = (gl_ModelViewMatrixInverse * vec4(ortho ? vec3(e.xy, 0.0) : vec3(0.0), 1.0)).xyz;
     vec3 ld = (gl_ModelViewMatrixInverse * vec4(ortho ? vec3(0.0, 0.0, -1.0) : e.xyz, 0.0)).xyz;
+#ifdef OSGRELIEF_FROM_EYE
+    vec3 lo = (gl_ModelViewMatrixInverse * vec4(ortho ? vec3(e.xy, 0.0) : vec3(0.0), 1.0)).xyz;
+#else
+    vec3 lo = osgRelief_local;
+#endif
     vec4 Y = osgRelief_toNormalized * vec4(lo, 1.0), Z = osgRelief_toNormalized * vec4(ld, 0.0);
     if (abs(Y.w) < 1e-20) discard;
     vec3 no = Y.xyz / Y.w, nd = (Z.xyz * Y.w - Y.xyz * Z.w) / (Y.w * Y.w);
@@ -327,7 +334,6 @@ void main()
 #else
     // Phong with OpenGL's light 0 and light model, as fixed-function lighting of the mesh:
     // the baked colour stands for the material's ambient and diffuse colours.
-    vec4 albedo = osgRelief_hasColor ? texture(osgRelief_color, hit.xy) : vec4(0.8, 0.8, 0.8, 1.0);
     // The surface drawn is the bilinear heightfield: its normal is the gradient of w - h(u, v)
     // (the bilinear's own derivative in the hit's cell), carried to local space by the
     // transposed Jacobian of the local -> normalized map.
@@ -352,6 +358,20 @@ void main()
     vec4 a2 = osgRelief_toLocal * vec4(hit + vec3(0.0, 0.0, range), 1.0);
     bool wall = length(a2.xyz / a2.w - a0.xyz / a0.w) > 2.0 * length(a1.xyz / a1.w - a0.xyz / a0.w);
     vec3 baked = osgRelief_hasNormals ? texture(osgRelief_normals, hit.xy).xyz : vec3(0.0);
+    // Colour: the filtered colour over the covered texels only (alpha is coverage); on a wall,
+    // the colour of the cell's highest corner, whose top the wall hangs from.
+    vec2 colourUV = hit.xy;
+    if (wall)
+    {
+        ivec2 topCorner = cell;
+        float best = c00;
+        if (c10 > best) { best = c10; topCorner = cell + ivec2(1, 0); }
+        if (c01 > best) { best = c01; topCorner = cell + ivec2(0, 1); }
+        if (c11 > best) { best = c11; topCorner = cell + ivec2(1, 1); }
+        colourUV = (vec2(clamp(topCorner, ivec2(0), sz - 1)) + 0.5) / vec2(sz);
+    }
+    vec4 sampled = texture(osgRelief_color, colourUV);
+    vec4 albedo = !osgRelief_hasColor ? vec4(0.8, 0.8, 0.8, 1.0) : sampled.a > 0.0 ? vec4(sampled.rgb / sampled.a, 1.0) : vec4(0.8, 0.8, 0.8, 1.0);
     vec3 n = !wall && length(baked) > 0.0 ? normalize(baked) : geometric;
     n = normalize(gl_NormalMatrix * n);
     vec4 eyePos = gl_ModelViewMatrix * vec4(localHit, 1.0);

@@ -177,6 +177,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
     osg::ref_ptr<osg::StateSet> inside = new osg::StateSet;
     inside->setAttributeAndModes(new osg::CullFace(osg::CullFace::FRONT), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
     inside->setDefine("OSGRELIEF_EXACT_DEPTH", osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+    inside->setDefine("OSGRELIEF_FROM_EYE", osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
 
     for (const ReliefView& v : _asset->views)
     {

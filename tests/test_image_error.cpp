@@ -1,0 +1,243 @@
+// Image error of imposters against the meshes they were baked from (DESIGN.md section 7):
+// coverage mismatch, depth error relative to the bounding-box diagonal, colour PSNR (OpenImageIO).
+#include <osgRelief/HeadlessContext>
+#include <osgRelief/ReliefBaker>
+#include <osgRelief/ReliefImposter>
+
+#include <osg/Geode>
+#include <osg/Geometry>
+#include <osg/Material>
+#include <osgViewer/Viewer>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace osgRelief;
+
+namespace {
+
+osg::ref_ptr<osg::Node> triangles(osg::Vec3Array* v, osg::Vec3Array* n, const osg::Vec4& colour)
+{
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(v);
+    g->setNormalArray(n, osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())));
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setDiffuse(osg::Material::FRONT_AND_BACK, colour);
+    m->setAmbient(osg::Material::FRONT_AND_BACK, colour);
+    g->getOrCreateStateSet()->setAttribute(m.get());
+    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+    geode->addDrawable(g.get());
+    return geode;
+}
+
+void addBox(osg::Vec3Array* v, osg::Vec3Array* n, const osg::Vec3& lo, const osg::Vec3& hi)
+{
+    const osg::Vec3 p[8] = {{lo.x(), lo.y(), lo.z()}, {hi.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), lo.z()}, {lo.x(), hi.y(), lo.z()},
+                            {lo.x(), lo.y(), hi.z()}, {hi.x(), lo.y(), hi.z()}, {hi.x(), hi.y(), hi.z()}, {lo.x(), hi.y(), hi.z()}};
+    const int q[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+    for (const auto& f : q)
+    {
+        osg::Vec3 nn = (p[f[1]] - p[f[0]]) ^ (p[f[2]] - p[f[0]]);
+        nn.normalize();
+        for (int k : {0, 1, 2, 0, 2, 3}) { v->push_back(p[f[k]]); n->push_back(nn); }
+    }
+}
+
+osg::ref_ptr<osg::Node> boxMesh()
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array, n = new osg::Vec3Array;
+    addBox(v.get(), n.get(), {0, 0, 0}, {2, 1, 0.6f});
+    return triangles(v.get(), n.get(), {0.8f, 0.6f, 0.4f, 1});
+}
+
+osg::ref_ptr<osg::Node> sphereMesh(float bump)
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array, n = new osg::Vec3Array;
+    const int slices = 96, stacks = 64;
+    auto p = [&](int i, int j, osg::Vec3& normal) {
+        const double th = M_PI * j / stacks, ph = 2 * M_PI * i / slices;
+        const osg::Vec3 d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+        normal = d;
+        return d * (1.0f + bump * float(std::sin(7 * ph) * std::sin(5 * th)));
+    };
+    for (int j = 0; j < stacks; ++j)
+        for (int i = 0; i < slices; ++i)
+        {
+            osg::Vec3 na, nb, nc, nd;
+            const osg::Vec3 a = p(i, j, na), b = p(i, j + 1, nb), c = p(i + 1, j + 1, nc), d = p(i + 1, j, nd);
+            for (auto pr : {std::pair{a, na}, {b, nb}, {c, nc}, {a, na}, {c, nc}, {d, nd}}) { v->push_back(pr.first); n->push_back(pr.second); }
+        }
+    return triangles(v.get(), n.get(), {0.5f, 0.7f, 0.9f, 1});
+}
+
+// A building with steps, a recessed entrance and window ledges: detail at a few texels' scale.
+osg::ref_ptr<osg::Node> buildingMesh()
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array, n = new osg::Vec3Array;
+    addBox(v.get(), n.get(), {-1, -1, 0}, {1, 1, 1.2f});
+    addBox(v.get(), n.get(), {-0.7f, -0.7f, 1.2f}, {0.7f, 0.7f, 2.0f});
+    addBox(v.get(), n.get(), {-0.3f, -0.3f, 2.0f}, {0.3f, 0.3f, 2.4f});
+    for (int k = 0; k < 5; ++k)
+        for (int floor = 0; floor < 2; ++floor)
+            addBox(v.get(), n.get(), {-0.8f + 0.35f * k, -1.08f, 0.25f + 0.5f * floor}, {-0.6f + 0.35f * k, -1.0f, 0.3f + 0.5f * floor});
+    return triangles(v.get(), n.get(), {0.85f, 0.8f, 0.7f, 1});
+}
+
+struct Shot
+{
+    std::vector<float> rgb;   // linear RGB, 0 where uncovered
+    std::vector<float> depth; // window depth, 1 where uncovered
+};
+
+struct Metrics
+{
+    double coverageMismatch = 0, depthMean = 0, depthMax = 0, psnr = 0;
+};
+
+class Scene
+{
+public:
+    Scene(HeadlessContext* ctx, int w, int h) : _w(w), _h(h)
+    {
+        ctx->setUpViewer(_viewer, w, h);
+        _colour = new osg::Image;
+        _colour->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
+        _colour->setInternalTextureFormat(GL_RGBA32F_ARB);
+        _depth = new osg::Image;
+        _depth->allocateImage(w, h, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
+        _depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
+        osg::Camera* cam = _viewer.getCamera();
+        cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+        cam->attach(osg::Camera::COLOR_BUFFER, _colour.get());
+        cam->attach(osg::Camera::DEPTH_BUFFER, _depth.get());
+        cam->setClearColor(osg::Vec4(0, 0, 0, 0));
+        cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
+        _root = new osg::Group;
+        _viewer.setSceneData(_root.get());
+        _viewer.realize();
+    }
+
+    Shot shoot(osg::Node* node, const osg::BoundingSphere& bs, double angleDeg)
+    {
+        const double th = osg::DegreesToRadians(angleDeg), ph = osg::DegreesToRadians(35.0);
+        const osg::Vec3d dir(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+        _view = osg::Matrixd::lookAt(osg::Vec3d(bs.center()) + dir * (3.0 * bs.radius()), osg::Vec3d(bs.center()),
+                                     angleDeg < 1 ? osg::Vec3d(0, 1, 0) : osg::Vec3d(0, 0, 1));
+        _projection = osg::Matrixd::perspective(40.0, double(_w) / _h, 0.5 * bs.radius(), 8.0 * bs.radius());
+        _viewer.getCamera()->setViewMatrix(_view);
+        _viewer.getCamera()->setProjectionMatrix(_projection);
+        _root->removeChildren(0, _root->getNumChildren());
+        _root->addChild(node);
+        _viewer.frame();
+        Shot s;
+        for (int y = 0; y < _h; ++y)
+            for (int x = 0; x < _w; ++x)
+            {
+                const float* c = reinterpret_cast<const float*>(_colour->data(x, y));
+                const bool covered = c[3] > 0.5f;
+                for (int k = 0; k < 3; ++k) s.rgb.push_back(covered ? c[k] : 0.0f);
+                s.depth.push_back(covered ? *reinterpret_cast<const float*>(_depth->data(x, y)) : 1.0f);
+            }
+        _root->removeChildren(0, _root->getNumChildren());
+        return s;
+    }
+
+    // World distance from the eye of a pixel's window depth.
+    double distance(int x, int y, float depth) const
+    {
+        const osg::Matrixd inv = osg::Matrixd::inverse(_view * _projection);
+        const osg::Vec3d p = osg::Vec3d((x + 0.5) / _w * 2 - 1, (y + 0.5) / _h * 2 - 1, 2.0 * depth - 1.0) * inv;
+        return (p - osg::Matrixd::inverse(_view).getTrans()).length();
+    }
+
+    Metrics compare(const Shot& mesh, const Shot& imp, double diagonal) const
+    {
+        Metrics m;
+        int either = 0, one = 0, both = 0;
+        double sum = 0;
+        for (int y = 0; y < _h; ++y)
+            for (int x = 0; x < _w; ++x)
+            {
+                const std::size_t i = std::size_t(y) * _w + x;
+                const bool a = mesh.depth[i] < 1.0f, b = imp.depth[i] < 1.0f;
+                either += a || b;
+                one += a != b;
+                if (!(a && b)) continue;
+                ++both;
+                const double e = std::fabs(distance(x, y, mesh.depth[i]) - distance(x, y, imp.depth[i])) / diagonal;
+                sum += e;
+                m.depthMax = std::max(m.depthMax, e);
+            }
+        m.coverageMismatch = either ? double(one) / either : 0.0;
+        m.depthMean = both ? sum / both : 0.0;
+        const OIIO::ImageSpec spec(_w, _h, 3, OIIO::TypeDesc::FLOAT);
+        OIIO::ImageBuf A(spec, const_cast<float*>(mesh.rgb.data())), B(spec, const_cast<float*>(imp.rgb.data()));
+        const OIIO::ImageBufAlgo::CompareResults r = OIIO::ImageBufAlgo::compare(A, B, 0.0f, 0.0f);
+        m.psnr = r.PSNR;
+        return m;
+    }
+
+private:
+    osgViewer::Viewer _viewer;
+    osg::ref_ptr<osg::Image> _colour, _depth;
+    osg::ref_ptr<osg::Group> _root;
+    osg::Matrixd _view, _projection;
+    int _w, _h;
+};
+
+}
+
+TEST(ImageError, ImpostersMatchTheirMeshes)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    struct Case { const char* name; osg::ref_ptr<osg::Node> mesh; BakeLayout layout; double coverage, depth, psnr; };
+    const Case cases[] = {{"box", boxMesh(), BakeLayout::Box, 0.02, 0.002, 30.0},
+                          {"sphere", sphereMesh(0.0f), BakeLayout::Cube6, 0.02, 0.002, 28.0},
+                          {"building", buildingMesh(), BakeLayout::Auto, 0.04, 0.004, 24.0},
+                          {"bumpy sphere", sphereMesh(0.06f), BakeLayout::Auto, 0.04, 0.004, 24.0}};
+    Scene scene(ctx.get(), 200, 150);
+    for (const Case& c : cases)
+    {
+        ReliefBaker baker(ctx.get());
+        BakeOptions o;
+        o.layout = c.layout;
+        o.depthResolution = 256;
+        o.colorResolution = 256;
+        ReliefAsset asset;
+        BakeReport report;
+        ASSERT_TRUE(baker.bake(c.mesh.get(), o, asset, report, error)) << error;
+        osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+        ASSERT_TRUE(imposter->setAsset(asset, error)) << error;
+        imposter->setExactDepth(true);
+        const osg::BoundingSphere bs = c.mesh->getBound();
+        const double diagonal = glm::length(asset.boundsMax - asset.boundsMin);
+        for (double angle : {0.0, 45.0, 80.0})
+        {
+            const Shot mesh = scene.shoot(c.mesh.get(), bs, angle), imp = scene.shoot(imposter.get(), bs, angle);
+            const Metrics m = scene.compare(mesh, imp, diagonal);
+            if (const char* dir = std::getenv("OSGRELIEF_IMAGE_DIR"))
+            {
+                // Side by side, for a look: mesh left, imposter right.
+                std::vector<float> both;
+                for (int y = 149; y >= 0; --y)
+                    for (const Shot* s : {&mesh, &imp})
+                        both.insert(both.end(), s->rgb.begin() + std::size_t(y) * 200 * 3, s->rgb.begin() + std::size_t(y + 1) * 200 * 3);
+                OIIO::ImageBuf out(OIIO::ImageSpec(400, 150, 3, OIIO::TypeDesc::FLOAT), both.data());
+                out.write(std::string(dir) + "/" + c.name + "_" + std::to_string(int(angle)) + ".png", OIIO::TypeDesc::UINT8);
+            }
+            std::cout << c.name << " (" << asset.views.size() << " views) at " << angle << " deg: coverage mismatch "
+                      << 100 * m.coverageMismatch << "%, depth error mean " << 100 * m.depthMean << "% max " << 100 * m.depthMax
+                      << "% of the diagonal, PSNR " << m.psnr << " dB\n";
+            EXPECT_LT(m.coverageMismatch, c.coverage) << c.name << " " << angle;
+            EXPECT_LT(m.depthMean, c.depth) << c.name << " " << angle;
+            EXPECT_GT(m.psnr, c.psnr) << c.name << " " << angle;
+        }
+    }
+}
