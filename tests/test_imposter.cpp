@@ -9,7 +9,12 @@
 
 #include "ReferenceHeightfields.h"
 
+#include <osg/MatrixTransform>
+#include <osgDB/FileUtils>
 #include <osgViewer/Viewer>
+
+#include <filesystem>
+#include <fstream>
 
 #include <glm/geometric.hpp>
 
@@ -212,4 +217,66 @@ TEST(ReliefImposter, ConservativeDepthNeverInFrontOfTheHitAndEyeInsideStillDraws
         EXPECT_GT(ci.bothHit, 1000);
         EXPECT_LE(ci.mismatched + ci.far, ci.covered / 200 + 2);
     }
+}
+
+TEST(ReliefImposter, EveryShaderVariantLinksAndABrokenOneDrawsNothing)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    const Heightfield field = osgReliefScenes::reference("grid", 32);
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    ASSERT_TRUE(imposter->setAsset(assetOf(field), error)) << error;
+    Renderer renderer(ctx.get(), imposter.get(), 64, 48);
+    int variants = 0;
+    for (Method m : {Method::Binary, Method::Exact, Method::Robust, Method::Analytic, Method::MaxMip})
+        for (bool exact : {false, true})
+            for (bool hit : {false, true})
+                for (bool clamp : {false, true})
+                {
+                    imposter->setMethod(m);
+                    imposter->setExactDepth(exact);
+                    imposter->setOutputHit(hit);
+                    imposter->setClampZeroRadius(clamp);
+                    renderer.render(45.0);
+                    renderer.look(osg::Vec3d(0.5, 0.3, 0.7), osg::Vec3d(0.5, 0.9, 0.1), 0.1); // eye inside: the back-face variant
+                    ++variants;
+                }
+    EXPECT_EQ(variants, 40);
+    EXPECT_EQ(imposter->getShaderFailures(), 0u);
+
+    // A shader override that does not compile, found on the data path (OSG_FILE_PATH).
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("osgrelief_shaders_" + std::to_string(::getpid()));
+    fs::create_directories(dir / "osgRelief" / "shaders");
+    std::ofstream(dir / "osgRelief" / "shaders" / "relief.frag") << "#version 330 compatibility\nvoid main() { this is not glsl; }\n";
+    osgDB::getDataFilePathList().push_front(dir.string());
+    osg::ref_ptr<ReliefImposter> broken = new ReliefImposter;
+    ASSERT_TRUE(broken->setAsset(assetOf(field), error)) << error;
+    broken->setOutputHit(true);
+    osgDB::getDataFilePathList().pop_front();
+    fs::remove_all(dir);
+    // Beside it, a working imposter moved aside: the frame still draws it.
+    osg::ref_ptr<osg::MatrixTransform> aside = new osg::MatrixTransform(osg::Matrix::translate(3.0, 0.0, 0.0));
+    osg::ref_ptr<ReliefImposter> good = new ReliefImposter;
+    ASSERT_TRUE(good->setAsset(assetOf(field), error)) << error;
+    good->setOutputHit(true);
+    aside->addChild(good.get());
+    osg::ref_ptr<osg::Group> both = new osg::Group;
+    both->addChild(broken.get());
+    both->addChild(aside.get());
+    Renderer second(ctx.get(), both.get(), 160, 120);
+    const Frame& f = second.look(osg::Vec3d(2.0, -4.0, 3.0), osg::Vec3d(2.0, 0.5, 0.3), 0.5);
+    EXPECT_GT(broken->getShaderFailures(), 0u);
+    EXPECT_EQ(good->getShaderFailures(), 0u);
+    int drawn = 0, leftHalf = 0;
+    for (int y = 0; y < 120; ++y)
+        for (int x = 0; x < 160; ++x)
+            if (reinterpret_cast<const float*>(f.colour->data(x, y))[3] > 0.5f)
+            {
+                ++drawn;
+                if (x < 80) ++leftHalf;
+            }
+    EXPECT_GT(drawn, 100) << "the working imposter still draws";
+    EXPECT_LT(leftHalf, drawn / 4) << "the broken one draws nothing, not even its proxy box";
 }

@@ -117,6 +117,34 @@ private:
     osg::ref_ptr<osg::StateSet> _inside;
 };
 
+// Draws a proxy only when the relief program linked: otherwise OSG would draw the proxy with
+// fixed function, a solid box. The first failure is logged with the GLSL log.
+class DrawIfLinked : public osg::Drawable::DrawCallback
+{
+public:
+    explicit DrawIfLinked(std::shared_ptr<std::atomic<unsigned>> failures) : _failures(std::move(failures)) {}
+
+    void drawImplementation(osg::RenderInfo& info, const osg::Drawable* drawable) const override
+    {
+        const osg::Program::PerContextProgram* pcp = info.getState()->getLastAppliedProgramObject();
+        if (pcp && pcp->isLinked())
+        {
+            drawable->drawImplementation(info);
+            return;
+        }
+        if (_failures->fetch_add(1) == 0)
+        {
+            std::string log;
+            if (pcp) pcp->getInfoLog(log);
+            OSG_WARN << "osgRelief::ReliefImposter: the relief shader did not " << (pcp ? "link" : "compile")
+                     << "; its views are not drawn" << (log.empty() ? std::string(".") : ":\n" + log) << std::endl;
+        }
+    }
+
+private:
+    std::shared_ptr<std::atomic<unsigned>> _failures;
+};
+
 osg::Matrixf toOsg(const glm::dmat4& m)
 {
     return osg::Matrixf(osg::Matrixd(glm::value_ptr(m)));
@@ -151,7 +179,7 @@ ReliefImposter::ReliefImposter() = default;
 
 ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
-      _outputHit(other._outputHit), _exactDepth(other._exactDepth)
+      _outputHit(other._outputHit), _exactDepth(other._exactDepth), _shaderFailures(other._shaderFailures)
 {
 }
 
@@ -182,7 +210,9 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
     for (const ReliefView& v : _asset->views)
     {
         osg::ref_ptr<osg::Geode> geode = new osg::Geode;
-        geode->addDrawable(proxy(v).get());
+        osg::ref_ptr<osg::Geometry> box = proxy(v);
+        box->setDrawCallback(new DrawIfLinked(_shaderFailures));
+        geode->addDrawable(box.get());
         osg::StateSet* ss = geode->getOrCreateStateSet();
         const int W = v.heights.width(), H = v.heights.height();
         ss->setTextureAttribute(0, floatTexture(W, H, v.heights.data()).get());
