@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE)
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
 #extension GL_ARB_conservative_depth : enable
 // The hit is never in front of the front face drawn, so early depth testing can stay on.
@@ -58,6 +58,7 @@ float sampleH(vec2 p)
 
 // The ray in texel space: x = u W - 0.5, y = v H - 0.5, w unchanged.
 vec3 O, D;
+int iterations = 0; // loop iterations of the method, for the debug output
 vec3 at(float t) { return O + t * D; }
 float gap(float t) { vec3 p = at(t); return p.z - sampleH(p.xy); }
 float crossingT(float o, float d, float c) { return d == 0.0 ? INF : (c - o) / d; }
@@ -104,6 +105,7 @@ float analyticSegment(float ta, float tb)
     int n = bound();
     for (int k = 0; k < n; ++k)
     {
+        ++iterations;
         float tEnd = min(min(tMaxX, tMaxY), tb);
         float root = cellFirstRoot(cx, cy, t, max(t, tEnd));
         if (root < INF) return root;
@@ -123,6 +125,7 @@ float intersectBinary(float t0, float t1)
     float lo = t0, hi = INF;
     for (int k = 1; k <= linear; ++k)
     {
+        ++iterations;
         float t = k == linear ? t1 : t0 + float(k) * dt;
         if (gap(t) <= 0.0) { hi = t; break; }
         lo = t;
@@ -130,6 +133,7 @@ float intersectBinary(float t0, float t1)
     if (hi == INF) return INF;
     for (int k = 0; k < binary; ++k)
     {
+        ++iterations;
         float mid = 0.5 * (lo + hi);
         if (gap(mid) <= 0.0) hi = mid; else lo = mid;
     }
@@ -147,6 +151,7 @@ float intersectExact(float t0, float t1)
     int n = bound();
     for (int k = 0; k < n; ++k)
     {
+        ++iterations;
         float tn = min(min(tMaxX, tMaxY), t1);
         float g = gap(tn);
         if (g <= 0.0) return gPrev > g ? t + (tn - t) * gPrev / (gPrev - g) : t;
@@ -179,6 +184,7 @@ float intersectRobust(float t0, float t1)
     int n = bound();
     for (int k = 0; k < n; ++k)
     {
+        ++iterations;
         int ci = clamp(int(c), 0, majorSize - 1);
         int cj = clamp(int(floor(on + t * dn)), 0, minorSize - 1);
         int step = int(texelFetch(osgRelief_radius, xMajor ? ivec2(ci, cj) : ivec2(cj, ci), 0).r + 0.5);
@@ -208,6 +214,7 @@ float intersectRobust(float t0, float t1)
             float lo = t, hi = tn, gLo = gAt, gHi = g;
             for (int b = 0; b < 20 && (hi - lo) * abs(dm) > 1.0 / 64.0; ++b)
             {
+                ++iterations;
                 float mid = 0.5 * (lo + hi), gm = gap(mid);
                 if (gm <= 0.0) { hi = mid; gHi = gm; } else { lo = mid; gLo = gm; }
             }
@@ -234,6 +241,7 @@ float intersectMaxMip(float t0, float t1)
     int n = bound() * (top + 2);
     for (int k = 0; k < n; ++k)
     {
+        ++iterations;
         float size = float(1 << level);
         int nodesX = ((sz.x + 1) + (1 << level) - 1) >> level, nodesY = ((sz.y + 1) + (1 << level) - 1) >> level;
         float exitX = D.x == 0.0 ? INF : crossingT(OI.x, D.x, float(D.x > 0.0 ? nx + 1 : nx) * size);
@@ -329,7 +337,9 @@ void main()
     gl_FragDepth = 0.5 * (clip.z / clip.w) * (gl_DepthRange.far - gl_DepthRange.near) + 0.5 * (gl_DepthRange.near + gl_DepthRange.far);
 #endif
     // Otherwise the proxy face's own depth: conservative (never behind the hit), discard on miss.
-#ifdef OSGRELIEF_OUTPUT_HIT
+#if defined(OSGRELIEF_OUTPUT_ITERATIONS)
+    osgRelief_colour = vec4(float(iterations), 0.0, 0.0, 1.0); // debug: the method's loop count
+#elif defined(OSGRELIEF_OUTPUT_HIT)
     osgRelief_colour = vec4(hit, 1.0); // debug: the hit in normalized coordinates
 #else
     // Phong with OpenGL's light 0 and light model, as fixed-function lighting of the mesh:

@@ -10,6 +10,7 @@
 #include <osgRelief/ReliefBaker>
 #include <osgRelief/ReliefImposter>
 
+#include <osg/GLExtensions>
 #include <osgViewer/Viewer>
 #include <osgRelief/Intersection>
 #include <osgRelief/MinMaxPyramid>
@@ -51,7 +52,7 @@ namespace {
 
 struct Options
 {
-    bool cpu = false, quick = false, check = false, bake = false;
+    bool cpu = false, quick = false, check = false, bake = false, gpu = false;
     std::string csv, precomputeCsv, markdown, radiusPng, picture;
     int stride = 4;
     int threads = 0;
@@ -88,6 +89,8 @@ void usage(std::ostream& out)
            "  --angles LIST       view angles from the vertical in degrees (default 0,45,80)\n"
            "  --check             exit 1 unless every figure is finite and in range\n"
            "  --picture FILE      PNG: meshes (left) beside their baked imposters (right)\n"
+           "  --gpu               GPU time per frame (timer queries) and iterations per covered pixel\n"
+           "                      of each method's shader, 800x600, 45 degrees, beside the mesh\n"
            "  --bake              bake time of a 100k-triangle mesh, cube6, 256^2 depth, 512^2\n"
            "                      colour, split into GPU render and CPU precompute\n"
            "  --radius-png FILE   picture of the safety radius (paper Fig. 12): rows terrain, grid,\n"
@@ -474,6 +477,172 @@ int writePicture(const std::string& path)
     return 0;
 }
 
+// GL_TIME_ELAPSED around a camera's drawing: begun in the initial draw callback, read in the final.
+struct GpuTimer
+{
+    GLuint query = 0;
+    double lastMs = -1.0;
+    struct Begin : osg::Camera::DrawCallback
+    {
+        GpuTimer* t;
+        explicit Begin(GpuTimer* timer) : t(timer) {}
+        void operator()(osg::RenderInfo& info) const override
+        {
+            osg::GLExtensions* ext = info.getState()->get<osg::GLExtensions>();
+            if (!ext->isTimerQuerySupported) return;
+            if (!t->query) ext->glGenQueries(1, &t->query);
+            ext->glBeginQuery(GL_TIME_ELAPSED, t->query);
+        }
+    };
+    struct End : osg::Camera::DrawCallback
+    {
+        GpuTimer* t;
+        explicit End(GpuTimer* timer) : t(timer) {}
+        void operator()(osg::RenderInfo& info) const override
+        {
+            osg::GLExtensions* ext = info.getState()->get<osg::GLExtensions>();
+            if (!ext->isTimerQuerySupported || !t->query) return;
+            ext->glEndQuery(GL_TIME_ELAPSED);
+            GLuint64 ns = 0;
+            ext->glGetQueryObjectui64v(t->query, GL_QUERY_RESULT, &ns);
+            t->lastMs = ns * 1e-6;
+        }
+    };
+};
+
+// The heightfield as a triangle mesh over the unit box, 2 N^2 triangles, lit like a mesh.
+osg::ref_ptr<osg::Node> heightfieldMesh(const Heightfield& f)
+{
+    const int W = f.width(), H = f.height();
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
+    osg::ref_ptr<osg::Vec3Array> n = new osg::Vec3Array;
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i)
+        {
+            v->push_back(osg::Vec3((i + 0.5f) / W, (j + 0.5f) / H, f.at(i, j)));
+            const float dx = (f.clampedAt(i + 1, j) - f.clampedAt(i - 1, j)) * 0.5f * W, dy = (f.clampedAt(i, j + 1) - f.clampedAt(i, j - 1)) * 0.5f * H;
+            osg::Vec3 nn(-dx, -dy, 1.0f);
+            nn.normalize();
+            n->push_back(nn);
+        }
+    osg::ref_ptr<osg::DrawElementsUInt> tris = new osg::DrawElementsUInt(GL_TRIANGLES);
+    for (int j = 0; j + 1 < H; ++j)
+        for (int i = 0; i + 1 < W; ++i)
+        {
+            const unsigned a = j * W + i, b = a + 1, c = a + W, d = c + 1;
+            for (unsigned k : {a, b, d, a, d, c}) tris->push_back(k);
+        }
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(v.get());
+    g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(tris.get());
+    g->setUseDisplayList(false);
+    g->setUseVertexBufferObjects(true);
+    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+    geode->addDrawable(g.get());
+    return geode;
+}
+
+int runGpu(const Options& opt)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    if (!ctx) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+    const int w = 800, h = 600, frames = opt.quick ? 2 : 5;
+    osgViewer::Viewer viewer;
+    ctx->setUpViewer(viewer, w, h);
+    osg::ref_ptr<osg::Image> colour = new osg::Image;
+    colour->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
+    colour->setInternalTextureFormat(GL_RGBA32F_ARB);
+    osg::Camera* cam = viewer.getCamera();
+    cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+    cam->attach(osg::Camera::COLOR_BUFFER, colour.get());
+    cam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
+    cam->setClearColor(osg::Vec4(0, 0, 0, 0));
+    cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
+    GpuTimer timer;
+    cam->setInitialDrawCallback(new GpuTimer::Begin(&timer));
+    cam->setFinalDrawCallback(new GpuTimer::End(&timer));
+    // The CPU report's 45-degree view of the unit box.
+    const double theta = osg::DegreesToRadians(45.0), phi = osg::DegreesToRadians(30.0);
+    const osg::Vec3d centre(0.5, 0.5, 0.5);
+    const osg::Vec3d eye = centre + osg::Vec3d(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)) * 3.0;
+    cam->setViewMatrix(osg::Matrixd::lookAt(eye, centre, osg::Vec3d(0, 0, 1)));
+    cam->setProjectionMatrixAsPerspective(34.0, double(w) / h, 0.1, 10.0);
+    osg::ref_ptr<osg::Group> root = new osg::Group;
+    viewer.setSceneData(root.get());
+    viewer.realize();
+    // Median GPU (timer query) and wall (viewer.frame(), read-back included) milliseconds.
+    auto timeFrames = [&]() {
+        std::vector<double> gpu, wall;
+        viewer.frame(); // warm up: compile, upload
+        for (int k = 0; k < frames; ++k)
+        {
+            const auto start = Clock::now();
+            viewer.frame();
+            wall.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+            gpu.push_back(timer.lastMs);
+        }
+        std::sort(gpu.begin(), gpu.end());
+        std::sort(wall.begin(), wall.end());
+        return std::pair<double, double>(gpu[gpu.size() / 2], wall[wall.size() / 2]);
+    };
+    const Method methods[] = {Method::Binary, Method::Exact, Method::Robust, Method::Analytic, Method::MaxMip};
+    std::ostringstream md;
+    md << "### GPU frame time\n\nMedian of " << frames << " frames, GL timer queries, 800x600, 45 degrees, the unit box filling the "
+       << "view. Renderer: " << ctx->description() << " (on a CPU rasterizer only ratios within one run mean anything). Machine: "
+       << machineDescription() << ". Each cell: GPU ms (timer query) / wall ms per frame (800x600 RGBA float read-back "
+       << "included) / mean loop iterations per covered pixel; the mesh cell has no iterations.\n\n"
+       << "| heightfield | res | mesh (2N^2 triangles) ms |";
+    for (Method m : methods) md << " " << methodName(m) << " |";
+    md << "\n|---|---|---|---|---|---|---|---|\n";
+    const std::vector<int> resolutions = opt.quick ? std::vector<int>{64} : std::vector<int>{64, 256};
+    for (const std::string& name : osgReliefScenes::referenceNames())
+        for (int res : resolutions)
+        {
+            const Heightfield field = osgReliefScenes::reference(name, res);
+            ReliefAsset asset;
+            asset.boundsMax = glm::dvec3(1.0);
+            asset.methods = {Method::Robust, Method::MaxMip};
+            ReliefView v;
+            v.worldToNormalized = ReliefProjection::box(glm::dvec3(0.0), glm::dvec3(1.0)).worldToNormalized();
+            v.heights = field;
+            v.radius = SafetyRadius::compute(field).data();
+            asset.views.push_back(v);
+            osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+            if (!imposter->setAsset(asset, error)) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+            imposter->setExactDepth(true);
+            root->removeChildren(0, root->getNumChildren());
+            root->addChild(heightfieldMesh(field).get());
+            const auto meshMs = timeFrames();
+            md << "| " << name << " | " << res << " | " << fmt(meshMs.first) << " / " << fmt(meshMs.second) << " |";
+            root->removeChildren(0, root->getNumChildren());
+            root->addChild(imposter.get());
+            for (Method m : methods)
+            {
+                imposter->setMethod(m);
+                imposter->setOutputIterations(false);
+                const auto ms = timeFrames();
+                imposter->setOutputIterations(true);
+                viewer.frame();
+                double sum = 0;
+                int covered = 0;
+                for (int y = 0; y < h; ++y)
+                    for (int x = 0; x < w; ++x)
+                    {
+                        const float* p = reinterpret_cast<const float*>(colour->data(x, y));
+                        if (p[3] > 0.5f) { sum += p[0]; ++covered; }
+                    }
+                md << " " << fmt(ms.first) << " / " << fmt(ms.second) << " / " << fmt(covered ? sum / covered : 0.0) << " |";
+                std::cerr << "gpu: " << name << " " << res << " " << methodName(m) << " " << fmt(ms.second) << " ms wall\n";
+            }
+            md << "\n";
+        }
+    std::cout << md.str();
+    if (timer.lastMs < 0) { std::cerr << "osgreliefbench: this context has no timer queries (GL_ARB_timer_query)\n"; return 1; }
+    return 0;
+}
+
 int runBake(const Options& opt)
 {
     const int slices = 250, stacks = 200;
@@ -719,6 +888,7 @@ int main(int argc, char** argv)
         else if (a == "--quick") opt.quick = true;
         else if (a == "--check") opt.check = true;
         else if (a == "--bake") opt.bake = true;
+        else if (a == "--gpu") opt.gpu = true;
         else if (a == "--picture") opt.picture = value("a file name");
         else if (a == "--csv") opt.csv = value("a file name");
         else if (a == "--precompute-csv") opt.precomputeCsv = value("a file name");
@@ -767,6 +937,11 @@ int main(int argc, char** argv)
     if (!opt.picture.empty())
     {
         if (const int rc = writePicture(opt.picture)) return rc;
+        if (!opt.cpu && !opt.bake) return 0;
+    }
+    if (opt.gpu)
+    {
+        if (const int rc = runGpu(opt)) return rc;
         if (!opt.cpu && !opt.bake) return 0;
     }
     if (opt.bake)

@@ -179,7 +179,8 @@ ReliefImposter::ReliefImposter() = default;
 
 ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
-      _outputHit(other._outputHit), _exactDepth(other._exactDepth), _shaderFailures(other._shaderFailures)
+      _outputHit(other._outputHit), _outputIterations(other._outputIterations), _exactDepth(other._exactDepth),
+      _shaderFailures(other._shaderFailures)
 {
 }
 
@@ -280,6 +281,12 @@ void ReliefImposter::setExactDepth(bool exact)
     applySettings();
 }
 
+void ReliefImposter::setOutputIterations(bool iterations)
+{
+    _outputIterations = iterations;
+    applySettings();
+}
+
 void ReliefImposter::setOutputHit(bool hit)
 {
     _outputHit = hit;
@@ -292,6 +299,8 @@ void ReliefImposter::applySettings()
     ss->setDefine("OSGRELIEF_METHOD", std::to_string(int(_method)));
     if (_outputHit) ss->setDefine("OSGRELIEF_OUTPUT_HIT");
     else ss->removeDefine("OSGRELIEF_OUTPUT_HIT");
+    if (_outputIterations) ss->setDefine("OSGRELIEF_OUTPUT_ITERATIONS");
+    else ss->removeDefine("OSGRELIEF_OUTPUT_ITERATIONS");
     if (_exactDepth) ss->setDefine("OSGRELIEF_EXACT_DEPTH");
     else ss->removeDefine("OSGRELIEF_EXACT_DEPTH");
     const BinaryParams bp;
