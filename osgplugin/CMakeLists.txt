@@ -21,3 +21,7 @@ endforeach()
 
 osgrelief_plugin(relief relief/ReaderWriterRelief.cpp)
 target_link_libraries(osgdb_relief PRIVATE osgRelief::osgRelief)
+
+# Loaded by osgDB for the osgRelief:: classes of .osgt/.osgb files.
+osgrelief_plugin(serializers_osgrelief serializers/SerializersOsgRelief.cpp)
+target_link_libraries(osgdb_serializers_osgrelief PRIVATE osgRelief::osgRelief)

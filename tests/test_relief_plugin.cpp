@@ -65,3 +65,33 @@ TEST(ReliefPlugin, ReadsAnImposterAndWritesItsAssetBack)
     EXPECT_FALSE(fs::exists(dir / "c.relief"));
     fs::remove_all(dir);
 }
+
+TEST(ReliefPlugin, ImposterRoundTripsThroughOsgtAndOsgb)
+{
+    const fs::path dir = fs::temp_directory_path() / ("osgrelief_serial_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    std::string error;
+    ReliefAsset asset = smallAsset();
+    asset.views.push_back(asset.views[0]);
+    ASSERT_TRUE(imposter->setAsset(asset, error)) << error;
+    imposter->setMethod(Method::Robust);
+    imposter->setExactDepth(true);
+    imposter->setName("building 7");
+    for (const char* ext : {"osgt", "osgb"})
+    {
+        const std::string path = (dir / (std::string("i.") + ext)).string();
+        ASSERT_TRUE(osgDB::writeNodeFile(*imposter, path)) << ext;
+        osg::ref_ptr<osg::Node> node = osgDB::readRefNodeFile(path);
+        ASSERT_TRUE(node.valid()) << ext;
+        ReliefImposter* back = dynamic_cast<ReliefImposter*>(node.get());
+        ASSERT_NE(back, nullptr) << ext;
+        EXPECT_EQ(back->getMethod(), Method::Robust) << ext;
+        EXPECT_TRUE(back->getExactDepth()) << ext;
+        EXPECT_EQ(back->getName(), "building 7") << ext;
+        ASSERT_NE(back->getAsset(), nullptr) << ext;
+        EXPECT_EQ(encodeReliefAsset(*back->getAsset()), encodeReliefAsset(asset)) << ext;
+        EXPECT_EQ(back->getNumChildren(), 2u) << ext << ": the views' drawables are rebuilt, not read twice";
+    }
+    fs::remove_all(dir);
+}

@@ -39,6 +39,15 @@ public:
 
     const char* className() const override { return "osgRelief .relief reader/writer"; }
 
+    // osgconv and others ask for objects: a .relief is a node.
+    ReadResult readObject(const std::string& file, const Options* options) const override { return readNode(file, options); }
+
+    WriteResult writeObject(const osg::Object& object, const std::string& file, const Options* options) const override
+    {
+        const osg::Node* node = dynamic_cast<const osg::Node*>(&object);
+        return node ? writeNode(*node, file, options) : WriteResult(file + ": only a ReliefImposter can be written as .relief");
+    }
+
     ReadResult readNode(const std::string& file, const Options* options) const override
     {
         if (!acceptsExtension(osgDB::getLowerCaseFileExtension(file))) return ReadResult::FILE_NOT_HANDLED;

@@ -26,6 +26,7 @@ add_library(osgRelief SHARED
     ReliefBaker.cpp
     ShaderSource.cpp
     ReliefImposter.cpp
+    ReliefImposterSerializer.cpp
     ${OSGRELIEF_EMBEDDED}
     ${OSGRELIEF_PUBLIC_HEADERS})
 add_library(osgRelief::osgRelief ALIAS osgRelief)
