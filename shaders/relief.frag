@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW)
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
 #extension GL_ARB_conservative_depth : enable
 // The hit is never in front of the front face drawn, so early depth testing can stay on.
@@ -388,7 +388,27 @@ void main()
     vec3 l = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz)
                                                  : normalize(gl_LightSource[0].position.xyz - eyePos.xyz / eyePos.w);
     if (dot(n, -eyePos.xyz) < 0.0) n = -n; // face the viewer
-    vec3 c = albedo.rgb * (gl_LightModel.ambient.rgb + gl_LightSource[0].ambient.rgb + gl_LightSource[0].diffuse.rgb * max(dot(n, l), 0.0));
+    float lit = 1.0;
+#ifdef OSGRELIEF_SELF_SHADOW
+    // A second ray, from the hit toward the light, through the same heightfield (exact method).
+    {
+        vec3 lightLocal = (gl_ModelViewMatrixInverse * vec4(l, 0.0)).xyz;
+        vec4 Ys = osgRelief_toNormalized * vec4(localHit, 1.0), Zs = osgRelief_toNormalized * vec4(lightLocal, 0.0);
+        vec3 sd = (Zs.xyz * Ys.w - Ys.xyz * Zs.w) / (Ys.w * Ys.w);
+        // Start a little above the surface (half a texel along the normalized w) so the ray
+        // does not find the surface it leaves.
+        vec3 so = hit + vec3(0.0, 0.0, 0.5 / float(max(sz.x, sz.y)));
+        float s0, s1;
+        if (sd.z > 0.0 && clipUnitBox(so, sd, s0, s1))
+        {
+            O = vec3(so.x * float(sz.x) - 0.5, so.y * float(sz.y) - 0.5, so.z);
+            D = vec3(sd.x * float(sz.x), sd.y * float(sz.y), sd.z);
+            float ts = analyticSegment(s0, s1);
+            if (ts < INF && (so + ts * sd).z > GROUND) lit = 0.0;
+        }
+    }
+#endif
+    vec3 c = albedo.rgb * (gl_LightModel.ambient.rgb + gl_LightSource[0].ambient.rgb + lit * gl_LightSource[0].diffuse.rgb * max(dot(n, l), 0.0));
     osgRelief_colour = vec4(c, 1.0);
 #endif
 }

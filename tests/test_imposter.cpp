@@ -233,7 +233,9 @@ TEST(ReliefImposter, EveryShaderVariantLinksAndABrokenOneDrawsNothing)
         for (bool exact : {false, true})
             for (bool hit : {false, true})
                 for (bool clamp : {false, true})
+                    for (bool shadow : {false, true})
                 {
+                    imposter->setSelfShadow(shadow);
                     imposter->setMethod(m);
                     imposter->setExactDepth(exact);
                     imposter->setOutputHit(hit);
@@ -242,7 +244,7 @@ TEST(ReliefImposter, EveryShaderVariantLinksAndABrokenOneDrawsNothing)
                     renderer.look(osg::Vec3d(0.5, 0.3, 0.7), osg::Vec3d(0.5, 0.9, 0.1), 0.1); // eye inside: the back-face variant
                     ++variants;
                 }
-    EXPECT_EQ(variants, 40);
+    EXPECT_EQ(variants, 80);
     EXPECT_EQ(imposter->getShaderFailures(), 0u);
 
     // A shader override that does not compile, found on the data path (OSG_FILE_PATH).
@@ -279,4 +281,48 @@ TEST(ReliefImposter, EveryShaderVariantLinksAndABrokenOneDrawsNothing)
             }
     EXPECT_GT(drawn, 100) << "the working imposter still draws";
     EXPECT_LT(leftHalf, drawn / 4) << "the broken one draws nothing, not even its proxy box";
+}
+
+TEST(ReliefImposter, SelfShadowDarkensWhatTheHeightfieldHidesFromTheLight)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    // A plateau with a tall block in the middle; the light low from -x, the camera on the +x side.
+    Heightfield field(64, 64, 0.2f);
+    for (int j = 24; j < 40; ++j)
+        for (int i = 24; i < 40; ++i) field.at(i, j) = 1.0f;
+    field.clearBorder();
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    ASSERT_TRUE(imposter->setAsset(assetOf(field), error)) << error;
+    const int w = 160, h = 120;
+    Renderer renderer(ctx.get(), imposter.get(), w, h);
+    renderer.viewer.setLightingMode(osg::View::SKY_LIGHT);
+    renderer.viewer.getLight()->setPosition(osg::Vec4(-1.0f, -0.15f, 0.5f, 0.0f));
+    auto shot = [&](bool shadow) {
+        imposter->setSelfShadow(shadow);
+        const Frame& f = renderer.render(30.0);
+        std::vector<float> lum(std::size_t(w) * h, -1.0f);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+            {
+                const float* p = reinterpret_cast<const float*>(f.colour->data(x, y));
+                if (p[3] > 0.5f) lum[std::size_t(y) * w + x] = p[0] + p[1] + p[2];
+            }
+        return lum;
+    };
+    const std::vector<float> plain = shot(false), shadowed = shot(true);
+    int covered = 0, darker = 0, brighter = 0;
+    for (std::size_t k = 0; k < plain.size(); ++k)
+    {
+        if (plain[k] < 0.0f) continue;
+        ++covered;
+        if (shadowed[k] < 0.7f * plain[k]) ++darker;
+        if (shadowed[k] > plain[k] * 1.001f + 1e-4f) ++brighter;
+    }
+    std::cout << covered << " covered, " << darker << " in the block's shadow\n";
+    EXPECT_GT(darker, covered / 50) << "the block casts a shadow on the plateau";
+    EXPECT_LT(darker, covered / 2);
+    EXPECT_EQ(brighter, 0);
+    EXPECT_EQ(imposter->getShaderFailures(), 0u);
 }

@@ -180,6 +180,7 @@ ReliefImposter::ReliefImposter() = default;
 ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
       _outputHit(other._outputHit), _outputIterations(other._outputIterations), _exactDepth(other._exactDepth),
+      _selfShadow(other._selfShadow),
       _shaderFailures(other._shaderFailures)
 {
 }
@@ -281,6 +282,12 @@ void ReliefImposter::setExactDepth(bool exact)
     applySettings();
 }
 
+void ReliefImposter::setSelfShadow(bool shadow)
+{
+    _selfShadow = shadow;
+    applySettings();
+}
+
 void ReliefImposter::setOutputIterations(bool iterations)
 {
     _outputIterations = iterations;
@@ -301,6 +308,8 @@ void ReliefImposter::applySettings()
     else ss->removeDefine("OSGRELIEF_OUTPUT_HIT");
     if (_outputIterations) ss->setDefine("OSGRELIEF_OUTPUT_ITERATIONS");
     else ss->removeDefine("OSGRELIEF_OUTPUT_ITERATIONS");
+    if (_selfShadow) ss->setDefine("OSGRELIEF_SELF_SHADOW");
+    else ss->removeDefine("OSGRELIEF_SELF_SHADOW");
     if (_exactDepth) ss->setDefine("OSGRELIEF_EXACT_DEPTH");
     else ss->removeDefine("OSGRELIEF_EXACT_DEPTH");
     const BinaryParams bp;

@@ -112,5 +112,6 @@ REGISTER_OBJECT_WRAPPER(osgRelief_ReliefImposter, new osgRelief::ReliefImposter,
     ADD_USER_SERIALIZER(Method);
     ADD_BOOL_SERIALIZER(ExactDepth, false);
     ADD_BOOL_SERIALIZER(ClampZeroRadius, false);
+    ADD_BOOL_SERIALIZER(SelfShadow, false);
     ADD_USER_SERIALIZER(Asset);
 }
