@@ -241,3 +241,56 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
         }
     }
 }
+
+TEST(ImageError, AMeshPenetratingTheProxy)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    // A plateau (as a relief, and as the mesh it stands for) and a red pole through it.
+    osg::ref_ptr<osg::Vec3Array> pv = new osg::Vec3Array, pn = new osg::Vec3Array;
+    addBox(pv.get(), pn.get(), {0.1f, 0.1f, 0.0f}, {0.9f, 0.9f, 0.3f});
+    addBox(pv.get(), pn.get(), {0.1f, 0.75f, 0.3f}, {0.25f, 0.9f, 1.0f}); // a corner tower: the relief box is 1 tall
+    osg::ref_ptr<osg::Node> plateau = triangles(pv.get(), pn.get(), {0.6f, 0.6f, 0.6f, 1});
+    osg::ref_ptr<osg::Vec3Array> qv = new osg::Vec3Array, qn = new osg::Vec3Array;
+    addBox(qv.get(), qn.get(), {0.45f, 0.45f, 0.0f}, {0.55f, 0.55f, 0.8f});
+    osg::ref_ptr<osg::Node> pole = triangles(qv.get(), qn.get(), {0.9f, 0.1f, 0.1f, 1});
+
+    ReliefBaker baker(ctx.get());
+    BakeOptions o;
+    o.layout = BakeLayout::Box;
+    o.depthResolution = 128;
+    o.colorResolution = 128;
+    ReliefAsset asset;
+    BakeReport report;
+    ASSERT_TRUE(baker.bake(plateau.get(), o, asset, report, error)) << error;
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    ASSERT_TRUE(imposter->setAsset(asset, error)) << error;
+
+    Scene scene(ctx.get(), 200, 150);
+    const osg::BoundingSphere bs(osg::Vec3(0.5f, 0.5f, 0.3f), 0.8f);
+    auto polePixels = [](const Shot& s) {
+        int n = 0;
+        for (std::size_t k = 0; k + 2 < s.rgb.size(); k += 3) n += s.rgb[k] > 2.0f * s.rgb[k + 1] + 0.05f;
+        return n;
+    };
+    osg::ref_ptr<osg::Group> meshes = new osg::Group, exact = new osg::Group, conservative = new osg::Group;
+    meshes->addChild(plateau.get());
+    meshes->addChild(pole.get());
+    osg::ref_ptr<ReliefImposter> exactImposter = static_cast<ReliefImposter*>(imposter->clone(osg::CopyOp::SHALLOW_COPY));
+    exactImposter->setExactDepth(true);
+    exact->addChild(exactImposter.get());
+    exact->addChild(pole.get());
+    conservative->addChild(imposter.get());
+    conservative->addChild(pole.get());
+    const Shot reference = scene.shoot(meshes.get(), bs, 50.0);
+    const Shot withExact = scene.shoot(exact.get(), bs, 50.0), withConservative = scene.shoot(conservative.get(), bs, 50.0);
+    const int ref = polePixels(reference), ex = polePixels(withExact), co = polePixels(withConservative);
+    std::cout << "pole pixels: meshes " << ref << ", imposter with exact depth " << ex << ", with conservative depth " << co << "\n";
+    ASSERT_GT(ref, 300);
+    // Exact depth: the pole shows where it would among the meshes.
+    EXPECT_LT(std::abs(ex - ref), ref / 50 + 5);
+    // Conservative depth: inside the relief box the proxy's front face hides the pole (the
+    // paper's caveat: visibility is right only for objects that stay out of the volume).
+    EXPECT_LT(co, ref - ref / 4);
+}

@@ -74,12 +74,13 @@ osg::ref_ptr<osg::Texture2D> colorTexture(const ReliefView& v)
 }
 
 // Chooses, per camera, between the view's front faces (conservative depth) and its back faces
-// (eye inside, or the near plane close enough to cut the volume). Reads only its own members.
+// (the eye inside the volume, or so close that the near plane may cut it). Reads only its own
+// members: safe with several cameras culling at once.
 class ChooseFaces : public osg::NodeCallback
 {
 public:
-    ChooseFaces(const glm::dmat4& toNormalized, double inset, osg::StateSet* inside)
-        : _toNormalized(toNormalized), _inset(inset), _inside(inside) {}
+    ChooseFaces(const glm::dmat4& toNormalized, double inset, const osg::BoundingBox& proxyBox, osg::StateSet* inside)
+        : _toNormalized(toNormalized), _inset(inset), _box(proxyBox), _inside(inside) {}
 
     void operator()(osg::Node* node, osg::NodeVisitor* nv) override
     {
@@ -88,22 +89,26 @@ public:
         const osg::Matrixd& mv = *cv->getModelViewMatrix();
         const osg::Matrixd& p = *cv->getProjectionMatrix();
         bool inside = false;
-        const bool ortho = p(2, 3) == 0.0;
-        if (!ortho)
+        if (p(2, 3) != 0.0) // perspective; an orthographic near plane is handled by its own clipping
         {
-            // The eye, and the near plane's distance as a margin around it.
             const osg::Vec3d eye = osg::Vec3d(0, 0, 0) * osg::Matrixd::inverse(mv);
-            const double zNear = p(3, 2) / (p(2, 2) - 1.0);
             const glm::dvec4 h = _toNormalized * glm::dvec4(eye.x(), eye.y(), eye.z(), 1.0);
             if (std::fabs(h.w) > 1e-300)
             {
                 const glm::dvec3 n = glm::dvec3(h) / h.w;
-                // Distance to the volume in normalized units, against the near plane in local units,
-                // compared through a local probe of the map's scale.
-                const glm::dvec4 hs = _toNormalized * glm::dvec4(eye.x() + std::fabs(zNear) * 2.0, eye.y(), eye.z(), 1.0);
-                const double margin = glm::length(glm::dvec3(hs) / hs.w - n) + 1e-9;
-                inside = n.x > _inset - margin && n.x < 1.0 - _inset + margin && n.y > _inset - margin &&
-                         n.y < 1.0 - _inset + margin && n.z > -margin && n.z < 1.0 + margin;
+                inside = n.x >= _inset && n.x <= 1.0 - _inset && n.y >= _inset && n.y <= 1.0 - _inset && n.z >= 0.0 && n.z <= 1.0;
+            }
+            if (!inside)
+            {
+                // Near plane distance in local units (the model-view's scale), times the factor
+                // that reaches the near rectangle's corners for fields of view up to 120 degrees.
+                const double zNear = std::fabs(p(3, 2) / (p(2, 2) - 1.0));
+                const double scale = osg::Vec3d(mv(0, 0), mv(0, 1), mv(0, 2)).length();
+                const double reach = 2.5 * zNear / (scale > 0.0 ? scale : 1.0);
+                const double dx = std::max({_box.xMin() - eye.x(), 0.0, eye.x() - _box.xMax()});
+                const double dy = std::max({_box.yMin() - eye.y(), 0.0, eye.y() - _box.yMax()});
+                const double dz = std::max({_box.zMin() - eye.z(), 0.0, eye.z() - _box.zMax()});
+                inside = dx * dx + dy * dy + dz * dz < reach * reach;
             }
         }
         if (inside) cv->pushStateSet(_inside.get());
@@ -114,6 +119,7 @@ public:
 private:
     glm::dmat4 _toNormalized;
     double _inset;
+    osg::BoundingBox _box;
     osg::ref_ptr<osg::StateSet> _inside;
 };
 
@@ -181,8 +187,11 @@ ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& c
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
       _outputHit(other._outputHit), _outputIterations(other._outputIterations), _exactDepth(other._exactDepth),
       _selfShadow(other._selfShadow),
-      _shaderFailures(other._shaderFailures)
+      _shaderFailures(std::make_shared<std::atomic<unsigned>>(0))
 {
+    // The settings live in the top state set (defines, uniforms): a copy gets its own, so that
+    // setting one does not change the other; textures and the program stay shared.
+    if (getStateSet()) setStateSet(new osg::StateSet(*getStateSet(), osg::CopyOp::DEEP_COPY_UNIFORMS));
 }
 
 ReliefImposter::~ReliefImposter() = default;
@@ -257,7 +266,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
         ss->addUniform(new osg::Uniform("osgRelief_inset", float(v.inset)));
         ss->addUniform(new osg::Uniform("osgRelief_toNormalized", toOsg(v.worldToNormalized)));
         ss->addUniform(new osg::Uniform("osgRelief_toLocal", toOsg(glm::inverse(v.worldToNormalized))));
-        geode->setCullCallback(new ChooseFaces(v.worldToNormalized, v.inset, inside.get()));
+        geode->setCullCallback(new ChooseFaces(v.worldToNormalized, v.inset, box->getBoundingBox(), inside.get()));
         addChild(geode.get());
     }
     applySettings();
