@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE)
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
 #extension GL_ARB_conservative_depth : enable
 // The hit is never in front of the front face drawn, so early depth testing can stay on.
@@ -29,6 +29,16 @@ uniform sampler2D osgRelief_color;    // RGBA8 albedo
 uniform bool osgRelief_hasNormals;
 uniform bool osgRelief_hasColor;
 uniform float osgRelief_inset;        // rays keep to u, v in [inset, 1 - inset]
+uniform float osgRelief_fade;         // cross-fade: the fraction of pixels the imposter keeps
+
+// 4x4 ordered-dither threshold in (0, 1) of a pixel. The imposter keeps a pixel where it is below
+// the fade fraction; the mesh, in ReliefLOD, where it is not: complementary masks.
+float osgRelief_dither(vec2 fragCoord)
+{
+    ivec2 p = ivec2(fragCoord) & 3;
+    int bayer[16] = int[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
+    return (float(bayer[p.y * 4 + p.x]) + 0.5) / 16.0;
+}
 
 in vec3 osgRelief_local;
 out vec4 osgRelief_colour;
@@ -296,6 +306,9 @@ bool clipUnitBox(vec3 o, vec3 d, out float t0, out float t1)
 
 void main()
 {
+#ifdef OSGRELIEF_CROSSFADE
+    if (!(osgRelief_dither(gl_FragCoord.xy) < osgRelief_fade)) discard;
+#endif
     // The viewing ray through this fragment, in local space, in the direction away from the eye
     // (perspective) or along the view direction (orthographic). It starts at the fragment, on
     // the face where it enters the volume, so an eye on or behind a frustum's apex plane (where

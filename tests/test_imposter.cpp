@@ -236,6 +236,7 @@ TEST(ReliefImposter, EveryShaderVariantLinksAndABrokenOneDrawsNothing)
                     for (bool shadow : {false, true})
                 {
                     imposter->setSelfShadow(shadow);
+                    imposter->setCrossFade(shadow && clamp ? 0.5f : 1.0f);
                     imposter->setMethod(m);
                     imposter->setExactDepth(exact);
                     imposter->setOutputHit(hit);
@@ -324,5 +325,84 @@ TEST(ReliefImposter, SelfShadowDarkensWhatTheHeightfieldHidesFromTheLight)
     EXPECT_GT(darker, covered / 50) << "the block casts a shadow on the plateau";
     EXPECT_LT(darker, covered / 2);
     EXPECT_EQ(brighter, 0);
+    EXPECT_EQ(imposter->getShaderFailures(), 0u);
+}
+
+TEST(ReliefImposter, OrthographicCameraMatchesTheCpuReference)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    const Heightfield field = osgReliefScenes::reference("grid", 48);
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    ASSERT_TRUE(imposter->setAsset(assetOf(field), error)) << error;
+    imposter->setOutputHit(true);
+    imposter->setExactDepth(true);
+    const int w = 160, h = 120;
+    Renderer renderer(ctx.get(), imposter.get(), w, h);
+    const MinMaxPyramid pyramid(field);
+    for (Method m : {Method::Analytic, Method::MaxMip, Method::Exact})
+    {
+        imposter->setMethod(m);
+        renderer.f.view = osg::Matrixd::lookAt(osg::Vec3d(2.0, -1.5, 2.2), osg::Vec3d(0.5, 0.5, 0.3), osg::Vec3d(0, 0, 1));
+        renderer.f.projection = osg::Matrixd::ortho(-0.9, 0.9, -0.675, 0.675, 0.1, 10.0);
+        renderer.viewer.getCamera()->setViewMatrix(renderer.f.view);
+        renderer.viewer.getCamera()->setProjectionMatrix(renderer.f.projection);
+        renderer.viewer.frame();
+        const osg::Matrixd inv = osg::Matrixd::inverse(renderer.f.view * renderer.f.projection);
+        int covered = 0, differ = 0;
+        for (int py = 0; py < h; ++py)
+            for (int px = 0; px < w; ++px)
+            {
+                // Parallel rays: from the near plane through each pixel centre.
+                const double nx = (px + 0.5) / w * 2 - 1, ny = (py + 0.5) / h * 2 - 1;
+                const osg::Vec3d a = osg::Vec3d(nx, ny, -1.0) * inv, b = osg::Vec3d(nx, ny, 1.0) * inv;
+                const Ray r{{a.x(), a.y(), a.z()}, {b.x() - a.x(), b.y() - a.y(), b.z() - a.z()}};
+                const Hit cpu = m == Method::Analytic ? intersectAnalytic(field, r) : m == Method::Exact ? intersectExact(field, r)
+                                                                                               : intersectMaxMip(field, pyramid, r);
+                const float* rgba = reinterpret_cast<const float*>(renderer.f.colour->data(px, py));
+                const bool gpu = rgba[3] > 0.5f;
+                if (gpu || cpu.hit) ++covered;
+                if (gpu != cpu.hit || (gpu && glm::length(glm::dvec3(rgba[0], rgba[1], rgba[2]) - cpu.uvw) * 48 > 0.05)) ++differ;
+            }
+        std::cout << methodName(m) << " orthographic: " << covered << " covered, " << differ << " differ\n";
+        EXPECT_GT(covered, 2000);
+        EXPECT_LE(differ, covered / 200 + 2) << methodName(m);
+    }
+}
+
+TEST(ReliefImposter, CrossFadeKeepsExactlyTheDitherMasksPixels)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    ASSERT_TRUE(imposter->setAsset(assetOf(osgReliefScenes::reference("terrain", 32)), error)) << error;
+    imposter->setOutputHit(true);
+    const int w = 160, h = 120;
+    Renderer renderer(ctx.get(), imposter.get(), w, h);
+    std::vector<bool> full(std::size_t(w) * h);
+    const Frame& f = renderer.render(45.0);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) full[std::size_t(y) * w + x] = reinterpret_cast<const float*>(f.colour->data(x, y))[3] > 0.5f;
+    const int bayer[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
+    for (float fade : {0.25f, 0.5f, 0.8f})
+    {
+        imposter->setCrossFade(fade);
+        const Frame& g = renderer.render(45.0);
+        int wrong = 0, kept = 0, covered = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+            {
+                if (!full[std::size_t(y) * w + x]) continue;
+                ++covered;
+                const bool keep = (bayer[(y & 3) * 4 + (x & 3)] + 0.5f) / 16.0f < fade;
+                const bool drawn = reinterpret_cast<const float*>(g.colour->data(x, y))[3] > 0.5f;
+                kept += drawn;
+                wrong += keep != drawn;
+            }
+        EXPECT_EQ(wrong, 0) << fade;
+        EXPECT_NEAR(double(kept) / covered, fade, 0.05) << fade;
+    }
     EXPECT_EQ(imposter->getShaderFailures(), 0u);
 }

@@ -14,6 +14,7 @@
 #include <glm/matrix.hpp>
 
 #include <algorithm>
+#include <cmath>
 
 namespace osgRelief {
 
@@ -186,7 +187,7 @@ ReliefImposter::ReliefImposter() = default;
 ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
       _outputHit(other._outputHit), _outputIterations(other._outputIterations), _exactDepth(other._exactDepth),
-      _selfShadow(other._selfShadow),
+      _selfShadow(other._selfShadow), _crossFade(other._crossFade),
       _shaderFailures(std::make_shared<std::atomic<unsigned>>(0))
 {
     // The settings live in the top state set (defines, uniforms): a copy gets its own, so that
@@ -291,6 +292,12 @@ void ReliefImposter::setExactDepth(bool exact)
     applySettings();
 }
 
+void ReliefImposter::setCrossFade(float fraction)
+{
+    _crossFade = std::clamp(std::isfinite(fraction) ? fraction : 1.0f, 0.0f, 1.0f);
+    applySettings();
+}
+
 void ReliefImposter::setSelfShadow(bool shadow)
 {
     _selfShadow = shadow;
@@ -317,6 +324,9 @@ void ReliefImposter::applySettings()
     else ss->removeDefine("OSGRELIEF_OUTPUT_HIT");
     if (_outputIterations) ss->setDefine("OSGRELIEF_OUTPUT_ITERATIONS");
     else ss->removeDefine("OSGRELIEF_OUTPUT_ITERATIONS");
+    if (_crossFade < 1.0f) ss->setDefine("OSGRELIEF_CROSSFADE");
+    else ss->removeDefine("OSGRELIEF_CROSSFADE");
+    ss->getOrCreateUniform("osgRelief_fade", osg::Uniform::FLOAT)->set(_crossFade);
     if (_selfShadow) ss->setDefine("OSGRELIEF_SELF_SHADOW");
     else ss->removeDefine("OSGRELIEF_SELF_SHADOW");
     if (_exactDepth) ss->setDefine("OSGRELIEF_EXACT_DEPTH");

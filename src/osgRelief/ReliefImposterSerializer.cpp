@@ -113,5 +113,6 @@ REGISTER_OBJECT_WRAPPER(osgRelief_ReliefImposter, new osgRelief::ReliefImposter,
     ADD_BOOL_SERIALIZER(ExactDepth, false);
     ADD_BOOL_SERIALIZER(ClampZeroRadius, false);
     ADD_BOOL_SERIALIZER(SelfShadow, false);
+    ADD_FLOAT_SERIALIZER(CrossFade, 1.0f);
     ADD_USER_SERIALIZER(Asset);
 }
