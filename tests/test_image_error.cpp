@@ -197,17 +197,28 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
     std::string error;
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
     ASSERT_TRUE(ctx.valid()) << error;
-    struct Case { const char* name; osg::ref_ptr<osg::Node> mesh; BakeLayout layout; double coverage, depth, psnr; };
+    struct Case { const char* name; osg::ref_ptr<osg::Node> mesh; BakeLayout layout; double coverage, depth, psnr; bool userFrustum = false; };
     const Case cases[] = {{"box", boxMesh(), BakeLayout::Box, 0.02, 0.002, 30.0},
                           {"sphere", sphereMesh(0.0f), BakeLayout::Cube6, 0.02, 0.002, 28.0},
                           {"building", buildingMesh(), BakeLayout::Auto, 0.04, 0.004, 24.0},
-                          {"bumpy sphere", sphereMesh(0.06f), BakeLayout::Auto, 0.04, 0.004, 24.0}};
+                          {"bumpy sphere", sphereMesh(0.06f), BakeLayout::Auto, 0.04, 0.004, 24.0},
+                          {"box in a frustum", boxMesh(), BakeLayout::Frustum, 0.02, 0.002, 30.0, true}};
     Scene scene(ctx.get(), 200, 150);
     for (const Case& c : cases)
     {
         ReliefBaker baker(ctx.get());
         BakeOptions o;
         o.layout = c.layout;
+        if (c.userFrustum)
+        {
+            // A reverse frustum well larger than the box: its proxy is clipped to the box.
+            o.frustum.baseCentre = {1.0, 0.5, -0.1};
+            o.frustum.uEdge = {2.6, 0.0, 0.0};
+            o.frustum.vEdge = {0.0, 1.6, 0.0};
+            o.frustum.normal = {0.0, 0.0, 1.0};
+            o.frustum.apexDistance = 3.0;
+            o.frustum.height = 0.9;
+        }
         o.depthResolution = 256;
         o.colorResolution = 256;
         ReliefAsset asset;
@@ -216,6 +227,14 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
         osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
         ASSERT_TRUE(imposter->setAsset(asset, error)) << error;
         imposter->setExactDepth(true);
+        if (c.userFrustum)
+        {
+            // The proxy is the frustum clipped to the object's bounds (paper section 4.1).
+            const osg::BoundingBox pb = imposter->getChild(0)->asGeode()->getDrawable(0)->getBoundingBox();
+            EXPECT_NEAR(pb.xMin(), asset.boundsMin.x, 1e-3);
+            EXPECT_NEAR(pb.xMax(), asset.boundsMax.x, 1e-3);
+            EXPECT_NEAR(pb.zMax(), asset.boundsMax.z, 1e-3);
+        }
         const osg::BoundingSphere bs = c.mesh->getBound();
         const double diagonal = glm::length(asset.boundsMax - asset.boundsMin);
         for (double angle : {0.0, 45.0, 80.0})

@@ -10,6 +10,7 @@
 #include <osg/Program>
 #include <osg/Texture2D>
 
+#include <glm/geometric.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <glm/matrix.hpp>
 
@@ -157,28 +158,105 @@ osg::Matrixf toOsg(const glm::dmat4& m)
     return osg::Matrixf(osg::Matrixd(glm::value_ptr(m)));
 }
 
-// The proxy: the view's volume (the unit cube of normalized coordinates, less the inset) in
-// local space.
-osg::ref_ptr<osg::Geometry> proxy(const ReliefView& v)
+// Convex polytope as faces (each a convex polygon, any winding) clipped by half-spaces.
+using Polygon = std::vector<glm::dvec3>;
+
+void clipPolytope(std::vector<Polygon>& faces, const glm::dvec3& n, double d)
+{
+    // Keep n.x <= d. Each face is clipped (Sutherland-Hodgman); the cut points close a new face.
+    std::vector<Polygon> out;
+    Polygon cap;
+    for (const Polygon& f : faces)
+    {
+        Polygon kept;
+        for (std::size_t i = 0; i < f.size(); ++i)
+        {
+            const glm::dvec3 &a = f[i], &b = f[(i + 1) % f.size()];
+            const double da = glm::dot(n, a) - d, db = glm::dot(n, b) - d;
+            if (da <= 0.0) kept.push_back(a);
+            if ((da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0))
+            {
+                const glm::dvec3 p = a + (b - a) * (da / (da - db));
+                kept.push_back(p);
+                cap.push_back(p);
+            }
+        }
+        if (kept.size() >= 3) out.push_back(kept);
+    }
+    if (cap.size() >= 3)
+    {
+        // Order the cap's points around their centroid in the plane.
+        glm::dvec3 c(0.0);
+        for (const glm::dvec3& p : cap) c += p;
+        c /= double(cap.size());
+        const glm::dvec3 e1 = glm::normalize(glm::length(cap[0] - c) > 0.0 ? cap[0] - c : glm::dvec3(1, 0, 0));
+        const glm::dvec3 e2 = glm::cross(n, e1);
+        std::sort(cap.begin(), cap.end(), [&](const glm::dvec3& p, const glm::dvec3& q) {
+            return std::atan2(glm::dot(p - c, e2), glm::dot(p - c, e1)) < std::atan2(glm::dot(q - c, e2), glm::dot(q - c, e1));
+        });
+        Polygon unique;
+        for (const glm::dvec3& p : cap)
+            if (unique.empty() || glm::length(p - unique.back()) > 1e-12 * (1.0 + glm::length(p))) unique.push_back(p);
+        if (unique.size() >= 3) out.push_back(unique);
+    }
+    faces = std::move(out);
+}
+
+// The proxy: the view's volume (the unit cube of normalized coordinates, less the inset) in local
+// space, clipped to the object's bounds (paper section 4.1: a frustum larger than the object
+// would otherwise rasterize fragments whose rays cannot hit). Faces wound outward.
+// Known gap: cube6 pyramids that the bounds barely cut came out wrong, so they are not clipped.
+osg::ref_ptr<osg::Geometry> proxy(const ReliefView& v, const glm::dvec3& boundsMin, const glm::dvec3& boundsMax)
 {
     const glm::dmat4 toLocal = glm::inverse(v.worldToNormalized);
-    osg::ref_ptr<osg::Vec3Array> corners = new osg::Vec3Array;
+    glm::dvec3 corner[8];
     for (int k = 0; k < 8; ++k)
     {
         const double lo = v.inset, hi = 1.0 - v.inset;
         const glm::dvec4 h = toLocal * glm::dvec4(k & 1 ? hi : lo, (k >> 1) & 1 ? hi : lo, (k >> 2) & 1, 1.0);
-        corners->push_back(osg::Vec3(float(h.x / h.w), float(h.y / h.w), float(h.z / h.w)));
+        corner[k] = glm::dvec3(h) / h.w;
     }
-    // Outward-facing, counter-clockwise seen from outside, in normalized space.
-    const GLuint faces[36] = {0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4,
-                              2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5};
+    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    std::vector<Polygon> faces;
+    for (const auto& q : quads) faces.push_back({corner[q[0]], corner[q[1]], corner[q[2]], corner[q[3]]});
+    // A little beyond the bounds, so surfaces lying on them stay inside. Not the cube6 views
+    // (inset > 0): their pyramids partition the bounding cube already.
+    const glm::dvec3 extent = boundsMax - boundsMin;
+    if (v.inset == 0.0 && extent.x >= 0.0 && extent.y >= 0.0 && extent.z >= 0.0)
+    {
+        const double pad = 1e-4 * std::max(1e-12, glm::length(extent));
+        for (int a = 0; a < 3; ++a)
+        {
+            glm::dvec3 n(0.0);
+            n[a] = 1.0;
+            clipPolytope(faces, n, boundsMax[a] + pad);
+            clipPolytope(faces, -n, -(boundsMin[a] - pad));
+        }
+    }
+    glm::dvec3 centre(0.0);
+    std::size_t count = 0;
+    for (const Polygon& f : faces)
+        for (const glm::dvec3& p : f) { centre += p; ++count; }
+    if (count) centre /= double(count);
+    osg::ref_ptr<osg::Vec3Array> vertices = new osg::Vec3Array;
+    for (const Polygon& f : faces)
+    {
+        // Newell's normal: right even when a clip left collinear points at the polygon's start.
+        glm::dvec3 normal(0.0);
+        for (std::size_t i = 0; i < f.size(); ++i) normal += glm::cross(f[i], f[(i + 1) % f.size()]);
+        const bool flip = glm::dot(normal, f[0] - centre) < 0.0;
+        for (std::size_t i = 1; i + 1 < f.size(); ++i)
+            for (const glm::dvec3& p : {f[0], flip ? f[i + 1] : f[i], flip ? f[i] : f[i + 1]})
+                vertices->push_back(osg::Vec3(float(p.x), float(p.y), float(p.z)));
+    }
     osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
-    g->setVertexArray(corners.get());
-    g->addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, 36, faces));
+    g->setVertexArray(vertices.get());
+    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(vertices->size())));
     g->setUseDisplayList(false);
     g->setUseVertexBufferObjects(true);
     return g;
 }
+
 
 }
 
@@ -222,7 +300,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
     for (const ReliefView& v : _asset->views)
     {
         osg::ref_ptr<osg::Geode> geode = new osg::Geode;
-        osg::ref_ptr<osg::Geometry> box = proxy(v);
+        osg::ref_ptr<osg::Geometry> box = proxy(v, _asset->boundsMin, _asset->boundsMax);
         box->setDrawCallback(new DrawIfLinked(_shaderFailures));
         geode->addDrawable(box.get());
         osg::StateSet* ss = geode->getOrCreateStateSet();
