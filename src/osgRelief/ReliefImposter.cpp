@@ -397,18 +397,17 @@ void ReliefImposter::setOutputHit(bool hit)
 void ReliefImposter::applySettings()
 {
     osg::StateSet* ss = getOrCreateStateSet();
+    auto define = [ss](const char* name, bool on) {
+        if (on) ss->setDefine(name);
+        else ss->removeDefine(name);
+    };
     ss->setDefine("OSGRELIEF_METHOD", std::to_string(int(_method)));
-    if (_outputHit) ss->setDefine("OSGRELIEF_OUTPUT_HIT");
-    else ss->removeDefine("OSGRELIEF_OUTPUT_HIT");
-    if (_outputIterations) ss->setDefine("OSGRELIEF_OUTPUT_ITERATIONS");
-    else ss->removeDefine("OSGRELIEF_OUTPUT_ITERATIONS");
-    if (_crossFade < 1.0f) ss->setDefine("OSGRELIEF_CROSSFADE");
-    else ss->removeDefine("OSGRELIEF_CROSSFADE");
+    define("OSGRELIEF_OUTPUT_HIT", _outputHit);
+    define("OSGRELIEF_OUTPUT_ITERATIONS", _outputIterations);
+    define("OSGRELIEF_CROSSFADE", _crossFade < 1.0f);
+    define("OSGRELIEF_SELF_SHADOW", _selfShadow);
+    define("OSGRELIEF_EXACT_DEPTH", _exactDepth);
     ss->getOrCreateUniform("osgRelief_fade", osg::Uniform::FLOAT)->set(_crossFade);
-    if (_selfShadow) ss->setDefine("OSGRELIEF_SELF_SHADOW");
-    else ss->removeDefine("OSGRELIEF_SELF_SHADOW");
-    if (_exactDepth) ss->setDefine("OSGRELIEF_EXACT_DEPTH");
-    else ss->removeDefine("OSGRELIEF_EXACT_DEPTH");
     const BinaryParams bp;
     ss->getOrCreateUniform("osgRelief_linearSteps", osg::Uniform::INT)->set(bp.linearSteps);
     ss->getOrCreateUniform("osgRelief_binarySteps", osg::Uniform::INT)->set(bp.binarySteps);
