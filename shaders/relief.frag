@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW)
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
 #extension GL_ARB_conservative_depth : enable
 // The hit is never in front of the front face drawn, so early depth testing can stay on.
@@ -26,8 +26,6 @@ uniform int osgRelief_binarySteps;
 uniform bool osgRelief_clampZeroRadius;
 uniform sampler2D osgRelief_normals;  // RGB32F local-space unit normals, (0,0,0) where none
 uniform sampler2D osgRelief_color;    // RGBA8 albedo
-uniform bool osgRelief_hasNormals;
-uniform bool osgRelief_hasColor;
 uniform float osgRelief_inset;        // rays keep to u, v in [inset, 1 - inset]
 uniform float osgRelief_fade;         // cross-fade: the fraction of pixels the imposter keeps
 
@@ -323,8 +321,13 @@ void main()
     vec3 lo = osgRelief_local;
 #endif
     vec4 Y = osgRelief_toNormalized * vec4(lo, 1.0), Z = osgRelief_toNormalized * vec4(ld, 0.0);
+#ifdef OSGRELIEF_PERSPECTIVE_VIEW
+    // A reverse-perspective view: the normalized line is the derivative of the projective map.
     if (abs(Y.w) < 1e-20) discard;
     vec3 no = Y.xyz / Y.w, nd = (Z.xyz * Y.w - Y.xyz * Z.w) / (Y.w * Y.w);
+#else
+    vec3 no = Y.xyz, nd = Z.xyz; // orthographic: affine
+#endif
     float t0, t1;
     if (!clipUnitBox(no, nd, t0, t1)) discard;
     ivec2 sz = fieldSize();
@@ -380,7 +383,11 @@ void main()
     vec4 a0 = osgRelief_toLocal * vec4(hit, 1.0), a1 = osgRelief_toLocal * vec4(hit + vec3(1.0 / float(sz.x), 0.0, 0.0), 1.0);
     vec4 a2 = osgRelief_toLocal * vec4(hit + vec3(0.0, 0.0, range), 1.0);
     bool wall = length(a2.xyz / a2.w - a0.xyz / a0.w) > 2.0 * length(a1.xyz / a1.w - a0.xyz / a0.w);
-    vec3 baked = osgRelief_hasNormals ? texture(osgRelief_normals, hit.xy).xyz : vec3(0.0);
+#ifdef OSGRELIEF_NORMALS
+    vec3 baked = texture(osgRelief_normals, hit.xy).xyz;
+#else
+    vec3 baked = vec3(0.0);
+#endif
     // Colour: the filtered colour over the covered texels only (alpha is coverage); on a wall,
     // the colour of the cell's highest corner, whose top the wall hangs from.
     vec2 colourUV = hit.xy;
@@ -393,8 +400,12 @@ void main()
         if (c11 > best) { best = c11; topCorner = cell + ivec2(1, 1); }
         colourUV = (vec2(clamp(topCorner, ivec2(0), sz - 1)) + 0.5) / vec2(sz);
     }
+#ifdef OSGRELIEF_COLOR
     vec4 sampled = texture(osgRelief_color, colourUV);
-    vec4 albedo = !osgRelief_hasColor ? vec4(0.8, 0.8, 0.8, 1.0) : sampled.a > 0.0 ? vec4(sampled.rgb / sampled.a, 1.0) : vec4(0.8, 0.8, 0.8, 1.0);
+    vec4 albedo = sampled.a > 0.0 ? vec4(sampled.rgb / sampled.a, 1.0) : vec4(0.8, 0.8, 0.8, 1.0);
+#else
+    vec4 albedo = vec4(0.8, 0.8, 0.8, 1.0);
+#endif
     vec3 n = !wall && length(baked) > 0.0 ? normalize(baked) : geometric;
     n = normalize(gl_NormalMatrix * n);
     vec4 eyePos = gl_ModelViewMatrix * vec4(localHit, 1.0);

@@ -338,10 +338,11 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
         ss->addUniform(new osg::Uniform("osgRelief_levels", std::min(pyramid.levels(), 16)));
         ss->setTextureAttribute(3, normalTexture(v).get());
         ss->addUniform(new osg::Uniform("osgRelief_normals", 3));
-        ss->addUniform(new osg::Uniform("osgRelief_hasNormals", !v.normals.empty()));
+        if (!v.normals.empty()) ss->setDefine("OSGRELIEF_NORMALS");
         ss->setTextureAttribute(4, colorTexture(v).get());
         ss->addUniform(new osg::Uniform("osgRelief_color", 4));
-        ss->addUniform(new osg::Uniform("osgRelief_hasColor", !v.colorRGBA.empty()));
+        if (!v.colorRGBA.empty()) ss->setDefine("OSGRELIEF_COLOR");
+        if (v.kind == ReliefProjection::Kind::Perspective) ss->setDefine("OSGRELIEF_PERSPECTIVE_VIEW");
         ss->addUniform(new osg::Uniform("osgRelief_inset", float(v.inset)));
         ss->addUniform(new osg::Uniform("osgRelief_toNormalized", toOsg(v.worldToNormalized)));
         ss->addUniform(new osg::Uniform("osgRelief_toLocal", toOsg(glm::inverse(v.worldToNormalized))));
