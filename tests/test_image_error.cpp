@@ -230,10 +230,14 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
         if (c.userFrustum)
         {
             // The proxy is the frustum clipped to the object's bounds (paper section 4.1).
-            const osg::BoundingBox pb = imposter->getChild(0)->asGeode()->getDrawable(0)->getBoundingBox();
-            EXPECT_NEAR(pb.xMin(), asset.boundsMin.x, 1e-3);
-            EXPECT_NEAR(pb.xMax(), asset.boundsMax.x, 1e-3);
-            EXPECT_NEAR(pb.zMax(), asset.boundsMax.z, 1e-3);
+            // (Drawn relative to the bounds' centre, under one transform.)
+            const osg::Group* centred = imposter->getChild(0)->asGroup();
+            ASSERT_NE(centred, nullptr);
+            const osg::BoundingBox pb = centred->getChild(0)->asGeode()->getDrawable(0)->getBoundingBox();
+            const glm::dvec3 c = 0.5 * (asset.boundsMin + asset.boundsMax);
+            EXPECT_NEAR(pb.xMin(), asset.boundsMin.x - c.x, 1e-3);
+            EXPECT_NEAR(pb.xMax(), asset.boundsMax.x - c.x, 1e-3);
+            EXPECT_NEAR(pb.zMax(), asset.boundsMax.z - c.z, 1e-3);
         }
         const osg::BoundingSphere bs = c.mesh->getBound();
         const double diagonal = glm::length(asset.boundsMax - asset.boundsMin);

@@ -406,3 +406,43 @@ TEST(ReliefImposter, CrossFadeKeepsExactlyTheDitherMasksPixels)
     }
     EXPECT_EQ(imposter->getShaderFailures(), 0u);
 }
+
+TEST(ReliefImposter, AMillionUnitsFromTheOriginKeepsItsDetail)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    const Heightfield field = osgReliefScenes::reference("grid", 48);
+    const glm::dvec3 lo(1e6, -2e6, 1e6);
+    const ReliefProjection proj = ReliefProjection::box(lo, lo + glm::dvec3(1.0));
+    ReliefAsset asset = assetOf(field);
+    asset.boundsMin = lo;
+    asset.boundsMax = lo + glm::dvec3(1.0);
+    asset.views[0].worldToNormalized = proj.worldToNormalized();
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    ASSERT_TRUE(imposter->setAsset(asset, error)) << error;
+    imposter->setOutputHit(true);
+    imposter->setExactDepth(true);
+    imposter->setMethod(Method::Analytic);
+    const int w = 160, h = 120;
+    Renderer renderer(ctx.get(), imposter.get(), w, h);
+    const osg::Vec3d centre(lo.x + 0.5, lo.y + 0.5, lo.z + 0.3), eye = centre + osg::Vec3d(1.2, -1.1, 1.4);
+    const Frame& f = renderer.look(eye, centre, 0.1);
+    const osg::Matrixd inv = osg::Matrixd::inverse(f.view * f.projection);
+    int covered = 0, differ = 0;
+    for (int py = 0; py < h; ++py)
+        for (int px = 0; px < w; ++px)
+        {
+            const osg::Vec3d far = osg::Vec3d((px + 0.5) / w * 2 - 1, (py + 0.5) / h * 2 - 1, 1.0) * inv;
+            Ray r;
+            ASSERT_TRUE(proj.toNormalizedRay({eye.x(), eye.y(), eye.z()}, {far.x() - eye.x(), far.y() - eye.y(), far.z() - eye.z()}, r));
+            const Hit cpu = intersectAnalytic(field, r);
+            const float* rgba = reinterpret_cast<const float*>(f.colour->data(px, py));
+            const bool gpu = rgba[3] > 0.5f;
+            if (gpu || cpu.hit) ++covered;
+            if (gpu != cpu.hit || (gpu && glm::length(glm::dvec3(rgba[0], rgba[1], rgba[2]) - cpu.uvw) * 48 > 0.05)) ++differ;
+        }
+    std::cout << "at 1e6 from the origin: " << covered << " covered, " << differ << " differ\n";
+    EXPECT_GT(covered, 2000);
+    EXPECT_LE(differ, covered / 200 + 2);
+}

@@ -7,10 +7,12 @@
 #include <osgUtil/CullVisitor>
 #include <osg/Geode>
 #include <osg/Geometry>
+#include <osg/MatrixTransform>
 #include <osg/Program>
 #include <osg/Texture2D>
 
 #include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <glm/matrix.hpp>
 
@@ -297,30 +299,41 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
     inside->setDefine("OSGRELIEF_EXACT_DEPTH", osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
     inside->setDefine("OSGRELIEF_FROM_EYE", osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
 
-    for (const ReliefView& v : _asset->views)
+    // Float precision: the views are drawn relative to the bounds' centre, under a transform
+    // that OSG composes into the model-view matrix in double, so an asset 10^6 from the origin
+    // keeps its detail.
+    const glm::dvec3 centre = 0.5 * (_asset->boundsMin + _asset->boundsMax);
+    const glm::dmat4 fromCentred = glm::translate(glm::dmat4(1.0), centre);
+    osg::ref_ptr<osg::MatrixTransform> centred = new osg::MatrixTransform(osg::Matrixd::translate(centre.x, centre.y, centre.z));
+    centred->setName("osgRelief centred views");
+    for (const ReliefView& original : _asset->views)
     {
+        ReliefView v; // the view's maps, in centred coordinates (the heavy data is not needed here)
+        v.kind = original.kind;
+        v.inset = original.inset;
+        v.worldToNormalized = original.worldToNormalized * fromCentred;
         osg::ref_ptr<osg::Geode> geode = new osg::Geode;
-        osg::ref_ptr<osg::Geometry> box = proxy(v, _asset->boundsMin, _asset->boundsMax);
+        osg::ref_ptr<osg::Geometry> box = proxy(v, _asset->boundsMin - centre, _asset->boundsMax - centre);
         box->setDrawCallback(new DrawIfLinked(_shaderFailures));
         geode->addDrawable(box.get());
         osg::StateSet* ss = geode->getOrCreateStateSet();
-        const int W = v.heights.width(), H = v.heights.height();
-        ss->setTextureAttribute(0, floatTexture(W, H, v.heights.data()).get());
+        const int W = original.heights.width(), H = original.heights.height();
+        ss->setTextureAttribute(0, floatTexture(W, H, original.heights.data()).get());
         ss->addUniform(new osg::Uniform("osgRelief_height", 0));
         // Robust: the packed radius the walk reads (min over the texel and its +x, +y neighbours).
-        std::vector<float> packed(v.heights.size(), 0.0f);
-        if (!v.radius.empty())
+        std::vector<float> packed(original.heights.size(), 0.0f);
+        if (!original.radius.empty())
         {
-            SafetyRadius r(W, H, v.radiusEpsilon);
+            SafetyRadius r(W, H, original.radiusEpsilon);
             for (int j = 0; j < H; ++j)
-                for (int i = 0; i < W; ++i) r.set(i, j, v.radius[std::size_t(j) * W + i]);
+                for (int i = 0; i < W; ++i) r.set(i, j, original.radius[std::size_t(j) * W + i]);
             for (int j = 0; j < H; ++j)
                 for (int i = 0; i < W; ++i) packed[std::size_t(j) * W + i] = float(r.packedAt(i, j));
         }
         ss->setTextureAttribute(1, floatTexture(W, H, packed).get());
         ss->addUniform(new osg::Uniform("osgRelief_radius", 1));
         // Maxmip: every pyramid level side by side in one texture.
-        const MinMaxPyramid pyramid(v.heights);
+        const MinMaxPyramid pyramid(original.heights);
         osg::ref_ptr<osg::Uniform> offsets = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelOffset", 16);
         int width = 0;
         for (int l = 0; l < pyramid.levels() && l < 16; ++l)
@@ -336,19 +349,20 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
         ss->addUniform(new osg::Uniform("osgRelief_pyramid", 2));
         ss->addUniform(offsets.get());
         ss->addUniform(new osg::Uniform("osgRelief_levels", std::min(pyramid.levels(), 16)));
-        ss->setTextureAttribute(3, normalTexture(v).get());
+        ss->setTextureAttribute(3, normalTexture(original).get());
         ss->addUniform(new osg::Uniform("osgRelief_normals", 3));
-        if (!v.normals.empty()) ss->setDefine("OSGRELIEF_NORMALS");
-        ss->setTextureAttribute(4, colorTexture(v).get());
+        if (!original.normals.empty()) ss->setDefine("OSGRELIEF_NORMALS");
+        ss->setTextureAttribute(4, colorTexture(original).get());
         ss->addUniform(new osg::Uniform("osgRelief_color", 4));
-        if (!v.colorRGBA.empty()) ss->setDefine("OSGRELIEF_COLOR");
+        if (!original.colorRGBA.empty()) ss->setDefine("OSGRELIEF_COLOR");
         if (v.kind == ReliefProjection::Kind::Perspective) ss->setDefine("OSGRELIEF_PERSPECTIVE_VIEW");
         ss->addUniform(new osg::Uniform("osgRelief_inset", float(v.inset)));
         ss->addUniform(new osg::Uniform("osgRelief_toNormalized", toOsg(v.worldToNormalized)));
         ss->addUniform(new osg::Uniform("osgRelief_toLocal", toOsg(glm::inverse(v.worldToNormalized))));
         geode->setCullCallback(new ChooseFaces(v.worldToNormalized, v.inset, box->getBoundingBox(), inside.get()));
-        addChild(geode.get());
+        centred->addChild(geode.get());
     }
+    addChild(centred.get());
     applySettings();
     return true;
 }
