@@ -44,7 +44,8 @@ TEST(ReliefPlugin, ReadsAnImposterAndWritesItsAssetBack)
     ReliefImposter* imposter = dynamic_cast<ReliefImposter*>(node.get());
     ASSERT_NE(imposter, nullptr);
     EXPECT_EQ(imposter->getMethod(), Method::Exact);
-    EXPECT_EQ(imposter->getNumChildren(), 1u);
+    ASSERT_EQ(imposter->getNumChildren(), 1u);
+    EXPECT_EQ(imposter->getChild(0)->asGroup()->getNumChildren(), 1u) << "one view";
 
     ASSERT_TRUE(osgDB::writeNodeFile(*imposter, out));
     ReliefAsset back;
@@ -91,7 +92,10 @@ TEST(ReliefPlugin, ImposterRoundTripsThroughOsgtAndOsgb)
         EXPECT_EQ(back->getName(), "building 7") << ext;
         ASSERT_NE(back->getAsset(), nullptr) << ext;
         EXPECT_EQ(encodeReliefAsset(*back->getAsset()), encodeReliefAsset(asset)) << ext;
-        EXPECT_EQ(back->getNumChildren(), 2u) << ext << ": the views' drawables are rebuilt, not read twice";
+        // One centring transform holding one drawable per view: rebuilt, not read twice.
+        ASSERT_EQ(back->getNumChildren(), 1u) << ext;
+        ASSERT_NE(back->getChild(0)->asGroup(), nullptr) << ext;
+        EXPECT_EQ(back->getChild(0)->asGroup()->getNumChildren(), 2u) << ext;
     }
     fs::remove_all(dir);
 }
