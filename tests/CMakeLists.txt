@@ -24,11 +24,12 @@ osgrelief_test(test_baker gl test_baker.cpp)
 osgrelief_test(test_bake_program gl test_bake_program.cpp)
 osgrelief_test(test_imposter gl test_imposter.cpp)
 osgrelief_test(test_image_error gl test_image_error.cpp)
+osgrelief_test(test_relief_lod gl test_relief_lod.cpp)
 target_link_libraries(test_image_error PRIVATE osgRelief::OpenImageIO)
 target_compile_definitions(test_bake_program PRIVATE OSGRELIEFBAKE="$<TARGET_FILE:osgreliefbake>")
 add_dependencies(test_bake_program osgreliefbake osgdb_gltf osgdb_glb)
 # GL lookups go through the GL library the binary itself links; keep it despite --as-needed.
-foreach(t test_headless_gl test_baker test_imposter test_image_error)
+foreach(t test_headless_gl test_baker test_imposter test_image_error test_relief_lod)
   target_link_libraries(${t} PRIVATE -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 endforeach()
 

@@ -9,7 +9,7 @@ add_custom_command(OUTPUT ${OSGRELIEF_EMBEDDED}
     COMMENT "Embedding shaders")
 
 set(OSGRELIEF_PUBLIC_HEADERS
-    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext ReliefAsset ReliefBaker ShaderSource ReliefImposter)
+    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext ReliefAsset ReliefBaker ShaderSource ReliefImposter ReliefLOD)
 
 add_library(osgRelief SHARED
     Version.cpp
@@ -27,6 +27,7 @@ add_library(osgRelief SHARED
     ShaderSource.cpp
     ReliefImposter.cpp
     ReliefImposterSerializer.cpp
+    ReliefLOD.cpp
     ${OSGRELIEF_EMBEDDED}
     ${OSGRELIEF_PUBLIC_HEADERS})
 add_library(osgRelief::osgRelief ALIAS osgRelief)
