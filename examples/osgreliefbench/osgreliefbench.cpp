@@ -298,6 +298,28 @@ std::string variantLabel(const Variant& v)
     return v.name + " e=" + fmt(v.epsilon);
 }
 
+// An 8-bit PNG through OpenImageIO, written to a temporary file beside `path`, then renamed.
+bool writePng(const std::string& path, int width, int height, int channels, const std::vector<unsigned char>& pixels)
+{
+    const std::string tmp = path + ".tmp.png";
+    auto out = OIIO::ImageOutput::create(path);
+    OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
+    spec.attribute("Software", std::string("osgreliefbench ") + osgReliefGetVersion());
+    if (!out || !out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) || !out->close())
+    {
+        std::cerr << "osgreliefbench: writing " << tmp << " failed: " << (out ? out->geterror() : OIIO::geterror()) << "\n";
+        std::remove(tmp.c_str());
+        return false;
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    {
+        std::cerr << "osgreliefbench: cannot rename " << tmp << " to " << path << ": " << std::strerror(errno) << "\n";
+        std::remove(tmp.c_str());
+        return false;
+    }
+    return true;
+}
+
 // Grey-level montage: per heightfield, its heights, then its radii at three epsilons (white =
 // 32 texels or more), like the paper's Fig. 12. Written through OpenImageIO, atomically.
 int writeRadiusPicture(const std::string& path, int threads)
@@ -330,25 +352,29 @@ int writeRadiusPicture(const std::string& path, int threads)
         }
         std::cerr << "radius picture: " << names[row] << " done\n";
     }
-    const std::string tmp = path + ".tmp.png";
-    auto out = OIIO::ImageOutput::create(path);
-    if (!out) { std::cerr << "osgreliefbench: cannot write " << path << ": " << OIIO::geterror() << "\n"; return 1; }
-    OIIO::ImageSpec spec(W, H, 1, OIIO::TypeDesc::UINT8);
-    spec.attribute("Software", std::string("osgreliefbench ") + osgReliefGetVersion());
-    if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) || !out->close())
-    {
-        std::cerr << "osgreliefbench: writing " << tmp << " failed: " << out->geterror() << "\n";
-        std::remove(tmp.c_str());
-        return 1;
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    {
-        std::cerr << "osgreliefbench: cannot rename " << tmp << " to " << path << ": " << std::strerror(errno) << "\n";
-        std::remove(tmp.c_str());
-        return 1;
-    }
+    if (!writePng(path, W, H, 1, pixels)) return 1;
     std::cerr << "radius picture: " << path << " (" << W << "x" << H << ")\n";
     return 0;
+}
+
+// A geode of one lit geometry with per-vertex normals and a diffuse colour (none: OSG's default).
+osg::ref_ptr<osg::Node> meshNode(osg::Vec3Array* v, osg::Vec3Array* n, osg::PrimitiveSet* primitives, const osg::Vec4* diffuse)
+{
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(v);
+    g->setNormalArray(n, osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(primitives);
+    g->setUseDisplayList(false);
+    g->setUseVertexBufferObjects(true);
+    if (diffuse)
+    {
+        osg::ref_ptr<osg::Material> m = new osg::Material;
+        m->setDiffuse(osg::Material::FRONT_AND_BACK, *diffuse);
+        g->getOrCreateStateSet()->setAttribute(m.get());
+    }
+    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+    geode->addDrawable(g.get());
+    return geode;
 }
 
 // A bumpy sphere of slices x stacks x 2 triangles, for the bake benchmark.
@@ -372,16 +398,8 @@ osg::ref_ptr<osg::Node> bumpySphere(int slices, int stacks)
             const unsigned a = j * (slices + 1) + i, b = a + 1, c = a + slices + 1, d = c + 1;
             for (unsigned k : {a, c, d, a, d, b}) tris->push_back(k);
         }
-    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
-    g->setVertexArray(v.get());
-    g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
-    g->addPrimitiveSet(tris.get());
-    osg::ref_ptr<osg::Material> m = new osg::Material;
-    m->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.7f, 0.6f, 0.5f, 1.0f));
-    g->getOrCreateStateSet()->setAttribute(m.get());
-    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
-    geode->addDrawable(g.get());
-    return geode;
+    const osg::Vec4 colour(0.7f, 0.6f, 0.5f, 1.0f);
+    return meshNode(v.get(), n.get(), tris.get(), &colour);
 }
 
 // Boxes as one triangle mesh (a stepped tower with a cantilevered balcony: not a heightfield).
@@ -405,16 +423,8 @@ osg::ref_ptr<osg::Node> tower()
     box({-0.4f, -0.4f, 2.2f}, {0.4f, 0.4f, 2.8f});
     box({1.0f, -0.5f, 0.7f}, {1.6f, 0.5f, 0.8f}); // balcony, open underneath
     for (int k = 0; k < 4; ++k) box({-1.1f, -0.8f + 0.45f * k, 0.3f}, {-1.0f, -0.55f + 0.45f * k, 0.9f}); // window frames
-    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
-    g->setVertexArray(v.get());
-    g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
-    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())));
-    osg::ref_ptr<osg::Material> m = new osg::Material;
-    m->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.85f, 0.75f, 0.6f, 1.0f));
-    g->getOrCreateStateSet()->setAttribute(m.get());
-    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
-    geode->addDrawable(g.get());
-    return geode;
+    const osg::Vec4 colour(0.85f, 0.75f, 0.6f, 1.0f);
+    return meshNode(v.get(), n.get(), new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())), &colour);
 }
 
 int writePicture(const std::string& path)
@@ -463,16 +473,7 @@ int writePicture(const std::string& path)
         std::cerr << "picture: " << (row == 0 ? "bumpy sphere" : "tower") << ": " << asset.views.size() << " views\n";
         root->removeChildren(0, root->getNumChildren());
     }
-    auto out = OIIO::ImageOutput::create(path);
-    const std::string tmp = path + ".tmp.png";
-    OIIO::ImageSpec spec(2 * w, int(h * meshes.size()), 4, OIIO::TypeDesc::UINT8);
-    if (!out || !out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) || !out->close() ||
-        std::rename(tmp.c_str(), path.c_str()) != 0)
-    {
-        std::cerr << "osgreliefbench: writing " << path << " failed: " << (out ? out->geterror() : OIIO::geterror()) << "\n";
-        std::remove(tmp.c_str());
-        return 1;
-    }
+    if (!writePng(path, 2 * w, int(h * meshes.size()), 4, pixels)) return 1;
     std::cerr << "picture: " << path << "\n";
     return 0;
 }
@@ -532,15 +533,7 @@ osg::ref_ptr<osg::Node> heightfieldMesh(const Heightfield& f)
             const unsigned a = j * W + i, b = a + 1, c = a + W, d = c + 1;
             for (unsigned k : {a, b, d, a, d, c}) tris->push_back(k);
         }
-    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
-    g->setVertexArray(v.get());
-    g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
-    g->addPrimitiveSet(tris.get());
-    g->setUseDisplayList(false);
-    g->setUseVertexBufferObjects(true);
-    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
-    geode->addDrawable(g.get());
-    return geode;
+    return meshNode(v.get(), n.get(), tris.get(), nullptr);
 }
 
 int runGpu(const Options& opt)
