@@ -7,6 +7,7 @@
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/Material>
+#include <osg/MatrixTransform>
 #include <osgViewer/Viewer>
 
 #include <OpenImageIO/imagebuf.h>
@@ -86,6 +87,15 @@ osg::ref_ptr<osg::Node> buildingMesh()
         for (int floor = 0; floor < 2; ++floor)
             addBox(v.get(), n.get(), {-0.8f + 0.35f * k, -1.08f, 0.25f + 0.5f * floor}, {-0.6f + 0.35f * k, -1.0f, 0.3f + 0.5f * floor});
     return triangles(v.get(), n.get(), {0.85f, 0.8f, 0.7f, 1});
+}
+
+osg::ref_ptr<osg::Node> flattened(osg::Node* n, float z)
+{
+    osg::ref_ptr<osg::MatrixTransform> t = new osg::MatrixTransform(osg::Matrix::scale(1.0f, 1.0f, z));
+    // Fixed-function lighting needs its normals renormalized under a non-uniform scale.
+    t->getOrCreateStateSet()->setMode(GL_NORMALIZE, osg::StateAttribute::ON);
+    t->addChild(n);
+    return t;
 }
 
 struct Shot
@@ -202,7 +212,8 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
                           {"sphere", sphereMesh(0.0f), BakeLayout::Cube6, 0.02, 0.002, 28.0},
                           {"building", buildingMesh(), BakeLayout::Auto, 0.04, 0.004, 24.0},
                           {"bumpy sphere", sphereMesh(0.06f), BakeLayout::Auto, 0.04, 0.004, 24.0},
-                          {"box in a frustum", boxMesh(), BakeLayout::Frustum, 0.02, 0.002, 30.0, true}};
+                          {"box in a frustum", boxMesh(), BakeLayout::Frustum, 0.02, 0.002, 30.0, true},
+                          {"flat ellipsoid", flattened(sphereMesh(0.0f), 0.4f), BakeLayout::Cube6, 0.02, 0.002, 28.0}};
     Scene scene(ctx.get(), 200, 150);
     for (const Case& c : cases)
     {
@@ -227,17 +238,29 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
         osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
         ASSERT_TRUE(imposter->setAsset(asset, error)) << error;
         imposter->setExactDepth(true);
-        if (c.userFrustum)
         {
-            // The proxy is the frustum clipped to the object's bounds (paper section 4.1).
-            // (Drawn relative to the bounds' centre, under one transform.)
+            // Every view's proxy is its volume clipped to the object's bounds (paper section
+            // 4.1), drawn relative to the bounds' centre under one transform; the cube views
+            // keep a margin of 1% of the diagonal.
             const osg::Group* centred = imposter->getChild(0)->asGroup();
             ASSERT_NE(centred, nullptr);
-            const osg::BoundingBox pb = centred->getChild(0)->asGeode()->getDrawable(0)->getBoundingBox();
-            const glm::dvec3 c = 0.5 * (asset.boundsMin + asset.boundsMax);
-            EXPECT_NEAR(pb.xMin(), asset.boundsMin.x - c.x, 1e-3);
-            EXPECT_NEAR(pb.xMax(), asset.boundsMax.x - c.x, 1e-3);
-            EXPECT_NEAR(pb.zMax(), asset.boundsMax.z - c.z, 1e-3);
+            const glm::dvec3 centre = 0.5 * (asset.boundsMin + asset.boundsMax);
+            const double margin = 0.011 * glm::length(asset.boundsMax - asset.boundsMin);
+            for (unsigned k = 0; k < centred->getNumChildren(); ++k)
+            {
+                const osg::BoundingBox pb = centred->getChild(k)->asGeode()->getDrawable(0)->getBoundingBox();
+                for (int a = 0; a < 3; ++a)
+                {
+                    EXPECT_GE(pb._min[a], asset.boundsMin[a] - centre[a] - margin) << c.name << " view " << k;
+                    EXPECT_LE(pb._max[a], asset.boundsMax[a] - centre[a] + margin) << c.name << " view " << k;
+                }
+            }
+            if (c.userFrustum)
+            {
+                const osg::BoundingBox pb = centred->getChild(0)->asGeode()->getDrawable(0)->getBoundingBox();
+                EXPECT_NEAR(pb.xMin(), asset.boundsMin.x - centre.x, 1e-3);
+                EXPECT_NEAR(pb.zMax(), asset.boundsMax.z - centre.z, 1e-3);
+            }
         }
         const osg::BoundingSphere bs = c.mesh->getBound();
         const double diagonal = glm::length(asset.boundsMax - asset.boundsMin);

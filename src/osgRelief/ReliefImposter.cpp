@@ -207,7 +207,6 @@ void clipPolytope(std::vector<Polygon>& faces, const glm::dvec3& n, double d)
 // The proxy: the view's volume (the unit cube of normalized coordinates, less the inset) in local
 // space, clipped to the object's bounds (paper section 4.1: a frustum larger than the object
 // would otherwise rasterize fragments whose rays cannot hit). Faces wound outward.
-// Known gap: cube6 pyramids that the bounds barely cut came out wrong, so they are not clipped.
 osg::ref_ptr<osg::Geometry> proxy(const ReliefView& v, const glm::dvec3& boundsMin, const glm::dvec3& boundsMax)
 {
     const glm::dmat4 toLocal = glm::inverse(v.worldToNormalized);
@@ -221,12 +220,13 @@ osg::ref_ptr<osg::Geometry> proxy(const ReliefView& v, const glm::dvec3& boundsM
     const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
     std::vector<Polygon> faces;
     for (const auto& q : quads) faces.push_back({corner[q[0]], corner[q[1]], corner[q[2]], corner[q[3]]});
-    // A little beyond the bounds, so surfaces lying on them stay inside. Not the cube6 views
-    // (inset > 0): their pyramids partition the bounding cube already.
+    // A little beyond the bounds, so surfaces lying on them stay inside. The cube views keep 1% of
+    // the diagonal: their far faces lie just outside the bounds, and cutting them a hair inside
+    // left slivers that drew wrong images.
     const glm::dvec3 extent = boundsMax - boundsMin;
-    if (v.inset == 0.0 && extent.x >= 0.0 && extent.y >= 0.0 && extent.z >= 0.0)
+    if (extent.x >= 0.0 && extent.y >= 0.0 && extent.z >= 0.0)
     {
-        const double pad = 1e-4 * std::max(1e-12, glm::length(extent));
+        const double pad = (v.inset > 0.0 ? 1e-2 : 1e-4) * std::max(1e-12, glm::length(extent));
         for (int a = 0; a < 3; ++a)
         {
             glm::dvec3 n(0.0);
