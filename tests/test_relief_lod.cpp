@@ -1,5 +1,9 @@
 // ReliefLOD: which child the renderer actually drew, against the sphere's projected size.
+#include "LodView.h"
+
 #include <osgRelief/HeadlessContext>
+#include <osgRelief/ReliefBaker>
+#include <osgRelief/ReliefImposter>
 #include <osgRelief/ReliefLOD>
 
 #include <osg/Geode>
@@ -11,63 +15,46 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 
 using namespace osgRelief;
+using osgRelief::test::ball;
+using osgRelief::test::View;
 
 namespace {
 
-osg::ref_ptr<osg::Geode> ball(const osg::Vec4& colour, float radius)
+// Non-black pixels of the last frame.
+std::vector<bool> coverage(const View& v)
 {
-    osg::ref_ptr<osg::TessellationHints> hints = new osg::TessellationHints;
-    hints->setDetailRatio(4.0f);
-    osg::ref_ptr<osg::ShapeDrawable> d = new osg::ShapeDrawable(new osg::Sphere(osg::Vec3(), radius), hints.get());
-    d->setColor(colour);
-    d->getOrCreateStateSet()->setMode(GL_LIGHTING, osg::StateAttribute::OFF);
-    osg::ref_ptr<osg::Geode> g = new osg::Geode;
-    g->addDrawable(d.get());
-    return g;
+    std::vector<bool> c(std::size_t(v.w) * v.h);
+    for (int y = 0; y < v.h; ++y)
+        for (int x = 0; x < v.w; ++x)
+        {
+            const unsigned char* p = v.image->data(x, y);
+            c[std::size_t(y) * v.w + x] = p[0] > 8 || p[1] > 8 || p[2] > 8;
+        }
+    return c;
 }
 
-struct View
+// The imposter of a ball, baked on the headless context (its error is what the bake measured).
+osg::ref_ptr<ReliefImposter> bakedBall(HeadlessContext* ctx, const osg::Vec4& colour)
 {
-    osgViewer::Viewer viewer;
-    osg::ref_ptr<osg::Image> image = new osg::Image;
-    int w, h;
-    View(HeadlessContext* ctx, osg::Node* scene, int width, int height) : w(width), h(height)
+    BakeOptions o;
+    o.depthResolution = 64;
+    o.colorResolution = 64;
+    o.methods = {Method::MaxMip};
+    ReliefAsset asset;
+    BakeReport report;
+    std::string error;
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    osg::ref_ptr<osg::Node> mesh = ball(colour, 1.0f);
+    if (!ReliefBaker(ctx).bake(mesh.get(), o, asset, report, error) || !imposter->setAsset(asset, error))
     {
-        ctx->setUpViewer(viewer, w, h);
-        image->allocateImage(w, h, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-        viewer.getCamera()->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
-        viewer.getCamera()->attach(osg::Camera::COLOR_BUFFER, image.get());
-        viewer.getCamera()->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
-        viewer.getCamera()->setClearColor(osg::Vec4(0, 0, 0, 1));
-        viewer.getCamera()->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
-        viewer.setSceneData(scene);
-        viewer.realize();
+        ADD_FAILURE() << error;
+        return nullptr;
     }
-    // Camera on the axis at the distance where a sphere of radius r projects to `pixels`.
-    void frameAt(double fovY, double r, double pixels)
-    {
-        const double f = 0.5 * h / std::tan(osg::DegreesToRadians(fovY) / 2.0);
-        const double d = std::sqrt(r * r + std::pow(2.0 * f * r / pixels, 2.0));
-        viewer.getCamera()->setProjectionMatrixAsPerspective(fovY, double(w) / h, 0.01, 1000.0);
-        viewer.getCamera()->setViewMatrixAsLookAt(osg::Vec3d(0, -d, 0), osg::Vec3d(), osg::Vec3d(0, 0, 1));
-        viewer.frame();
-    }
-    // 'm' (mesh, red), 'i' (imposter, green) or '-' at the centre.
-    char drawn() const
-    {
-        const unsigned char* p = image->data(w / 2, h / 2);
-        return p[0] > 128 && p[1] < 64 ? 'm' : p[1] > 128 && p[0] < 64 ? 'i' : '-';
-    }
-    // Height in pixels of what is drawn in the centre column.
-    int drawnHeight() const
-    {
-        int n = 0;
-        for (int y = 0; y < h; ++y) n += image->data(w / 2, y)[0] > 128 || image->data(w / 2, y)[1] > 128;
-        return n;
-    }
-};
+    return imposter;
+}
 
 osg::ref_ptr<ReliefLOD> lod(double threshold, double band)
 {
@@ -201,4 +188,146 @@ TEST(ReliefLOD, TwoViewsOnTwoThreadsEachGetTheirOwnChild)
     const unsigned char* far = images[1]->data(80, 60);
     EXPECT_TRUE(near[0] > 128 && near[1] < 64) << "the near view draws the mesh";
     EXPECT_TRUE(far[1] > 128 && far[0] < 64) << "the far view draws the imposter";
+}
+
+TEST(ReliefLOD, CrossFadeMasksAreComplementary)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefImposter> imposter = bakedBall(ctx.get(), {0, 1, 0, 1});
+    ASSERT_TRUE(imposter.valid());
+    osg::ref_ptr<osg::Node> mesh = ball({1, 0, 0, 1}, 1.0f);
+    osg::ref_ptr<ReliefLOD> l = new ReliefLOD;
+    l->addChild(mesh.get());
+    l->addChild(imposter.get());
+    l->setThreshold(100.0);
+    l->setCrossFadeBand(0.5);
+    const double r = l->getBound().radius();
+    View v(ctx.get(), l.get(), 160, 160);
+    // What each child draws on its own, at the same size: node masks hide one child from the
+    // cull without changing the node's bound, so the fade level is the same.
+    auto render = [&](double pixels, bool showMesh, bool showImposter) {
+        mesh->setNodeMask(showMesh ? ~0u : 0u);
+        imposter->setNodeMask(showImposter ? ~0u : 0u);
+        v.frameAt(45.0, r, pixels);
+        return coverage(v);
+    };
+    for (double pixels : {60.0, 90.0, 100.0, 120.0, 160.0})
+    {
+        const int level = l->fadeLevel(pixels);
+        ReliefLOD::setGlobalOverride(ReliefLOD::Override::AlwaysMesh);
+        const std::vector<bool> meshAll = render(pixels, true, true);
+        ReliefLOD::setGlobalOverride(ReliefLOD::Override::AlwaysImposter);
+        const std::vector<bool> imposterAll = render(pixels, true, true);
+        ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
+        const std::vector<bool> meshPart = render(pixels, true, false);
+        const std::vector<bool> imposterPart = render(pixels, false, true);
+        const std::vector<bool> both = render(pixels, true, true);
+        int shared = 0, fromMesh = 0, twice = 0, neither = 0, strays = 0, extra = 0;
+        for (std::size_t k = 0; k < both.size(); ++k)
+        {
+            strays += (meshPart[k] && !meshAll[k]) || (imposterPart[k] && !imposterAll[k]);
+            extra += both[k] && !meshAll[k] && !imposterAll[k];
+            if (!meshAll[k] || !imposterAll[k]) continue;
+            ++shared;
+            fromMesh += meshPart[k];
+            twice += meshPart[k] && imposterPart[k];
+            neither += !meshPart[k] && !imposterPart[k];
+        }
+        ASSERT_GT(shared, 500) << pixels;
+        EXPECT_EQ(twice, 0) << "pixels drawn by both at " << pixels << " px (level " << level << ")";
+        EXPECT_EQ(neither, 0) << "pixels drawn by neither at " << pixels << " px (level " << level << ")";
+        EXPECT_EQ(strays, 0) << pixels;
+        EXPECT_EQ(extra, 0) << pixels;
+        // The mesh's share is the level's, to the dither's granularity on this footprint.
+        EXPECT_NEAR(double(fromMesh) / shared, (16 - level) / 16.0, 0.03) << pixels << " px, level " << level;
+        if (pixels <= 50.0 || pixels >= 150.0) EXPECT_TRUE(level == 0 || level == 16) << pixels;
+        else EXPECT_TRUE(level > 0 && level < 16) << pixels;
+    }
+    mesh->setNodeMask(~0u);
+    imposter->setNodeMask(~0u);
+}
+
+TEST(ReliefLOD, GeometricErrorThresholdSwitchesWhereTheErrorProjectsToTheTarget)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefImposter> imposter = bakedBall(ctx.get(), {0, 1, 0, 1});
+    ASSERT_TRUE(imposter.valid());
+    osg::ref_ptr<ReliefLOD> l = new ReliefLOD;
+    l->addChild(ball({1, 0, 0, 1}, 1.0f).get());
+    l->addChild(imposter.get());
+    l->setHysteresis(0.0);
+    l->setThresholdMode(ReliefLOD::ThresholdMode::GeometricError);
+    // The baked error: what the bake measured, the largest over the views.
+    double baked = 0.0;
+    for (const ReliefView& view : imposter->getAsset()->views) baked = std::max(baked, view.maxDiscrepancy);
+    ASSERT_GT(baked, 0.0);
+    EXPECT_DOUBLE_EQ(l->getEffectiveGeometricError(), baked);
+    const double r = l->getBound().radius();
+    for (double e : {baked, 0.02})
+        for (double target : {1.0, 3.0})
+            for (double fov : {30.0, 75.0})
+            {
+                l->setGeometricError(e == baked ? -1.0 : e);
+                l->setMaxScreenSpaceError(target);
+                View v(ctx.get(), l.get(), 200, 150);
+                // Where e, at the sphere's distance d, projects to q pixels: e f / sqrt(d^2 - r^2) = q.
+                for (double q : {target - 0.5, target + 0.5})
+                {
+                    const double s = e * v.focal(fov) / q; // sqrt(d^2 - r^2)
+                    v.viewer.getCamera()->setProjectionMatrixAsPerspective(fov, 200.0 / 150.0, 0.01, 1e5);
+                    v.viewer.getCamera()->setViewMatrixAsLookAt(osg::Vec3d(0, -std::sqrt(s * s + r * r), 0), osg::Vec3d(),
+                                                                osg::Vec3d(0, 0, 1));
+                    v.viewer.frame();
+                    // The ball may be under a pixel far away: look for any drawn pixel.
+                    char drawn = '-';
+                    for (int y = 0; y < v.h && drawn == '-'; ++y)
+                        for (int x = 0; x < v.w && drawn == '-'; ++x)
+                        {
+                            const unsigned char* p = v.image->data(x, y);
+                            drawn = p[0] > 40 && p[1] < p[0] / 2 ? 'm' : p[1] > 40 && p[0] < p[1] / 2 ? 'i' : '-';
+                        }
+                    EXPECT_EQ(drawn, q < target ? 'i' : 'm') << "e " << e << " target " << target << " px, fov " << fov
+                                                             << ", error projects to " << q << " px";
+                }
+            }
+    // No error known: the pixel threshold, with a warning.
+    osg::ref_ptr<ReliefLOD> plain = lod(100.0, 0.0);
+    plain->setThresholdMode(ReliefLOD::ThresholdMode::GeometricError);
+    EXPECT_LT(plain->getEffectiveGeometricError(), 0.0);
+    EXPECT_EQ(plain->getSwitchDiameter(), 100.0);
+    plain->setGeometricError(0.01);
+    plain->setMaxScreenSpaceError(2.0);
+    EXPECT_DOUBLE_EQ(plain->getSwitchDiameter(), 2.0 * 2.0 * plain->getBound().radius() / 0.01);
+    plain->setMaxScreenSpaceError(-1.0);
+    EXPECT_EQ(plain->getMaxScreenSpaceError(), 2.0);
+    plain->setGeometricError(INFINITY);
+    EXPECT_EQ(plain->getGeometricError(), 0.01);
+    plain->setCrossFadeBand(2.0);
+    EXPECT_LT(plain->getCrossFadeBand(), 1.0);
+}
+
+TEST(ReliefLOD, ForgetsDeletedCameras)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefLOD> l = lod(100.0, 0.1);
+    {
+        std::vector<std::unique_ptr<View>> views;
+        for (int k = 0; k < 4; ++k)
+        {
+            views.emplace_back(new View(ctx.get(), l.get(), 64, 64));
+            views.back()->frameAt(45.0, l->getBound().radius(), 50.0);
+        }
+        EXPECT_EQ(l->getNumCamerasRemembered(), 4u);
+    }
+    // Those cameras are gone; a new one (perhaps at one of their addresses) is the only one left.
+    View v(ctx.get(), l.get(), 64, 64);
+    v.frameAt(45.0, l->getBound().radius(), 150.0);
+    EXPECT_EQ(l->getNumCamerasRemembered(), 1u);
+    EXPECT_EQ(v.drawn(), 'm') << "a new camera starts from its own size, not a deleted camera's choice";
 }

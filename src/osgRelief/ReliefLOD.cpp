@@ -1,8 +1,14 @@
+#include <osgRelief/ReliefAsset>
+#include <osgRelief/ReliefImposter>
 #include <osgRelief/ReliefLOD>
 
 #include <osg/Notify>
+#include <osg/PagedLOD>
+#include <osg/PolygonStipple>
 #include <osgUtil/CullVisitor>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -10,13 +16,60 @@
 namespace osgRelief {
 
 namespace {
+
 std::atomic<int> g_override{int(ReliefLOD::Override::Automatic)};
+
+// The 4x4 ordered-dither matrix of relief.frag's osgRelief_dither, row y, column x. The imposter
+// keeps a pixel of level k (of 16) where its entry is below k, the mesh where it is not.
+const int kBayer[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
+
+// State sets with the polygon stipple of each level, for the mesh ([0]) and the imposter ([1]).
+// Built once, never changed: safe to push from any cull thread.
+const std::array<std::array<osg::ref_ptr<osg::StateSet>, 17>, 2>& stipples()
+{
+    static const auto sets = [] {
+        std::array<std::array<osg::ref_ptr<osg::StateSet>, 17>, 2> s;
+        for (int side = 0; side < 2; ++side)
+            for (int level = 0; level <= 16; ++level)
+            {
+                // 32 rows of 32 bits from the bottom row up, the most significant bit leftmost.
+                GLubyte mask[128];
+                for (int y = 0; y < 32; ++y)
+                    for (int byte = 0; byte < 4; ++byte)
+                    {
+                        GLubyte b = 0;
+                        for (int bit = 0; bit < 8; ++bit)
+                        {
+                            const int x = byte * 8 + bit;
+                            const bool imposter = kBayer[(y & 3) * 4 + (x & 3)] < level;
+                            if (imposter == (side == 1)) b |= GLubyte(0x80u >> bit);
+                        }
+                        mask[y * 4 + byte] = b;
+                    }
+                osg::ref_ptr<osg::StateSet> ss = new osg::StateSet;
+                ss->setAttributeAndModes(new osg::PolygonStipple(mask),
+                                         osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+                s[side][level] = ss;
+            }
+        return s;
+    }();
+    return sets;
+}
+
+bool meshPending(osg::Node* mesh)
+{
+    const osg::PagedLOD* paged = dynamic_cast<const osg::PagedLOD*>(mesh);
+    return paged && paged->getNumChildren() == 0 && paged->getNumFileNames() > 0;
+}
+
 }
 
 ReliefLOD::ReliefLOD() = default;
 
 ReliefLOD::ReliefLOD(const ReliefLOD& other, const osg::CopyOp& copyop)
-    : osg::Group(other, copyop), _threshold(other._threshold), _hysteresis(other._hysteresis)
+    : osg::Group(other, copyop), _threshold(other._threshold), _hysteresis(other._hysteresis),
+      _crossFadeBand(other._crossFadeBand), _mode(other._mode), _maxScreenSpaceError(other._maxScreenSpaceError),
+      _geometricError(other._geometricError)
 {
 }
 
@@ -33,20 +86,89 @@ void ReliefLOD::setThreshold(double pixels)
     _threshold = pixels;
 }
 
-void ReliefLOD::setHysteresis(double band)
+void ReliefLOD::setMaxScreenSpaceError(double pixels)
 {
-    if (!(band >= 0.0 && band < 1.0))
+    if (!(pixels > 0.0) || !std::isfinite(pixels))
     {
-        const double clamped = std::isfinite(band) ? std::fmin(std::fmax(band, 0.0), 0.95) : 0.1;
-        OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": hysteresis " << band << " is outside [0, 1); using "
-                 << clamped << std::endl;
-        band = clamped;
+        OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": maximum screen-space error " << pixels
+                 << " is not a finite number of pixels > 0; keeping " << _maxScreenSpaceError << std::endl;
+        return;
     }
-    _hysteresis = band;
+    _maxScreenSpaceError = pixels;
 }
+
+void ReliefLOD::setGeometricError(double worldUnits)
+{
+    if (!std::isfinite(worldUnits))
+    {
+        OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": geometric error " << worldUnits
+                 << " is not finite; keeping " << _geometricError << std::endl;
+        return;
+    }
+    _geometricError = worldUnits;
+}
+
+namespace {
+double clampBand(const char* what, const std::string& name, double band, double fallback)
+{
+    if (band >= 0.0 && band < 1.0) return band;
+    const double clamped = std::isfinite(band) ? std::fmin(std::fmax(band, 0.0), 0.95) : fallback;
+    OSG_WARN << "osgRelief::ReliefLOD \"" << name << "\": " << what << " " << band << " is outside [0, 1); using "
+             << clamped << std::endl;
+    return clamped;
+}
+}
+
+void ReliefLOD::setHysteresis(double band) { _hysteresis = clampBand("hysteresis", getName(), band, 0.1); }
+void ReliefLOD::setCrossFadeBand(double band) { _crossFadeBand = clampBand("cross-fade band", getName(), band, 0.0); }
 
 void ReliefLOD::setGlobalOverride(Override o) { g_override = int(o); }
 ReliefLOD::Override ReliefLOD::getGlobalOverride() { return Override(g_override.load()); }
+
+double ReliefLOD::assetGeometricError(const ReliefAsset& asset)
+{
+    double measured = 0.0, texel = 0.0;
+    for (const ReliefView& v : asset.views)
+    {
+        measured = std::max(measured, v.maxDiscrepancy);
+        texel = std::max(texel, v.texelSize);
+    }
+    return measured > 0.0 ? measured : 0.5 * texel;
+}
+
+double ReliefLOD::getEffectiveGeometricError() const
+{
+    if (_geometricError >= 0.0) return _geometricError;
+    const ReliefImposter* imposter = getNumChildren() > 1 ? dynamic_cast<const ReliefImposter*>(getChild(1)) : nullptr;
+    if (imposter && imposter->getAsset()) return assetGeometricError(*imposter->getAsset());
+    return -1.0;
+}
+
+double ReliefLOD::getSwitchDiameter() const
+{
+    if (_mode == ThresholdMode::Pixels) return _threshold;
+    const double e = getEffectiveGeometricError();
+    if (e < 0.0)
+    {
+        if (!_warnedNoError.exchange(true))
+            OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": geometric-error threshold asked for, but no "
+                     << "error is set and child 1 is not a ReliefImposter with an asset; switching at "
+                     << _threshold << " px instead" << std::endl;
+        return _threshold;
+    }
+    if (e == 0.0) return std::numeric_limits<double>::infinity();
+    // e at the sphere's distance projects to D e / (2 r) pixels when the sphere's diameter
+    // projects to D (both scale as f / sqrt(d^2 - r^2), or f for orthographic cameras).
+    return _maxScreenSpaceError * 2.0 * getBound().radius() / e;
+}
+
+int ReliefLOD::fadeLevel(double pixels) const
+{
+    const double t = getSwitchDiameter();
+    if (_crossFadeBand <= 0.0 || !std::isfinite(t) || t <= 0.0) return pixels < t ? 16 : 0;
+    const double s = (t * (1.0 + _crossFadeBand) - pixels) / (2.0 * _crossFadeBand * t);
+    return int(std::lround(16.0 * std::clamp(s, 0.0, 1.0)));
+}
 
 double ReliefLOD::projectedDiameter(const osgUtil::CullVisitor& cv, const osg::BoundingSphere& sphere)
 {
@@ -72,6 +194,12 @@ double ReliefLOD::projectedDiameter(const osgUtil::CullVisitor& cv, const osg::B
     return scale > 0.0 ? pixels / scale : pixels;
 }
 
+std::size_t ReliefLOD::getNumCamerasRemembered() const
+{
+    std::lock_guard<std::mutex> lock(_mutex);
+    return _perCamera.size();
+}
+
 void ReliefLOD::traverse(osg::NodeVisitor& nv)
 {
     osgUtil::CullVisitor* cv = nv.asCullVisitor();
@@ -81,21 +209,57 @@ void ReliefLOD::traverse(osg::NodeVisitor& nv)
         else osg::Group::traverse(nv);
         return;
     }
-    bool imposter;
+    int level; // the imposter's share in 16ths
     const Override o = getGlobalOverride();
     if (o != Override::Automatic)
-        imposter = o == Override::AlwaysImposter;
+        level = o == Override::AlwaysImposter ? 16 : 0;
     else
     {
         const double pixels = projectedDiameter(*cv, getBound());
-        const osg::Camera* camera = cv->getCurrentCamera();
-        std::lock_guard<std::mutex> lock(_mutex);
-        auto found = _showingImposter.find(camera);
-        const bool was = found != _showingImposter.end() ? found->second : pixels < _threshold;
-        imposter = was ? pixels < _threshold * (1.0 + _hysteresis) : pixels < _threshold * (1.0 - _hysteresis);
-        _showingImposter[camera] = imposter;
+        if (_crossFadeBand > 0.0)
+            level = fadeLevel(pixels);
+        else
+        {
+            const double t = getSwitchDiameter();
+            osg::Camera* camera = cv->getCurrentCamera();
+            std::lock_guard<std::mutex> lock(_mutex);
+            auto found = _perCamera.find(camera);
+            if (found != _perCamera.end() && !found->second.camera.valid())
+            {
+                _perCamera.erase(found); // that camera was deleted; this one only shares its address
+                found = _perCamera.end();
+            }
+            if (found == _perCamera.end())
+            {
+                // A new camera: forget the deleted ones first, so the map only holds live cameras.
+                for (auto it = _perCamera.begin(); it != _perCamera.end();)
+                    it = it->second.camera.valid() ? std::next(it) : _perCamera.erase(it);
+                found = _perCamera.emplace(camera, PerCamera{camera, pixels < t}).first;
+            }
+            bool& imposter = found->second.imposter;
+            imposter = imposter ? pixels < t * (1.0 + _hysteresis) : pixels < t * (1.0 - _hysteresis);
+            level = imposter ? 16 : 0;
+        }
     }
-    getChild(imposter ? 1 : 0)->accept(nv);
+    osg::Node* mesh = getChild(0);
+    osg::Node* imposter = getChild(1);
+    if (level < 16 && meshPending(mesh))
+    {
+        mesh->accept(nv); // asks the DatabasePager for the mesh; draws nothing yet
+        level = 16;
+    }
+    if (level == 16) imposter->accept(nv);
+    else if (level == 0) mesh->accept(nv);
+    else
+    {
+        const auto& sets = stipples();
+        cv->pushStateSet(sets[0][level].get());
+        mesh->accept(nv);
+        cv->popStateSet();
+        cv->pushStateSet(sets[1][level].get());
+        imposter->accept(nv);
+        cv->popStateSet();
+    }
 }
 
 }
