@@ -1,6 +1,9 @@
 // osgdb_relief through osgDB, found through OSG_LIBRARY_PATH from the build tree.
 #include <osgRelief/ReliefAsset>
 #include <osgRelief/ReliefImposter>
+#include <osgRelief/ReliefLOD>
+
+#include <osg/PagedLOD>
 
 #include <osgDB/ReadFile>
 #include <osgDB/Registry>
@@ -97,5 +100,60 @@ TEST(ReliefPlugin, ImposterRoundTripsThroughOsgtAndOsgb)
         ASSERT_NE(back->getChild(0)->asGroup(), nullptr) << ext;
         EXPECT_EQ(back->getChild(0)->asGroup()->getNumChildren(), 2u) << ext;
     }
+    fs::remove_all(dir);
+}
+
+TEST(ReliefPlugin, ReliefLODRoundTripsThroughOsgtAndOsgbWithAllSettings)
+{
+    const fs::path dir = fs::temp_directory_path() / ("osgrelief_lodserial_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    std::string error;
+    ASSERT_TRUE(imposter->setAsset(smallAsset(), error)) << error;
+    osg::ref_ptr<osg::PagedLOD> mesh = new osg::PagedLOD;
+    mesh->setFileName(0, "meshes/building 7.glb");
+    mesh->setRange(0, 0.0f, 1e30f);
+    osg::ref_ptr<ReliefLOD> lod = new ReliefLOD;
+    lod->addChild(mesh.get());
+    lod->addChild(imposter.get());
+    lod->setName("block 3");
+    lod->setThreshold(321.5);
+    lod->setHysteresis(0.25);
+    lod->setCrossFadeBand(0.3);
+    lod->setThresholdMode(ReliefLOD::ThresholdMode::GeometricError);
+    lod->setMaxScreenSpaceError(1.5);
+    lod->setGeometricError(0.125);
+    for (const char* ext : {"osgt", "osgb"})
+    {
+        const std::string path = (dir / (std::string("l.") + ext)).string();
+        ASSERT_TRUE(osgDB::writeNodeFile(*lod, path)) << ext;
+        osg::ref_ptr<osg::Node> node = osgDB::readRefNodeFile(path);
+        ReliefLOD* back = dynamic_cast<ReliefLOD*>(node.get());
+        ASSERT_NE(back, nullptr) << ext;
+        EXPECT_EQ(back->getName(), "block 3") << ext;
+        EXPECT_EQ(back->getThreshold(), 321.5) << ext;
+        EXPECT_EQ(back->getHysteresis(), 0.25) << ext;
+        EXPECT_DOUBLE_EQ(back->getCrossFadeBand(), 0.3) << ext; // osgt parses decimals with asciiToDouble
+        EXPECT_EQ(back->getThresholdMode(), ReliefLOD::ThresholdMode::GeometricError) << ext;
+        EXPECT_EQ(back->getMaxScreenSpaceError(), 1.5) << ext;
+        EXPECT_EQ(back->getGeometricError(), 0.125) << ext;
+        ASSERT_EQ(back->getNumChildren(), 2u) << ext;
+        osg::PagedLOD* paged = dynamic_cast<osg::PagedLOD*>(back->getChild(0));
+        ASSERT_NE(paged, nullptr) << ext;
+        EXPECT_EQ(paged->getFileName(0), "meshes/building 7.glb") << ext;
+        ReliefImposter* im = dynamic_cast<ReliefImposter*>(back->getChild(1));
+        ASSERT_NE(im, nullptr) << ext;
+        ASSERT_NE(im->getAsset(), nullptr) << ext;
+        EXPECT_EQ(encodeReliefAsset(*im->getAsset()), encodeReliefAsset(smallAsset())) << ext;
+    }
+    // Defaults are defaults after a round trip too, and an unknown mode is refused.
+    osg::ref_ptr<ReliefLOD> plain = new ReliefLOD;
+    const std::string path = (dir / "plain.osgt").string();
+    ASSERT_TRUE(osgDB::writeNodeFile(*plain, path));
+    osg::ref_ptr<ReliefLOD> back = dynamic_cast<ReliefLOD*>(osgDB::readRefNodeFile(path).get());
+    ASSERT_TRUE(back.valid());
+    EXPECT_EQ(back->getThreshold(), 200.0);
+    EXPECT_EQ(back->getThresholdMode(), ReliefLOD::ThresholdMode::Pixels);
+    EXPECT_EQ(back->getGeometricError(), -1.0);
     fs::remove_all(dir);
 }

@@ -28,6 +28,7 @@ add_library(osgRelief SHARED
     ReliefImposter.cpp
     ReliefImposterSerializer.cpp
     ReliefLOD.cpp
+    ReliefLODSerializer.cpp
     ${OSGRELIEF_EMBEDDED}
     ${OSGRELIEF_PUBLIC_HEADERS})
 add_library(osgRelief::osgRelief ALIAS osgRelief)
