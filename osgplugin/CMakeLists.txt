@@ -20,7 +20,8 @@ foreach(t osgdb_gltf osgdb_glb)
 endforeach()
 
 osgrelief_plugin(relief relief/ReaderWriterRelief.cpp)
-target_link_libraries(osgdb_relief PRIVATE osgRelief::osgRelief)
+# It bakes on a headless context: keep libOpenGL even in programs that do not link GL.
+target_link_libraries(osgdb_relief PRIVATE osgRelief::osgRelief -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 
 # Loaded by osgDB for the osgRelief:: classes of .osgt/.osgb files.
 osgrelief_plugin(serializers_osgrelief serializers/SerializersOsgRelief.cpp)

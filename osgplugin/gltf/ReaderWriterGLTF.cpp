@@ -8,6 +8,7 @@
 #include <osg/Material>
 #include <osg/MatrixTransform>
 #include <osg/Texture2D>
+#include <osg/ValueObject>
 #include <osgDB/FileNameUtils>
 #include <osgDB/FileUtils>
 #include <osgDB/Registry>
@@ -362,6 +363,9 @@ public:
 
     const char* className() const override { return "glTF 2.0 reader (osgRelief, tinygltf)"; }
 
+    // osgconv asks for objects: a glTF scene is a node.
+    ReadResult readObject(const std::string& file, const Options* options) const override { return readNode(file, options); }
+
     ReadResult readNode(const std::string& file, const Options* options) const override
     {
         const std::string ext = osgDB::getLowerCaseFileExtension(file);
@@ -381,6 +385,8 @@ public:
             Converter c(model);
             osg::ref_ptr<osg::Node> root = c.scene();
             root->setName(root->getName().empty() ? osgDB::getSimpleFileName(path) : root->getName());
+            // Where it came from, so that writing it as a .relief can record its source.
+            root->setUserValue("osgRelief.source", osgDB::getRealPath(path));
             return root.release();
         }
         catch (const Failure& f)

@@ -1,13 +1,27 @@
-// osgdb_relief: .relief assets as ReliefImposter nodes (read), and a ReliefImposter's asset back
-// to a .relief file (write). The format and all validation live in libosgRelief.
+// osgdb_relief: .relief assets as ReliefLOD nodes (read), relief assets back to .relief files
+// (write), and baking on the fly: reading "model.glb.relief" when only model.glb exists (or when
+// model.glb is newer) bakes it, and writing any other node to a .relief bakes it (osgconv
+// model.glb model.relief). The format, the baker and all validation live in libosgRelief.
+#include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefAsset>
+#include <osgRelief/ReliefBaker>
 #include <osgRelief/ReliefImposter>
+#include <osgRelief/ReliefLOD>
 
+#include <osg/PagedLOD>
+#include <osg/ValueObject>
 #include <osgDB/FileNameUtils>
 #include <osgDB/FileUtils>
+#include <osgDB/ReadFile>
 #include <osgDB/Registry>
 
+#include <cfloat>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <sstream>
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -24,6 +38,75 @@ std::string option(const osgDB::Options* options, const std::string& key)
     return std::string();
 }
 
+// A number option: true when absent (value untouched) or valid; else `error` names it.
+bool numberOption(const osgDB::Options* options, const std::string& key, double& value, std::string& error)
+{
+    const std::string text = option(options, key);
+    if (text.empty()) return true;
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (*end || !std::isfinite(v))
+    {
+        error = "option " + key + "=" + text + " is not a number";
+        return false;
+    }
+    value = v;
+    return true;
+}
+
+bool bakeOptions(const osgDB::Options* options, osgRelief::BakeOptions& bake, std::string& error)
+{
+    const std::string layout = option(options, "layout");
+    if (!layout.empty() && !osgRelief::parseBakeLayout(layout, bake.layout))
+    {
+        error = "option layout=" + layout + " is not one of box, cube6, auto";
+        return false;
+    }
+    double depth = bake.depthResolution, colour = bake.colorResolution;
+    if (!numberOption(options, "depthRes", depth, error) || !numberOption(options, "colorRes", colour, error) ||
+        !numberOption(options, "epsilon", bake.epsilon, error))
+        return false;
+    bake.depthResolution = int(depth);
+    bake.colorResolution = int(colour);
+    return true;
+}
+
+// The baked asset of a node, on a headless context, with progress on OSG's notice stream.
+bool bake(osg::Node* node, const std::string& name, const osgDB::Options* options, osgRelief::ReliefAsset& asset,
+          std::string& error)
+{
+    osgRelief::BakeOptions bake;
+    if (!bakeOptions(options, bake, error)) return false;
+    osg::ref_ptr<osgRelief::HeadlessContext> context = osgRelief::HeadlessContext::create(error);
+    if (!context)
+    {
+        error = "cannot bake without a GL context: " + error;
+        return false;
+    }
+    int reported = -1;
+    bake.progress = [&](const std::string& stage, double done) {
+        const int percent = int(done * 100.0);
+        if (percent / 10 == reported / 10) return;
+        reported = percent;
+        OSG_NOTICE << "osgdb_relief: baking " << name << ": " << percent << "% (" << stage << ")" << std::endl;
+    };
+    const auto start = std::chrono::steady_clock::now();
+    osgRelief::BakeReport report;
+    if (!osgRelief::ReliefBaker(context.get()).bake(node, bake, asset, report, error)) return false;
+    OSG_NOTICE << "osgdb_relief: baked " << name << " in "
+               << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s, "
+               << asset.views.size() << " view(s), " << bake.depthResolution << "^2 heights" << std::endl;
+    return true;
+}
+
+// Where a file of `node` came from, as our glTF reader records it ("" when unknown).
+std::string sourceOf(const osg::Node& node)
+{
+    std::string source;
+    node.getUserValue("osgRelief.source", source);
+    return source;
+}
+
 }
 
 class ReaderWriterRelief : public osgDB::ReaderWriter
@@ -31,9 +114,19 @@ class ReaderWriterRelief : public osgDB::ReaderWriter
 public:
     ReaderWriterRelief()
     {
-        supportsExtension("relief", "osgRelief relief-texture asset");
+        supportsExtension("relief", "osgRelief relief-texture asset (also model.<ext>.relief: bake model.<ext> on load)");
         supportsOption("method=<binary|exact|robust|analytic|maxmip>", "intersection method of the imposter (default maxmip)");
         supportsOption("clampZeroRadius", "robust: clamp zero safety radii to one texel instead of crossing them exactly");
+        supportsOption("imposterOnly", "read: the bare ReliefImposter, without a ReliefLOD and its mesh");
+        supportsOption("threshold=<pixels>", "read: ReliefLOD switch diameter in pixels (default 200)");
+        supportsOption("pixelError=<pixels>", "read: switch where the baked geometric error projects to this many pixels");
+        supportsOption("hysteresis=<0..1>", "read: ReliefLOD hysteresis band (default 0.1)");
+        supportsOption("crossFade=<0..1>", "read: ReliefLOD dithered cross-fade band (default 0, off)");
+        supportsOption("layout=<box|cube6|auto>", "bake: view layout (default auto)");
+        supportsOption("depthRes=<N>", "bake: height texels per side (default 256)");
+        supportsOption("colorRes=<N>", "bake: colour texels per side (default 512)");
+        supportsOption("epsilon=<0..1>", "bake: safety-radius error allowance (default 0)");
+        supportsOption("cache", "bake on load: write model.<ext>.relief next to the model, re-baked when the model is newer");
         supportsOption("quantize8", "write: heights and normals in 8 bits");
     }
 
@@ -45,44 +138,148 @@ public:
     WriteResult writeObject(const osg::Object& object, const std::string& file, const Options* options) const override
     {
         const osg::Node* node = dynamic_cast<const osg::Node*>(&object);
-        return node ? writeNode(*node, file, options) : WriteResult(file + ": only a ReliefImposter can be written as .relief");
+        return node ? writeNode(*node, file, options) : WriteResult(file + ": only a node can be written as .relief");
     }
 
     ReadResult readNode(const std::string& file, const Options* options) const override
     {
         if (!acceptsExtension(osgDB::getLowerCaseFileExtension(file))) return ReadResult::FILE_NOT_HANDLED;
-        const std::string path = osgDB::findDataFile(file, options);
-        if (path.empty()) return ReadResult::FILE_NOT_FOUND;
+        std::string path = osgDB::findDataFile(file, options);
         osgRelief::ReliefAsset asset;
         std::string error;
-        if (!osgRelief::readReliefAsset(path, asset, error)) return ReadResult(error);
-        osg::ref_ptr<osgRelief::ReliefImposter> imposter = new osgRelief::ReliefImposter;
-        const std::string method = option(options, "method");
-        if (!method.empty())
+
+        // model.glb.relief: bake model.glb unless a bake at least as new as it is there.
+        const std::string model = osgDB::getNameLessExtension(file);
+        const std::string modelPath = osgDB::getFileExtension(model).empty() ? std::string() : osgDB::findDataFile(model, options);
+        std::error_code ec;
+        if (!modelPath.empty() && (path.empty() || fs::last_write_time(path, ec) < fs::last_write_time(modelPath, ec)))
         {
-            osgRelief::Method m;
-            if (!osgRelief::parseMethod(method, m))
-                return ReadResult(path + ": option method=" + method + " is not one of binary, exact, robust, analytic, maxmip");
-            imposter->setMethod(m);
+            osg::ref_ptr<osg::Node> mesh = osgDB::readRefNodeFile(modelPath, options);
+            if (!mesh) return ReadResult(modelPath + ": cannot be read, so it cannot be baked");
+            if (!bake(mesh.get(), osgDB::getSimpleFileName(modelPath), options, asset, error)) return ReadResult(modelPath + ": " + error);
+            asset.source = osgDB::getSimpleFileName(modelPath);
+            path = modelPath + ".relief";
+            if (!option(options, "cache").empty())
+            {
+                osgRelief::ReliefWriteOptions w;
+                w.quantize8 = !option(options, "quantize8").empty();
+                if (!osgRelief::writeReliefAsset(asset, path, error, w))
+                {
+                    OSG_WARN << "osgdb_relief: not cached: " << error << std::endl;
+                }
+                else
+                {
+                    OSG_NOTICE << "osgdb_relief: cached the bake in " << path << std::endl;
+                }
+            }
+            osg::ref_ptr<osg::Node> node = makeNode(asset, path, options, error, mesh.get());
+            return node ? ReadResult(node.get()) : ReadResult(error);
         }
-        imposter->setClampZeroRadius(!option(options, "clampZeroRadius").empty());
-        if (!imposter->setAsset(asset, error)) return ReadResult(path + ": " + error);
-        imposter->setName(osgDB::getSimpleFileName(path));
-        return imposter.release();
+        if (path.empty()) return ReadResult::FILE_NOT_FOUND;
+        if (!osgRelief::readReliefAsset(path, asset, error)) return ReadResult(error);
+        osg::ref_ptr<osg::Node> node = makeNode(asset, path, options, error, nullptr);
+        return node ? ReadResult(node.get()) : ReadResult(error);
     }
 
     WriteResult writeNode(const osg::Node& node, const std::string& file, const Options* options) const override
     {
         if (!acceptsExtension(osgDB::getLowerCaseFileExtension(file))) return WriteResult::FILE_NOT_HANDLED;
         const osgRelief::ReliefImposter* imposter = dynamic_cast<const osgRelief::ReliefImposter*>(&node);
-        if (!imposter || !imposter->getAsset())
-            return WriteResult(file + ": only a ReliefImposter with a baked asset can be written as .relief "
-                                      "(bake a mesh with osgreliefbake)");
+        if (const osgRelief::ReliefLOD* lod = dynamic_cast<const osgRelief::ReliefLOD*>(&node))
+            imposter = lod->getNumChildren() > 1 ? dynamic_cast<const osgRelief::ReliefImposter*>(lod->getChild(1)) : nullptr;
         osgRelief::ReliefWriteOptions w;
         w.quantize8 = !option(options, "quantize8").empty();
         std::string error;
-        if (!osgRelief::writeReliefAsset(*imposter->getAsset(), file, error, w)) return WriteResult(error);
+        if (imposter)
+        {
+            if (!imposter->getAsset()) return WriteResult(file + ": the ReliefImposter holds no asset");
+            if (!osgRelief::writeReliefAsset(*imposter->getAsset(), file, error, w)) return WriteResult(error);
+            return WriteResult::FILE_SAVED;
+        }
+        // Any other node: bake it. The copy keeps the caller's node untouched.
+        osg::ref_ptr<osg::Node> copy = static_cast<osg::Node*>(node.clone(osg::CopyOp::SHALLOW_COPY));
+        osgRelief::ReliefAsset asset;
+        if (!bake(copy.get(), node.getName().empty() ? file : node.getName(), options, asset, error))
+            return WriteResult(file + ": " + error);
+        const std::string source = sourceOf(node);
+        if (source.empty())
+        {
+            OSG_WARN << "osgdb_relief: " << file << ": the mesh's file is not known (only osgRelief's glTF reader records "
+                     << "it), so the asset names no source and reads back as a bare imposter" << std::endl;
+        }
+        else
+        {
+            const fs::path rel = fs::path(source).lexically_proximate(fs::absolute(file).parent_path());
+            asset.source = rel.generic_string();
+        }
+        if (!osgRelief::writeReliefAsset(asset, file, error, w)) return WriteResult(error);
         return WriteResult::FILE_SAVED;
+    }
+
+private:
+    // A ReliefLOD of the imposter and the mesh (paged in from the asset's source), or the bare
+    // imposter with imposterOnly or when the asset names no source. `mesh`, when given, is the
+    // model just baked, used directly instead of paging it in again.
+    osg::ref_ptr<osg::Node> makeNode(const osgRelief::ReliefAsset& asset, const std::string& path, const Options* options,
+                                     std::string& error, osg::Node* mesh) const
+    {
+        osg::ref_ptr<osgRelief::ReliefImposter> imposter = new osgRelief::ReliefImposter;
+        const std::string method = option(options, "method");
+        if (!method.empty())
+        {
+            osgRelief::Method m;
+            if (!osgRelief::parseMethod(method, m))
+            {
+                error = path + ": option method=" + method + " is not one of binary, exact, robust, analytic, maxmip";
+                return nullptr;
+            }
+            imposter->setMethod(m);
+        }
+        imposter->setClampZeroRadius(!option(options, "clampZeroRadius").empty());
+        if (!imposter->setAsset(asset, error))
+        {
+            error = path + ": " + error;
+            return nullptr;
+        }
+        imposter->setName(osgDB::getSimpleFileName(path));
+        if (!option(options, "imposterOnly").empty() || (asset.source.empty() && !mesh)) return imposter;
+
+        osg::ref_ptr<osgRelief::ReliefLOD> lod = new osgRelief::ReliefLOD;
+        lod->setName(osgDB::getSimpleFileName(path));
+        double threshold = lod->getThreshold(), hysteresis = lod->getHysteresis(), fade = 0.0, pixelError = 0.0;
+        if (!numberOption(options, "threshold", threshold, error) || !numberOption(options, "hysteresis", hysteresis, error) ||
+            !numberOption(options, "crossFade", fade, error) || !numberOption(options, "pixelError", pixelError, error))
+        {
+            error = path + ": " + error;
+            return nullptr;
+        }
+        lod->setThreshold(threshold);
+        lod->setHysteresis(hysteresis);
+        lod->setCrossFadeBand(fade);
+        if (pixelError != 0.0)
+        {
+            lod->setThresholdMode(osgRelief::ReliefLOD::ThresholdMode::GeometricError);
+            lod->setMaxScreenSpaceError(pixelError);
+        }
+        if (mesh) lod->addChild(mesh);
+        else
+        {
+            // Paged: the DatabasePager loads the mesh the first time a camera wants it, and
+            // expires it when none has for a while. Until then ReliefLOD draws the imposter.
+            osg::ref_ptr<osg::PagedLOD> paged = new osg::PagedLOD;
+            const fs::path source(asset.source);
+            paged->setFileName(0, source.is_absolute() ? asset.source
+                                                       : (fs::path(path).parent_path() / source).lexically_normal().string());
+            paged->setRange(0, 0.0f, FLT_MAX);
+            const osg::BoundingSphere bound = imposter->getBound();
+            paged->setCenterMode(osg::LOD::USER_DEFINED_CENTER);
+            paged->setCenter(bound.center());
+            paged->setRadius(bound.radius());
+            if (options) paged->setDatabaseOptions(const_cast<Options*>(options));
+            lod->addChild(paged.get());
+        }
+        lod->addChild(imposter.get());
+        return lod;
     }
 };
 

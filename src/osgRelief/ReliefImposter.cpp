@@ -385,6 +385,14 @@ void ReliefImposter::setExactDepth(bool exact)
     applySettings();
 }
 
+osg::BoundingSphere ReliefImposter::computeBound() const
+{
+    if (!_asset) return osg::Group::computeBound();
+    const glm::dvec3 lo = _asset->boundsMin, hi = _asset->boundsMax;
+    osg::BoundingBox box(osg::Vec3(float(lo.x), float(lo.y), float(lo.z)), osg::Vec3(float(hi.x), float(hi.y), float(hi.z)));
+    return box.valid() ? osg::BoundingSphere(box) : osg::Group::computeBound();
+}
+
 void ReliefImposter::setCrossFade(float fraction)
 {
     _crossFade = std::clamp(std::isfinite(fraction) ? fraction : 1.0f, 0.0f, 1.0f);
