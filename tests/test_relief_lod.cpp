@@ -137,12 +137,31 @@ TEST(ReliefLOD, OrthographicCamerasGlobalOverrideAndBadSettings)
     EXPECT_EQ(l->getThreshold(), 100.0);
     l->setHysteresis(1.5);
     EXPECT_LT(l->getHysteresis(), 1.0);
-    // One child only: it is drawn whatever the size.
+    // One child only: it is drawn whatever the size, with one warning; none: nothing, no crash.
+    struct Capture : osg::NotifyHandler
+    {
+        std::string text;
+        void notify(osg::NotifySeverity, const char* message) override { text += message; }
+    };
+    osg::ref_ptr<Capture> capture = new Capture;
+    osg::ref_ptr<osg::NotifyHandler> previous = osg::getNotifyHandler();
+    osg::setNotifyHandler(capture.get());
     osg::ref_ptr<ReliefLOD> lone = new ReliefLOD;
+    lone->setName("lone");
     lone->addChild(ball({1, 0, 0, 1}, 1.0f).get());
     View w1(ctx.get(), lone.get(), 100, 100);
     w1.frameAt(30.0, 1.0, 10.0);
+    w1.frameAt(30.0, 1.0, 10.0);
     EXPECT_EQ(w1.drawn(), 'm');
+    osg::ref_ptr<ReliefLOD> empty = new ReliefLOD;
+    View w0(ctx.get(), empty.get(), 100, 100);
+    w0.frameAt(30.0, 1.0, 10.0);
+    EXPECT_EQ(w0.drawn(), '-');
+    osg::setNotifyHandler(previous.get());
+    const std::string expected = "ReliefLOD \"lone\": 1 child(ren), expected 2";
+    const std::size_t at = capture->text.find(expected);
+    EXPECT_NE(at, std::string::npos) << capture->text;
+    EXPECT_EQ(capture->text.find(expected, at + 1), std::string::npos) << "warned once, not every frame";
 }
 
 TEST(ReliefLOD, TwoViewsOnTwoThreadsEachGetTheirOwnChild)
@@ -164,8 +183,8 @@ TEST(ReliefLOD, TwoViewsOnTwoThreadsEachGetTheirOwnChild)
         osg::Camera* cam = view->getCamera();
         cam->setGraphicsContext(window.get());
         cam->setViewport(0, 0, 160, 120);
-        cam->setDrawBuffer(GL_COLOR_ATTACHMENT0_EXT);
-        cam->setReadBuffer(GL_COLOR_ATTACHMENT0_EXT);
+        cam->setDrawBuffer(GL_NONE); // as HeadlessContext::setUpViewer: the FBO's own buffers
+        cam->setReadBuffer(GL_NONE);
         images[k] = new osg::Image;
         images[k]->allocateImage(160, 120, 1, GL_RGBA, GL_UNSIGNED_BYTE);
         cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);

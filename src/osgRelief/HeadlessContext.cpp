@@ -308,9 +308,12 @@ void HeadlessContext::setUpViewer(osgViewer::Viewer& viewer, int width, int heig
     camera->setGraphicsContext(window.get());
     camera->setViewport(0, 0, width, height);
     camera->setProjectionMatrixAsPerspective(30.0, double(width) / height, 1.0, 1000.0);
-    // No default framebuffer to draw to or read from: cameras render into FBOs.
-    camera->setDrawBuffer(GL_COLOR_ATTACHMENT0_EXT);
-    camera->setReadBuffer(GL_COLOR_ATTACHMENT0_EXT);
+    // No default framebuffer to draw to or read from: cameras render into FBOs. GL_NONE keeps
+    // OSG from calling glDrawBuffer/glReadBuffer itself, which it does before binding the FBO,
+    // where GL_COLOR_ATTACHMENT0 on the surfaceless default framebuffer is GL_INVALID_OPERATION;
+    // a bound FBO draws to and reads from its colour attachment 0 by default.
+    camera->setDrawBuffer(GL_NONE);
+    camera->setReadBuffer(GL_NONE);
     // Make current every frame: other viewers (a baker, say) use contexts of their own.
     viewer.setReleaseContextAtEndOfFrameHint(true);
 }

@@ -205,6 +205,9 @@ void ReliefLOD::traverse(osg::NodeVisitor& nv)
     osgUtil::CullVisitor* cv = nv.asCullVisitor();
     if (!cv || getNumChildren() < 2)
     {
+        if (cv && !_warnedChildren.exchange(true))
+            OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": " << getNumChildren()
+                     << " child(ren), expected 2 (mesh, imposter); drawing what there is whatever its size" << std::endl;
         if (cv && getNumChildren() == 1) getChild(0)->accept(nv);
         else osg::Group::traverse(nv);
         return;
