@@ -28,6 +28,7 @@ uniform sampler2D osgRelief_normals;  // RGB32F local-space unit normals, (0,0,0
 uniform sampler2D osgRelief_color;    // RGBA8 albedo
 uniform float osgRelief_inset;        // rays keep to u, v in [inset, 1 - inset]
 uniform float osgRelief_fade;         // cross-fade: the fraction of pixels the imposter keeps
+uniform vec4 osgRelief_tint;          // multiplies the albedo (1 by default; placements recolour with it)
 
 // 4x4 ordered-dither threshold in (0, 1) of a pixel. The imposter keeps a pixel where it is below
 // the fade fraction; the mesh, in ReliefLOD, where it is not: complementary masks.
@@ -406,6 +407,7 @@ void main()
 #else
     vec4 albedo = vec4(0.8, 0.8, 0.8, 1.0);
 #endif
+    albedo.rgb *= osgRelief_tint.rgb;
     vec3 n = !wall && length(baked) > 0.0 ? normalize(baked) : geometric;
     n = normalize(gl_NormalMatrix * n);
     vec4 eyePos = gl_ModelViewMatrix * vec4(localHit, 1.0);

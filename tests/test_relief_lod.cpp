@@ -8,6 +8,7 @@
 
 #include <osg/Geode>
 #include <osg/Material>
+#include <osg/MatrixTransform>
 #include <osg/ShapeDrawable>
 #include <osgViewer/CompositeViewer>
 #include <osgViewer/Viewer>
@@ -349,4 +350,21 @@ TEST(ReliefLOD, ForgetsDeletedCameras)
     v.frameAt(45.0, l->getBound().radius(), 150.0);
     EXPECT_EQ(l->getNumCamerasRemembered(), 1u);
     EXPECT_EQ(v.drawn(), 'm') << "a new camera starts from its own size, not a deleted camera's choice";
+}
+
+TEST(ReliefLOD, ScaledPlacementsAreMeasuredAtTheirDrawnSize)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefLOD> l = lod(100.0, 0.0);
+    osg::ref_ptr<osg::MatrixTransform> placed = new osg::MatrixTransform(osg::Matrix::scale(3, 3, 3));
+    placed->addChild(l.get());
+    View v(ctx.get(), placed.get(), 160, 120);
+    const double r = 3.0 * l->getBound().radius();
+    for (double px : {80.0, 95.0, 105.0, 130.0})
+    {
+        v.frameAt(45.0, r, px);
+        EXPECT_EQ(v.drawn(), px < 100.0 ? 'i' : 'm') << px << " px";
+    }
 }

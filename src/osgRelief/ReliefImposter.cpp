@@ -431,6 +431,8 @@ void ReliefImposter::applySettings()
     define("OSGRELIEF_SELF_SHADOW", _selfShadow);
     define("OSGRELIEF_EXACT_DEPTH", _exactDepth);
     ss->getOrCreateUniform("osgRelief_fade", osg::Uniform::FLOAT)->set(_crossFade);
+    // A placement above may recolour the shared imposter by overriding this one.
+    if (!ss->getUniform("osgRelief_tint")) ss->addUniform(new osg::Uniform("osgRelief_tint", osg::Vec4(1, 1, 1, 1)));
     const BinaryParams bp;
     ss->getOrCreateUniform("osgRelief_linearSteps", osg::Uniform::INT)->set(bp.linearSteps);
     ss->getOrCreateUniform("osgRelief_binarySteps", osg::Uniform::INT)->set(bp.binarySteps);

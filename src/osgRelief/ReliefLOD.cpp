@@ -176,7 +176,12 @@ double ReliefLOD::projectedDiameter(const osgUtil::CullVisitor& cv, const osg::B
     const osg::Matrixd& p = *cv.getProjectionMatrix();
     const double height = vp ? vp->height() : 0.0;
     if (height <= 0.0 || !sphere.valid()) return 0.0;
-    const double r = sphere.radius();
+    // The radius in eye space: the model-view may scale (a placement scaled up or down); the
+    // largest axis scale bounds a non-uniform one.
+    const osg::Matrixd& mv = *cv.getModelViewMatrix();
+    double axisScale = 0.0;
+    for (int i = 0; i < 3; ++i) axisScale = std::max(axisScale, osg::Vec3d(mv(i, 0), mv(i, 1), mv(i, 2)).length());
+    const double r = sphere.radius() * axisScale;
     // The focal length in pixels, vertically, from the projection matrix (row-vector layout).
     const double focal = 0.5 * height * p(1, 1);
     double pixels;
@@ -186,7 +191,7 @@ double ReliefLOD::projectedDiameter(const osgUtil::CullVisitor& cv, const osg::B
     {
         // The cone tangent to the sphere has half-angle asin(r / d); on the image plane its
         // diameter is 2 f tan(asin(r / d)) = 2 f r / sqrt(d^2 - r^2).
-        const osg::Vec3d centre = osg::Vec3d(sphere.center()) * *cv.getModelViewMatrix();
+        const osg::Vec3d centre = osg::Vec3d(sphere.center()) * mv;
         const double d = centre.length();
         pixels = d > r ? 2.0 * focal * r / std::sqrt(d * d - r * r) : std::numeric_limits<double>::infinity();
     }
