@@ -1,0 +1,678 @@
+#include "City.h"
+
+#include <osgRelief/HeadlessContext>
+#include <osgRelief/ReliefBaker>
+#include <osgRelief/Version>
+
+#include <osg/Geometry>
+#include <osg/MatrixTransform>
+#include <osg/Notify>
+#include <osg/PagedLOD>
+#include <osg/TriangleFunctor>
+#include <osgDB/FileNameUtils>
+#include <osgDB/Registry>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <mutex>
+#include <random>
+#include <sstream>
+#include <thread>
+
+namespace osgReliefScenes {
+
+namespace {
+
+// Bumped whenever the generator's geometry changes for the same parameters: old bakes go stale.
+const int kGeneratorVersion = 1;
+
+osg::Vec4 rgb(const float c[3]) { return osg::Vec4(c[0], c[1], c[2], 1.0f); }
+
+// Triangles with flat normals and per-vertex colours, in one geometry.
+struct MeshBuilder
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
+    osg::ref_ptr<osg::Vec3Array> n = new osg::Vec3Array;
+    osg::ref_ptr<osg::Vec4Array> c = new osg::Vec4Array;
+
+    void tri(const osg::Vec3& a, const osg::Vec3& b, const osg::Vec3& d, const osg::Vec3& normal, const osg::Vec4& col)
+    {
+        for (const osg::Vec3* p : {&a, &b, &d})
+        {
+            v->push_back(*p);
+            n->push_back(normal);
+            c->push_back(col);
+        }
+    }
+    // A planar quad a b c d, wound so that its normal points along `facing`.
+    void quad(osg::Vec3 a, osg::Vec3 b, osg::Vec3 cc, osg::Vec3 d, const osg::Vec3& facing, const osg::Vec4& col)
+    {
+        osg::Vec3 normal = (b - a) ^ (d - a);
+        if (normal * facing < 0.0f)
+        {
+            std::swap(b, d);
+            normal = -normal;
+        }
+        normal.normalize();
+        tri(a, b, cc, normal, col);
+        tri(a, cc, d, normal, col);
+    }
+    // A box from its centre and three half-extent vectors (orthogonal).
+    void box(const osg::Vec3& centre, const osg::Vec3& ax, const osg::Vec3& ay, const osg::Vec3& az, const osg::Vec4& col)
+    {
+        const osg::Vec3 axes[3] = {ax, ay, az};
+        for (int k = 0; k < 3; ++k)
+            for (float s : {-1.0f, 1.0f})
+            {
+                const osg::Vec3 f = axes[k] * s, u = axes[(k + 1) % 3], w = axes[(k + 2) % 3];
+                const osg::Vec3 m = centre + f;
+                quad(m - u - w, m + u - w, m + u + w, m - u + w, f, col);
+            }
+    }
+    // A vertical cylinder, `segments` sides, with a top.
+    void cylinder(const osg::Vec3& base, float radius, float height, int segments, const osg::Vec4& col)
+    {
+        const osg::Vec3 up(0, 0, height);
+        for (int i = 0; i < segments; ++i)
+        {
+            const double a0 = 2.0 * osg::PI * i / segments, a1 = 2.0 * osg::PI * (i + 1) / segments;
+            const osg::Vec3 p0 = base + osg::Vec3(std::cos(a0), std::sin(a0), 0) * radius;
+            const osg::Vec3 p1 = base + osg::Vec3(std::cos(a1), std::sin(a1), 0) * radius;
+            const osg::Vec3 mid = (p0 + p1) * 0.5f - base;
+            quad(p0, p1, p1 + up, p0 + up, mid, col);
+            tri(base + up, p0 + up, p1 + up, osg::Vec3(0, 0, 1), col);
+        }
+    }
+};
+
+// One rectangular section of a building: footprint w x d centred on the origin, floors
+// [firstFloor, lastFloor) starting at height z0.
+struct Section
+{
+    double w, d, z0;
+    int floors;
+    bool top;
+};
+
+void buildSection(MeshBuilder& m, const ArchetypeParams& p, const Section& s, std::mt19937& rng)
+{
+    const osg::Vec4 wall = rgb(p.wall), trim = rgb(p.trim), glass = rgb(p.glass), roof = rgb(p.roof);
+    const osg::Vec3 up(0, 0, 1);
+    const float fh = float(p.floorHeight), r = float(p.recess);
+    const float hw = float(s.w / 2), hd = float(s.d / 2);
+    struct Side { osg::Vec3 origin, t, out; float length; };
+    const Side sides[4] = {{osg::Vec3(-hw, -hd, 0), osg::Vec3(1, 0, 0), osg::Vec3(0, -1, 0), float(s.w)},
+                           {osg::Vec3(hw, -hd, 0), osg::Vec3(0, 1, 0), osg::Vec3(1, 0, 0), float(s.d)},
+                           {osg::Vec3(hw, hd, 0), osg::Vec3(-1, 0, 0), osg::Vec3(0, 1, 0), float(s.w)},
+                           {osg::Vec3(-hw, hd, 0), osg::Vec3(0, -1, 0), osg::Vec3(-1, 0, 0), float(s.d)}};
+    const float top = float(s.z0) + fh * s.floors;
+    for (int side = 0; side < 4; ++side)
+    {
+        const Side& sd = sides[side];
+        // P(u, z, in): along the facade, up, and into the wall.
+        auto P = [&](float u, float z, float in) { return sd.origin + sd.t * u + up * z - sd.out * in; };
+        const int columns = std::max(2, int(std::lround(sd.length / p.bayWidth)));
+        const float cw = sd.length / float(columns);
+        for (int f = 0; f < s.floors; ++f)
+        {
+            const float z0 = float(s.z0) + fh * f, z1 = z0 + fh;
+            const bool shop = s.z0 == 0.0 && f == 0;
+            for (int c = 0; c < columns; ++c)
+            {
+                const float u0 = cw * c, u1 = u0 + cw;
+                const float ou0 = u0 + cw * (shop ? 0.1f : 0.22f), ou1 = u1 - cw * (shop ? 0.1f : 0.22f);
+                const float oz0 = z0 + fh * (shop ? 0.08f : 0.28f), oz1 = z1 - fh * 0.18f;
+                // The wall around the opening, the four reveals, the glass.
+                m.quad(P(u0, z0, 0), P(u1, z0, 0), P(u1, oz0, 0), P(u0, oz0, 0), sd.out, wall);
+                m.quad(P(u0, oz1, 0), P(u1, oz1, 0), P(u1, z1, 0), P(u0, z1, 0), sd.out, wall);
+                m.quad(P(u0, oz0, 0), P(ou0, oz0, 0), P(ou0, oz1, 0), P(u0, oz1, 0), sd.out, wall);
+                m.quad(P(ou1, oz0, 0), P(u1, oz0, 0), P(u1, oz1, 0), P(ou1, oz1, 0), sd.out, wall);
+                m.quad(P(ou0, oz0, 0), P(ou0, oz0, r), P(ou0, oz1, r), P(ou0, oz1, 0), sd.t, trim);
+                m.quad(P(ou1, oz0, 0), P(ou1, oz0, r), P(ou1, oz1, r), P(ou1, oz1, 0), -sd.t, trim);
+                m.quad(P(ou0, oz0, 0), P(ou1, oz0, 0), P(ou1, oz0, r), P(ou0, oz0, r), up, trim);
+                m.quad(P(ou0, oz1, 0), P(ou1, oz1, 0), P(ou1, oz1, r), P(ou0, oz1, r), -up, trim);
+                m.quad(P(ou0, oz0, r), P(ou1, oz0, r), P(ou1, oz1, r), P(ou0, oz1, r), sd.out, glass);
+                // A mullion, and a sill standing out of the wall.
+                const float mu = 0.5f * (ou0 + ou1);
+                m.box(P(mu, 0.5f * (oz0 + oz1), r - 0.05f), sd.t * 0.05f, sd.out * 0.05f, up * (0.5f * (oz1 - oz0)), trim);
+                if (!shop)
+                    m.box(P(mu, oz0 - 0.06f, -0.08f), sd.t * (0.5f * (ou1 - ou0) + 0.12f), sd.out * 0.1f, up * 0.06f, trim);
+                // Balconies on the front.
+                if (side == 0 && p.balconyEvery > 0 && f > 0 && f % p.balconyEvery == 0 && c % 2 == 0)
+                {
+                    const float bw = 0.5f * cw * 0.9f, depth = 1.2f;
+                    const osg::Vec3 slab = P(mu, z0, -0.5f * depth);
+                    m.box(slab, sd.t * bw, sd.out * (0.5f * depth), up * 0.08f, trim);
+                    m.box(P(mu, z0 + 0.5f, -depth + 0.03f), sd.t * bw, sd.out * 0.03f, up * 0.5f, trim);
+                    for (float e : {-1.0f, 1.0f})
+                        m.box(P(mu + e * (bw - 0.03f), z0 + 0.5f, -0.5f * depth), sd.t * 0.03f, sd.out * (0.5f * depth), up * 0.5f, trim);
+                }
+            }
+            // A ledge at every floor line.
+            if (p.ledges && f > 0)
+                m.box(P(0.5f * sd.length, z0, -0.1f), sd.t * (0.5f * sd.length + 0.1f), sd.out * 0.1f, up * 0.1f, trim);
+        }
+        // Cornice (two steps) on the top section, a parapet on every roof.
+        if (s.top && p.cornice)
+        {
+            m.box(P(0.5f * sd.length, top - 0.25f, -0.2f), sd.t * (0.5f * sd.length + 0.2f), sd.out * 0.2f, up * 0.25f, trim);
+            m.box(P(0.5f * sd.length, top + 0.1f, -0.35f), sd.t * (0.5f * sd.length + 0.35f), sd.out * 0.35f, up * 0.1f, trim);
+        }
+        m.box(P(0.5f * sd.length, top + 0.6f, 0.15f), sd.t * (0.5f * sd.length - 0.15f), sd.out * 0.15f, up * 0.6f, wall);
+    }
+    // The roof, and what stands on the top one.
+    m.quad(osg::Vec3(-hw, -hd, top), osg::Vec3(hw, -hd, top), osg::Vec3(hw, hd, top), osg::Vec3(-hw, hd, top), up, roof);
+    if (!s.top) return;
+    std::uniform_real_distribution<float> ux(-hw + 2.0f, hw - 2.0f), uy(-hd + 2.0f, hd - 2.0f), size(0.6f, 1.4f);
+    for (int k = 0; k < p.roofUnits; ++k)
+    {
+        const float a = size(rng), b = size(rng), h = size(rng);
+        m.box(osg::Vec3(ux(rng), uy(rng), top + h), osg::Vec3(a, 0, 0), osg::Vec3(0, b, 0), osg::Vec3(0, 0, h), trim);
+    }
+    if (p.waterTank)
+    {
+        const osg::Vec3 base(ux(rng), uy(rng), top);
+        for (float ex : {-1.0f, 1.0f})
+            for (float ey : {-1.0f, 1.0f})
+                m.box(base + osg::Vec3(ex, ey, 1.0f), osg::Vec3(0.1f, 0, 0), osg::Vec3(0, 0.1f, 0), osg::Vec3(0, 0, 1.0f), roof);
+        m.cylinder(base + osg::Vec3(0, 0, 2.0f), 1.6f, 2.5f, 16, osg::Vec4(0.45f, 0.35f, 0.28f, 1.0f));
+    }
+    // An antenna.
+    m.box(osg::Vec3(0.3f * hw, -0.2f * hd, top + 2.5f), osg::Vec3(0.06f, 0, 0), osg::Vec3(0, 0.06f, 0), osg::Vec3(0, 0, 2.5f), trim);
+}
+
+std::uint64_t fnv1a(const std::string& s)
+{
+    std::uint64_t h = 1469598103934665603ull;
+    for (unsigned char ch : s) h = (h ^ ch) * 1099511628211ull;
+    return h;
+}
+
+// Counts what cull sends to draw: meshes (with their triangles) or imposters.
+class CountDraws : public osg::NodeCallback
+{
+public:
+    CountDraws(std::shared_ptr<CityCounters> counters, bool mesh, long triangles)
+        : _counters(std::move(counters)), _mesh(mesh), _triangles(triangles) {}
+    void operator()(osg::Node* node, osg::NodeVisitor* nv) override
+    {
+        (_mesh ? _counters->meshes : _counters->imposters) += 1;
+        _counters->triangles += _triangles;
+        traverse(node, nv);
+    }
+
+private:
+    std::shared_ptr<CityCounters> _counters;
+    bool _mesh;
+    long _triangles;
+};
+
+osg::ref_ptr<osg::Node> placeBuilding(const Placement& pl, const Archetype& a, const CityOptions& o,
+                                      osg::ref_ptr<osgRelief::ReliefLOD>* lodOut)
+{
+    osg::ref_ptr<osg::MatrixTransform> xf = new osg::MatrixTransform(
+        osg::Matrix::scale(pl.scale, pl.scale, pl.scale) * osg::Matrix::rotate(pl.heading, osg::Vec3d(0, 0, 1)) *
+        osg::Matrix::translate(pl.position));
+    xf->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_tint", pl.tint), osg::StateAttribute::OVERRIDE);
+    osg::ref_ptr<osgRelief::ReliefLOD> lod = new osgRelief::ReliefLOD;
+    lod->addChild(a.mesh.get());
+    lod->addChild(a.imposter.get());
+    lod->setThreshold(o.threshold);
+    lod->setCrossFadeBand(o.crossFadeBand);
+    xf->addChild(lod.get());
+    if (lodOut) *lodOut = lod;
+    return xf;
+}
+
+// Builds the tiles of a paged city when the DatabasePager asks for "<x>_<y>.osgreliefcitytile".
+class TileReader : public osgDB::ReaderWriter
+{
+public:
+    struct Data
+    {
+        std::vector<Archetype> archetypes;
+        CityLayout layout;
+        CityOptions options;
+    };
+    explicit TileReader(std::shared_ptr<const Data> data) : _data(std::move(data))
+    {
+        supportsExtension("osgreliefcitytile", "a tile of an osgRelief city, made on demand");
+    }
+    const char* className() const override { return "osgRelief city tiles"; }
+    ReadResult readNode(const std::string& file, const Options*) const override
+    {
+        if (osgDB::getLowerCaseFileExtension(file) != "osgreliefcitytile") return ReadResult::FILE_NOT_HANDLED;
+        int x = 0, y = 0;
+        if (std::sscanf(osgDB::getSimpleFileName(file).c_str(), "%d_%d", &x, &y) != 2)
+            return ReadResult(file + ": not a tile name (<x>_<y>.osgreliefcitytile)");
+        osg::ref_ptr<osg::Group> tile = new osg::Group;
+        for (const Placement& pl : _data->layout.placements)
+            if (pl.tileX == x && pl.tileY == y) tile->addChild(placeBuilding(pl, _data->archetypes[pl.archetype], _data->options, nullptr));
+        return tile.release();
+    }
+
+private:
+    std::shared_ptr<const Data> _data;
+};
+
+}
+
+double ArchetypeParams::height() const { return floorHeight * floors; }
+
+std::string ArchetypeParams::key() const
+{
+    std::ostringstream k;
+    k << std::setprecision(9) << "v" << kGeneratorVersion << " i" << index << " w" << width << " d" << depth << " f" << floors
+      << " h" << floorHeight << " b" << bayWidth << " r" << recess << " bal" << balconyEvery << " l" << ledges << " c" << cornice
+      << " u" << roofUnits << " t" << waterTank << " s" << setbackFloors;
+    for (const float* col : {wall, trim, glass, roof}) k << " " << col[0] << "," << col[1] << "," << col[2];
+    return k.str();
+}
+
+ArchetypeParams archetypeParams(int index, unsigned seed)
+{
+    std::mt19937 rng(seed * 7919u + unsigned(index) * 104729u);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    ArchetypeParams p;
+    p.index = index;
+    const int kind = index % 4; // 0 tower, 1 slab with balconies, 2 low block, 3 classic
+    p.width = kind == 0 ? 18 + 10 * u(rng) : kind == 1 ? 28 + 8 * u(rng) : 16 + 12 * u(rng);
+    p.depth = kind == 1 ? 12 + 4 * u(rng) : 12 + 10 * u(rng);
+    p.floors = kind == 0 ? 16 + int(10 * u(rng)) : kind == 1 ? 7 + int(6 * u(rng)) : kind == 2 ? 5 + int(3 * u(rng)) : 6 + int(6 * u(rng));
+    p.floorHeight = kind == 3 ? 3.6 : 3.1 + 0.3 * u(rng);
+    p.bayWidth = 2.8 + 1.2 * u(rng);
+    p.recess = 0.25 + 0.25 * u(rng);
+    p.balconyEvery = kind == 1 ? 1 : kind == 3 && u(rng) < 0.5 ? 2 : 0;
+    p.ledges = kind != 0 || u(rng) < 0.3;
+    p.cornice = kind >= 2;
+    p.roofUnits = 2 + int(5 * u(rng));
+    p.waterTank = kind == 3 || u(rng) < 0.3;
+    p.setbackFloors = kind == 0 ? p.floors - 4 - int(4 * u(rng)) : 0;
+    const float warm = float(u(rng));
+    const float wall[3] = {0.62f + 0.3f * warm, 0.58f + 0.25f * float(u(rng)), 0.5f + 0.2f * (1.0f - warm)};
+    std::copy(wall, wall + 3, p.wall);
+    const float g = 0.2f + 0.15f * float(u(rng));
+    const float glass[3] = {g, g + 0.06f, g + 0.14f};
+    std::copy(glass, glass + 3, p.glass);
+    // Keep every archetype within 5,000 to 50,000 triangles.
+    for (int guard = 0; guard < 64; ++guard)
+    {
+        const unsigned n = countTriangles(*buildArchetypeMesh(p));
+        if (n > 48000 && p.floors > 3) --p.floors;
+        else if (n < 5500) { p.bayWidth = std::max(1.8, p.bayWidth * 0.9); ++p.floors; }
+        else break;
+        if (p.setbackFloors >= p.floors) p.setbackFloors = std::max(0, p.floors - 3);
+    }
+    return p;
+}
+
+osg::ref_ptr<osg::Geode> buildArchetypeMesh(const ArchetypeParams& p)
+{
+    MeshBuilder m;
+    std::mt19937 rng(unsigned(p.index) * 31337u + 1u);
+    if (p.setbackFloors > 0 && p.setbackFloors < p.floors)
+    {
+        buildSection(m, p, Section{p.width, p.depth, 0.0, p.setbackFloors, false}, rng);
+        buildSection(m, p, Section{p.width * 0.7, p.depth * 0.7, p.floorHeight * p.setbackFloors, p.floors - p.setbackFloors, true}, rng);
+    }
+    else
+        buildSection(m, p, Section{p.width, p.depth, 0.0, p.floors, true}, rng);
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(m.v.get());
+    g->setNormalArray(m.n.get(), osg::Array::BIND_PER_VERTEX);
+    g->setColorArray(m.c.get(), osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(m.v->size())));
+    g->setUseVertexBufferObjects(true);
+    g->setUseDisplayList(false);
+    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+    geode->addDrawable(g.get());
+    geode->setName("archetype " + std::to_string(p.index));
+    return geode;
+}
+
+unsigned countTriangles(const osg::Node& node)
+{
+    struct Count
+    {
+        unsigned n = 0;
+        void operator()(const osg::Vec3&, const osg::Vec3&, const osg::Vec3&) { ++n; }
+    };
+    struct Visitor : osg::NodeVisitor
+    {
+        unsigned n = 0;
+        Visitor() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+        void apply(osg::Drawable& d) override
+        {
+            osg::TriangleFunctor<Count> f;
+            d.accept(f);
+            n += f.n;
+        }
+    } v;
+    const_cast<osg::Node&>(node).accept(v);
+    return v.n;
+}
+
+CityLayout layoutCity(int buildings, int archetypes, unsigned seed)
+{
+    CityLayout c;
+    const double lot = 44.0;
+    c.street = 18.0;
+    c.blockSizeX = 5 * lot;
+    c.blockSizeY = 2 * lot;
+    const int blocks = std::max(1, (buildings + 9) / 10);
+    const double pitchX = c.blockSizeX + c.street, pitchY = c.blockSizeY + c.street;
+    c.blocksX = std::max(1, int(std::lround(std::sqrt(blocks * pitchY / pitchX))));
+    c.blocksY = (blocks + c.blocksX - 1) / c.blocksX;
+    std::mt19937 rng(seed * 2654435761u + 17u);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int b = 0; b < blocks && int(c.placements.size()) < buildings; ++b)
+    {
+        const int bx = b % c.blocksX, by = b / c.blocksX;
+        for (int k = 0; k < 10 && int(c.placements.size()) < buildings; ++k)
+        {
+            const int lx = k % 5, ly = k / 5;
+            Placement pl;
+            pl.archetype = int(u(rng) * archetypes) % archetypes;
+            pl.position = osg::Vec3d(bx * pitchX + (lx + 0.5) * lot, by * pitchY + (ly + 0.5) * lot, 0.0);
+            // Fronts face the street: the near row turned to -y, the far row to +y.
+            pl.heading = (ly == 0 ? 0.0 : osg::PI) + osg::DegreesToRadians(4.0 * (u(rng) - 0.5));
+            pl.scale = 0.85 + 0.3 * u(rng);
+            const float t = float(0.78 + 0.22 * u(rng));
+            pl.tint = osg::Vec4(t * float(0.92 + 0.08 * u(rng)), t * float(0.92 + 0.08 * u(rng)), t * float(0.92 + 0.08 * u(rng)), 1.0f);
+            pl.tileX = bx;
+            pl.tileY = by;
+            c.placements.push_back(pl);
+        }
+    }
+    c.bounds.expandBy(osg::Vec3d(-c.street, -c.street, 0.0));
+    c.bounds.expandBy(osg::Vec3d(c.blocksX * pitchX, c.blocksY * pitchY, 120.0));
+    return c;
+}
+
+osg::ref_ptr<osg::Node> buildGround(const CityLayout& c)
+{
+    MeshBuilder m;
+    const osg::Vec3 up(0, 0, 1);
+    const osg::BoundingBoxd& b = c.bounds;
+    const float margin = 400.0f;
+    // Layers far enough apart for a 24-bit depth buffer at a few kilometres: fields 0.3 m
+    // below the asphalt, blocks as 0.15 m kerbs above it.
+    const float x0 = float(b.xMin()), y0 = float(b.yMin()), x1 = float(b.xMax()), y1 = float(b.yMax());
+    m.quad(osg::Vec3(x0 - margin, y0 - margin, -0.3f), osg::Vec3(x1 + margin, y0 - margin, -0.3f),
+           osg::Vec3(x1 + margin, y1 + margin, -0.3f), osg::Vec3(x0 - margin, y1 + margin, -0.3f), up, osg::Vec4(0.36f, 0.42f, 0.3f, 1.0f));
+    m.quad(osg::Vec3(x0, y0, 0.0f), osg::Vec3(x1, y0, 0.0f), osg::Vec3(x1, y1, 0.0f), osg::Vec3(x0, y1, 0.0f), up,
+           osg::Vec4(0.25f, 0.25f, 0.27f, 1.0f));
+    const double pitchX = c.blockSizeX + c.street, pitchY = c.blockSizeY + c.street;
+    const osg::Vec4 paving(0.6f, 0.58f, 0.54f, 1.0f);
+    for (int bx = 0; bx < c.blocksX; ++bx)
+        for (int by = 0; by < c.blocksY; ++by)
+        {
+            const osg::Vec3 centre(float((bx * pitchX) + 0.5 * c.blockSizeX), float((by * pitchY) + 0.5 * c.blockSizeY), 0.075f);
+            m.box(centre, osg::Vec3(float(0.5 * c.blockSizeX), 0, 0), osg::Vec3(0, float(0.5 * c.blockSizeY), 0), osg::Vec3(0, 0, 0.075f), paving);
+        }
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(m.v.get());
+    g->setNormalArray(m.n.get(), osg::Array::BIND_PER_VERTEX);
+    g->setColorArray(m.c.get(), osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(m.v->size())));
+    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+    geode->addDrawable(g.get());
+    geode->setName("ground");
+    return geode;
+}
+
+osg::ref_ptr<osg::Program> meshProgram()
+{
+    static const char* vert = R"(#version 330 compatibility
+out vec3 cityNormal;
+out vec4 cityColour;
+out vec3 cityEye;
+void main()
+{
+    vec4 e = gl_ModelViewMatrix * gl_Vertex;
+    cityEye = e.xyz;
+    cityNormal = gl_NormalMatrix * gl_Normal;
+    cityColour = gl_Color;
+    gl_Position = gl_ProjectionMatrix * e;
+}
+)";
+    // The imposter's lighting (relief.frag): ambient of the light model and light 0, diffuse of
+    // light 0, the normal turned to face the viewer.
+    static const char* frag = R"(#version 330 compatibility
+uniform vec4 osgRelief_tint;
+in vec3 cityNormal;
+in vec4 cityColour;
+in vec3 cityEye;
+out vec4 cityOut;
+void main()
+{
+    vec3 n = normalize(cityNormal);
+    vec3 l = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz)
+                                                 : normalize(gl_LightSource[0].position.xyz - cityEye);
+    if (dot(n, -cityEye) < 0.0) n = -n;
+    vec3 albedo = cityColour.rgb * osgRelief_tint.rgb;
+    cityOut = vec4(albedo * (gl_LightModel.ambient.rgb + gl_LightSource[0].ambient.rgb +
+                             gl_LightSource[0].diffuse.rgb * max(dot(n, l), 0.0)), 1.0);
+}
+)";
+    osg::ref_ptr<osg::Program> p = new osg::Program;
+    p->setName("osgRelief_cityMesh");
+    p->addShader(new osg::Shader(osg::Shader::VERTEX, vert));
+    p->addShader(new osg::Shader(osg::Shader::FRAGMENT, frag));
+    return p;
+}
+
+void City::setShowChoice(bool show)
+{
+    for (Archetype& a : archetypes)
+    {
+        osg::StateSet* ms = a.mesh->getOrCreateStateSet();
+        osg::StateSet* is = a.imposter->getOrCreateStateSet();
+        if (show)
+        {
+            // PROTECTED: the placements' OVERRIDE tints do not reach these.
+            ms->addUniform(new osg::Uniform("osgRelief_tint", osg::Vec4(1.0f, 0.35f, 0.3f, 1.0f)), osg::StateAttribute::PROTECTED);
+            is->addUniform(new osg::Uniform("osgRelief_tint", osg::Vec4(0.35f, 1.0f, 0.4f, 1.0f)), osg::StateAttribute::PROTECTED);
+        }
+        else
+        {
+            ms->removeUniform("osgRelief_tint");
+            is->addUniform(new osg::Uniform("osgRelief_tint", osg::Vec4(1, 1, 1, 1)));
+        }
+    }
+}
+
+bool buildCity(const CityOptions& o, City& city, std::string& error)
+{
+    if (o.buildings < 1 || o.archetypes < 1 || o.archetypes > 1000)
+    {
+        error = "city: buildings " + std::to_string(o.buildings) + " and archetypes " + std::to_string(o.archetypes) +
+                " must be >= 1 (archetypes at most 1000)";
+        return false;
+    }
+    city.archetypes.clear();
+    city.archetypes.resize(std::size_t(o.archetypes));
+    for (int i = 0; i < o.archetypes; ++i)
+    {
+        Archetype& a = city.archetypes[std::size_t(i)];
+        a.params = archetypeParams(i, o.seed);
+        a.mesh = buildArchetypeMesh(a.params);
+        a.triangles = countTriangles(*a.mesh);
+    }
+    if (!o.cacheDir.empty())
+    {
+        std::error_code ec;
+        std::filesystem::create_directories(o.cacheDir, ec);
+        if (ec)
+        {
+            error = "city: cache folder " + o.cacheDir + ": " + ec.message();
+            return false;
+        }
+    }
+
+    // Bake each archetype once, on as many threads (each with its own headless context) as
+    // asked, taking what the cache holds.
+    const auto start = std::chrono::steady_clock::now();
+    osgRelief::BakeOptions bake;
+    bake.depthResolution = o.depthResolution;
+    bake.colorResolution = o.colorResolution;
+    bake.methods = {osgRelief::Method::MaxMip};
+    // Buildings are box-like and tall or long: the six frusta fitted to the box see each
+    // facade head-on (cube6's top and bottom views would see the upper and lower facades at
+    // grazing angles).
+    bake.layout = osgRelief::BakeLayout::Box6;
+    bake.threads = 1;
+    auto cachePath = [&](const Archetype& a) {
+        std::ostringstream key;
+        key << a.params.key() << " " << osgRelief::bakeLayoutName(bake.layout) << " depth" << bake.depthResolution << " colour" << bake.colorResolution << " osgRelief "
+            << osgReliefGetVersion();
+        std::ostringstream name;
+        name << "archetype" << std::setw(3) << std::setfill('0') << a.params.index << "-" << std::hex << std::setw(16)
+             << fnv1a(key.str()) << ".relief";
+        return (std::filesystem::path(o.cacheDir) / name.str()).string();
+    };
+    std::atomic<int> next{0}, done{0}, cached{0};
+    std::mutex mutex;
+    std::string firstError;
+    const int jobs = std::max(1, std::min(o.archetypes, o.jobs > 0 ? o.jobs : int(std::max(1u, std::thread::hardware_concurrency()))));
+    auto worker = [&] {
+        osg::ref_ptr<osgRelief::HeadlessContext> context;
+        for (int i = next++; i < o.archetypes; i = next++)
+        {
+            Archetype& a = city.archetypes[std::size_t(i)];
+            osgRelief::ReliefAsset asset;
+            std::string err;
+            const std::string path = o.cacheDir.empty() ? std::string() : cachePath(a);
+            bool have = !path.empty() && std::filesystem::exists(path) && osgRelief::readReliefAsset(path, asset, err);
+            if (!have && !path.empty() && std::filesystem::exists(path))
+                OSG_WARN << "city: cached bake " << path << " is unusable (" << err << "); baking again" << std::endl;
+            a.fromCache = have;
+            if (!have)
+            {
+                if (!context)
+                {
+                    context = osgRelief::HeadlessContext::create(err);
+                    if (context)
+                    {
+                        std::lock_guard<std::mutex> lock(mutex);
+                        if (city.renderer.empty()) city.renderer = context->description();
+                    }
+                }
+                osgRelief::BakeReport report;
+                osg::ref_ptr<osg::Node> mesh = static_cast<osg::Node*>(a.mesh->clone(osg::CopyOp::SHALLOW_COPY));
+                if (!context || !osgRelief::ReliefBaker(context.get()).bake(mesh.get(), bake, asset, report, err))
+                {
+                    std::lock_guard<std::mutex> lock(mutex);
+                    if (firstError.empty()) firstError = "city: archetype " + std::to_string(i) + ": " + err;
+                    return;
+                }
+                if (!path.empty() && !osgRelief::writeReliefAsset(asset, path, err))
+                    OSG_WARN << "city: bake not cached: " << err << std::endl;
+            }
+            a.imposter = new osgRelief::ReliefImposter;
+            if (!a.imposter->setAsset(asset, err))
+            {
+                std::lock_guard<std::mutex> lock(mutex);
+                if (firstError.empty()) firstError = "city: archetype " + std::to_string(i) + ": " + err;
+                return;
+            }
+            a.imposter->setName("archetype " + std::to_string(i) + " imposter");
+            cached += have;
+            const int d = ++done;
+            if (o.progress)
+            {
+                std::lock_guard<std::mutex> lock(mutex);
+                o.progress(d, o.archetypes, cached.load());
+            }
+        }
+    };
+    std::vector<std::thread> threads;
+    for (int t = 1; t < jobs; ++t) threads.emplace_back(worker);
+    worker();
+    for (std::thread& t : threads) t.join();
+    if (!firstError.empty())
+    {
+        error = firstError;
+        return false;
+    }
+    city.cached = cached;
+    city.baked = o.archetypes - cached;
+    city.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+    // Shared per archetype: the mesh, the imposter and their draw counters.
+    for (Archetype& a : city.archetypes)
+    {
+        a.mesh->setCullCallback(new CountDraws(city.counters, true, long(a.triangles)));
+        a.imposter->setCullCallback(new CountDraws(city.counters, false, 0));
+    }
+
+    city.layout = layoutCity(o.buildings, o.archetypes, o.seed);
+    city.root = new osg::Group;
+    city.root->setName("osgRelief city");
+    osg::StateSet* ss = city.root->getOrCreateStateSet();
+    ss->setAttributeAndModes(meshProgram().get());
+    ss->addUniform(new osg::Uniform("osgRelief_tint", osg::Vec4(1, 1, 1, 1)));
+    city.root->addChild(buildGround(city.layout).get());
+    city.lods.clear();
+    if (o.tileBlocks <= 0)
+    {
+        for (const Placement& pl : city.layout.placements)
+        {
+            osg::ref_ptr<osgRelief::ReliefLOD> lod;
+            city.root->addChild(placeBuilding(pl, city.archetypes[std::size_t(pl.archetype)], o, &lod).get());
+            city.lods.push_back(lod);
+        }
+        return true;
+    }
+    // Paged: one PagedLOD per tile of tileBlocks x tileBlocks blocks, made by TileReader.
+    auto data = std::make_shared<TileReader::Data>();
+    data->archetypes = city.archetypes;
+    data->layout = city.layout;
+    data->options = o;
+    for (Placement& pl : data->layout.placements)
+    {
+        pl.tileX /= o.tileBlocks;
+        pl.tileY /= o.tileBlocks;
+    }
+    osgDB::Registry::instance()->addReaderWriter(new TileReader(data));
+    const double pitchX = city.layout.blockSizeX + city.layout.street, pitchY = city.layout.blockSizeY + city.layout.street;
+    const int tilesX = (city.layout.blocksX + o.tileBlocks - 1) / o.tileBlocks, tilesY = (city.layout.blocksY + o.tileBlocks - 1) / o.tileBlocks;
+    for (int ty = 0; ty < tilesY; ++ty)
+        for (int tx = 0; tx < tilesX; ++tx)
+        {
+            osg::ref_ptr<osg::PagedLOD> tile = new osg::PagedLOD;
+            tile->setFileName(0, std::to_string(tx) + "_" + std::to_string(ty) + ".osgreliefcitytile");
+            tile->setRange(0, 0.0f, float(o.pageRange));
+            tile->setCenterMode(osg::LOD::USER_DEFINED_CENTER);
+            const double sx = o.tileBlocks * pitchX, sy = o.tileBlocks * pitchY;
+            tile->setCenter(osg::Vec3d((tx + 0.5) * sx, (ty + 0.5) * sy, 30.0));
+            tile->setRadius(float(0.5 * std::sqrt(sx * sx + sy * sy + 120.0 * 120.0)));
+            city.root->addChild(tile.get());
+        }
+    city.layout.placements = data->layout.placements;
+    return true;
+}
+
+std::vector<CameraPose> cityPath(const CityLayout& c, int frames)
+{
+    std::vector<CameraPose> path;
+    const osg::BoundingBoxd& b = c.bounds;
+    const osg::Vec3d from(b.xMin() - 60.0, b.yMin() - 60.0, 70.0);
+    const osg::Vec3d to(b.xMin() + 0.55 * (b.xMax() - b.xMin()), b.yMin() + 0.45 * (b.yMax() - b.yMin()), 90.0);
+    for (int k = 0; k < frames; ++k)
+    {
+        const double t = frames > 1 ? double(k) / (frames - 1) : 0.0;
+        CameraPose p;
+        p.eye = from + (to - from) * t;
+        // Look ahead along the flight, turning a little, down to the ground 450 m ahead.
+        const double a = osg::DegreesToRadians(35.0 + 20.0 * t);
+        p.centre = osg::Vec3d(p.eye.x() + 450.0 * std::cos(a), p.eye.y() + 450.0 * std::sin(a), 0.0);
+        path.push_back(p);
+    }
+    return path;
+}
+
+}
