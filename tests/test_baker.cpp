@@ -331,3 +331,38 @@ TEST(Baker, BadInputGetsAClearError)
     ASSERT_TRUE(baker.bake(flat.node().get(), options(BakeLayout::Box), asset, report, error)) << error;
     EXPECT_GT(asset.views[0].heights.at(24, 24), 0.0f);
 }
+
+TEST(Baker, Box6FitsTheSixFrustaToTheBoundingBox)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    // A tower four times as tall as wide, a ledge round it at every storey.
+    Mesh m;
+    m.box({0, 0, 0}, {1, 1, 4});
+    for (float z : {0.5f, 1.0f, 1.5f, 2.0f, 2.5f, 3.0f, 3.5f}) m.box({-0.08f, -0.08f, z}, {1.08f, 1.08f, z + 0.04f});
+    for (BakeLayout layout : {BakeLayout::Cube6, BakeLayout::Box6})
+    {
+        ReliefAsset asset;
+        BakeReport report;
+        ASSERT_TRUE(ReliefBaker(ctx.get()).bake(m.node().get(), options(layout, 64), asset, report, error)) << error;
+        ASSERT_EQ(asset.views.size(), 6u) << bakeLayoutName(layout);
+        // The +x view's far face (w = 1): on the cube's face 2 from the centre (cube6), or on
+        // the box's face, spanning its whole height (box6), where it sees the facade head-on.
+        const ReliefView& px = asset.views[0];
+        const glm::dmat4 toWorld = glm::inverse(px.worldToNormalized);
+        auto world = [&](double u, double v, double w) {
+            const glm::dvec4 q = toWorld * glm::dvec4(u, v, w, 1.0);
+            return glm::dvec3(q) / q.w;
+        };
+        const glm::dvec3 a = world(0.5, 0.5, 1.0), lo = world(0.0, 0.0, 1.0), hi = world(1.0, 1.0, 1.0);
+        const bool box6 = layout == BakeLayout::Box6;
+        EXPECT_NEAR(a.x, box6 ? 1.08 : 0.5 + 2.0, 0.01) << bakeLayoutName(layout);
+        EXPECT_NEAR(std::fabs(hi.z - lo.z), 4.0, 0.2) << bakeLayoutName(layout);
+        EXPECT_NEAR(std::fabs(hi.y - lo.y), box6 ? 1.16 : 4.0, 0.2) << bakeLayoutName(layout);
+        for (const BakeReport::View& v : report.views) EXPECT_GT(v.coverage, 0.5) << bakeLayoutName(layout) << " " << v.name;
+    }
+    BakeLayout parsed;
+    ASSERT_TRUE(parseBakeLayout("box6", parsed));
+    EXPECT_EQ(parsed, BakeLayout::Box6);
+}

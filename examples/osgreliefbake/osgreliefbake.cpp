@@ -1,6 +1,6 @@
 // osgreliefbake: any file osgDB reads (glTF through osgdb_gltf) into a .relief asset.
 //
-//   osgreliefbake INPUT OUTPUT.relief [--layout box|frustum|cube6|auto] [--depth-res N]
+//   osgreliefbake INPUT OUTPUT.relief [--layout box|frustum|cube6|box6|auto] [--depth-res N]
 //                 [--color-res N] [--methods binary,exact,robust,analytic,maxmip] [--epsilon E]
 //                 [--frustum cx,cy,cz,ux,uy,uz,vx,vy,vz,nx,ny,nz,apex,height] [--no-normals]
 //                 [--quantize8] [--threads N] [--quiet]
@@ -26,7 +26,7 @@ namespace {
 void usage(std::ostream& out)
 {
     out << "usage: osgreliefbake INPUT OUTPUT.relief [options]\n"
-           "  --layout L        box, frustum, cube6 or auto (default auto: one box view when the\n"
+           "  --layout L        box, frustum, cube6, box6 or auto (default auto: one box view when the\n"
            "                    object is a heightfield over its base, else cube6 less empty views)\n"
            "  --depth-res N     height texels per side, 2..8192 (default 256)\n"
            "  --color-res N     colour texels per side, 0..8192; 0 bakes no colour (default 512)\n"
@@ -90,7 +90,7 @@ int main(int argc, char** argv)
         else if (a == "--layout")
         {
             const std::string v = value();
-            if (!parseBakeLayout(v, options.layout)) return fail("--layout expects box, frustum, cube6 or auto, got '" + v + "'", 2);
+            if (!parseBakeLayout(v, options.layout)) return fail("--layout expects box, frustum, cube6, box6 or auto, got '" + v + "'", 2);
         }
         else if (a == "--depth-res") options.depthResolution = integer(2, 8192);
         else if (a == "--color-res") options.colorResolution = integer(0, 8192);

@@ -59,7 +59,7 @@ bool bakeOptions(const osgDB::Options* options, osgRelief::BakeOptions& bake, st
     const std::string layout = option(options, "layout");
     if (!layout.empty() && !osgRelief::parseBakeLayout(layout, bake.layout))
     {
-        error = "option layout=" + layout + " is not one of box, cube6, auto";
+        error = "option layout=" + layout + " is not one of box, cube6, box6, auto";
         return false;
     }
     double depth = bake.depthResolution, colour = bake.colorResolution;
@@ -122,7 +122,7 @@ public:
         supportsOption("pixelError=<pixels>", "read: switch where the baked geometric error projects to this many pixels");
         supportsOption("hysteresis=<0..1>", "read: ReliefLOD hysteresis band (default 0.1)");
         supportsOption("crossFade=<0..1>", "read: ReliefLOD dithered cross-fade band (default 0, off)");
-        supportsOption("layout=<box|cube6|auto>", "bake: view layout (default auto)");
+        supportsOption("layout=<box|cube6|box6|auto>", "bake: view layout (default auto)");
         supportsOption("depthRes=<N>", "bake: height texels per side (default 256)");
         supportsOption("colorRes=<N>", "bake: colour texels per side (default 512)");
         supportsOption("epsilon=<0..1>", "bake: safety-radius error allowance (default 0)");

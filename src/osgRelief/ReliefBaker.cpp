@@ -34,6 +34,7 @@ const char* bakeLayoutName(BakeLayout layout)
         case BakeLayout::Box: return "box";
         case BakeLayout::Frustum: return "frustum";
         case BakeLayout::Cube6: return "cube6";
+        case BakeLayout::Box6: return "box6";
         case BakeLayout::Auto: return "auto";
     }
     return "unknown";
@@ -41,7 +42,7 @@ const char* bakeLayoutName(BakeLayout layout)
 
 bool parseBakeLayout(const std::string& name, BakeLayout& layout)
 {
-    for (BakeLayout l : {BakeLayout::Box, BakeLayout::Frustum, BakeLayout::Cube6, BakeLayout::Auto})
+    for (BakeLayout l : {BakeLayout::Box, BakeLayout::Frustum, BakeLayout::Cube6, BakeLayout::Box6, BakeLayout::Auto})
         if (name == bakeLayoutName(l)) { layout = l; return true; }
     return false;
 }
@@ -284,9 +285,20 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
     }
     else
     {
-        // Six pyramids from the centre of the bounding cube to its faces; the apex is the
-        // centre, the base (w = 0) an eighth of the way out, the far face (w = 1) the cube face.
-        const double s = 0.5 * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-9}) * 1.001;
+        // Six pyramids from the centre of the bounding cube (cube6) or box (box6) to its faces;
+        // the apex is the centre, the base (w = 0) an eighth of the way out, the far face
+        // (w = 1) the cube's or box's face. Fitted to the box, each face's pyramid reaches
+        // nearly the whole of that face, so a tall building's facades are seen head-on by the
+        // side views, not at grazing angles by the top and bottom ones; the cube is better for
+        // objects whose detail sits at the ends of a long axis. Thin box sides are kept to a
+        // twentieth of the largest so no pyramid is degenerate.
+        const double big = 0.5 * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-9}) * 1.001;
+        glm::dvec3 half(big);
+        if (layout == BakeLayout::Box6)
+        {
+            half = 0.5 * (hi - lo) * 1.001;
+            for (int k = 0; k < 3; ++k) half[k] = std::max(half[k], 0.05 * big);
+        }
         const char* names[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
         for (int k = 0; k < 6; ++k)
         {
@@ -298,9 +310,12 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
             u[(axis + 1) % 3] = 1.0;
             v[(axis + 2) % 3] = 1.0;
             if (sign < 0) u = -u; // keep (u, v, n) right-handed
+            const double s = half[axis], su = half[(axis + 1) % 3], sv = half[(axis + 2) % 3];
             const double d0 = s / 8.0;
-            const double baseSide = 2.0 * s * d0 / s;
-            views.push_back({names[k], ReliefProjection::reverseFrustum(c + d0 * n, u * baseSide * pad, v * baseSide * pad, n, d0, s - d0), true});
+            // The base is the far face scaled down to the base's distance from the apex.
+            views.push_back({names[k],
+                             ReliefProjection::reverseFrustum(c + d0 * n, u * (2.0 * su * d0 / s) * pad, v * (2.0 * sv * d0 / s) * pad, n, d0, s - d0),
+                             true});
         }
     }
     return views;
@@ -539,7 +554,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     std::vector<bool> held(samples.size(), false);
     std::vector<double> sampleGap(samples.size(), 0.0);
     std::vector<int> sampleOwner(samples.size(), -1);
-    const bool overlapped = layout == BakeLayout::Cube6 || layout == BakeLayout::Auto;
+    const bool overlapped = layout == BakeLayout::Cube6 || layout == BakeLayout::Box6 || layout == BakeLayout::Auto;
     const int chunk = 4096;
     detail::parallelFor(int((samples.size() + chunk - 1) / chunk), o.threads, [&](int c) {
         for (std::size_t q = std::size_t(c) * chunk; q < std::min(samples.size(), std::size_t(c + 1) * chunk); ++q)
