@@ -305,6 +305,13 @@ bool clipUnitBox(vec3 o, vec3 d, out float t0, out float t1)
 
 void main()
 {
+#ifdef OSGRELIEF_COLOR
+    // The colour's filter footprint: the derivatives of the entry point's (u, v), taken here,
+    // before any discard, in uniform control flow. The hit's own (u, v) jumps at every wall.
+    vec4 entryN = osgRelief_toNormalized * vec4(osgRelief_local, 1.0);
+    vec2 entryUV = entryN.xy / entryN.w;
+    vec2 footprintX = dFdx(entryUV), footprintY = dFdy(entryUV);
+#endif
 #ifdef OSGRELIEF_CROSSFADE
     if (!(osgRelief_dither(gl_FragCoord.xy) < osgRelief_fade)) discard;
 #endif
@@ -402,7 +409,7 @@ void main()
         colourUV = (vec2(clamp(topCorner, ivec2(0), sz - 1)) + 0.5) / vec2(sz);
     }
 #ifdef OSGRELIEF_COLOR
-    vec4 sampled = texture(osgRelief_color, colourUV);
+    vec4 sampled = textureGrad(osgRelief_color, colourUV, footprintX, footprintY); // mipmapped, premultiplied by coverage
     vec4 albedo = sampled.a > 0.0 ? vec4(sampled.rgb / sampled.a, 1.0) : vec4(0.8, 0.8, 0.8, 1.0);
 #else
     vec4 albedo = vec4(0.8, 0.8, 0.8, 1.0);
