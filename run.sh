@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # osgRelief set-up. Two commands, each complete on a fresh Debian bookworm machine:
-#   ./run.sh demo   install what is needed, build, and show the demo
+#   ./run.sh demo   install what is needed, build, bake the city and show it
 #   ./run.sh test   install what is needed, build, and run the whole test suite (ctest)
 # Environment: BUILD_DIR (default ./build), JOBS (default 2), BUILD_TYPE (default RelWithDebInfo).
 set -euo pipefail
@@ -56,12 +56,17 @@ case "$cmd" in
   demo)
     install_packages
     configure_and_build
-    mkdir -p "$BUILD_DIR/report"
-    log "CPU cost/accuracy report (about 5 minutes on 2 cores); CSV files in $BUILD_DIR/report"
-    "$BUILD_DIR/examples/osgreliefbench" --cpu \
-      --csv "$BUILD_DIR/report/cpu.csv" \
-      --precompute-csv "$BUILD_DIR/report/cpu_precompute.csv" \
-      --markdown "$BUILD_DIR/report/cpu.md"
+    # The default city: 1,000 buildings from 20 archetypes, each a ReliefLOD. Bakes are cached
+    # in $BUILD_DIR/city-cache, so a second demo re-bakes only what changed.
+    city=("$BUILD_DIR/examples/osgreliefcity" --cache "$BUILD_DIR/city-cache")
+    if [ -n "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ]; then
+      log "city viewer in a window (h: keys; Esc quits)"
+      "${city[@]}"
+    else
+      log "no display: the city headless through EGL, 30 frames along the camera path"
+      "${city[@]}" --headless --frames 30 --out "$BUILD_DIR/city.png"
+      log "picture: $BUILD_DIR/city.png"
+    fi
     ;;
   test)
     install_packages

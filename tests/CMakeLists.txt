@@ -17,6 +17,7 @@ osgrelief_test(test_projection unit test_projection.cpp)
 osgrelief_test(test_relief_asset unit test_relief_asset.cpp)
 osgrelief_test(test_gltf unit test_gltf.cpp)
 osgrelief_test(test_relief_plugin unit test_relief_plugin.cpp)
+osgrelief_test(test_city unit test_city.cpp)
 add_dependencies(test_relief_plugin osgdb_relief)
 add_dependencies(test_gltf osgdb_gltf osgdb_glb)
 osgrelief_test(test_headless_gl gl test_headless_gl.cpp)
@@ -26,12 +27,13 @@ osgrelief_test(test_imposter gl test_imposter.cpp)
 osgrelief_test(test_image_error gl test_image_error.cpp)
 osgrelief_test(test_relief_lod gl test_relief_lod.cpp)
 osgrelief_test(test_relief_loading gl test_relief_loading.cpp)
+osgrelief_test(test_city_bake gl test_city_bake.cpp)
 add_dependencies(test_relief_loading osgdb_relief osgdb_gltf osgdb_glb osgdb_serializers_osgrelief)
 target_link_libraries(test_image_error PRIVATE osgRelief::OpenImageIO)
 target_compile_definitions(test_bake_program PRIVATE OSGRELIEFBAKE="$<TARGET_FILE:osgreliefbake>")
 add_dependencies(test_bake_program osgreliefbake osgdb_gltf osgdb_glb)
 # GL lookups go through the GL library the binary itself links; keep it despite --as-needed.
-foreach(t test_headless_gl test_baker test_imposter test_image_error test_relief_lod test_relief_loading)
+foreach(t test_headless_gl test_baker test_imposter test_image_error test_relief_lod test_relief_loading test_city_bake)
   target_link_libraries(${t} PRIVATE -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 endforeach()
 
@@ -60,3 +62,12 @@ add_test(NAME bench_cpu_quick
          COMMAND osgreliefbench --cpu --quick --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_quick.csv
                  --precompute-csv ${CMAKE_CURRENT_BINARY_DIR}/bench_quick_precompute.csv --check)
 set_tests_properties(bench_cpu_quick PROPERTIES LABELS bench TIMEOUT 300)
+
+# The city benchmark (issue: city viewer): automatic ReliefLOD, always-mesh and always-imposter
+# along the fixed path at 1280x720; frame times, triangles, image error. Fails only if it cannot
+# run or a figure is not finite. Bakes are cached in the build tree.
+add_test(NAME bench_city
+         COMMAND osgreliefcity --bench --frames 8 --cache ${PROJECT_BINARY_DIR}/city-cache
+                 --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_city.md --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_city.csv
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/bench_city.png)
+set_tests_properties(bench_city PROPERTIES LABELS bench TIMEOUT 900 RUN_SERIAL TRUE)

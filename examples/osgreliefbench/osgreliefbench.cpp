@@ -5,6 +5,8 @@
 //
 // --cpu runs the CPU reference of every method over the reference heightfields (scenes/),
 // against `analytic`, and prints Markdown tables; the CSV files hold every figure.
+#include "../common/WritePng.h"
+
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/Heightfield>
 #include <osgRelief/ReliefBaker>
@@ -298,26 +300,9 @@ std::string variantLabel(const Variant& v)
     return v.name + " e=" + fmt(v.epsilon);
 }
 
-// An 8-bit PNG through OpenImageIO, written to a temporary file beside `path`, then renamed.
 bool writePng(const std::string& path, int width, int height, int channels, const std::vector<unsigned char>& pixels)
 {
-    const std::string tmp = path + ".tmp.png";
-    auto out = OIIO::ImageOutput::create(path);
-    OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
-    spec.attribute("Software", std::string("osgreliefbench ") + osgReliefGetVersion());
-    if (!out || !out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) || !out->close())
-    {
-        std::cerr << "osgreliefbench: writing " << tmp << " failed: " << (out ? out->geterror() : OIIO::geterror()) << "\n";
-        std::remove(tmp.c_str());
-        return false;
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    {
-        std::cerr << "osgreliefbench: cannot rename " << tmp << " to " << path << ": " << std::strerror(errno) << "\n";
-        std::remove(tmp.c_str());
-        return false;
-    }
-    return true;
+    return osgReliefExamples::writePng("osgreliefbench", path, width, height, channels, pixels);
 }
 
 // Grey-level montage: per heightfield, its heights, then its radii at three epsilons (white =

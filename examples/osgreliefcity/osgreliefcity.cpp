@@ -1,0 +1,692 @@
+// osgreliefcity: the procedural city, every building a ReliefLOD, interactive or headless.
+//
+//   osgreliefcity [--buildings N | --big] [--archetypes N] [--seed S] [--cache DIR | --no-cache]
+//                 [--jobs N] [--depth-res N] [--color-res N] [--threshold PX] [--cross-fade B]
+//                 [--method M] [--paged [--tile-blocks N] [--page-range M] [--max-tiles N]]
+//   interactive (a display):   osgreliefcity [city options]
+//   headless (EGL):            osgreliefcity --headless [--frames N] [--out city.png]
+//                                            [--path camera.path] [--width W --height H]
+//                                            [--mode auto|mesh|imposter] [--show-choice]
+//   benchmark:                 osgreliefcity --bench [--frames N] [--markdown FILE] [--csv FILE]
+#include "../common/WritePng.h"
+
+#include "City.h"
+
+#include <osgRelief/HeadlessContext>
+#include <osgRelief/ReliefImposter>
+#include <osgRelief/ReliefLOD>
+#include <osgRelief/Version>
+
+#include <osg/AnimationPath>
+#include <osg/Geode>
+#include <osg/LightSource>
+#include <osgDB/DatabasePager>
+#include <osgGA/DriveManipulator>
+#include <osgGA/FlightManipulator>
+#include <osgGA/KeySwitchMatrixManipulator>
+#include <osgGA/TerrainManipulator>
+#include <osgGA/TrackballManipulator>
+#include <osgText/Text>
+#include <osgViewer/Viewer>
+#include <osgViewer/ViewerEventHandlers>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <numeric>
+#include <sstream>
+#include <thread>
+#include <unistd.h>
+
+using namespace osgReliefScenes;
+using osgRelief::ReliefLOD;
+
+namespace {
+
+int fail(const std::string& message, int code = 1)
+{
+    std::cerr << "osgreliefcity: " << message << "\n";
+    return code;
+}
+
+struct Settings
+{
+    CityOptions city;
+    bool headless = false, bench = false, showChoice = false, exactDepth = false;
+    int frames = 60, width = 1280, height = 720, maxTiles = 0, supersample = 2;
+    std::string out = "city.png", pathFile, mode = "auto", markdown, csv;
+    osgRelief::Method method = osgRelief::Method::MaxMip;
+};
+
+void usage()
+{
+    std::cout << "usage: osgreliefcity [options]\n"
+                 "City:\n"
+                 "  --buildings N       buildings (default 1000); --big: 10000\n"
+                 "  --archetypes N      building archetypes (default 20)\n"
+                 "  --seed S            layout and archetype seed (default 1)\n"
+                 "  --cache DIR         keep bakes here between runs (default ./osgrelief-city-cache)\n"
+                 "  --no-cache          bake everything, keep nothing\n"
+                 "  --jobs N            bake threads, each with its own GL context (default: cores)\n"
+                 "  --depth-res N       height texels per view side (default 128)\n"
+                 "  --color-res N       colour texels per view side (default 256)\n"
+                 "  --threshold PX      ReliefLOD switch diameter in pixels (default 200)\n"
+                 "  --cross-fade B      dithered cross-fade band, 0..1 (default 0)\n"
+                 "  --method M          binary, exact, robust, analytic, maxmip (default maxmip)\n"
+                 "  --exact-depth       imposters write the hit's depth\n"
+                 "  --paged             tiles through osg::PagedLOD and the DatabasePager\n"
+                 "  --tile-blocks N     blocks per tile side (default 4)\n"
+                 "  --page-range M      tiles load within this distance in metres (default 1500)\n"
+                 "  --max-tiles N       the pager's target of tiles kept in memory (default: its own)\n"
+                 "Headless (no display needed; EGL):\n"
+                 "  --headless          render --frames frames along the path, print per-frame statistics\n"
+                 "  --frames N          frames (default 60)\n"
+                 "  --out FILE.png      the last frame (default city.png)\n"
+                 "  --path FILE         an osg::AnimationPath (osgviewer's 'z' recording) to follow\n"
+                 "  --width W --height H   (default 1280x720)\n"
+                 "  --mode auto|mesh|imposter   the ReliefLOD global override\n"
+                 "  --show-choice       tint buildings: mesh red, imposter green\n"
+                 "Benchmark:\n"
+                 "  --bench             the path for auto, always-mesh and always-imposter: frame times,\n"
+                 "                      triangles, and auto's image error against always-mesh\n"
+                 "  --markdown FILE --csv FILE   the benchmark table\n"
+                 "  --supersample N     also compare auto with mesh both rendered at N x N samples per\n"
+                 "                      pixel and box-filtered (default 2; 1: skip), free of the mesh's aliasing\n"
+                 "Keys (interactive): m method, o mesh/imposter/auto, t tint by choice, +/- threshold,\n"
+                 "  e exact depth, f cross-fade, p screenshot, s stats, 1-4 manipulators, h help.\n";
+}
+
+bool parse(int argc, char** argv, Settings& s, std::string& error)
+{
+    s.city.cacheDir = "osgrelief-city-cache";
+    for (int i = 1; i < argc; ++i)
+    {
+        const std::string a = argv[i];
+        auto value = [&]() -> std::string {
+            if (i + 1 >= argc) throw std::runtime_error(a + " expects a value");
+            return argv[++i];
+        };
+        auto integer = [&](int lo, int hi) {
+            const std::string v = value();
+            char* end = nullptr;
+            const long n = std::strtol(v.c_str(), &end, 10);
+            if (v.empty() || *end || n < lo || n > hi)
+                throw std::runtime_error(a + " expects an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + v + "'");
+            return int(n);
+        };
+        auto number = [&](double lo, double hi) {
+            const std::string v = value();
+            char* end = nullptr;
+            const double n = std::strtod(v.c_str(), &end);
+            if (v.empty() || *end || !(n >= lo && n <= hi))
+                throw std::runtime_error(a + " expects a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + v + "'");
+            return n;
+        };
+        try
+        {
+            if (a == "-h" || a == "--help") { usage(); std::exit(0); }
+            else if (a == "--buildings") s.city.buildings = integer(1, 200000);
+            else if (a == "--big") s.city.buildings = 10000;
+            else if (a == "--archetypes") s.city.archetypes = integer(1, 1000);
+            else if (a == "--seed") s.city.seed = unsigned(integer(0, 1 << 30));
+            else if (a == "--cache") s.city.cacheDir = value();
+            else if (a == "--no-cache") s.city.cacheDir.clear();
+            else if (a == "--jobs") s.city.jobs = integer(1, 256);
+            else if (a == "--depth-res") s.city.depthResolution = integer(2, 8192);
+            else if (a == "--color-res") s.city.colorResolution = integer(0, 8192);
+            else if (a == "--threshold") s.city.threshold = number(0.0, 1e6);
+            else if (a == "--cross-fade") s.city.crossFadeBand = number(0.0, 0.95);
+            else if (a == "--method")
+            {
+                const std::string v = value();
+                if (!osgRelief::parseMethod(v, s.method)) throw std::runtime_error("--method expects binary, exact, robust, analytic or maxmip, got '" + v + "'");
+            }
+            else if (a == "--exact-depth") s.exactDepth = true;
+            else if (a == "--paged") s.city.tileBlocks = std::max(s.city.tileBlocks, 4);
+            else if (a == "--tile-blocks") s.city.tileBlocks = integer(1, 1000);
+            else if (a == "--page-range") s.city.pageRange = number(1.0, 1e7);
+            else if (a == "--max-tiles") s.maxTiles = integer(1, 1000000);
+            else if (a == "--headless") s.headless = true;
+            else if (a == "--bench") s.bench = s.headless = true;
+            else if (a == "--frames") s.frames = integer(1, 100000);
+            else if (a == "--out") s.out = value();
+            else if (a == "--path") s.pathFile = value();
+            else if (a == "--width") s.width = integer(16, 16384);
+            else if (a == "--height") s.height = integer(16, 16384);
+            else if (a == "--mode")
+            {
+                s.mode = value();
+                if (s.mode != "auto" && s.mode != "mesh" && s.mode != "imposter") throw std::runtime_error("--mode expects auto, mesh or imposter, got '" + s.mode + "'");
+            }
+            else if (a == "--show-choice") s.showChoice = true;
+            else if (a == "--markdown") s.markdown = value();
+            else if (a == "--supersample") s.supersample = integer(1, 4);
+            else if (a == "--csv") s.csv = value();
+            else throw std::runtime_error("unknown option '" + a + "' (--help lists them)");
+        }
+        catch (const std::exception& e)
+        {
+            error = e.what();
+            return false;
+        }
+    }
+    return true;
+}
+
+// A progress bar on a terminal, a line per step otherwise.
+void progress(int done, int total, int cached)
+{
+    static const bool tty = isatty(2);
+    const int width = 30, filled = total > 0 ? done * width / total : width;
+    if (tty)
+    {
+        std::cerr << "\r  baking archetypes [" << std::string(std::size_t(filled), '#') << std::string(std::size_t(width - filled), '.')
+                  << "] " << done << "/" << total << " (" << cached << " from cache)" << (done == total ? "\n" : "") << std::flush;
+    }
+    else
+        std::cerr << "  baking archetypes: " << done << "/" << total << " (" << cached << " from cache)\n";
+}
+
+void applyImposterSettings(City& city, const Settings& s)
+{
+    for (Archetype& a : city.archetypes)
+    {
+        a.imposter->setMethod(s.method);
+        a.imposter->setExactDepth(s.exactDepth);
+    }
+}
+
+ReliefLOD::Override overrideOf(const std::string& mode)
+{
+    return mode == "mesh" ? ReliefLOD::Override::AlwaysMesh : mode == "imposter" ? ReliefLOD::Override::AlwaysImposter : ReliefLOD::Override::Automatic;
+}
+
+// The scene: the city under a sun (light 0, directional) and a sky-coloured clear.
+osg::ref_ptr<osg::Group> withSun(osg::Node* city)
+{
+    osg::ref_ptr<osg::Group> root = new osg::Group;
+    osg::ref_ptr<osg::LightSource> sun = new osg::LightSource;
+    sun->getLight()->setLightNum(0);
+    sun->getLight()->setPosition(osg::Vec4(0.45f, -0.35f, 0.82f, 0.0f));
+    sun->getLight()->setAmbient(osg::Vec4(0.25f, 0.25f, 0.27f, 1.0f));
+    sun->getLight()->setDiffuse(osg::Vec4(0.8f, 0.78f, 0.72f, 1.0f));
+    sun->setReferenceFrame(osg::LightSource::ABSOLUTE_RF);
+    root->addChild(sun.get());
+    root->addChild(city);
+    root->getOrCreateStateSet()->setMode(GL_LIGHT0, osg::StateAttribute::ON);
+    return root;
+}
+
+const osg::Vec4 kSky(0.62f, 0.74f, 0.88f, 1.0f);
+
+struct FrameStats
+{
+    double ms = 0.0;
+    long meshes = 0, imposters = 0, triangles = 0;
+};
+
+// Headless rendering of a camera path into an image per frame.
+class Headless
+{
+public:
+    Headless(osgRelief::HeadlessContext* ctx, osg::Node* scene, int w, int h, const Settings& s) : _w(w), _h(h)
+    {
+        ctx->setUpViewer(_viewer, w, h);
+        _image = new osg::Image;
+        _image->allocateImage(w, h, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+        osg::Camera* cam = _viewer.getCamera();
+        cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+        cam->attach(osg::Camera::COLOR_BUFFER, _image.get());
+        cam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
+        cam->setClearColor(kSky);
+        cam->setProjectionMatrixAsPerspective(60.0, double(w) / h, 2.0, 6000.0);
+        cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
+        _viewer.setLightingMode(osg::View::NO_LIGHT);
+        _viewer.setSceneData(scene);
+        if (s.maxTiles > 0) _viewer.getDatabasePager()->setTargetMaximumNumberOfPageLOD(unsigned(s.maxTiles));
+        _viewer.realize();
+    }
+    FrameStats frame(const CameraPose& pose, City& city)
+    {
+        _viewer.getCamera()->setViewMatrixAsLookAt(pose.eye, pose.centre, pose.up);
+        city.counters->reset();
+        const auto t0 = std::chrono::steady_clock::now();
+        _viewer.frame();
+        FrameStats f;
+        f.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        f.meshes = city.counters->meshes;
+        f.imposters = city.counters->imposters;
+        f.triangles = city.counters->triangles;
+        return f;
+    }
+    // Lets the pager finish loading what the current view asks for (paged cities).
+    void settle(const CameraPose& pose, City& city)
+    {
+        osgDB::DatabasePager* pager = _viewer.getDatabasePager();
+        for (int k = 0; k < 400; ++k)
+        {
+            frame(pose, city);
+            if (pager->getFileRequestListSize() == 0 && pager->getDataToMergeListSize() == 0 && k > 2) break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+    }
+    // RGB rows from the top.
+    std::vector<unsigned char> pixels() const
+    {
+        std::vector<unsigned char> p(std::size_t(_w) * _h * 3);
+        for (int y = 0; y < _h; ++y)
+            for (int x = 0; x < _w; ++x)
+            {
+                const unsigned char* q = _image->data(x, _h - 1 - y);
+                std::copy(q, q + 3, &p[(std::size_t(y) * _w + x) * 3]);
+            }
+        return p;
+    }
+    osgViewer::Viewer& viewer() { return _viewer; }
+
+private:
+    osgViewer::Viewer _viewer;
+    osg::ref_ptr<osg::Image> _image;
+    int _w, _h;
+};
+
+std::vector<CameraPose> loadPath(const Settings& s, const City& city, std::string& error)
+{
+    if (s.pathFile.empty()) return cityPath(city.layout, s.frames);
+    std::ifstream in(s.pathFile);
+    if (!in)
+    {
+        error = s.pathFile + ": cannot be opened";
+        return {};
+    }
+    osg::ref_ptr<osg::AnimationPath> path = new osg::AnimationPath;
+    path->read(in);
+    if (path->empty())
+    {
+        error = s.pathFile + ": no control points (expected lines of 'time x y z qx qy qz qw')";
+        return {};
+    }
+    std::vector<CameraPose> poses;
+    for (int k = 0; k < s.frames; ++k)
+    {
+        const double t = path->getFirstTime() + (path->getPeriod() * k) / std::max(1, s.frames - 1);
+        osg::AnimationPath::ControlPoint cp;
+        path->getInterpolatedControlPoint(t, cp);
+        osg::Matrixd m;
+        cp.getMatrix(m);
+        CameraPose p;
+        p.eye = m.getTrans();
+        p.centre = p.eye + osg::Vec3d(0, 0, -1) * osg::Matrixd(m.getRotate()) * 100.0;
+        p.up = osg::Vec3d(0, 1, 0) * osg::Matrixd(m.getRotate());
+        poses.push_back(p);
+    }
+    return poses;
+}
+
+double percentile(std::vector<double> v, double q)
+{
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, std::size_t(std::ceil(q * double(v.size())) - 1))];
+}
+
+// Image error of `a` against `b`: mean squared error over RGB, and the fraction of pixels where
+// one shows the sky and the other does not.
+void compare(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b, double& mse, double& mismatch)
+{
+    const unsigned char sky[3] = {static_cast<unsigned char>(std::lround(kSky.r() * 255)), static_cast<unsigned char>(std::lround(kSky.g() * 255)),
+                                  static_cast<unsigned char>(std::lround(kSky.b() * 255))};
+    double se = 0.0;
+    std::size_t differ = 0;
+    const std::size_t n = a.size() / 3;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+        bool skyA = true, skyB = true;
+        for (int c = 0; c < 3; ++c)
+        {
+            const double d = double(a[i * 3 + c]) - double(b[i * 3 + c]);
+            se += d * d;
+            skyA = skyA && std::abs(int(a[i * 3 + c]) - sky[c]) <= 1;
+            skyB = skyB && std::abs(int(b[i * 3 + c]) - sky[c]) <= 1;
+        }
+        differ += skyA != skyB;
+    }
+    mse = se / double(3 * n);
+    mismatch = double(differ) / double(n);
+}
+
+double psnr(double mse) { return mse > 0.0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : std::numeric_limits<double>::infinity(); }
+
+std::string machine()
+{
+    std::ifstream cpu("/proc/cpuinfo");
+    std::string line, model = "unknown CPU";
+    while (std::getline(cpu, line))
+        if (line.rfind("model name", 0) == 0)
+        {
+            model = line.substr(line.find(':') + 2);
+            break;
+        }
+    return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " hardware threads";
+}
+
+int runHeadless(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
+{
+    std::string error;
+    const std::vector<CameraPose> path = loadPath(s, city, error);
+    if (path.empty()) return fail(error);
+    Headless h(ctx, scene, s.width, s.height, s);
+    ReliefLOD::setGlobalOverride(overrideOf(s.mode));
+    city.setShowChoice(s.showChoice);
+    std::cout << "renderer: " << ctx->description() << "\n";
+    std::vector<double> times;
+    FrameStats last;
+    for (std::size_t k = 0; k < path.size(); ++k)
+    {
+        if (s.city.tileBlocks > 0) h.settle(path[k], city);
+        last = h.frame(path[k], city);
+        times.push_back(last.ms);
+        std::cout << "frame " << std::setw(4) << k << ": " << std::fixed << std::setprecision(1) << std::setw(8) << last.ms << " ms, "
+                  << last.meshes << " mesh, " << last.imposters << " imposter, " << last.triangles << " mesh triangles\n";
+    }
+    if (!osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, h.pixels())) return 1;
+    const double mean = std::accumulate(times.begin(), times.end(), 0.0) / double(times.size());
+    std::cout << "city: " << city.layout.placements.size() << " buildings (" << city.archetypes.size() << " archetypes, "
+              << city.baked << " baked, " << city.cached << " from cache), " << s.width << "x" << s.height << ", mode " << s.mode
+              << ": frame " << std::setprecision(1) << mean << " ms mean (p95 " << percentile(times, 0.95) << "), last frame "
+              << last.meshes << " mesh / " << last.imposters << " imposter, " << last.triangles << " triangles; wrote " << s.out << "\n";
+    ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
+    return 0;
+}
+
+int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
+{
+    std::string error;
+    const std::vector<CameraPose> path = loadPath(s, city, error);
+    if (path.empty()) return fail(error);
+    Headless h(ctx, scene, s.width, s.height, s);
+    struct Row
+    {
+        std::string mode;
+        std::vector<double> ms;
+        double triangles = 0, meshes = 0, imposters = 0;
+        double mse = 0, mismatch = 0, worstPsnr = std::numeric_limits<double>::infinity();
+    };
+    std::vector<Row> rows;
+    std::vector<std::vector<unsigned char>> meshImages;
+    // Always-mesh first: its frames are the reference.
+    for (const std::string mode : {"mesh", "auto", "imposter"})
+    {
+        Row r;
+        r.mode = mode;
+        ReliefLOD::setGlobalOverride(overrideOf(mode));
+        for (int warm = 0; warm < 2; ++warm) h.frame(path.front(), city);
+        for (std::size_t k = 0; k < path.size(); ++k)
+        {
+            if (s.city.tileBlocks > 0) h.settle(path[k], city);
+            const FrameStats f = h.frame(path[k], city);
+            r.ms.push_back(f.ms);
+            r.triangles += double(f.triangles) / double(path.size());
+            r.meshes += double(f.meshes) / double(path.size());
+            r.imposters += double(f.imposters) / double(path.size());
+            std::vector<unsigned char> image = h.pixels();
+            if (mode == "mesh") meshImages.push_back(std::move(image));
+            else
+            {
+                double mse, mismatch;
+                compare(image, meshImages[k], mse, mismatch);
+                r.mse += mse / double(path.size());
+                r.mismatch += mismatch / double(path.size());
+                r.worstPsnr = std::min(r.worstPsnr, psnr(mse));
+            }
+        }
+        std::cerr << "  " << mode << ": " << path.size() << " frames done\n";
+        rows.push_back(r);
+    }
+    // The same frames at N x N samples per pixel, box-filtered: the mesh's own aliasing (its
+    // windows are a pixel or less far away) no longer counts against the imposter.
+    double ssMse = -1.0, ssMeshSelf = -1.0;
+    if (s.supersample > 1)
+    {
+        const int n = s.supersample;
+        Headless big(ctx, scene, s.width * n, s.height * n, s);
+        auto filtered = [&](const std::vector<unsigned char>& p) {
+            std::vector<unsigned char> out(std::size_t(s.width) * s.height * 3);
+            for (int y = 0; y < s.height; ++y)
+                for (int x = 0; x < s.width; ++x)
+                    for (int c = 0; c < 3; ++c)
+                    {
+                        int sum = 0;
+                        for (int j = 0; j < n; ++j)
+                            for (int i = 0; i < n; ++i) sum += p[((std::size_t(y) * n + j) * s.width * n + std::size_t(x) * n + i) * 3 + c];
+                        out[(std::size_t(y) * s.width + x) * 3 + c] = static_cast<unsigned char>((sum + n * n / 2) / (n * n));
+                    }
+            return out;
+        };
+        ssMse = ssMeshSelf = 0.0;
+        for (std::size_t k = 0; k < path.size(); ++k)
+        {
+            ReliefLOD::setGlobalOverride(ReliefLOD::Override::AlwaysMesh);
+            big.frame(path[k], city);
+            const std::vector<unsigned char> mesh = filtered(big.pixels());
+            ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
+            big.frame(path[k], city);
+            double mse, mismatch;
+            compare(filtered(big.pixels()), mesh, mse, mismatch);
+            ssMse += mse / double(path.size());
+            compare(meshImages[k], mesh, mse, mismatch);
+            ssMeshSelf += mse / double(path.size());
+        }
+        std::cerr << "  supersampled " << n << "x" << n << ": " << path.size() << " frames done\n";
+    }
+    ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
+    const double meshMean = std::accumulate(rows[0].ms.begin(), rows[0].ms.end(), 0.0) / double(rows[0].ms.size());
+    std::ostringstream md;
+    md << "City benchmark: " << city.layout.placements.size() << " buildings of " << city.archetypes.size() << " archetypes, "
+       << path.size() << " frames along the fixed path at " << s.width << "x" << s.height << ", threshold " << s.city.threshold
+       << " px, imposters " << osgRelief::methodName(s.method) << " at " << s.city.depthResolution << "^2 (colour "
+       << s.city.colorResolution << "^2). Renderer: " << ctx->description() << ". Machine: " << machine()
+       << ". Frame time is the wall time of one viewer frame, the 1280x720 read-back included.\n\n";
+    md << "| mode | mean ms | p95 ms | vs mesh | mesh buildings | imposter buildings | mesh triangles | PSNR vs mesh (mean / worst frame) | coverage mismatch |\n";
+    md << "|---|---|---|---|---|---|---|---|---|\n";
+    std::ofstream csv;
+    if (!s.csv.empty())
+    {
+        csv.open(s.csv);
+        csv << "mode,mean_ms,p95_ms,ratio_to_mesh,mesh_buildings,imposter_buildings,triangles,psnr_mean_db,psnr_worst_db,coverage_mismatch,renderer\n";
+    }
+    bool finite = true;
+    for (const Row& r : rows)
+    {
+        const double mean = std::accumulate(r.ms.begin(), r.ms.end(), 0.0) / double(r.ms.size());
+        const bool ref = r.mode == "mesh";
+        md << std::fixed << std::setprecision(1) << "| " << r.mode << " | " << mean << " | " << percentile(r.ms, 0.95) << " | "
+           << std::setprecision(2) << mean / meshMean << " | " << std::setprecision(0) << r.meshes << " | " << r.imposters << " | "
+           << r.triangles << " | ";
+        if (ref) md << "(reference) | (reference) |\n";
+        else md << std::setprecision(1) << psnr(r.mse) << " / " << r.worstPsnr << " dB | " << std::setprecision(2) << 100.0 * r.mismatch << "% |\n";
+        if (csv)
+            csv << r.mode << "," << mean << "," << percentile(r.ms, 0.95) << "," << mean / meshMean << "," << r.meshes << "," << r.imposters << ","
+                << r.triangles << "," << (ref ? 0.0 : psnr(r.mse)) << "," << (ref ? 0.0 : r.worstPsnr) << "," << r.mismatch << ",\"" << ctx->description() << "\"\n";
+        finite = finite && std::isfinite(mean) && (ref || (std::isfinite(r.mismatch) && r.mse >= 0.0));
+    }
+    const Row& autoRow = rows[1];
+    const double autoMean = std::accumulate(autoRow.ms.begin(), autoRow.ms.end(), 0.0) / double(autoRow.ms.size());
+    md << "\nTargets: automatic at no more than half the always-mesh frame time: " << (autoMean <= 0.5 * meshMean ? "met" : "NOT met")
+       << " (" << std::setprecision(2) << autoMean / meshMean << "x); colour PSNR at least 30 dB against always-mesh: "
+       << (psnr(autoRow.mse) >= 30.0 ? "met" : "NOT met") << " (" << std::setprecision(1) << psnr(autoRow.mse) << " dB mean).\n";
+    if (ssMse >= 0.0)
+        md << "Supersampled " << s.supersample << "x" << s.supersample << " (both box-filtered to " << s.width << "x" << s.height
+           << "): automatic against always-mesh " << std::setprecision(1) << psnr(ssMse) << " dB; the 1-sample always-mesh frames against "
+           << "their own supersampled version " << psnr(ssMeshSelf) << " dB (the reference's aliasing alone).\n";
+    std::cout << md.str();
+    if (!s.markdown.empty())
+    {
+        const std::string tmp = s.markdown + ".tmp";
+        std::ofstream(tmp) << md.str();
+        if (std::rename(tmp.c_str(), s.markdown.c_str()) != 0) return fail("cannot write " + s.markdown);
+    }
+    if (!s.out.empty() && !osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, h.pixels())) return 1;
+    return finite ? 0 : fail("a figure of the benchmark is not finite");
+}
+
+// Interactive: keys, legend and counts.
+class Controls : public osgGA::GUIEventHandler
+{
+public:
+    Controls(City& city, Settings& s, osgText::Text* legend, osgViewer::Viewer& viewer)
+        : _city(city), _s(s), _legend(legend), _viewer(viewer) { update(); }
+
+    bool handle(const osgGA::GUIEventAdapter& ea, osgGA::GUIActionAdapter&) override
+    {
+        if (ea.getEventType() == osgGA::GUIEventAdapter::FRAME)
+        {
+            if (++_frames % 10 == 0) update();
+            _city.counters->reset();
+            return false;
+        }
+        if (ea.getEventType() != osgGA::GUIEventAdapter::KEYDOWN) return false;
+        switch (ea.getKey())
+        {
+        case 'm': _s.method = osgRelief::Method((int(_s.method) + 1) % 5); applyImposterSettings(_city, _s); break;
+        case 'o':
+            _s.mode = _s.mode == "auto" ? "mesh" : _s.mode == "mesh" ? "imposter" : "auto";
+            ReliefLOD::setGlobalOverride(overrideOf(_s.mode));
+            break;
+        case 't': _s.showChoice = !_s.showChoice; _city.setShowChoice(_s.showChoice); break;
+        case '+': case '=': setThreshold(_s.city.threshold * 1.25); break;
+        case '-': setThreshold(_s.city.threshold / 1.25); break;
+        case 'e': _s.exactDepth = !_s.exactDepth; applyImposterSettings(_city, _s); break;
+        case 'f':
+            _s.city.crossFadeBand = _s.city.crossFadeBand > 0.0 ? 0.0 : 0.2;
+            for (auto& l : _city.lods) l->setCrossFadeBand(_s.city.crossFadeBand);
+            break;
+        case 'p': screenshot(); break;
+        default: return false;
+        }
+        update();
+        return true;
+    }
+
+private:
+    void setThreshold(double t)
+    {
+        _s.city.threshold = t;
+        for (auto& l : _city.lods) l->setThreshold(t);
+    }
+    void screenshot()
+    {
+        osg::Camera* cam = _viewer.getCamera();
+        const osg::Viewport* vp = cam->getViewport();
+        osg::ref_ptr<osg::Image> image = new osg::Image;
+        cam->getGraphicsContext()->makeCurrent();
+        image->readPixels(int(vp->x()), int(vp->y()), int(vp->width()), int(vp->height()), GL_RGB, GL_UNSIGNED_BYTE);
+        std::vector<unsigned char> p(std::size_t(image->s()) * image->t() * 3);
+        for (int y = 0; y < image->t(); ++y) std::copy(image->data(0, image->t() - 1 - y), image->data(0, image->t() - 1 - y) + image->s() * 3, &p[std::size_t(y) * image->s() * 3]);
+        const std::string name = "osgreliefcity-" + std::to_string(++_shots) + ".png";
+        if (osgReliefExamples::writePng("osgreliefcity", name, image->s(), image->t(), 3, p)) std::cout << "wrote " << name << "\n";
+    }
+    void update()
+    {
+        std::ostringstream t;
+        t << "osgRelief city: " << _city.layout.placements.size() << " buildings\n"
+          << "mesh " << _city.counters->meshes << "   imposter " << _city.counters->imposters << "   triangles " << _city.counters->triangles << "\n"
+          << "[o] mode " << _s.mode << "   [m] method " << osgRelief::methodName(_s.method) << "   [+/-] threshold " << int(_s.city.threshold) << " px\n"
+          << "[t] tint by choice " << (_s.showChoice ? "on" : "off") << "   [e] exact depth " << (_s.exactDepth ? "on" : "off")
+          << "   [f] cross-fade " << (_s.city.crossFadeBand > 0 ? "on" : "off") << "\n"
+          << "[p] screenshot   [s] stats   [1-4] manipulators   [h] help";
+        _legend->setText(t.str());
+    }
+    City& _city;
+    Settings& _s;
+    osg::ref_ptr<osgText::Text> _legend;
+    osgViewer::Viewer& _viewer;
+    int _frames = 0, _shots = 0;
+};
+
+int runInteractive(City& city, osg::Node* scene, Settings& s)
+{
+    osgViewer::Viewer viewer;
+    osg::ref_ptr<osg::Group> root = new osg::Group;
+    root->addChild(scene);
+    // The legend, on a HUD camera.
+    osg::ref_ptr<osg::Camera> hud = new osg::Camera;
+    hud->setReferenceFrame(osg::Transform::ABSOLUTE_RF);
+    hud->setProjectionMatrixAsOrtho2D(0, 1280, 0, 720);
+    hud->setViewMatrix(osg::Matrix::identity());
+    hud->setClearMask(GL_DEPTH_BUFFER_BIT);
+    hud->setRenderOrder(osg::Camera::POST_RENDER);
+    hud->setAllowEventFocus(false);
+    osg::ref_ptr<osgText::Text> legend = new osgText::Text;
+    legend->setCharacterSize(16.0f);
+    legend->setPosition(osg::Vec3(12, 100, 0));
+    legend->setColor(osg::Vec4(0.05f, 0.05f, 0.1f, 1.0f));
+    osg::ref_ptr<osg::Geode> g = new osg::Geode;
+    g->addDrawable(legend.get());
+    g->getOrCreateStateSet()->setMode(GL_LIGHTING, osg::StateAttribute::OFF);
+    g->getOrCreateStateSet()->setAttributeAndModes(new osg::Program, osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+    hud->addChild(g.get());
+    root->addChild(hud.get());
+    viewer.setSceneData(root.get());
+    viewer.getCamera()->setClearColor(kSky);
+    viewer.setLightingMode(osg::View::NO_LIGHT);
+    osg::ref_ptr<osgGA::KeySwitchMatrixManipulator> manip = new osgGA::KeySwitchMatrixManipulator;
+    manip->addMatrixManipulator('1', "Trackball", new osgGA::TrackballManipulator);
+    manip->addMatrixManipulator('2', "Flight", new osgGA::FlightManipulator);
+    manip->addMatrixManipulator('3', "Drive", new osgGA::DriveManipulator);
+    manip->addMatrixManipulator('4', "Terrain", new osgGA::TerrainManipulator);
+    viewer.setCameraManipulator(manip.get());
+    viewer.addEventHandler(new osgViewer::StatsHandler);
+    viewer.addEventHandler(new osgViewer::HelpHandler);
+    viewer.addEventHandler(new osgViewer::WindowSizeHandler);
+    viewer.addEventHandler(new Controls(city, s, legend.get(), viewer));
+    if (s.maxTiles > 0) viewer.getDatabasePager()->setTargetMaximumNumberOfPageLOD(unsigned(s.maxTiles));
+    viewer.setUpViewInWindow(40, 40, s.width, s.height);
+    viewer.realize();
+    if (!viewer.isRealized()) return fail("no window could be opened (use --headless where there is no display)");
+    const CameraPose start = cityPath(city.layout, 2).front();
+    manip->setHomePosition(start.eye, start.centre, start.up);
+    viewer.home();
+    return viewer.run();
+}
+
+}
+
+int main(int argc, char** argv)
+{
+    Settings s;
+    std::string error;
+    if (!parse(argc, argv, s, error)) return fail(error, 2);
+    if (!s.headless && !std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY"))
+    {
+        std::cerr << "osgreliefcity: no display; rendering headless (--headless)\n";
+        s.headless = true;
+    }
+    // The headless context first: the bake threads make their own, the headless viewer uses it.
+    osg::ref_ptr<osgRelief::HeadlessContext> ctx;
+    if (s.headless)
+    {
+        ctx = osgRelief::HeadlessContext::create(error);
+        if (!ctx) return fail("no headless GL context: " + error);
+    }
+    s.city.progress = progress;
+    std::cerr << "osgreliefcity: " << s.city.buildings << " buildings from " << s.city.archetypes << " archetypes"
+              << (s.city.cacheDir.empty() ? std::string(", no cache") : ", cache " + s.city.cacheDir) << "\n";
+    City city;
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!buildCity(s.city, city, error)) return fail(error);
+    long triangles = 0;
+    for (const Archetype& a : city.archetypes) triangles += a.triangles;
+    std::cerr << std::fixed << std::setprecision(1) << "osgreliefcity: archetypes " << triangles / long(city.archetypes.size())
+              << " triangles on average; " << city.baked << " baked, " << city.cached << " from cache in " << city.bakeSeconds
+              << " s; city ready in " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+    applyImposterSettings(city, s);
+    osg::ref_ptr<osg::Group> scene = withSun(city.root.get());
+    if (s.bench) return runBench(city, scene.get(), s, ctx.get());
+    if (s.headless) return runHeadless(city, scene.get(), s, ctx.get());
+    return runInteractive(city, scene.get(), s);
+}
