@@ -94,8 +94,8 @@ void usage()
                  "  --bench             the path for auto, always-mesh and always-imposter: frame times,\n"
                  "                      triangles, and auto's image error against always-mesh\n"
                  "  --markdown FILE --csv FILE   the benchmark table\n"
-                 "  --supersample N     also compare auto with mesh both rendered at N x N samples per\n"
-                 "                      pixel and box-filtered (default 2; 1: skip), free of the mesh's aliasing\n"
+                 "  --supersample N     a second pass at N x N samples per pixel, box-filtered (default 2;\n"
+                 "                      1: one sample only): without it the mesh reference itself aliases\n"
                  "Keys (interactive): m method, o mesh/imposter/auto, t tint by choice, +/- threshold,\n"
                  "  e exact depth, f cross-fade, p screenshot, s stats, 1-4 manipulators, h help.\n";
 }
@@ -214,7 +214,7 @@ osg::ref_ptr<osg::Group> withSun(osg::Node* city)
     sun->getLight()->setPosition(osg::Vec4(0.45f, -0.35f, 0.82f, 0.0f));
     sun->getLight()->setAmbient(osg::Vec4(0.25f, 0.25f, 0.27f, 1.0f));
     sun->getLight()->setDiffuse(osg::Vec4(0.8f, 0.78f, 0.72f, 1.0f));
-    sun->setReferenceFrame(osg::LightSource::ABSOLUTE_RF);
+    sun->setReferenceFrame(osg::LightSource::RELATIVE_RF); // a sun fixed in the world
     root->addChild(sun.get());
     root->addChild(city);
     root->getOrCreateStateSet()->setMode(GL_LIGHT0, osg::StateAttribute::ON);
@@ -240,6 +240,7 @@ public:
         _image->allocateImage(w, h, 1, GL_RGBA, GL_UNSIGNED_BYTE);
         osg::Camera* cam = _viewer.getCamera();
         cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+        // (OSG 3.6 does not multisample an image attachment: the benchmark supersamples instead.)
         cam->attach(osg::Camera::COLOR_BUFFER, _image.get());
         cam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
         cam->setClearColor(kSky);
@@ -403,126 +404,123 @@ int runHeadless(City& city, osg::Node* scene, const Settings& s, osgRelief::Head
     return 0;
 }
 
+// Box filter of an image rendered at n x n samples per pixel down to w x h (RGB).
+std::vector<unsigned char> downsample(const std::vector<unsigned char>& p, int w, int h, int n)
+{
+    if (n == 1) return p;
+    std::vector<unsigned char> out(std::size_t(w) * h * 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c)
+            {
+                int sum = 0;
+                for (int j = 0; j < n; ++j)
+                    for (int i = 0; i < n; ++i) sum += p[((std::size_t(y) * n + j) * std::size_t(w) * n + std::size_t(x) * n + i) * 3 + c];
+                out[(std::size_t(y) * w + x) * 3 + c] = static_cast<unsigned char>((sum + n * n / 2) / (n * n));
+            }
+    return out;
+}
+
 int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
 {
     std::string error;
     const std::vector<CameraPose> path = loadPath(s, city, error);
     if (path.empty()) return fail(error);
-    Headless h(ctx, scene, s.width, s.height, s);
     struct Row
     {
+        int samples = 1;
         std::string mode;
         std::vector<double> ms;
         double triangles = 0, meshes = 0, imposters = 0;
         double mse = 0, mismatch = 0, worstPsnr = std::numeric_limits<double>::infinity();
+        double mean() const { return std::accumulate(ms.begin(), ms.end(), 0.0) / double(ms.size()); }
     };
     std::vector<Row> rows;
-    std::vector<std::vector<unsigned char>> meshImages;
-    // Always-mesh first: its frames are the reference.
-    for (const std::string mode : {"mesh", "auto", "imposter"})
+    std::vector<unsigned char> last;
+    // Two passes: one sample per pixel, and n x n supersampling (rendered at n times the size,
+    // box-filtered, the filter's time not counted), the anti-aliasing a user would turn on.
+    // Without it the reference itself aliases: the windows of distant meshes are a pixel or less.
+    std::vector<int> levels{1};
+    if (s.supersample > 1) levels.push_back(s.supersample);
+    for (int n : levels)
     {
-        Row r;
-        r.mode = mode;
-        ReliefLOD::setGlobalOverride(overrideOf(mode));
-        for (int warm = 0; warm < 2; ++warm) h.frame(path.front(), city);
-        for (std::size_t k = 0; k < path.size(); ++k)
+        Headless h(ctx, scene, s.width * n, s.height * n, s);
+        // Sizes in output pixels: ReliefLOD divides the projected size by the LOD scale.
+        h.viewer().getCamera()->setLODScale(float(n));
+        std::vector<std::vector<unsigned char>> meshImages;
+        // Always-mesh first: its frames are the reference.
+        for (const std::string mode : {"mesh", "auto", "imposter"})
         {
-            if (s.city.tileBlocks > 0) h.settle(path[k], city);
-            const FrameStats f = h.frame(path[k], city);
-            r.ms.push_back(f.ms);
-            r.triangles += double(f.triangles) / double(path.size());
-            r.meshes += double(f.meshes) / double(path.size());
-            r.imposters += double(f.imposters) / double(path.size());
-            std::vector<unsigned char> image = h.pixels();
-            if (mode == "mesh") meshImages.push_back(std::move(image));
-            else
+            Row r;
+            r.samples = n;
+            r.mode = mode;
+            ReliefLOD::setGlobalOverride(overrideOf(mode));
+            for (int warm = 0; warm < 2; ++warm) h.frame(path.front(), city);
+            for (std::size_t k = 0; k < path.size(); ++k)
             {
-                double mse, mismatch;
-                compare(image, meshImages[k], mse, mismatch);
-                r.mse += mse / double(path.size());
-                r.mismatch += mismatch / double(path.size());
-                r.worstPsnr = std::min(r.worstPsnr, psnr(mse));
+                if (s.city.tileBlocks > 0) h.settle(path[k], city);
+                const FrameStats f = h.frame(path[k], city);
+                r.ms.push_back(f.ms);
+                r.triangles += double(f.triangles) / double(path.size());
+                r.meshes += double(f.meshes) / double(path.size());
+                r.imposters += double(f.imposters) / double(path.size());
+                std::vector<unsigned char> image = downsample(h.pixels(), s.width, s.height, n);
+                if (mode == "mesh") meshImages.push_back(image);
+                else
+                {
+                    double mse, mismatch;
+                    compare(image, meshImages[k], mse, mismatch);
+                    r.mse += mse / double(path.size());
+                    r.mismatch += mismatch / double(path.size());
+                    r.worstPsnr = std::min(r.worstPsnr, psnr(mse));
+                }
+                if (mode == "auto" && k + 1 == path.size()) last = image;
             }
+            std::cerr << "  " << mode << ", " << n << "x" << n << " samples: " << path.size() << " frames done\n";
+            rows.push_back(r);
         }
-        std::cerr << "  " << mode << ": " << path.size() << " frames done\n";
-        rows.push_back(r);
-    }
-    // The same frames at N x N samples per pixel, box-filtered: the mesh's own aliasing (its
-    // windows are a pixel or less far away) no longer counts against the imposter.
-    double ssMse = -1.0, ssMeshSelf = -1.0;
-    if (s.supersample > 1)
-    {
-        const int n = s.supersample;
-        Headless big(ctx, scene, s.width * n, s.height * n, s);
-        auto filtered = [&](const std::vector<unsigned char>& p) {
-            std::vector<unsigned char> out(std::size_t(s.width) * s.height * 3);
-            for (int y = 0; y < s.height; ++y)
-                for (int x = 0; x < s.width; ++x)
-                    for (int c = 0; c < 3; ++c)
-                    {
-                        int sum = 0;
-                        for (int j = 0; j < n; ++j)
-                            for (int i = 0; i < n; ++i) sum += p[((std::size_t(y) * n + j) * s.width * n + std::size_t(x) * n + i) * 3 + c];
-                        out[(std::size_t(y) * s.width + x) * 3 + c] = static_cast<unsigned char>((sum + n * n / 2) / (n * n));
-                    }
-            return out;
-        };
-        ssMse = ssMeshSelf = 0.0;
-        for (std::size_t k = 0; k < path.size(); ++k)
-        {
-            ReliefLOD::setGlobalOverride(ReliefLOD::Override::AlwaysMesh);
-            big.frame(path[k], city);
-            const std::vector<unsigned char> mesh = filtered(big.pixels());
-            ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
-            big.frame(path[k], city);
-            double mse, mismatch;
-            compare(filtered(big.pixels()), mesh, mse, mismatch);
-            ssMse += mse / double(path.size());
-            compare(meshImages[k], mesh, mse, mismatch);
-            ssMeshSelf += mse / double(path.size());
-        }
-        std::cerr << "  supersampled " << n << "x" << n << ": " << path.size() << " frames done\n";
     }
     ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
-    const double meshMean = std::accumulate(rows[0].ms.begin(), rows[0].ms.end(), 0.0) / double(rows[0].ms.size());
+
     std::ostringstream md;
     md << "City benchmark: " << city.layout.placements.size() << " buildings of " << city.archetypes.size() << " archetypes, "
        << path.size() << " frames along the fixed path at " << s.width << "x" << s.height << ", threshold " << s.city.threshold
        << " px, imposters " << osgRelief::methodName(s.method) << " at " << s.city.depthResolution << "^2 (colour "
-       << s.city.colorResolution << "^2). Renderer: " << ctx->description() << ". Machine: " << machine()
-       << ". Frame time is the wall time of one viewer frame, the 1280x720 read-back included.\n\n";
-    md << "| mode | mean ms | p95 ms | vs mesh | mesh buildings | imposter buildings | mesh triangles | PSNR vs mesh (mean / worst frame) | coverage mismatch |\n";
-    md << "|---|---|---|---|---|---|---|---|---|\n";
+       << s.city.colorResolution << "^2, box6). Renderer: " << ctx->description() << ". Machine: " << machine()
+       << ". Frame time: the wall time of one viewer frame, the read-back included; with n x n samples the frame is rendered at "
+       << "n times the size and box-filtered (filter not timed). Image error: each mode's frame against always-mesh's frame at "
+       << "the same sampling.\n\n";
+    md << "| samples | mode | mean ms | p95 ms | vs mesh | mesh buildings | imposter buildings | mesh triangles | PSNR vs mesh (mean / worst frame) | coverage mismatch |\n";
+    md << "|---|---|---|---|---|---|---|---|---|---|\n";
     std::ofstream csv;
     if (!s.csv.empty())
     {
         csv.open(s.csv);
-        csv << "mode,mean_ms,p95_ms,ratio_to_mesh,mesh_buildings,imposter_buildings,triangles,psnr_mean_db,psnr_worst_db,coverage_mismatch,renderer\n";
+        csv << "samples,mode,mean_ms,p95_ms,ratio_to_mesh,mesh_buildings,imposter_buildings,triangles,psnr_mean_db,psnr_worst_db,coverage_mismatch,renderer\n";
     }
     bool finite = true;
+    std::ostringstream targets;
+    targets << std::fixed;
     for (const Row& r : rows)
     {
-        const double mean = std::accumulate(r.ms.begin(), r.ms.end(), 0.0) / double(r.ms.size());
+        const Row& mesh = *std::find_if(rows.begin(), rows.end(), [&](const Row& q) { return q.samples == r.samples && q.mode == "mesh"; });
         const bool ref = r.mode == "mesh";
-        md << std::fixed << std::setprecision(1) << "| " << r.mode << " | " << mean << " | " << percentile(r.ms, 0.95) << " | "
-           << std::setprecision(2) << mean / meshMean << " | " << std::setprecision(0) << r.meshes << " | " << r.imposters << " | "
-           << r.triangles << " | ";
+        md << std::fixed << std::setprecision(1) << "| " << r.samples << "x" << r.samples << " | " << r.mode << " | " << r.mean() << " | "
+           << percentile(r.ms, 0.95) << " | " << std::setprecision(2) << r.mean() / mesh.mean() << " | " << std::setprecision(0) << r.meshes
+           << " | " << r.imposters << " | " << r.triangles << " | ";
         if (ref) md << "(reference) | (reference) |\n";
         else md << std::setprecision(1) << psnr(r.mse) << " / " << r.worstPsnr << " dB | " << std::setprecision(2) << 100.0 * r.mismatch << "% |\n";
         if (csv)
-            csv << r.mode << "," << mean << "," << percentile(r.ms, 0.95) << "," << mean / meshMean << "," << r.meshes << "," << r.imposters << ","
-                << r.triangles << "," << (ref ? 0.0 : psnr(r.mse)) << "," << (ref ? 0.0 : r.worstPsnr) << "," << r.mismatch << ",\"" << ctx->description() << "\"\n";
-        finite = finite && std::isfinite(mean) && (ref || (std::isfinite(r.mismatch) && r.mse >= 0.0));
+            csv << r.samples << "," << r.mode << "," << r.mean() << "," << percentile(r.ms, 0.95) << "," << r.mean() / mesh.mean() << ","
+                << r.meshes << "," << r.imposters << "," << r.triangles << "," << (ref ? 0.0 : psnr(r.mse)) << "," << (ref ? 0.0 : r.worstPsnr)
+                << "," << r.mismatch << ",\"" << ctx->description() << "\"\n";
+        finite = finite && std::isfinite(r.mean()) && (ref || (std::isfinite(r.mismatch) && r.mse >= 0.0));
+        if (r.mode == "auto")
+            targets << std::setprecision(2) << "- " << r.samples << "x" << r.samples << " samples: frame time " << r.mean() / mesh.mean()
+                    << "x always-mesh (target at most 0.5: " << (r.mean() <= 0.5 * mesh.mean() ? "met" : "NOT met") << "); colour PSNR "
+                    << std::setprecision(1) << psnr(r.mse) << " dB (target at least 30: " << (psnr(r.mse) >= 30.0 ? "met" : "NOT met") << ")\n";
     }
-    const Row& autoRow = rows[1];
-    const double autoMean = std::accumulate(autoRow.ms.begin(), autoRow.ms.end(), 0.0) / double(autoRow.ms.size());
-    md << "\nTargets: automatic at no more than half the always-mesh frame time: " << (autoMean <= 0.5 * meshMean ? "met" : "NOT met")
-       << " (" << std::setprecision(2) << autoMean / meshMean << "x); colour PSNR at least 30 dB against always-mesh: "
-       << (psnr(autoRow.mse) >= 30.0 ? "met" : "NOT met") << " (" << std::setprecision(1) << psnr(autoRow.mse) << " dB mean).\n";
-    if (ssMse >= 0.0)
-        md << "Supersampled " << s.supersample << "x" << s.supersample << " (both box-filtered to " << s.width << "x" << s.height
-           << "): automatic against always-mesh " << std::setprecision(1) << psnr(ssMse) << " dB; the 1-sample always-mesh frames against "
-           << "their own supersampled version " << psnr(ssMeshSelf) << " dB (the reference's aliasing alone).\n";
+    md << "\nAutomatic ReliefLOD against always-mesh:\n" << targets.str();
     std::cout << md.str();
     if (!s.markdown.empty())
     {
@@ -530,7 +528,7 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
         std::ofstream(tmp) << md.str();
         if (std::rename(tmp.c_str(), s.markdown.c_str()) != 0) return fail("cannot write " + s.markdown);
     }
-    if (!s.out.empty() && !osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, h.pixels())) return 1;
+    if (!s.out.empty() && !osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, last)) return 1;
     return finite ? 0 : fail("a figure of the benchmark is not finite");
 }
 
