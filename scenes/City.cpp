@@ -227,35 +227,61 @@ osg::ref_ptr<osg::Node> placeBuilding(const Placement& pl, const Archetype& a, c
     return xf;
 }
 
-// Builds the tiles of a paged city when the DatabasePager asks for "<x>_<y>.osgreliefcitytile".
+// Builds the tiles of paged cities when the DatabasePager asks for
+// "<city>_<x>_<y>.osgreliefcitytile". One reader for the process; each city registers its data
+// under its own number, and a city that is gone makes its tiles fail to load, not misload.
+struct TileData
+{
+    std::vector<Archetype> archetypes;
+    CityLayout layout;
+    CityOptions options;
+};
+
 class TileReader : public osgDB::ReaderWriter
 {
 public:
-    struct Data
-    {
-        std::vector<Archetype> archetypes;
-        CityLayout layout;
-        CityOptions options;
-    };
-    explicit TileReader(std::shared_ptr<const Data> data) : _data(std::move(data))
-    {
-        supportsExtension("osgreliefcitytile", "a tile of an osgRelief city, made on demand");
-    }
+    TileReader() { supportsExtension("osgreliefcitytile", "a tile of an osgRelief city, made on demand"); }
     const char* className() const override { return "osgRelief city tiles"; }
+
+    static int add(const std::shared_ptr<const TileData>& data)
+    {
+        static std::once_flag once;
+        std::call_once(once, [] { osgDB::Registry::instance()->addReaderWriter(new TileReader); });
+        std::lock_guard<std::mutex> lock(mutex());
+        cities().push_back(data);
+        return int(cities().size()) - 1;
+    }
+
     ReadResult readNode(const std::string& file, const Options*) const override
     {
         if (osgDB::getLowerCaseFileExtension(file) != "osgreliefcitytile") return ReadResult::FILE_NOT_HANDLED;
-        int x = 0, y = 0;
-        if (std::sscanf(osgDB::getSimpleFileName(file).c_str(), "%d_%d", &x, &y) != 2)
-            return ReadResult(file + ": not a tile name (<x>_<y>.osgreliefcitytile)");
+        int id = 0, x = 0, y = 0;
+        if (std::sscanf(osgDB::getSimpleFileName(file).c_str(), "%d_%d_%d", &id, &x, &y) != 3)
+            return ReadResult(file + ": not a tile name (<city>_<x>_<y>.osgreliefcitytile)");
+        std::shared_ptr<const TileData> data;
+        {
+            std::lock_guard<std::mutex> lock(mutex());
+            if (id >= 0 && id < int(cities().size())) data = cities()[std::size_t(id)].lock();
+        }
+        if (!data) return ReadResult(file + ": city " + std::to_string(id) + " no longer exists");
         osg::ref_ptr<osg::Group> tile = new osg::Group;
-        for (const Placement& pl : _data->layout.placements)
-            if (pl.tileX == x && pl.tileY == y) tile->addChild(placeBuilding(pl, _data->archetypes[pl.archetype], _data->options, nullptr));
+        for (const Placement& pl : data->layout.placements)
+            if (pl.tileX == x && pl.tileY == y)
+                tile->addChild(placeBuilding(pl, data->archetypes[std::size_t(pl.archetype)], data->options, nullptr));
         return tile.release();
     }
 
 private:
-    std::shared_ptr<const Data> _data;
+    static std::mutex& mutex()
+    {
+        static std::mutex m;
+        return m;
+    }
+    static std::vector<std::weak_ptr<const TileData>>& cities()
+    {
+        static std::vector<std::weak_ptr<const TileData>> c;
+        return c;
+    }
 };
 
 }
@@ -627,8 +653,9 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
         }
         return true;
     }
-    // Paged: one PagedLOD per tile of tileBlocks x tileBlocks blocks, made by TileReader.
-    auto data = std::make_shared<TileReader::Data>();
+    // Paged: one PagedLOD per tile of tileBlocks x tileBlocks blocks, made by TileReader. The
+    // city root keeps the tile data alive (as user data); the reader only holds it weakly.
+    auto data = std::make_shared<TileData>();
     data->archetypes = city.archetypes;
     data->layout = city.layout;
     data->options = o;
@@ -637,14 +664,15 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
         pl.tileX /= o.tileBlocks;
         pl.tileY /= o.tileBlocks;
     }
-    osgDB::Registry::instance()->addReaderWriter(new TileReader(data));
+    city.tileData = data;
+    const int id = TileReader::add(data);
     const double pitchX = city.layout.blockSizeX + city.layout.street, pitchY = city.layout.blockSizeY + city.layout.street;
     const int tilesX = (city.layout.blocksX + o.tileBlocks - 1) / o.tileBlocks, tilesY = (city.layout.blocksY + o.tileBlocks - 1) / o.tileBlocks;
     for (int ty = 0; ty < tilesY; ++ty)
         for (int tx = 0; tx < tilesX; ++tx)
         {
             osg::ref_ptr<osg::PagedLOD> tile = new osg::PagedLOD;
-            tile->setFileName(0, std::to_string(tx) + "_" + std::to_string(ty) + ".osgreliefcitytile");
+            tile->setFileName(0, std::to_string(id) + "_" + std::to_string(tx) + "_" + std::to_string(ty) + ".osgreliefcitytile");
             tile->setRange(0, 0.0f, float(o.pageRange));
             tile->setCenterMode(osg::LOD::USER_DEFINED_CENTER);
             const double sx = o.tileBlocks * pitchX, sy = o.tileBlocks * pitchY;

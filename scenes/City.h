@@ -132,6 +132,9 @@ struct City
     double bakeSeconds = 0.0;
     std::string renderer;
 
+    /** Paged cities: what the tile reader builds tiles from (held here, weakly by the reader). */
+    std::shared_ptr<const void> tileData;
+
     /** Tint every building by what it shows (mesh red, imposter green), or back to its colours. */
     void setShowChoice(bool show);
 };

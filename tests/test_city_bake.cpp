@@ -2,6 +2,9 @@
 // placement is a ReliefLOD sharing its archetype's mesh and imposter.
 #include "City.h"
 
+#include <osg/PagedLOD>
+#include <osgDB/ReadFile>
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -65,4 +68,39 @@ TEST(CityBake, BakesEachArchetypeOnceAndReusesTheCache)
     EXPECT_FALSE(buildCity(o, none, error));
     EXPECT_NE(error.find("/proc/osgrelief-no-such-place/cache"), std::string::npos) << error;
     fs::remove_all(cache);
+}
+
+TEST(CityBake, PagedTilesHoldTheirBlocksBuildings)
+{
+    CityOptions o;
+    o.buildings = 95;
+    o.archetypes = 2;
+    o.depthResolution = 16;
+    o.colorResolution = 16;
+    o.tileBlocks = 2;
+    for (int pass = 0; pass < 2; ++pass) // two cities in one process: each pages its own tiles
+    {
+        o.buildings = pass == 0 ? 95 : 40;
+        City city;
+        std::string error;
+        ASSERT_TRUE(buildCity(o, city, error)) << error;
+        EXPECT_TRUE(city.lods.empty()) << "paged placements are made when their tile loads";
+        std::size_t placed = 0;
+        int tiles = 0;
+        for (unsigned k = 0; k < city.root->getNumChildren(); ++k)
+        {
+            osg::PagedLOD* tile = dynamic_cast<osg::PagedLOD*>(city.root->getChild(k));
+            if (!tile) continue;
+            ++tiles;
+            osg::ref_ptr<osg::Node> loaded = osgDB::readRefNodeFile(tile->getFileName(0));
+            ASSERT_TRUE(loaded.valid()) << tile->getFileName(0);
+            placed += loaded->asGroup()->getNumChildren();
+            // Every building of the tile lies within the tile's sphere.
+            const osg::BoundingSphere b = loaded->getBound();
+            EXPECT_LE((b.center() - tile->getCenter()).length() + b.radius(), tile->getRadius() * 1.3f) << tile->getFileName(0);
+        }
+        EXPECT_GT(tiles, 1);
+        EXPECT_EQ(placed, std::size_t(o.buildings)) << "pass " << pass;
+    }
+    EXPECT_FALSE(osgDB::readRefNodeFile("0_0_0.osgreliefcitytile").valid()) << "the first city is gone";
 }

@@ -622,11 +622,12 @@ int runInteractive(City& city, osg::Node* scene, Settings& s)
     osg::ref_ptr<osgText::Text> legend = new osgText::Text;
     legend->setCharacterSize(16.0f);
     legend->setPosition(osg::Vec3(12, 100, 0));
-    legend->setColor(osg::Vec4(0.05f, 0.05f, 0.1f, 1.0f));
+    legend->setColor(osg::Vec4(1.0f, 1.0f, 1.0f, 1.0f));
+    legend->setBackdropType(osgText::Text::OUTLINE);
+    legend->setBackdropColor(osg::Vec4(0.0f, 0.0f, 0.0f, 1.0f));
     osg::ref_ptr<osg::Geode> g = new osg::Geode;
     g->addDrawable(legend.get());
     g->getOrCreateStateSet()->setMode(GL_LIGHTING, osg::StateAttribute::OFF);
-    g->getOrCreateStateSet()->setAttributeAndModes(new osg::Program, osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
     hud->addChild(g.get());
     root->addChild(hud.get());
     viewer.setSceneData(root.get());
