@@ -1,4 +1,5 @@
 #include "City.h"
+#include "MeshBuilder.h"
 
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefBaker>
@@ -30,63 +31,6 @@ namespace {
 const int kGeneratorVersion = 1;
 
 osg::Vec4 rgb(const float c[3]) { return osg::Vec4(c[0], c[1], c[2], 1.0f); }
-
-// Triangles with flat normals and per-vertex colours, in one geometry.
-struct MeshBuilder
-{
-    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
-    osg::ref_ptr<osg::Vec3Array> n = new osg::Vec3Array;
-    osg::ref_ptr<osg::Vec4Array> c = new osg::Vec4Array;
-
-    void tri(const osg::Vec3& a, const osg::Vec3& b, const osg::Vec3& d, const osg::Vec3& normal, const osg::Vec4& col)
-    {
-        for (const osg::Vec3* p : {&a, &b, &d})
-        {
-            v->push_back(*p);
-            n->push_back(normal);
-            c->push_back(col);
-        }
-    }
-    // A planar quad a b c d, wound so that its normal points along `facing`.
-    void quad(osg::Vec3 a, osg::Vec3 b, osg::Vec3 cc, osg::Vec3 d, const osg::Vec3& facing, const osg::Vec4& col)
-    {
-        osg::Vec3 normal = (b - a) ^ (d - a);
-        if (normal * facing < 0.0f)
-        {
-            std::swap(b, d);
-            normal = -normal;
-        }
-        normal.normalize();
-        tri(a, b, cc, normal, col);
-        tri(a, cc, d, normal, col);
-    }
-    // A box from its centre and three half-extent vectors (orthogonal).
-    void box(const osg::Vec3& centre, const osg::Vec3& ax, const osg::Vec3& ay, const osg::Vec3& az, const osg::Vec4& col)
-    {
-        const osg::Vec3 axes[3] = {ax, ay, az};
-        for (int k = 0; k < 3; ++k)
-            for (float s : {-1.0f, 1.0f})
-            {
-                const osg::Vec3 f = axes[k] * s, u = axes[(k + 1) % 3], w = axes[(k + 2) % 3];
-                const osg::Vec3 m = centre + f;
-                quad(m - u - w, m + u - w, m + u + w, m - u + w, f, col);
-            }
-    }
-    // A vertical cylinder, `segments` sides, with a top.
-    void cylinder(const osg::Vec3& base, float radius, float height, int segments, const osg::Vec4& col)
-    {
-        const osg::Vec3 up(0, 0, height);
-        for (int i = 0; i < segments; ++i)
-        {
-            const double a0 = 2.0 * osg::PI * i / segments, a1 = 2.0 * osg::PI * (i + 1) / segments;
-            const osg::Vec3 p0 = base + osg::Vec3(std::cos(a0), std::sin(a0), 0) * radius;
-            const osg::Vec3 p1 = base + osg::Vec3(std::cos(a1), std::sin(a1), 0) * radius;
-            const osg::Vec3 mid = (p0 + p1) * 0.5f - base;
-            quad(p0, p1, p1 + up, p0 + up, mid, col);
-            tri(base + up, p0 + up, p1 + up, osg::Vec3(0, 0, 1), col);
-        }
-    }
-};
 
 // One rectangular section of a building: footprint w x d centred on the origin, floors
 // [firstFloor, lastFloor) starting at height z0.
@@ -346,17 +290,7 @@ osg::ref_ptr<osg::Geode> buildArchetypeMesh(const ArchetypeParams& p)
     }
     else
         buildSection(m, p, Section{p.width, p.depth, 0.0, p.floors, true}, rng);
-    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
-    g->setVertexArray(m.v.get());
-    g->setNormalArray(m.n.get(), osg::Array::BIND_PER_VERTEX);
-    g->setColorArray(m.c.get(), osg::Array::BIND_PER_VERTEX);
-    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(m.v->size())));
-    g->setUseVertexBufferObjects(true);
-    g->setUseDisplayList(false);
-    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
-    geode->addDrawable(g.get());
-    geode->setName("archetype " + std::to_string(p.index));
-    return geode;
+    return toGeode(m, "archetype " + std::to_string(p.index));
 }
 
 unsigned countTriangles(const osg::Node& node)
@@ -439,15 +373,7 @@ osg::ref_ptr<osg::Node> buildGround(const CityLayout& c)
             const osg::Vec3 centre(float((bx * pitchX) + 0.5 * c.blockSizeX), float((by * pitchY) + 0.5 * c.blockSizeY), 0.075f);
             m.box(centre, osg::Vec3(float(0.5 * c.blockSizeX), 0, 0), osg::Vec3(0, float(0.5 * c.blockSizeY), 0), osg::Vec3(0, 0, 0.075f), paving);
         }
-    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
-    g->setVertexArray(m.v.get());
-    g->setNormalArray(m.n.get(), osg::Array::BIND_PER_VERTEX);
-    g->setColorArray(m.c.get(), osg::Array::BIND_PER_VERTEX);
-    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(m.v->size())));
-    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
-    geode->addDrawable(g.get());
-    geode->setName("ground");
-    return geode;
+    return toGeode(m, "ground");
 }
 
 osg::ref_ptr<osg::Program> meshProgram()

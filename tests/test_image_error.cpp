@@ -4,6 +4,8 @@
 #include <osgRelief/ReliefBaker>
 #include <osgRelief/ReliefImposter>
 
+#include "ImageError.h"
+
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/Material>
@@ -18,6 +20,9 @@
 #include <cmath>
 
 using namespace osgRelief;
+using osgReliefScenes::ErrorCamera;
+using osgReliefScenes::ImageMetrics;
+using osgReliefScenes::Shot;
 
 namespace {
 
@@ -98,107 +103,13 @@ osg::ref_ptr<osg::Node> flattened(osg::Node* n, float z)
     return t;
 }
 
-struct Shot
+// The shared metrics' PSNR, checked against OpenImageIO's on the same pair.
+double oiioPsnr(const Shot& a, const Shot& b)
 {
-    std::vector<float> rgb;   // linear RGB, 0 where uncovered
-    std::vector<float> depth; // window depth, 1 where uncovered
-};
-
-struct Metrics
-{
-    double coverageMismatch = 0, depthMean = 0, depthMax = 0, psnr = 0;
-};
-
-class Scene
-{
-public:
-    Scene(HeadlessContext* ctx, int w, int h) : _w(w), _h(h)
-    {
-        ctx->setUpViewer(_viewer, w, h);
-        _colour = new osg::Image;
-        _colour->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
-        _colour->setInternalTextureFormat(GL_RGBA32F_ARB);
-        _depth = new osg::Image;
-        _depth->allocateImage(w, h, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
-        _depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
-        osg::Camera* cam = _viewer.getCamera();
-        cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
-        cam->attach(osg::Camera::COLOR_BUFFER, _colour.get());
-        cam->attach(osg::Camera::DEPTH_BUFFER, _depth.get());
-        cam->setClearColor(osg::Vec4(0, 0, 0, 0));
-        cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
-        _root = new osg::Group;
-        _viewer.setSceneData(_root.get());
-        _viewer.realize();
-    }
-
-    Shot shoot(osg::Node* node, const osg::BoundingSphere& bs, double angleDeg)
-    {
-        const double th = osg::DegreesToRadians(angleDeg), ph = osg::DegreesToRadians(35.0);
-        const osg::Vec3d dir(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
-        _view = osg::Matrixd::lookAt(osg::Vec3d(bs.center()) + dir * (3.0 * bs.radius()), osg::Vec3d(bs.center()),
-                                     angleDeg < 1 ? osg::Vec3d(0, 1, 0) : osg::Vec3d(0, 0, 1));
-        _projection = osg::Matrixd::perspective(40.0, double(_w) / _h, 0.5 * bs.radius(), 8.0 * bs.radius());
-        _viewer.getCamera()->setViewMatrix(_view);
-        _viewer.getCamera()->setProjectionMatrix(_projection);
-        _root->removeChildren(0, _root->getNumChildren());
-        _root->addChild(node);
-        _viewer.frame();
-        Shot s;
-        for (int y = 0; y < _h; ++y)
-            for (int x = 0; x < _w; ++x)
-            {
-                const float* c = reinterpret_cast<const float*>(_colour->data(x, y));
-                const bool covered = c[3] > 0.5f;
-                for (int k = 0; k < 3; ++k) s.rgb.push_back(covered ? c[k] : 0.0f);
-                s.depth.push_back(covered ? *reinterpret_cast<const float*>(_depth->data(x, y)) : 1.0f);
-            }
-        _root->removeChildren(0, _root->getNumChildren());
-        return s;
-    }
-
-    // World distance from the eye of a pixel's window depth.
-    double distance(int x, int y, float depth) const
-    {
-        const osg::Matrixd inv = osg::Matrixd::inverse(_view * _projection);
-        const osg::Vec3d p = osg::Vec3d((x + 0.5) / _w * 2 - 1, (y + 0.5) / _h * 2 - 1, 2.0 * depth - 1.0) * inv;
-        return (p - osg::Matrixd::inverse(_view).getTrans()).length();
-    }
-
-    Metrics compare(const Shot& mesh, const Shot& imp, double diagonal) const
-    {
-        Metrics m;
-        int either = 0, one = 0, both = 0;
-        double sum = 0;
-        for (int y = 0; y < _h; ++y)
-            for (int x = 0; x < _w; ++x)
-            {
-                const std::size_t i = std::size_t(y) * _w + x;
-                const bool a = mesh.depth[i] < 1.0f, b = imp.depth[i] < 1.0f;
-                either += a || b;
-                one += a != b;
-                if (!(a && b)) continue;
-                ++both;
-                const double e = std::fabs(distance(x, y, mesh.depth[i]) - distance(x, y, imp.depth[i])) / diagonal;
-                sum += e;
-                m.depthMax = std::max(m.depthMax, e);
-            }
-        m.coverageMismatch = either ? double(one) / either : 0.0;
-        m.depthMean = both ? sum / both : 0.0;
-        const OIIO::ImageSpec spec(_w, _h, 3, OIIO::TypeDesc::FLOAT);
-        OIIO::ImageBuf A(spec, const_cast<float*>(mesh.rgb.data())), B(spec, const_cast<float*>(imp.rgb.data()));
-        const OIIO::ImageBufAlgo::CompareResults r = OIIO::ImageBufAlgo::compare(A, B, 0.0f, 0.0f);
-        m.psnr = r.PSNR;
-        return m;
-    }
-
-private:
-    osgViewer::Viewer _viewer;
-    osg::ref_ptr<osg::Image> _colour, _depth;
-    osg::ref_ptr<osg::Group> _root;
-    osg::Matrixd _view, _projection;
-    int _w, _h;
-};
+    const OIIO::ImageSpec spec(a.width, a.height, 3, OIIO::TypeDesc::FLOAT);
+    OIIO::ImageBuf A(spec, const_cast<float*>(a.rgb.data())), B(spec, const_cast<float*>(b.rgb.data()));
+    return OIIO::ImageBufAlgo::compare(A, B, 0.0f, 0.0f).PSNR;
+}
 
 }
 
@@ -214,7 +125,7 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
                           {"bumpy sphere", sphereMesh(0.06f), BakeLayout::Auto, 0.04, 0.004, 24.0},
                           {"box in a frustum", boxMesh(), BakeLayout::Frustum, 0.02, 0.002, 30.0, true},
                           {"flat ellipsoid", flattened(sphereMesh(0.0f), 0.4f), BakeLayout::Cube6, 0.02, 0.002, 28.0}};
-    Scene scene(ctx.get(), 200, 150);
+    ErrorCamera scene(ctx.get(), 200, 150);
     for (const Case& c : cases)
     {
         ReliefBaker baker(ctx.get());
@@ -266,8 +177,11 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
         const double diagonal = glm::length(asset.boundsMax - asset.boundsMin);
         for (double angle : {0.0, 45.0, 80.0})
         {
-            const Shot mesh = scene.shoot(c.mesh.get(), bs, angle), imp = scene.shoot(imposter.get(), bs, angle);
-            const Metrics m = scene.compare(mesh, imp, diagonal);
+            scene.aim(bs, angle);
+            const Shot mesh = scene.shoot(c.mesh.get()), imp = scene.shoot(imposter.get());
+            const ImageMetrics m = scene.compare(mesh, imp, diagonal);
+            EXPECT_NEAR(m.psnr, oiioPsnr(mesh, imp), 0.01) << c.name << " " << angle;
+            EXPECT_LE(m.missRate, 2.0 * m.coverageMismatch + 1e-9) << c.name << " " << angle;
             if (const char* dir = std::getenv("OSGRELIEF_IMAGE_DIR"))
             {
                 // Side by side, for a look: mesh left, imposter right.
@@ -313,7 +227,7 @@ TEST(ImageError, AMeshPenetratingTheProxy)
     osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
     ASSERT_TRUE(imposter->setAsset(asset, error)) << error;
 
-    Scene scene(ctx.get(), 200, 150);
+    ErrorCamera scene(ctx.get(), 200, 150);
     const osg::BoundingSphere bs(osg::Vec3(0.5f, 0.5f, 0.3f), 0.8f);
     auto polePixels = [](const Shot& s) {
         int n = 0;
@@ -329,8 +243,9 @@ TEST(ImageError, AMeshPenetratingTheProxy)
     exact->addChild(pole.get());
     conservative->addChild(imposter.get());
     conservative->addChild(pole.get());
-    const Shot reference = scene.shoot(meshes.get(), bs, 50.0);
-    const Shot withExact = scene.shoot(exact.get(), bs, 50.0), withConservative = scene.shoot(conservative.get(), bs, 50.0);
+    scene.aim(bs, 50.0);
+    const Shot reference = scene.shoot(meshes.get());
+    const Shot withExact = scene.shoot(exact.get()), withConservative = scene.shoot(conservative.get());
     const int ref = polePixels(reference), ex = polePixels(withExact), co = polePixels(withConservative);
     std::cout << "pole pixels: meshes " << ref << ", imposter with exact depth " << ex << ", with conservative depth " << co << "\n";
     ASSERT_GT(ref, 300);
