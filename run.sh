@@ -11,7 +11,7 @@ JOBS=${JOBS:-2}
 BUILD_TYPE=${BUILD_TYPE:-RelWithDebInfo}
 
 # Debian bookworm packages only (DESIGN.md section 1). openimageio-tools is there because
-# OpenImageIO's CMake package refers to its programs.
+# OpenImageIO's CMake package refers to its programs; gnuplot-nox draws the report's plot.
 PACKAGES=(
   build-essential cmake pkg-config
   libopenscenegraph-dev openscenegraph
@@ -19,6 +19,7 @@ PACKAGES=(
   libopenimageio-dev openimageio-tools
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev
   libgtest-dev libbenchmark-dev
+  gnuplot-nox
 )
 
 log() { printf '==> %s\n' "$*"; }

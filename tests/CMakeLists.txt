@@ -71,3 +71,10 @@ add_test(NAME bench_city
                  --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_city.md --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_city.csv
                  --out ${CMAKE_CURRENT_BINARY_DIR}/bench_city.png)
 set_tests_properties(bench_city PROPERTIES LABELS bench TIMEOUT 900 RUN_SERIAL TRUE)
+
+# The rendered report (Table 1 and Fig. 12) in its quick form: terrain and car, 32^2 and 64^2,
+# 45 degrees; well formed, every figure finite, the plot drawn.
+add_test(NAME bench_report_quick
+         COMMAND osgreliefbench --report --quick --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.md
+                 --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.csv --plot ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.png)
+set_tests_properties(bench_report_quick PROPERTIES LABELS bench TIMEOUT 300)

@@ -5,7 +5,9 @@
 //
 // --cpu runs the CPU reference of every method over the reference heightfields (scenes/),
 // against `analytic`, and prints Markdown tables; the CSV files hold every figure.
+#include "../common/ReportIO.h"
 #include "../common/WritePng.h"
+#include "Report.h"
 
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/Heightfield>
@@ -54,7 +56,8 @@ namespace {
 
 struct Options
 {
-    bool cpu = false, quick = false, check = false, bake = false, gpu = false;
+    bool cpu = false, quick = false, check = false, bake = false, gpu = false, report = false;
+    std::string plot;
     std::string csv, precomputeCsv, markdown, radiusPng, picture;
     int stride = 4;
     int threads = 0;
@@ -93,6 +96,11 @@ void usage(std::ostream& out)
            "  --picture FILE      PNG: meshes (left) beside their baked imposters (right)\n"
            "  --gpu               GPU time per frame (timer queries) and iterations per covered pixel\n"
            "                      of each method's shader, 800x600, 45 degrees, beside the mesh\n"
+           "  --report            every method's shader against the mesh: terrain, grid, car, statue,\n"
+           "                      building at 32^2..1024^2 (--resolutions), 0/45/80 degrees: frame time,\n"
+           "                      coverage mismatch, depth error, PSNR, miss rate against analytic;\n"
+           "                      robust over epsilon (Fig. 12); --quick: terrain and car, 32^2 and 64^2,\n"
+           "                      45 degrees; --markdown, --csv, --plot FILE.png (gnuplot)\n"
            "  --bake              bake time of a 100k-triangle mesh, cube6, 256^2 depth, 512^2\n"
            "                      colour, split into GPU render and CPU precompute\n"
            "  --radius-png FILE   picture of the safety radius (paper Fig. 12): rows terrain, grid,\n"
@@ -108,23 +116,7 @@ bool parseInt(const char* s, int& v)
     return true;
 }
 
-std::string machineDescription()
-{
-    std::string model = "unknown CPU";
-    std::ifstream cpu("/proc/cpuinfo");
-    for (std::string line; std::getline(cpu, line);)
-        if (line.rfind("model name", 0) == 0)
-        {
-            model = line.substr(line.find(':') + 2);
-            break;
-        }
-    std::ostringstream s;
-    s << model << ", " << std::thread::hardware_concurrency() << " hardware threads";
-#if defined(__VERSION__)
-    s << ", compiler " << __VERSION__;
-#endif
-    return s.str();
-}
+std::string machineDescription() { return osgReliefExamples::machineDescription(); }
 
 // One variant of a method as the report names it.
 struct Variant
@@ -269,21 +261,7 @@ std::string fmt(double v, int precision = 3)
 
 bool writeAtomically(const std::string& path, const std::string& text)
 {
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (!out) { std::cerr << "osgreliefbench: cannot write " << tmp << ": " << std::strerror(errno) << "\n"; return false; }
-        out << text;
-        out.flush();
-        if (!out) { std::cerr << "osgreliefbench: write to " << tmp << " failed: " << std::strerror(errno) << "\n"; return false; }
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    {
-        std::cerr << "osgreliefbench: cannot rename " << tmp << " to " << path << ": " << std::strerror(errno) << "\n";
-        std::remove(tmp.c_str());
-        return false;
-    }
-    return true;
+    return osgReliefExamples::writeAtomically("osgreliefbench", path, text);
 }
 
 const Row* find(const std::vector<Row>& rows, const std::string& hf, int res, int angle, const std::string& method, double eps)
@@ -867,6 +845,8 @@ int main(int argc, char** argv)
         else if (a == "--check") opt.check = true;
         else if (a == "--bake") opt.bake = true;
         else if (a == "--gpu") opt.gpu = true;
+        else if (a == "--report") opt.report = true;
+        else if (a == "--plot") opt.plot = value("a PNG file name");
         else if (a == "--picture") opt.picture = value("a file name");
         else if (a == "--csv") opt.csv = value("a file name");
         else if (a == "--precompute-csv") opt.precomputeCsv = value("a file name");
@@ -917,6 +897,24 @@ int main(int argc, char** argv)
         if (const int rc = writePicture(opt.picture)) return rc;
         if (!opt.cpu && !opt.bake) return 0;
     }
+    if (opt.report)
+    {
+        ReportOptions r;
+        r.quick = opt.quick;
+        r.resolutions = opt.resolutions;
+        r.markdown = opt.markdown;
+        r.csv = opt.csv;
+        r.plot = opt.plot;
+        try
+        {
+            return runReport(r);
+        }
+        catch (const std::exception& e)
+        {
+            std::cerr << "osgreliefbench: " << e.what() << "\n";
+            return 1;
+        }
+    }
     if (opt.gpu)
     {
         if (const int rc = runGpu(opt)) return rc;
@@ -929,7 +927,7 @@ int main(int argc, char** argv)
     }
     if (!opt.cpu)
     {
-        std::cerr << "osgreliefbench: choose a report: --cpu or --bake (the GL rendering report comes with the renderer)\n";
+        std::cerr << "osgreliefbench: choose a report: --cpu, --report, --gpu or --bake\n";
         usage(std::cerr);
         return 2;
     }

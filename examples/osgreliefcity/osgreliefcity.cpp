@@ -8,6 +8,7 @@
 //                                            [--path camera.path] [--width W --height H]
 //                                            [--mode auto|mesh|imposter] [--show-choice]
 //   benchmark:                 osgreliefcity --bench [--frames N] [--markdown FILE] [--csv FILE]
+#include "../common/ReportIO.h"
 #include "../common/WritePng.h"
 
 #include "City.h"
@@ -362,18 +363,7 @@ void compare(const std::vector<unsigned char>& a, const std::vector<unsigned cha
 
 double psnr(double mse) { return mse > 0.0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : std::numeric_limits<double>::infinity(); }
 
-std::string machine()
-{
-    std::ifstream cpu("/proc/cpuinfo");
-    std::string line, model = "unknown CPU";
-    while (std::getline(cpu, line))
-        if (line.rfind("model name", 0) == 0)
-        {
-            model = line.substr(line.find(':') + 2);
-            break;
-        }
-    return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " hardware threads";
-}
+std::string machine() { return osgReliefExamples::machineDescription(); }
 
 int runHeadless(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
 {
@@ -492,10 +482,8 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
        << "the same sampling.\n\n";
     md << "| samples | mode | mean ms | p95 ms | vs mesh | mesh buildings | imposter buildings | mesh triangles | PSNR vs mesh (mean / worst frame) | coverage mismatch |\n";
     md << "|---|---|---|---|---|---|---|---|---|---|\n";
-    std::ofstream csv;
-    if (!s.csv.empty())
+    std::ostringstream csv;
     {
-        csv.open(s.csv);
         csv << "samples,mode,mean_ms,p95_ms,ratio_to_mesh,mesh_buildings,imposter_buildings,triangles,psnr_mean_db,psnr_worst_db,coverage_mismatch,renderer\n";
     }
     bool finite = true;
@@ -510,8 +498,7 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
            << " | " << r.imposters << " | " << r.triangles << " | ";
         if (ref) md << "(reference) | (reference) |\n";
         else md << std::setprecision(1) << psnr(r.mse) << " / " << r.worstPsnr << " dB | " << std::setprecision(2) << 100.0 * r.mismatch << "% |\n";
-        if (csv)
-            csv << r.samples << "," << r.mode << "," << r.mean() << "," << percentile(r.ms, 0.95) << "," << r.mean() / mesh.mean() << ","
+        csv << r.samples << "," << r.mode << "," << r.mean() << "," << percentile(r.ms, 0.95) << "," << r.mean() / mesh.mean() << ","
                 << r.meshes << "," << r.imposters << "," << r.triangles << "," << (ref ? 0.0 : psnr(r.mse)) << "," << (ref ? 0.0 : r.worstPsnr)
                 << "," << r.mismatch << ",\"" << ctx->description() << "\"\n";
         finite = finite && std::isfinite(r.mean()) && (ref || (std::isfinite(r.mismatch) && r.mse >= 0.0));
@@ -522,12 +509,8 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     }
     md << "\nAutomatic ReliefLOD against always-mesh:\n" << targets.str();
     std::cout << md.str();
-    if (!s.markdown.empty())
-    {
-        const std::string tmp = s.markdown + ".tmp";
-        std::ofstream(tmp) << md.str();
-        if (std::rename(tmp.c_str(), s.markdown.c_str()) != 0) return fail("cannot write " + s.markdown);
-    }
+    if (!s.markdown.empty() && !osgReliefExamples::writeAtomically("osgreliefcity", s.markdown, md.str())) return 1;
+    if (!s.csv.empty() && !osgReliefExamples::writeAtomically("osgreliefcity", s.csv, csv.str())) return 1;
     if (!s.out.empty() && !osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, last)) return 1;
     return finite ? 0 : fail("a figure of the benchmark is not finite");
 }

@@ -1,0 +1,314 @@
+// osgreliefbench --report: the paper's Table 1 and Fig. 12, rendered (DESIGN.md sections 4, 7).
+// Every method's shader against the mesh it stands for, per scene, resolution and angle: frame
+// time, coverage mismatch, depth error, colour PSNR, and the miss rate against `analytic`; then
+// `robust` over several epsilon values as error against frame time, with a gnuplot plot.
+#include "Report.h"
+
+#include "../common/ReportIO.h"
+
+#include "City.h"
+#include "ImageError.h"
+#include "Objects.h"
+#include "ReferenceHeightfields.h"
+
+#include <osgRelief/HeadlessContext>
+#include <osgRelief/ReliefBaker>
+#include <osgRelief/ReliefImposter>
+#include <osgRelief/SafetyRadius>
+
+#include <osg/MatrixTransform>
+
+#include <glm/geometric.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+using namespace osgRelief;
+using namespace osgReliefScenes;
+
+namespace {
+
+struct Subject
+{
+    std::string name;
+    osg::ref_ptr<osg::Node> mesh; ///< drawn with the city's mesh program (relief.frag's lighting)
+    bool heightfield = false;
+};
+
+struct Cell
+{
+    std::string scene, method;
+    int res = 0, angle = 0;
+    double epsilon = 0.0, ms = 0.0;
+    ImageMetrics m;
+};
+
+std::string num(double v, int precision)
+{
+    std::ostringstream s;
+    s << std::fixed << std::setprecision(precision) << v;
+    return s.str();
+}
+
+osg::ref_ptr<osg::Node> lit(osg::Node* mesh)
+{
+    osg::ref_ptr<osg::Group> g = new osg::Group;
+    g->getOrCreateStateSet()->setAttributeAndModes(meshProgram().get());
+    g->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_tint", osg::Vec4(1, 1, 1, 1)));
+    g->addChild(mesh);
+    return g;
+}
+
+// The asset of a subject at a resolution: a heightfield as one box view over the unit cube,
+// an object baked (auto layout, colour at twice the height resolution up to 1024).
+bool assetOf(const Subject& s, int res, HeadlessContext* ctx, ReliefAsset& asset, std::string& error)
+{
+    if (s.heightfield)
+    {
+        asset = ReliefAsset();
+        asset.boundsMax = glm::dvec3(1.0);
+        asset.methods = {Method::Robust, Method::MaxMip};
+        ReliefView v;
+        v.worldToNormalized = ReliefProjection::box(glm::dvec3(0.0), glm::dvec3(1.0)).worldToNormalized();
+        v.heights = reference(s.name, res);
+        v.radius = SafetyRadius::compute(v.heights).data();
+        asset.views.push_back(v);
+        return true;
+    }
+    BakeOptions o;
+    o.depthResolution = res;
+    o.colorResolution = std::min(1024, 2 * res);
+    o.methods = {Method::Robust, Method::MaxMip};
+    BakeReport report;
+    return ReliefBaker(ctx).bake(s.mesh.get(), o, asset, report, error);
+}
+
+// The same asset with every view's safety radius recomputed at epsilon.
+ReliefAsset withEpsilon(ReliefAsset asset, double epsilon)
+{
+    SafetyRadiusParams p;
+    p.epsilon = epsilon;
+    for (ReliefView& v : asset.views)
+    {
+        v.radius = SafetyRadius::compute(v.heights, p).data();
+        v.radiusEpsilon = epsilon;
+    }
+    return asset;
+}
+
+const char* shortRenderer(const std::string& description)
+{
+    return description.find("llvmpipe") != std::string::npos ? "llvmpipe" : description.find("NVIDIA") != std::string::npos ? "NVIDIA" : "GPU";
+}
+
+}
+
+int runReport(const ReportOptions& opt)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    if (!ctx)
+    {
+        std::cerr << "osgreliefbench: " << error << "\n";
+        return 1;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    const std::vector<std::string> names = opt.quick ? std::vector<std::string>{"terrain", "car"}
+                                                     : std::vector<std::string>{"terrain", "grid", "car", "statue", "building"};
+    const std::vector<int> resolutions = !opt.resolutions.empty() ? opt.resolutions
+                                         : opt.quick             ? std::vector<int>{32, 64}
+                                                                 : std::vector<int>{32, 64, 128, 256, 512, 1024};
+    const std::vector<int> angles = opt.quick ? std::vector<int>{45} : std::vector<int>{0, 45, 80};
+    const std::vector<double> epsilons = opt.quick ? std::vector<double>{0.0, 0.05} : std::vector<double>{0.0, 0.01, 0.02, 0.05, 0.1, 0.2};
+    const int figureRes = opt.quick ? 64 : 256, frames = opt.quick ? 1 : 3;
+    const Method methods[] = {Method::Binary, Method::Exact, Method::Robust, Method::Analytic, Method::MaxMip};
+    const std::string renderer = ctx->description(), shortName = shortRenderer(renderer);
+
+    ErrorCamera cam(ctx.get(), 800, 600);
+    std::vector<Cell> cells, figure;
+    std::vector<std::pair<std::string, double>> meshMs; // "scene res angle" -> ms
+    for (const std::string& name : names)
+    {
+        Subject s;
+        s.name = name;
+        s.heightfield = name == "terrain" || name == "grid";
+        // The heightfields' mesh: the heightfield itself at 1024^2 (256^2 quick), 2 M triangles.
+        osg::ref_ptr<osg::Node> raw = s.heightfield ? osg::ref_ptr<osg::Node>(heightfieldMesh(reference(name, opt.quick ? 256 : 1024)))
+                                                    : osg::ref_ptr<osg::Node>(object(name));
+        s.mesh = raw;
+        osg::ref_ptr<osg::Node> mesh = lit(raw.get());
+        for (int res : resolutions)
+        {
+            ReliefAsset asset;
+            if (!assetOf(s, res, ctx.get(), asset, error))
+            {
+                std::cerr << "osgreliefbench: " << name << " at " << res << ": " << error << "\n";
+                return 1;
+            }
+            osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+            if (!imposter->setAsset(asset, error))
+            {
+                std::cerr << "osgreliefbench: " << name << " at " << res << ": " << error << "\n";
+                return 1;
+            }
+            imposter->setExactDepth(true);
+            const osg::BoundingSphere bs = raw->getBound();
+            const double diagonal = glm::length(asset.boundsMax - asset.boundsMin);
+            for (int angle : angles)
+            {
+                cam.aim(bs, angle);
+                const Shot meshShot = cam.shoot(mesh.get());
+                const double mMs = cam.time(mesh.get(), frames);
+                meshMs.push_back({name + " " + std::to_string(res) + " " + std::to_string(angle), mMs});
+                imposter->setMethod(Method::Analytic);
+                const Shot analytic = cam.shoot(imposter.get());
+                for (Method m : methods)
+                {
+                    imposter->setMethod(m);
+                    Cell c;
+                    c.scene = name;
+                    c.method = methodName(m);
+                    c.res = res;
+                    c.angle = angle;
+                    const Shot shot = cam.shoot(imposter.get());
+                    c.ms = cam.time(imposter.get(), frames);
+                    c.m = cam.compare(meshShot, shot, diagonal);
+                    c.m.missRate = cam.compare(analytic, shot, diagonal).missRate;
+                    cells.push_back(c);
+                    if (angle == 45 && res == figureRes && m != Method::Robust) figure.push_back(c);
+                }
+                std::cerr << "report: " << name << " " << res << "^2 at " << angle << " degrees done ("
+                          << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s)\n";
+                // Fig. 12: robust over epsilon, at 45 degrees and one resolution.
+                if (angle != 45 || res != figureRes) continue;
+                for (double e : epsilons)
+                {
+                    osg::ref_ptr<ReliefImposter> robust = new ReliefImposter;
+                    if (!robust->setAsset(withEpsilon(asset, e), error))
+                    {
+                        std::cerr << "osgreliefbench: " << error << "\n";
+                        return 1;
+                    }
+                    robust->setExactDepth(true);
+                    robust->setMethod(Method::Robust);
+                    Cell c;
+                    c.scene = name;
+                    c.method = "robust";
+                    c.res = res;
+                    c.angle = angle;
+                    c.epsilon = e;
+                    const Shot shot = cam.shoot(robust.get());
+                    c.ms = cam.time(robust.get(), frames);
+                    c.m = cam.compare(meshShot, shot, diagonal);
+                    c.m.missRate = cam.compare(analytic, shot, diagonal).missRate;
+                    figure.push_back(c);
+                }
+            }
+        }
+    }
+
+    // Tables: one per angle; each cell "ms / coverage % / depth % / PSNR / miss %".
+    std::ostringstream md, csv;
+    csv << "renderer,scene,res,angle,method,epsilon,ms,mesh_ms,coverage_mismatch,depth_mean,depth_max,psnr_db,miss_rate\n";
+    md << "Renderer: " << renderer << ". Machine: " << osgReliefExamples::machineDescription() << ". 800x600, the object's bounding "
+       << "sphere seen from 3 radii with a 40-degree field of view (it fills about 550 pixels of the height), polar angle 0 (from "
+       << "above), 45 or 80 (grazing), azimuth 35 degrees. Frame time: median wall time of " << frames << " frame(s), 800x600 float "
+       << "colour and depth read back; on a CPU rasterizer compare ratios within one run only. Every imposter writes exact depth. "
+       << "Meshes and imposters are lit alike (light 0, ambient and diffuse). Heightfield scenes: the mesh is the heightfield at "
+       << (opt.quick ? 256 : 1024) << "^2; objects are baked with the auto layout, colour at twice the height resolution (at most "
+       << "1024^2). Each method cell: ms / coverage mismatch % / mean depth error (% of the diagonal) / PSNR dB / miss rate against "
+       << "analytic %.\n";
+    bool finite = true;
+    for (int angle : angles)
+    {
+        md << "\n#### " << angle << " degrees\n\n| renderer | scene | res | mesh ms |";
+        for (Method m : methods) md << " " << methodName(m) << " |";
+        md << "\n|---|---|---|---|---|---|---|---|---|\n";
+        for (const std::string& name : names)
+            for (int res : resolutions)
+            {
+                double mMs = 0;
+                for (const auto& p : meshMs)
+                    if (p.first == name + " " + std::to_string(res) + " " + std::to_string(angle)) mMs = p.second;
+                md << "| " << shortName << " | " << name << " | " << res << " | " << num(mMs, 1) << " |";
+                for (const Cell& c : cells)
+                    if (c.scene == name && c.res == res && c.angle == angle)
+                    {
+                        md << " " << num(c.ms, 1) << " / " << num(100 * c.m.coverageMismatch, 2) << " / " << num(100 * c.m.depthMean, 3) << " / "
+                           << num(c.m.psnr, 1) << " / " << num(100 * c.m.missRate, 2) << " |";
+                        csv << '"' << renderer << "\"," << c.scene << "," << c.res << "," << c.angle << "," << c.method << ",0," << c.ms << "," << mMs
+                            << "," << c.m.coverageMismatch << "," << c.m.depthMean << "," << c.m.depthMax << "," << c.m.psnr << "," << c.m.missRate << "\n";
+                        finite = finite && std::isfinite(c.ms) && std::isfinite(c.m.coverageMismatch) && std::isfinite(c.m.depthMean) &&
+                                 !std::isnan(c.m.psnr) && std::isfinite(c.m.missRate);
+                    }
+                md << "\n";
+            }
+    }
+    // Fig. 12 as numbers.
+    md << "\n#### Fig. 12: error against frame time (" << figureRes << "^2, 45 degrees)\n\n| renderer | scene | method | epsilon | ms | "
+       << "PSNR dB | miss rate % | coverage mismatch % |\n|---|---|---|---|---|---|---|---|\n";
+    for (const Cell& c : figure)
+    {
+        md << "| " << shortName << " | " << c.scene << " | " << c.method << " | " << (c.method == "robust" ? num(c.epsilon, 2) : std::string("-"))
+           << " | " << num(c.ms, 1) << " | " << num(c.m.psnr, 1) << " | " << num(100 * c.m.missRate, 2) << " | "
+           << num(100 * c.m.coverageMismatch, 2) << " |\n";
+        if (c.method == "robust")
+            csv << '"' << renderer << "\"," << c.scene << "," << c.res << "," << c.angle << ",robust," << c.epsilon << "," << c.ms << ",,"
+                << c.m.coverageMismatch << "," << c.m.depthMean << "," << c.m.depthMax << "," << c.m.psnr << "," << c.m.missRate << "\n";
+        finite = finite && std::isfinite(c.ms) && !std::isnan(c.m.psnr) && std::isfinite(c.m.missRate);
+    }
+    md << "\nWhole report: " << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s.\n";
+    std::cout << md.str();
+    if (!opt.markdown.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.markdown, md.str())) return 1;
+    if (!opt.csv.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.csv, csv.str())) return 1;
+
+    // The plot: one panel per scene, miss rate against frame time; robust's epsilon as a line.
+    if (!opt.plot.empty())
+    {
+        const std::string data = opt.plot + ".dat", script = opt.plot + ".gp";
+        std::ostringstream d, g;
+        for (const std::string& name : names)
+        {
+            for (const Cell& c : figure)
+                if (c.scene == name && c.method == "robust") d << c.ms << " " << 100 * c.m.missRate << " " << num(c.epsilon, 2) << "\n";
+            d << "\n\n";
+            for (const Cell& c : figure)
+                if (c.scene == name && c.method != "robust") d << c.ms << " " << 100 * c.m.missRate << " " << c.method << "\n";
+            d << "\n\n";
+        }
+        const int n = int(names.size()), cols = std::min(n, 3), rows = (n + cols - 1) / cols;
+        g << "set terminal pngcairo size " << 420 * cols << "," << 340 * rows << " font 'sans,9'\n"
+          << "set output '" << opt.plot << ".tmp.png'\n"
+          << "set multiplot layout " << rows << "," << cols << " title 'Error against frame time, " << figureRes
+          << "^2 at 45 degrees, " << shortName << " (robust: epsilon on the line)'\n"
+          << "set xlabel 'frame ms (wall)'\nset ylabel 'pixels analytic hits that the method misses, %'\nset key off\nset grid\n";
+        for (int k = 0; k < n; ++k)
+            g << "set title '" << names[std::size_t(k)] << "'\nplot '" << data << "' index " << 2 * k << " using 1:2 with linespoints pt 7 lc rgb '#c03020', "
+              << "'' index " << 2 * k << " using 1:2:3 with labels offset 0,0.8 tc rgb '#c03020', "
+              << "'' index " << 2 * k + 1 << " using 1:2 with points pt 5 ps 1.2 lc rgb '#2050a0', "
+              << "'' index " << 2 * k + 1 << " using 1:2:3 with labels offset 0,-0.9 tc rgb '#2050a0'\n";
+        g << "unset multiplot\n";
+        if (!osgReliefExamples::writeAtomically("osgreliefbench", data, d.str()) ||
+            !osgReliefExamples::writeAtomically("osgreliefbench", script, g.str()))
+            return 1;
+        const std::string command = "gnuplot '" + script + "'";
+        if (std::system(command.c_str()) != 0 || std::rename((opt.plot + ".tmp.png").c_str(), opt.plot.c_str()) != 0)
+        {
+            std::remove((opt.plot + ".tmp.png").c_str());
+            std::cerr << "osgreliefbench: the plot needs gnuplot (Debian package gnuplot-nox); the data and script are in " << data
+                      << " and " << script << "\n";
+            return 1;
+        }
+        std::cerr << "plot: " << opt.plot << "\n";
+    }
+    if (!finite)
+    {
+        std::cerr << "osgreliefbench: a figure of the report is not finite\n";
+        return 1;
+    }
+    return 0;
+}
