@@ -10,6 +10,13 @@ endif()
 
 option(OSGRELIEF_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(OSGRELIEF_BUILD_EXAMPLES "Build the example programs" ON)
+# Sanitizers for the whole build, e.g. -DOSGRELIEF_SANITIZE=address,undefined or =thread
+# (.ci/run builds a second tree with address,undefined and runs the unit and gl tests in it).
+set(OSGRELIEF_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")
+if(OSGRELIEF_SANITIZE)
+  add_compile_options(-fsanitize=${OSGRELIEF_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=${OSGRELIEF_SANITIZE})
+endif()
 
 include(GNUInstallDirs)
 

@@ -104,3 +104,17 @@ TEST(HeadlessContext, ForcedPlatformIsHonouredOrExplained)
     EXPECT_FALSE(none.valid());
     EXPECT_NE(error.find("9.3"), std::string::npos) << error;
 }
+
+TEST(HeadlessContext, AContextBelowTheNeededVersionIsRefusedWithAReason)
+{
+    std::string error;
+    osgRelief::HeadlessContext::Options o;
+    o.minMajor = 9;
+    o.minMinor = 9;
+    osg::ref_ptr<osgRelief::HeadlessContext> ctx = osgRelief::HeadlessContext::create(error, o);
+    EXPECT_FALSE(ctx.valid());
+    EXPECT_NE(error.find("9.9"), std::string::npos) << error;
+    // And the program goes on: a context of the usual version still comes.
+    ctx = osgRelief::HeadlessContext::create(error);
+    EXPECT_TRUE(ctx.valid()) << error;
+}

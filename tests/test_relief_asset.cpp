@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <csignal>
+#include <sys/resource.h>
 
 using namespace osgRelief;
 namespace fs = std::filesystem;
@@ -313,4 +315,32 @@ TEST(ReliefAsset, FailedWritesLeaveTheOldFile)
     ReliefAsset a;
     EXPECT_FALSE(readReliefAsset((dir.path / "missing.relief").string(), a, error));
     EXPECT_NE(error.find("missing.relief: cannot open"), std::string::npos) << error;
+}
+
+TEST(ReliefAsset, ADiskFullWhileWritingLeavesTheOldFileAndNoTemporary)
+{
+    // The file-size limit makes write() fail with EFBIG part-way, as a full disk fails it with
+    // ENOSPC: the writer must notice, say so, and leave nothing half-written.
+    TempDir dir;
+    const std::string path = (dir.path / "a.relief").string();
+    std::string error;
+    ASSERT_TRUE(writeReliefAsset(sampleAsset(), path, error)) << error;
+    const auto before = fs::file_size(path);
+    ReliefAsset big = sampleAsset();
+    big.views[0].heights = Heightfield(512, 512);
+    rlimit old{};
+    ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
+    void (*oldHandler)(int) = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit small = old;
+    small.rlim_cur = 64 * 1024;
+    ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+    const bool written = writeReliefAsset(big, path, error);
+    setrlimit(RLIMIT_FSIZE, &old);
+    std::signal(SIGXFSZ, oldHandler);
+    EXPECT_FALSE(written);
+    EXPECT_NE(error.find("a.relief"), std::string::npos) << error;
+    EXPECT_EQ(fs::file_size(path), before) << "the old file is untouched";
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()), 1) << "no temporary left";
+    ReliefAsset back;
+    EXPECT_TRUE(readReliefAsset(path, back, error)) << error;
 }

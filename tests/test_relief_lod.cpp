@@ -10,12 +10,15 @@
 #include <osg/Material>
 #include <osg/MatrixTransform>
 #include <osg/ShapeDrawable>
+#include <osgDB/FileUtils>
 #include <osgViewer/CompositeViewer>
 #include <osgViewer/Viewer>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 
 using namespace osgRelief;
@@ -367,4 +370,45 @@ TEST(ReliefLOD, ScaledPlacementsAreMeasuredAtTheirDrawnSize)
         v.frameAt(45.0, r, px);
         EXPECT_EQ(v.drawn(), px < 100.0 ? 'i' : 'm') << px << " px";
     }
+}
+
+TEST(ReliefLOD, AnImposterThatCannotDrawLeavesTheMeshWithOneMessage)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    // A shader override that does not compile, as a broken install or an old GL would give.
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("osgrelief_badshader_" + std::to_string(::getpid()));
+    fs::create_directories(dir / "osgRelief" / "shaders");
+    std::ofstream(dir / "osgRelief" / "shaders" / "relief.frag") << "#version 330 compatibility\nvoid main() { not glsl }\n";
+    osgDB::getDataFilePathList().push_front(dir.string());
+    osg::ref_ptr<ReliefImposter> imposter = bakedBall(ctx.get(), {0, 1, 0, 1});
+    osgDB::getDataFilePathList().pop_front();
+    fs::remove_all(dir);
+    ASSERT_TRUE(imposter.valid());
+    osg::ref_ptr<ReliefLOD> l = new ReliefLOD;
+    l->addChild(ball({1, 0, 0, 1}, 1.0f).get());
+    l->addChild(imposter.get());
+    l->setThreshold(100.0);
+    struct Capture : osg::NotifyHandler
+    {
+        std::string text;
+        void notify(osg::NotifySeverity s, const char* message) override
+        {
+            if (s <= osg::WARN) text += message;
+        }
+    };
+    osg::ref_ptr<Capture> capture = new Capture;
+    osg::ref_ptr<osg::NotifyHandler> previous = osg::getNotifyHandler();
+    osg::setNotifyHandler(capture.get());
+    View v(ctx.get(), l.get(), 120, 120);
+    for (int f = 0; f < 10; ++f) v.frameAt(45.0, l->getBound().radius(), 50.0); // imposter-sized
+    osg::setNotifyHandler(previous.get());
+    EXPECT_GT(imposter->getShaderFailures(), 0u);
+    EXPECT_EQ(v.drawn(), 'm') << "the mesh stands in for the imposter that cannot draw";
+    const std::string ours = "osgRelief::ReliefImposter: the relief shader did not";
+    const std::size_t at = capture->text.find(ours);
+    EXPECT_NE(at, std::string::npos) << capture->text;
+    EXPECT_EQ(capture->text.find(ours, at + 1), std::string::npos) << "one message, not one per frame";
 }

@@ -149,7 +149,8 @@ public:
             std::string log;
             if (pcp) pcp->getInfoLog(log);
             OSG_WARN << "osgRelief::ReliefImposter: the relief shader did not " << (pcp ? "link" : "compile")
-                     << "; its views are not drawn" << (log.empty() ? std::string(".") : ":\n" + log) << std::endl;
+                     << "; its views are not drawn (a ReliefLOD draws its mesh instead)"
+                     << (log.empty() ? std::string(".") : ":\n" + log) << std::endl;
         }
     }
 
