@@ -75,6 +75,19 @@ case "$cmd" in
     log "ctest"
     ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
     ;;
+  sanitize)
+    # CI's second stage (not one of the two set-up commands): the unit and gl tests again in a
+    # tree built with AddressSanitizer and UndefinedBehaviorSanitizer, leak checking on.
+    install_packages
+    SAN_DIR=${SAN_DIR:-build-asan}
+    log "configure with -fsanitize=address,undefined in $SAN_DIR"
+    cmake -S . -B "$SAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=address,undefined >"$SAN_DIR.configure.log" 2>&1 \
+      || { cat "$SAN_DIR.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
+    cmake --build "$SAN_DIR" -j "$JOBS"
+    log "ctest -L 'unit|gl' under the sanitizers"
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --test-dir "$SAN_DIR" -L 'unit|gl' --output-on-failure -j "$JOBS"
+    ;;
   *)
     echo "usage: ./run.sh demo | ./run.sh test" >&2
     exit 2

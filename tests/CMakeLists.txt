@@ -29,6 +29,12 @@ osgrelief_test(test_relief_lod gl test_relief_lod.cpp)
 osgrelief_test(test_relief_loading gl test_relief_loading.cpp)
 osgrelief_test(test_city_bake gl test_city_bake.cpp)
 add_dependencies(test_relief_loading osgdb_relief osgdb_gltf osgdb_glb osgdb_serializers_osgrelief)
+if(OSGRELIEF_SANITIZE MATCHES "address")
+  # Stock osgconv is not instrumented: it loads our instrumented plugins with the runtime preloaded.
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE OSGRELIEF_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE OSGRELIEF_LIBUBSAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+  target_compile_definitions(test_relief_loading PRIVATE OSGRELIEF_TOOL_PREFIX="env LD_PRELOAD=${OSGRELIEF_LIBASAN}:${OSGRELIEF_LIBUBSAN} ASAN_OPTIONS=detect_leaks=0 ")
+endif()
 target_link_libraries(test_image_error PRIVATE osgRelief::OpenImageIO)
 target_compile_definitions(test_bake_program PRIVATE OSGRELIEFBAKE="$<TARGET_FILE:osgreliefbake>")
 add_dependencies(test_bake_program osgreliefbake osgdb_gltf osgdb_glb)
@@ -37,14 +43,17 @@ foreach(t test_headless_gl test_baker test_imposter test_image_error test_relief
   target_link_libraries(${t} PRIVATE -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 endforeach()
 
-# A project outside this tree finds the installed package and links osgRelief::osgRelief.
-add_test(NAME install_consumer
-         COMMAND ${CMAKE_COMMAND}
-                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
-                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install_consumer
-                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.cmake)
-set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300)
+# A project outside this tree finds the installed package and links osgRelief::osgRelief
+# (not in a sanitizer build: an uninstrumented program cannot load an instrumented library).
+if(NOT OSGRELIEF_SANITIZE)
+  add_test(NAME install_consumer
+           COMMAND ${CMAKE_COMMAND}
+                   -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                   -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install_consumer
+                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.cmake)
+  set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300)
+endif()
 
 # Google Benchmark: ns per ray of each method (prints figures; fails only if it cannot run).
 add_executable(bench_methods bench_methods.cpp)
@@ -78,3 +87,10 @@ add_test(NAME bench_report_quick
          COMMAND osgreliefbench --report --quick --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.md
                  --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.csv --plot ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.png)
 set_tests_properties(bench_report_quick PROPERTIES LABELS bench TIMEOUT 300)
+
+# Memory: a paged city flown out and back six times (tiles load and expire) must not grow by
+# more than 5% after its second cycle; prints resident and peak memory per cycle.
+add_test(NAME city_memory_cycles
+         COMMAND osgreliefcity --headless --paged --page-range 500 --max-tiles 4 --memory-cycles 6 --frames 10
+                 --width 320 --height 180 --max-growth 5 --cache ${PROJECT_BINARY_DIR}/city-cache)
+set_tests_properties(city_memory_cycles PROPERTIES LABELS gl TIMEOUT 600 DEPENDS bench_city)

@@ -72,6 +72,10 @@ void writeGltfBox(const fs::path& dir)
            R"("buffers":[{"byteLength":168,"uri":"box.bin"}]})";
 }
 
+#ifndef OSGRELIEF_TOOL_PREFIX
+#define OSGRELIEF_TOOL_PREFIX ""
+#endif
+
 int run(const std::string& command)
 {
     const int status = std::system((command + " > /dev/null 2>&1").c_str());
@@ -134,9 +138,9 @@ TEST(ReliefLoading, MeshIsPagedInOnlyWhenACameraWantsIt)
     EXPECT_EQ(v.drawn(), 'm');
 
     // imposterOnly: the bare imposter; and bad options name themselves.
-    node = osgDB::readRefNodeFile(file, new osgDB::Options("imposterOnly"));
+    node = osgDB::readRefNodeFile(file, osg::ref_ptr<osgDB::Options>(new osgDB::Options("imposterOnly")).get());
     EXPECT_NE(dynamic_cast<ReliefImposter*>(node.get()), nullptr);
-    osgDB::ReaderWriter::ReadResult rr = osgDB::Registry::instance()->readNode(file, new osgDB::Options("threshold=far"));
+    osgDB::ReaderWriter::ReadResult rr = osgDB::Registry::instance()->readNode(file, osg::ref_ptr<osgDB::Options>(new osgDB::Options("threshold=far")).get());
     EXPECT_FALSE(rr.validNode());
     EXPECT_NE(rr.message().find("threshold=far"), std::string::npos) << rr.message();
 }
@@ -181,12 +185,12 @@ TEST(ReliefLoading, PseudoLoaderBakesOnLoadAndCachesNextToTheModel)
     fs::remove(cache);
     for (const char* bad : {"depthRes=many cache", "depthRes=1 cache", "layout=sphere cache"})
     {
-        osgDB::ReaderWriter::ReadResult rr = osgDB::Registry::instance()->readNode(cache.string(), new osgDB::Options(bad));
+        osgDB::ReaderWriter::ReadResult rr = osgDB::Registry::instance()->readNode(cache.string(), osg::ref_ptr<osgDB::Options>(new osgDB::Options(bad)).get());
         EXPECT_FALSE(rr.validNode()) << bad;
         EXPECT_FALSE(rr.message().empty()) << bad;
         EXPECT_FALSE(fs::exists(cache)) << bad;
     }
-    osgDB::ReaderWriter::ReadResult rr = osgDB::Registry::instance()->readNode(cache.string(), new osgDB::Options("depthRes=many"));
+    osgDB::ReaderWriter::ReadResult rr = osgDB::Registry::instance()->readNode(cache.string(), osg::ref_ptr<osgDB::Options>(new osgDB::Options("depthRes=many")).get());
     EXPECT_NE(rr.message().find("depthRes=many"), std::string::npos) << rr.message();
     EXPECT_FALSE(osgDB::readRefNodeFile((d.path / "nothing.osgt.relief").string()).valid());
 }
@@ -197,7 +201,7 @@ TEST(ReliefLoading, OsgconvBakesAGltfIntoAReliefThatNamesIt)
     Dir d("osgrelief_osgconv_");
     writeGltfBox(d.path);
     const fs::path out = d.path / "assets" / "box.relief";
-    ASSERT_EQ(run("osgconv -O 'depthRes=32 colorRes=16' " + (d.path / "box.gltf").string() + " " + out.string()), 0);
+    ASSERT_EQ(run(std::string(OSGRELIEF_TOOL_PREFIX) + "osgconv -O 'depthRes=32 colorRes=16' " + (d.path / "box.gltf").string() + " " + out.string()), 0);
     ReliefAsset asset;
     std::string error;
     ASSERT_TRUE(readReliefAsset(out.string(), asset, error)) << error;

@@ -21,6 +21,7 @@
 #include <osg/AnimationPath>
 #include <osg/Geode>
 #include <osg/LightSource>
+#include <osg/PagedLOD>
 #include <osgDB/DatabasePager>
 #include <osgGA/DriveManipulator>
 #include <osgGA/FlightManipulator>
@@ -58,7 +59,8 @@ struct Settings
 {
     CityOptions city;
     bool headless = false, bench = false, showChoice = false, exactDepth = false;
-    int frames = 60, width = 1280, height = 720, maxTiles = 0, supersample = 2;
+    int frames = 60, width = 1280, height = 720, maxTiles = 0, supersample = 2, memoryCycles = 0;
+    double maxGrowth = -1.0;
     std::string out = "city.png", pathFile, mode = "auto", markdown, csv;
     osgRelief::Method method = osgRelief::Method::MaxMip;
 };
@@ -91,6 +93,10 @@ void usage()
                  "  --width W --height H   (default 1280x720)\n"
                  "  --mode auto|mesh|imposter   the ReliefLOD global override\n"
                  "  --show-choice       tint buildings: mesh red, imposter green\n"
+                 "  --memory-cycles N   fly the path out and back N times (paged cities load and expire tiles)\n"
+                 "                      and print the resident memory after each cycle and the peak\n"
+                 "  --max-growth PCT    with --memory-cycles: fail if the last cycle ends more than PCT% above\n"
+                 "                      the second (the first fills caches)\n"
                  "Benchmark:\n"
                  "  --bench             the path for auto, always-mesh and always-imposter: frame times,\n"
                  "                      triangles, and auto's image error against always-mesh\n"
@@ -166,6 +172,8 @@ bool parse(int argc, char** argv, Settings& s, std::string& error)
             else if (a == "--show-choice") s.showChoice = true;
             else if (a == "--markdown") s.markdown = value();
             else if (a == "--supersample") s.supersample = integer(1, 4);
+            else if (a == "--memory-cycles") s.memoryCycles = integer(1, 100000);
+            else if (a == "--max-growth") s.maxGrowth = number(0.0, 1000.0);
             else if (a == "--csv") s.csv = value();
             else throw std::runtime_error("unknown option '" + a + "' (--help lists them)");
         }
@@ -364,6 +372,61 @@ void compare(const std::vector<unsigned char>& a, const std::vector<unsigned cha
 double psnr(double mse) { return mse > 0.0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : std::numeric_limits<double>::infinity(); }
 
 std::string machine() { return osgReliefExamples::machineDescription(); }
+
+// Resident and peak resident memory of this process, in MiB (/proc/self/status).
+std::pair<double, double> residentMiB()
+{
+    std::ifstream in("/proc/self/status");
+    double rss = 0, peak = 0;
+    for (std::string line; std::getline(in, line);)
+    {
+        if (line.rfind("VmRSS:", 0) == 0) rss = std::atof(line.c_str() + 6) / 1024.0;
+        if (line.rfind("VmHWM:", 0) == 0) peak = std::atof(line.c_str() + 6) / 1024.0;
+    }
+    return {rss, peak};
+}
+
+// Out and back along the path, again and again: tiles load, expire and load again.
+int runMemoryCycles(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
+{
+    std::string error;
+    const std::vector<CameraPose> path = loadPath(s, city, error);
+    if (path.empty()) return fail(error);
+    Headless h(ctx, scene, s.width, s.height, s);
+    std::cout << "renderer: " << ctx->description() << "\n";
+    std::vector<double> after;
+    for (int c = 0; c < s.memoryCycles; ++c)
+    {
+        long imposters = 0, frames = 0;
+        for (int dir = 0; dir < 2; ++dir)
+            for (std::size_t k = 0; k < path.size(); ++k)
+            {
+                const CameraPose& pose = path[dir == 0 ? k : path.size() - 1 - k];
+                if (s.city.tileBlocks > 0) h.settle(pose, city);
+                imposters += h.frame(pose, city).imposters;
+                ++frames;
+            }
+        const auto m = residentMiB();
+        after.push_back(m.first);
+        int loaded = 0, tiles = 0;
+        for (unsigned k = 0; k < city.root->getNumChildren(); ++k)
+            if (const osg::PagedLOD* tile = dynamic_cast<const osg::PagedLOD*>(city.root->getChild(k)))
+            {
+                ++tiles;
+                loaded += tile->getNumChildren() > 0;
+            }
+        std::cout << std::fixed << std::setprecision(1) << "cycle " << c + 1 << ": resident " << m.first << " MiB, peak " << m.second
+                  << " MiB, " << double(imposters) / double(frames) << " imposter buildings a frame, " << loaded << " of " << tiles
+                  << " tiles in memory\n";
+    }
+    const auto m = residentMiB();
+    std::cout << "city: " << city.layout.placements.size() << " buildings, " << s.memoryCycles << " cycles of " << 2 * path.size()
+              << " frames: resident " << std::fixed << std::setprecision(1) << after.back() << " MiB at the end, peak " << m.second << " MiB\n";
+    if (s.maxGrowth >= 0.0 && after.size() >= 3 && after.back() > after[1] * (1.0 + s.maxGrowth / 100.0))
+        return fail("resident memory grew from " + std::to_string(after[1]) + " MiB after cycle 2 to " + std::to_string(after.back()) +
+                    " MiB after cycle " + std::to_string(after.size()) + ", over the " + std::to_string(s.maxGrowth) + "% allowed");
+    return 0;
+}
 
 int runHeadless(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
 {
@@ -669,6 +732,7 @@ int main(int argc, char** argv)
     applyImposterSettings(city, s);
     osg::ref_ptr<osg::Group> scene = withSun(city.root.get());
     if (s.bench) return runBench(city, scene.get(), s, ctx.get());
+    if (s.memoryCycles > 0 && s.headless) return runMemoryCycles(city, scene.get(), s, ctx.get());
     if (s.headless) return runHeadless(city, scene.get(), s, ctx.get());
     return runInteractive(city, scene.get(), s);
 }

@@ -109,7 +109,9 @@ public:
     }
     void apply(osg::Drawable& d) override
     {
-        push(d.getStateSet());
+        // Pop what was pushed, not what is there after: getOrCreateStateSet below may add one.
+        const osg::StateSet* own = d.getStateSet();
+        push(own);
         osg::Vec4 diffuse(1, 1, 1, 1);
         bool texture = false;
         for (const osg::StateSet* s : _stack)
@@ -125,7 +127,7 @@ public:
         ss->addUniform(new osg::Uniform("osgRelief_useVertexColour", vertexColour));
         ss->addUniform(new osg::Uniform("osgRelief_useTexture", texture));
         ss->addUniform(new osg::Uniform("osgRelief_texture", 0));
-        pop(d.getStateSet());
+        pop(own);
     }
 
 private:
