@@ -13,6 +13,11 @@ option(OSGRELIEF_BUILD_EXAMPLES "Build the example programs" ON)
 # Sanitizers for the whole build, e.g. -DOSGRELIEF_SANITIZE=address,undefined or =thread
 # (.ci/run builds a second tree with address,undefined and runs the unit and gl tests in it).
 set(OSGRELIEF_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")
+option(OSGRELIEF_FUZZ "Build the libFuzzer targets in fuzz/ (clang; implies address,undefined)" OFF)
+if(OSGRELIEF_FUZZ)
+  set(OSGRELIEF_SANITIZE "address,undefined")
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 if(OSGRELIEF_SANITIZE)
   add_compile_options(-fsanitize=${OSGRELIEF_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=${OSGRELIEF_SANITIZE})
@@ -48,6 +53,9 @@ endif()
 if(OSGRELIEF_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(OSGRELIEF_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # Install and export: find_package(osgRelief) + osgRelief::osgRelief from the install tree.

@@ -87,6 +87,29 @@ case "$cmd" in
     log "ctest -L 'unit|gl' under the sanitizers"
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       ctest --test-dir "$SAN_DIR" -L 'unit|gl' --output-on-failure -j "$JOBS"
+    # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 60), from
+    # the seed corpus those tests wrote and the past crashes in fuzz/regressions.
+    PACKAGES=(clang libclang-rt-14-dev)
+    install_packages
+    FUZZ_DIR=${FUZZ_DIR:-build-fuzz}
+    log "configure the fuzzers with clang in $FUZZ_DIR"
+    CXX=clang++ cmake -S . -B "$FUZZ_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_FUZZ=ON \
+      -DOSGRELIEF_BUILD_TESTS=OFF -DOSGRELIEF_BUILD_EXAMPLES=OFF >"$FUZZ_DIR.configure.log" 2>&1 \
+      || { cat "$FUZZ_DIR.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
+    cmake --build "$FUZZ_DIR" -j "$JOBS" --target fuzz_relief fuzz_gltf
+    for target in relief gltf; do
+      corpus="$FUZZ_DIR/corpus/$target"
+      mkdir -p "$corpus" "$FUZZ_DIR/artifacts"
+      cp "$SAN_DIR/fuzz-corpus/$target/"* fuzz/regressions/$target/* "$corpus/" 2>/dev/null || true
+      log "fuzz_$target for ${FUZZ_SECONDS:-60} s from $(ls "$corpus" | wc -l) seeds"
+      if ! "$FUZZ_DIR/fuzz/fuzz_$target" -max_total_time="${FUZZ_SECONDS:-60}" -max_len=400000 -print_final_stats=1 \
+          -artifact_prefix="$FUZZ_DIR/artifacts/" "$corpus" >"$FUZZ_DIR/fuzz_$target.log" 2>&1; then
+        tail -40 "$FUZZ_DIR/fuzz_$target.log" >&2
+        echo "run.sh: fuzz_$target found a crash; the input is in $FUZZ_DIR/artifacts" >&2
+        exit 1
+      fi
+      grep -E "^Done|stat::number_of_executed_units" "$FUZZ_DIR/fuzz_$target.log" || true
+    done
     ;;
   *)
     echo "usage: ./run.sh demo | ./run.sh test" >&2

@@ -303,3 +303,48 @@ TEST(Gltf, BaseColourTextureAndTexcoords)
     EXPECT_EQ(int(p[1]), 0);
     EXPECT_EQ(int(p[comps + 1]), 255) << "second texel of the top row is green";
 }
+
+// Seeds for fuzz/fuzz_gltf: the quads above in every index type and mode, JSON and glb, and
+// broken ones, in <build>/fuzz-corpus/gltf.
+TEST(Gltf, WritesTheFuzzSeedCorpus)
+{
+    const fs::path dir = fs::path(OSGRELIEF_CORPUS_DIR) / "gltf";
+    fs::create_directories(dir);
+    int n = 0;
+    for (int type : {5121, 5123, 5125})
+        for (int mode : {4, 5, 6})
+        {
+            Quad q;
+            q.indexType = type;
+            q.mode = mode;
+            if (mode != 4) q.index = {0, 1, 2, 3};
+            std::ofstream(dir / ("quad_" + std::to_string(type) + "_" + std::to_string(mode) + ".gltf")) << q.embedded();
+            const std::vector<std::uint8_t> glb = q.glb();
+            std::ofstream(dir / ("quad_" + std::to_string(type) + "_" + std::to_string(mode) + ".glb"), std::ios::binary)
+                .write(reinterpret_cast<const char*>(glb.data()), std::streamsize(glb.size()));
+            n += 2;
+        }
+    Quad bad;
+    bad.positionType = "VEC2";
+    std::ofstream(dir / "bad_type.gltf") << bad.embedded();
+    bad = Quad();
+    bad.index = {0, 1, 9};
+    std::ofstream(dir / "bad_index.gltf") << bad.embedded();
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), n + 2);
+}
+
+// Inputs that crashed fuzz_gltf once (fuzz/regressions/gltf): a clear error now, no crash.
+TEST(Gltf, FuzzRegressionsGiveErrorsNotCrashes)
+{
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz" / "regressions" / "gltf"))
+    {
+        osgDB::ReaderWriter::ReadResult r = read(e.path().string());
+        EXPECT_FALSE(r.validNode()) << e.path();
+        EXPECT_FALSE(r.message().empty()) << e.path();
+        ++n;
+    }
+    EXPECT_GE(n, 1);
+    osgDB::ReaderWriter::ReadResult r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/four-triangle-indices.gltf").string());
+    EXPECT_NE(r.message().find("do not make whole primitives"), std::string::npos) << r.message();
+}

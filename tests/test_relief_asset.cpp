@@ -344,3 +344,38 @@ TEST(ReliefAsset, ADiskFullWhileWritingLeavesTheOldFileAndNoTemporary)
     ReliefAsset back;
     EXPECT_TRUE(readReliefAsset(path, back, error)) << error;
 }
+
+// Seeds for fuzz/fuzz_relief (./run.sh sanitize runs it on them): valid assets and the broken
+// variants the tests above describe, in <build>/fuzz-corpus/relief.
+TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
+{
+    const fs::path dir = fs::path(OSGRELIEF_CORPUS_DIR) / "relief";
+    fs::create_directories(dir);
+    auto put = [&](const std::string& name, const std::vector<std::uint8_t>& bytes) {
+        std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    };
+    const std::vector<std::uint8_t> valid = encodeReliefAsset(sampleAsset());
+    put("valid.relief", valid);
+    ReliefWriteOptions q;
+    q.quantize8 = true;
+    put("valid8.relief", encodeReliefAsset(sampleAsset(), q));
+    ReliefAsset two = sampleAsset();
+    two.views.push_back(two.views[0]);
+    two.source = "../model.glb";
+    put("twoviews.relief", encodeReliefAsset(two));
+    put("truncated.relief", std::vector<std::uint8_t>(valid.begin(), valid.begin() + std::ptrdiff_t(valid.size() / 2)));
+    std::vector<std::uint8_t> flipped = valid;
+    flipped[flipped.size() / 3] ^= 0x5a;
+    put("flipped.relief", flipped);
+    put("empty.relief", {});
+    // Every seed parses or is refused with a reason.
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(dir))
+    {
+        ReliefAsset a;
+        std::string error;
+        if (!readReliefAsset(e.path().string(), a, error)) { EXPECT_FALSE(error.empty()) << e.path(); }
+        ++files;
+    }
+    EXPECT_GE(files, 6);
+}

@@ -289,9 +289,20 @@ private:
             case TINYGLTF_MODE_TRIANGLE_FAN: mode = GL_TRIANGLE_FAN; break;
             default: fail(where + ": mode " + std::to_string(prim.mode) + " is not a glTF primitive mode (0 to 6)");
         }
+        // Whole primitives only: OSG's triangle functors read count rounded up to the next
+        // whole triangle (found by fuzz_gltf: four TRIANGLES indices read past the array).
+        auto checkCount = [&](std::size_t count, const char* what) {
+            const bool ok = mode == GL_TRIANGLES ? count % 3 == 0
+                            : mode == GL_LINES   ? count % 2 == 0
+                            : mode == GL_TRIANGLE_STRIP || mode == GL_TRIANGLE_FAN ? count == 0 || count >= 3
+                            : mode == GL_LINE_STRIP || mode == GL_LINE_LOOP        ? count == 0 || count >= 2
+                                                                                   : true;
+            if (!ok) fail(where + ": " + str(count) + " " + what + " do not make whole primitives of mode " + std::to_string(prim.mode < 0 ? 4 : prim.mode));
+        };
         if (prim.indices >= 0)
         {
             const std::vector<std::uint32_t> idx = indices(prim.indices, where + " indices");
+            checkCount(idx.size(), "indices");
             for (std::size_t k = 0; k < idx.size(); ++k)
                 if (idx[k] >= n)
                     fail(where + " indices: index " + std::to_string(idx[k]) + " at position " + str(k) + " is out of range (" + str(n) + " vertices)");
@@ -299,10 +310,18 @@ private:
             g->addPrimitiveSet(de.get());
         }
         else
+        {
+            checkCount(n, "vertices");
             g->addPrimitiveSet(new osg::DrawArrays(mode, 0, GLsizei(n)));
+        }
 
         if (mat) applyMaterial(*g, *mat, where);
-        if (!haveNormals && (mode == GL_TRIANGLES || mode == GL_TRIANGLE_STRIP || mode == GL_TRIANGLE_FAN))
+        // osgUtil's smoother sorts vertices by position: a NaN there breaks its ordering (found
+        // by fuzz_gltf: a crash inside osgUtil). Such geometry keeps no normals; the baker drops
+        // its non-finite triangles anyway.
+        bool finite = true;
+        for (float x : pos) finite = finite && std::isfinite(x);
+        if (!haveNormals && finite && (mode == GL_TRIANGLES || mode == GL_TRIANGLE_STRIP || mode == GL_TRIANGLE_FAN))
             osgUtil::SmoothingVisitor::smooth(*g);
         return g;
     }
@@ -397,8 +416,32 @@ public:
     }
 };
 
+// The conversion from bytes in memory, for the fuzzer (fuzz/fuzz_gltf.cpp includes this file
+// with OSGRELIEF_GLTF_FUZZ defined): glb when it starts with the glTF magic, JSON otherwise.
+osg::ref_ptr<osg::Node> osgReliefGltfFromMemory(const unsigned char* data, std::size_t size, std::string& error)
+{
+    tinygltf::TinyGLTF loader;
+    tinygltf::Model model;
+    std::string warn;
+    const bool glb = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
+    const bool ok = glb ? loader.LoadBinaryFromMemory(&model, &error, &warn, data, static_cast<unsigned int>(size), "")
+                        : loader.LoadASCIIFromString(&model, &error, &warn, reinterpret_cast<const char*>(data),
+                                                     static_cast<unsigned int>(size), "");
+    if (!ok) return nullptr;
+    try
+    {
+        return Converter(model).scene();
+    }
+    catch (const Failure& f)
+    {
+        error = f.what;
+        return nullptr;
+    }
+}
+
 // osgDB looks for osgdb_<extension>: the same reader is built as osgdb_gltf and osgdb_glb.
-#ifdef OSGRELIEF_GLB_PLUGIN
+#ifdef OSGRELIEF_GLTF_FUZZ
+#elif defined(OSGRELIEF_GLB_PLUGIN)
 REGISTER_OSGPLUGIN(glb, ReaderWriterGLTF)
 #else
 REGISTER_OSGPLUGIN(gltf, ReaderWriterGLTF)
