@@ -29,6 +29,7 @@
 #include <osgGA/TerrainManipulator>
 #include <osgGA/TrackballManipulator>
 #include <osgText/Text>
+#include <osgViewer/CompositeViewer>
 #include <osgViewer/Viewer>
 #include <osgViewer/ViewerEventHandlers>
 
@@ -59,7 +60,7 @@ struct Settings
 {
     CityOptions city;
     bool headless = false, bench = false, showChoice = false, exactDepth = false;
-    int frames = 60, width = 1280, height = 720, maxTiles = 0, supersample = 2, memoryCycles = 0;
+    int frames = 60, width = 1280, height = 720, maxTiles = 0, supersample = 2, memoryCycles = 0, views = 1;
     double maxGrowth = -1.0;
     std::string out = "city.png", pathFile, mode = "auto", markdown, csv;
     osgRelief::Method method = osgRelief::Method::MaxMip;
@@ -93,6 +94,8 @@ void usage()
                  "  --width W --height H   (default 1280x720)\n"
                  "  --mode auto|mesh|imposter   the ReliefLOD global override\n"
                  "  --show-choice       tint buildings: mesh red, imposter green\n"
+                 "  --views N           headless: N views (1-4) of one city in a CompositeViewer with a cull\n"
+                 "                      thread per camera and a draw thread per context (the threading test)\n"
                  "  --memory-cycles N   fly the path out and back N times (paged cities load and expire tiles)\n"
                  "                      and print the resident memory after each cycle and the peak\n"
                  "  --max-growth PCT    with --memory-cycles: fail if the last cycle ends more than PCT% above\n"
@@ -173,6 +176,7 @@ bool parse(int argc, char** argv, Settings& s, std::string& error)
             else if (a == "--markdown") s.markdown = value();
             else if (a == "--supersample") s.supersample = integer(1, 4);
             else if (a == "--memory-cycles") s.memoryCycles = integer(1, 100000);
+            else if (a == "--views") s.views = integer(1, 4);
             else if (a == "--max-growth") s.maxGrowth = number(0.0, 1000.0);
             else if (a == "--csv") s.csv = value();
             else throw std::runtime_error("unknown option '" + a + "' (--help lists them)");
@@ -426,6 +430,66 @@ int runMemoryCycles(City& city, osg::Node* scene, const Settings& s, osgRelief::
         return fail("resident memory grew from " + std::to_string(after[1]) + " MiB after cycle 2 to " + std::to_string(after.back()) +
                     " MiB after cycle " + std::to_string(after.size()) + ", over the " + std::to_string(s.maxGrowth) + "% allowed");
     return 0;
+}
+
+// Several views of one city, each its own window and context, culled and drawn on their own
+// threads (CullThreadPerCameraDrawThreadPerContext): the views sit at different points of the
+// path, so one ReliefLOD is seen at different sizes by different threads in the same frame.
+int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
+{
+    std::string error;
+    const std::vector<CameraPose> path = loadPath(s, city, error);
+    if (path.empty()) return fail(error);
+    osgViewer::CompositeViewer viewer;
+    viewer.setThreadingModel(osgViewer::ViewerBase::CullThreadPerCameraDrawThreadPerContext);
+    std::vector<osg::ref_ptr<osgViewer::View>> views;
+    std::vector<osg::ref_ptr<osg::Image>> images;
+    for (int k = 0; k < s.views; ++k)
+    {
+        osg::ref_ptr<osgViewer::View> view = new osgViewer::View;
+        osg::ref_ptr<osgViewer::GraphicsWindow> window = ctx->createWindow(s.width, s.height);
+        if (!window) return fail("no window for view " + std::to_string(k + 1));
+        osg::Camera* cam = view->getCamera();
+        cam->setGraphicsContext(window.get());
+        cam->setViewport(0, 0, s.width, s.height);
+        cam->setDrawBuffer(GL_NONE);
+        cam->setReadBuffer(GL_NONE);
+        osg::ref_ptr<osg::Image> image = new osg::Image;
+        image->allocateImage(s.width, s.height, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+        cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+        cam->attach(osg::Camera::COLOR_BUFFER, image.get());
+        cam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
+        cam->setClearColor(kSky);
+        cam->setProjectionMatrixAsPerspective(60.0, double(s.width) / s.height, 2.0, 6000.0);
+        cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
+        view->setLightingMode(osg::View::NO_LIGHT);
+        view->setSceneData(scene);
+        viewer.addView(view.get());
+        views.push_back(view);
+        images.push_back(image);
+    }
+    viewer.realize();
+    std::cout << "renderer: " << ctx->description() << "\n";
+    const auto start = std::chrono::steady_clock::now();
+    for (int f = 0; f < s.frames; ++f)
+    {
+        for (int k = 0; k < s.views; ++k)
+        {
+            const CameraPose& p = path[(std::size_t(f) + std::size_t(k) * path.size() / std::size_t(s.views)) % path.size()];
+            views[std::size_t(k)]->getCamera()->setViewMatrixAsLookAt(p.eye, p.centre, p.up);
+        }
+        city.counters->reset();
+        viewer.frame();
+    }
+    viewer.stopThreading();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::cout << "city: " << s.views << " views, " << s.frames << " frames on CullThreadPerCameraDrawThreadPerContext in " << std::fixed
+              << std::setprecision(1) << seconds << " s\n";
+    std::vector<unsigned char> pixels(std::size_t(s.width) * s.height * 3);
+    for (int y = 0; y < s.height; ++y)
+        for (int x = 0; x < s.width; ++x)
+            std::copy(images[0]->data(x, s.height - 1 - y), images[0]->data(x, s.height - 1 - y) + 3, &pixels[(std::size_t(y) * s.width + x) * 3]);
+    return osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, pixels) ? 0 : 1;
 }
 
 int runHeadless(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
@@ -733,6 +797,7 @@ int main(int argc, char** argv)
     osg::ref_ptr<osg::Group> scene = withSun(city.root.get());
     if (s.bench) return runBench(city, scene.get(), s, ctx.get());
     if (s.memoryCycles > 0 && s.headless) return runMemoryCycles(city, scene.get(), s, ctx.get());
+    if (s.views > 1 && s.headless) return runViews(city, scene.get(), s, ctx.get());
     if (s.headless) return runHeadless(city, scene.get(), s, ctx.get());
     return runInteractive(city, scene.get(), s);
 }
