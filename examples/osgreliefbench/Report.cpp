@@ -166,18 +166,24 @@ int runReport(const ReportOptions& opt)
                 meshMs.push_back({name + " " + std::to_string(res) + " " + std::to_string(angle), mMs});
                 imposter->setMethod(Method::Analytic);
                 const Shot analytic = cam.shoot(imposter.get());
+                // One cell: time, error against the mesh, misses against analytic.
+                auto measure = [&](ReliefImposter* drawn, const std::string& method, double epsilon) {
+                    Cell c;
+                    c.scene = name;
+                    c.method = method;
+                    c.res = res;
+                    c.angle = angle;
+                    c.epsilon = epsilon;
+                    const Shot shot = cam.shoot(drawn);
+                    c.ms = cam.time(drawn, frames);
+                    c.m = cam.compare(meshShot, shot, diagonal);
+                    c.m.missRate = cam.compare(analytic, shot, diagonal).missRate;
+                    return c;
+                };
                 for (Method m : methods)
                 {
                     imposter->setMethod(m);
-                    Cell c;
-                    c.scene = name;
-                    c.method = methodName(m);
-                    c.res = res;
-                    c.angle = angle;
-                    const Shot shot = cam.shoot(imposter.get());
-                    c.ms = cam.time(imposter.get(), frames);
-                    c.m = cam.compare(meshShot, shot, diagonal);
-                    c.m.missRate = cam.compare(analytic, shot, diagonal).missRate;
+                    const Cell c = measure(imposter.get(), methodName(m), 0.0);
                     cells.push_back(c);
                     if (angle == 45 && res == figureRes && m != Method::Robust) figure.push_back(c);
                 }
@@ -195,17 +201,7 @@ int runReport(const ReportOptions& opt)
                     }
                     robust->setExactDepth(true);
                     robust->setMethod(Method::Robust);
-                    Cell c;
-                    c.scene = name;
-                    c.method = "robust";
-                    c.res = res;
-                    c.angle = angle;
-                    c.epsilon = e;
-                    const Shot shot = cam.shoot(robust.get());
-                    c.ms = cam.time(robust.get(), frames);
-                    c.m = cam.compare(meshShot, shot, diagonal);
-                    c.m.missRate = cam.compare(analytic, shot, diagonal).missRate;
-                    figure.push_back(c);
+                    figure.push_back(measure(robust.get(), "robust", e));
                 }
             }
         }
