@@ -87,8 +87,12 @@ case "$cmd" in
       || { cat "$SAN_DIR.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
     cmake --build "$SAN_DIR" -j "$JOBS"
     log "ctest -L 'unit|gl' under the sanitizers"
+    # The broken-shader test runs without leak checking: after it passes, LeakSanitizer's own
+    # tracer crashes at exit (signal 11) every time in CI, once Mesa has failed a program.
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$SAN_DIR" -L 'unit|gl' --output-on-failure -j "$JOBS" --repeat until-pass:2
+      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E 'AnImposterThatCannotDraw' --output-on-failure -j "$JOBS" --repeat until-pass:2
+    ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --test-dir "$SAN_DIR" -R 'AnImposterThatCannotDraw' --output-on-failure
     # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 60), from
     # the seed corpus those tests wrote and the past crashes in fuzz/regressions.
     PACKAGES=(clang libclang-rt-14-dev)
