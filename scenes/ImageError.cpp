@@ -77,11 +77,10 @@ double ErrorCamera::time(osg::Node* node, int frames)
     return ms[ms.size() / 2];
 }
 
-double ErrorCamera::distance(int x, int y, float depth) const
+double ErrorCamera::distance(const osg::Matrixd& toWorld, const osg::Vec3d& eye, int x, int y, float depth) const
 {
-    const osg::Matrixd inv = osg::Matrixd::inverse(_view * _projection);
-    const osg::Vec3d p = osg::Vec3d((x + 0.5) / _w * 2 - 1, (y + 0.5) / _h * 2 - 1, 2.0 * depth - 1.0) * inv;
-    return (p - osg::Matrixd::inverse(_view).getTrans()).length();
+    const osg::Vec3d p = osg::Vec3d((x + 0.5) / _w * 2 - 1, (y + 0.5) / _h * 2 - 1, 2.0 * depth - 1.0) * toWorld;
+    return (p - eye).length();
 }
 
 ImageMetrics ErrorCamera::compare(const Shot& ref, const Shot& other, double diagonal) const
@@ -89,6 +88,9 @@ ImageMetrics ErrorCamera::compare(const Shot& ref, const Shot& other, double dia
     ImageMetrics m;
     std::size_t either = 0, one = 0, both = 0, refCovered = 0, missed = 0;
     double sum = 0.0, se = 0.0;
+    // Once per comparison, not per pixel.
+    const osg::Matrixd toWorld = osg::Matrixd::inverse(_view * _projection);
+    const osg::Vec3d eye = osg::Matrixd::inverse(_view).getTrans();
     for (int y = 0; y < _h; ++y)
         for (int x = 0; x < _w; ++x)
         {
@@ -105,7 +107,7 @@ ImageMetrics ErrorCamera::compare(const Shot& ref, const Shot& other, double dia
             missed += a && !b;
             if (!(a && b)) continue;
             ++both;
-            const double e = std::fabs(distance(x, y, ref.depth[i]) - distance(x, y, other.depth[i])) / diagonal;
+            const double e = std::fabs(distance(toWorld, eye, x, y, ref.depth[i]) - distance(toWorld, eye, x, y, other.depth[i])) / diagonal;
             sum += e;
             m.depthMax = std::max(m.depthMax, e);
         }

@@ -51,7 +51,8 @@ public:
     osgViewer::Viewer& viewer() { return _viewer; }
 
 private:
-    double distance(int x, int y, float depth) const;
+    /** Eye distance of a pixel's window depth, with `toWorld` the inverse view-projection. */
+    double distance(const osg::Matrixd& toWorld, const osg::Vec3d& eye, int x, int y, float depth) const;
 
     osgViewer::Viewer _viewer;
     osg::ref_ptr<osg::Image> _colour, _depth;
