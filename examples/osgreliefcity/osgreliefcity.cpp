@@ -447,13 +447,8 @@ int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     for (int k = 0; k < s.views; ++k)
     {
         osg::ref_ptr<osgViewer::View> view = new osgViewer::View;
-        osg::ref_ptr<osgViewer::GraphicsWindow> window = ctx->createWindow(s.width, s.height);
-        if (!window) return fail("no window for view " + std::to_string(k + 1));
         osg::Camera* cam = view->getCamera();
-        cam->setGraphicsContext(window.get());
-        cam->setViewport(0, 0, s.width, s.height);
-        cam->setDrawBuffer(GL_NONE);
-        cam->setReadBuffer(GL_NONE);
+        if (!ctx->setUpCamera(*cam, s.width, s.height)) return fail("no window for view " + std::to_string(k + 1));
         osg::ref_ptr<osg::Image> image = new osg::Image;
         image->allocateImage(s.width, s.height, 1, GL_RGBA, GL_UNSIGNED_BYTE);
         cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);

@@ -299,21 +299,27 @@ osg::ref_ptr<osgViewer::GraphicsWindow> HeadlessContext::createWindow(int width,
     return new EGLWindow(traits.get(), this, gl);
 }
 
-void HeadlessContext::setUpViewer(osgViewer::Viewer& viewer, int width, int height)
+bool HeadlessContext::setUpCamera(osg::Camera& camera, int width, int height)
 {
     osg::ref_ptr<osgViewer::GraphicsWindow> window = createWindow(width, height);
-    if (!window) return;
-    viewer.setThreadingModel(osgViewer::ViewerBase::SingleThreaded);
-    osg::Camera* camera = viewer.getCamera();
-    camera->setGraphicsContext(window.get());
-    camera->setViewport(0, 0, width, height);
-    camera->setProjectionMatrixAsPerspective(30.0, double(width) / height, 1.0, 1000.0);
+    if (!window) return false;
+    camera.setGraphicsContext(window.get());
+    camera.setViewport(0, 0, width, height);
     // No default framebuffer to draw to or read from: cameras render into FBOs. GL_NONE keeps
     // OSG from calling glDrawBuffer/glReadBuffer itself, which it does before binding the FBO,
     // where GL_COLOR_ATTACHMENT0 on the surfaceless default framebuffer is GL_INVALID_OPERATION;
     // a bound FBO draws to and reads from its colour attachment 0 by default.
-    camera->setDrawBuffer(GL_NONE);
-    camera->setReadBuffer(GL_NONE);
+    camera.setDrawBuffer(GL_NONE);
+    camera.setReadBuffer(GL_NONE);
+    return true;
+}
+
+void HeadlessContext::setUpViewer(osgViewer::Viewer& viewer, int width, int height)
+{
+    osg::Camera* camera = viewer.getCamera();
+    if (!setUpCamera(*camera, width, height)) return;
+    viewer.setThreadingModel(osgViewer::ViewerBase::SingleThreaded);
+    camera->setProjectionMatrixAsPerspective(30.0, double(width) / height, 1.0, 1000.0);
     // Make current every frame: other viewers (a baker, say) use contexts of their own.
     viewer.setReleaseContextAtEndOfFrameHint(true);
 }
