@@ -8,6 +8,7 @@
 #include <osgViewer/Viewer>
 
 #include <cmath>
+#include <string>
 
 namespace osgRelief::test {
 
@@ -66,5 +67,25 @@ struct View
     }
 };
 
+
+/** Collects OSG's notify messages at `level` or more severe while it lives. */
+struct NotifyCapture
+{
+    struct Handler : osg::NotifyHandler
+    {
+        osg::NotifySeverity level;
+        std::string text;
+        explicit Handler(osg::NotifySeverity l) : level(l) {}
+        void notify(osg::NotifySeverity s, const char* message) override
+        {
+            if (s <= level) text += message;
+        }
+    };
+    osg::ref_ptr<Handler> handler;
+    osg::ref_ptr<osg::NotifyHandler> previous = osg::getNotifyHandler();
+    explicit NotifyCapture(osg::NotifySeverity level = osg::DEBUG_FP) : handler(new Handler(level)) { osg::setNotifyHandler(handler.get()); }
+    ~NotifyCapture() { osg::setNotifyHandler(previous.get()); }
+    const std::string& text() const { return handler->text; }
+};
 
 }

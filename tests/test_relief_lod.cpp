@@ -142,30 +142,26 @@ TEST(ReliefLOD, OrthographicCamerasGlobalOverrideAndBadSettings)
     l->setHysteresis(1.5);
     EXPECT_LT(l->getHysteresis(), 1.0);
     // One child only: it is drawn whatever the size, with one warning; none: nothing, no crash.
-    struct Capture : osg::NotifyHandler
+    std::string captured;
     {
-        std::string text;
-        void notify(osg::NotifySeverity, const char* message) override { text += message; }
-    };
-    osg::ref_ptr<Capture> capture = new Capture;
-    osg::ref_ptr<osg::NotifyHandler> previous = osg::getNotifyHandler();
-    osg::setNotifyHandler(capture.get());
-    osg::ref_ptr<ReliefLOD> lone = new ReliefLOD;
-    lone->setName("lone");
-    lone->addChild(ball({1, 0, 0, 1}, 1.0f).get());
-    View w1(ctx.get(), lone.get(), 100, 100);
-    w1.frameAt(30.0, 1.0, 10.0);
-    w1.frameAt(30.0, 1.0, 10.0);
-    EXPECT_EQ(w1.drawn(), 'm');
-    osg::ref_ptr<ReliefLOD> empty = new ReliefLOD;
-    View w0(ctx.get(), empty.get(), 100, 100);
-    w0.frameAt(30.0, 1.0, 10.0);
-    EXPECT_EQ(w0.drawn(), '-');
-    osg::setNotifyHandler(previous.get());
+        osgRelief::test::NotifyCapture capture;
+        osg::ref_ptr<ReliefLOD> lone = new ReliefLOD;
+        lone->setName("lone");
+        lone->addChild(ball({1, 0, 0, 1}, 1.0f).get());
+        View w1(ctx.get(), lone.get(), 100, 100);
+        w1.frameAt(30.0, 1.0, 10.0);
+        w1.frameAt(30.0, 1.0, 10.0);
+        EXPECT_EQ(w1.drawn(), 'm');
+        osg::ref_ptr<ReliefLOD> empty = new ReliefLOD;
+        View w0(ctx.get(), empty.get(), 100, 100);
+        w0.frameAt(30.0, 1.0, 10.0);
+        EXPECT_EQ(w0.drawn(), '-');
+        captured = capture.text();
+    }
     const std::string expected = "ReliefLOD \"lone\": 1 child(ren), expected 2";
-    const std::size_t at = capture->text.find(expected);
-    EXPECT_NE(at, std::string::npos) << capture->text;
-    EXPECT_EQ(capture->text.find(expected, at + 1), std::string::npos) << "warned once, not every frame";
+    const std::size_t at = captured.find(expected);
+    EXPECT_NE(at, std::string::npos) << captured;
+    EXPECT_EQ(captured.find(expected, at + 1), std::string::npos) << "warned once, not every frame";
 }
 
 TEST(ReliefLOD, TwoViewsOnTwoThreadsEachGetTheirOwnChild)
@@ -182,13 +178,8 @@ TEST(ReliefLOD, TwoViewsOnTwoThreadsEachGetTheirOwnChild)
     for (int k = 0; k < 2; ++k)
     {
         osg::ref_ptr<osgViewer::View> view = new osgViewer::View;
-        osg::ref_ptr<osgViewer::GraphicsWindow> window = ctx->createWindow(160, 120);
-        ASSERT_TRUE(window.valid());
         osg::Camera* cam = view->getCamera();
-        cam->setGraphicsContext(window.get());
-        cam->setViewport(0, 0, 160, 120);
-        cam->setDrawBuffer(GL_NONE); // as HeadlessContext::setUpViewer: the FBO's own buffers
-        cam->setReadBuffer(GL_NONE);
+        ASSERT_TRUE(ctx->setUpCamera(*cam, 160, 120));
         images[k] = new osg::Image;
         images[k]->allocateImage(160, 120, 1, GL_RGBA, GL_UNSIGNED_BYTE);
         cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
@@ -391,24 +382,17 @@ TEST(ReliefLOD, AnImposterThatCannotDrawLeavesTheMeshWithOneMessage)
     l->addChild(ball({1, 0, 0, 1}, 1.0f).get());
     l->addChild(imposter.get());
     l->setThreshold(100.0);
-    struct Capture : osg::NotifyHandler
-    {
-        std::string text;
-        void notify(osg::NotifySeverity s, const char* message) override
-        {
-            if (s <= osg::WARN) text += message;
-        }
-    };
-    osg::ref_ptr<Capture> capture = new Capture;
-    osg::ref_ptr<osg::NotifyHandler> previous = osg::getNotifyHandler();
-    osg::setNotifyHandler(capture.get());
+    std::string captured;
     View v(ctx.get(), l.get(), 120, 120);
-    for (int f = 0; f < 10; ++f) v.frameAt(45.0, l->getBound().radius(), 50.0); // imposter-sized
-    osg::setNotifyHandler(previous.get());
+    {
+        osgRelief::test::NotifyCapture capture(osg::WARN);
+        for (int f = 0; f < 10; ++f) v.frameAt(45.0, l->getBound().radius(), 50.0); // imposter-sized
+        captured = capture.text();
+    }
     EXPECT_GT(imposter->getShaderFailures(), 0u);
     EXPECT_EQ(v.drawn(), 'm') << "the mesh stands in for the imposter that cannot draw";
     const std::string ours = "osgRelief::ReliefImposter: the relief shader did not";
-    const std::size_t at = capture->text.find(ours);
-    EXPECT_NE(at, std::string::npos) << capture->text;
-    EXPECT_EQ(capture->text.find(ours, at + 1), std::string::npos) << "one message, not one per frame";
+    const std::size_t at = captured.find(ours);
+    EXPECT_NE(at, std::string::npos) << captured;
+    EXPECT_EQ(captured.find(ours, at + 1), std::string::npos) << "one message, not one per frame";
 }

@@ -253,8 +253,11 @@ void ReliefLOD::traverse(osg::NodeVisitor& nv)
     osg::Node* imposter = getChild(1);
     // An imposter that cannot draw (its program failed; ReliefImposter has said why, once):
     // the mesh stands in for it.
-    const ReliefImposter* relief = dynamic_cast<const ReliefImposter*>(imposter);
-    if (relief && relief->getShaderFailures() > 0) level = 0;
+    if (level > 0)
+    {
+        const ReliefImposter* relief = dynamic_cast<const ReliefImposter*>(imposter);
+        if (relief && relief->getShaderFailures() > 0) level = 0;
+    }
     if (level < 16 && meshPending(mesh))
     {
         mesh->accept(nv); // asks the DatabasePager for the mesh; draws nothing yet
