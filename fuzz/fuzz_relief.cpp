@@ -1,4 +1,4 @@
-// libFuzzer target: the .relief parser. Any input must give an asset or an error naming the
+// libFuzzer target: the .relief parser, whole and header only. Any input must give an asset or an error naming the
 // field, never a crash; an accepted asset must encode and parse back to the same bytes.
 #include <osgRelief/ReliefAsset>
 
@@ -10,6 +10,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 {
     osgRelief::ReliefAsset asset;
     std::string error;
+    // The header alone (what a damaged file still says about its mesh) must never crash either.
+    if (!osgRelief::parseReliefAssetHeader(data, size, "fuzz.relief", asset, error) && error.empty()) std::abort();
+    asset = osgRelief::ReliefAsset();
+    error.clear();
     if (!osgRelief::parseReliefAsset(data, size, "fuzz.relief", asset, error))
     {
         if (error.empty()) std::abort(); // a refusal must say why

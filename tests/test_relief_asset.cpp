@@ -277,6 +277,43 @@ TEST(ReliefAsset, MalformedFilesGetFieldLevelErrors)
     }
 }
 
+TEST(ReliefAsset, TheHeaderOfADamagedFileStillNamesItsMesh)
+{
+    const ReliefAsset good = sampleAsset();
+    const std::vector<std::uint8_t> b = encodeReliefAsset(good);
+    const std::size_t headerEnd = chunks(b)[0].at + 8 + chunks(b)[0].len;
+    std::vector<std::uint8_t> flipped = b;
+    flipped[b.size() / 2] ^= 0x40;
+    std::vector<std::vector<std::uint8_t>> damaged = {flipped, without(b, "HGHT", 1)};
+    for (std::size_t n = headerEnd; n < b.size(); n += 97) damaged.emplace_back(b.begin(), b.begin() + std::ptrdiff_t(n));
+    for (const std::vector<std::uint8_t>& x : damaged)
+    {
+        ReliefAsset a;
+        std::string error;
+        ASSERT_FALSE(parseReliefAsset(x.data(), x.size(), "d.relief", a, error));
+        ASSERT_TRUE(parseReliefAssetHeader(x.data(), x.size(), "d.relief", a, error)) << error;
+        EXPECT_EQ(a.source, good.source);
+        EXPECT_EQ(a.boundsMin, good.boundsMin);
+        EXPECT_EQ(a.boundsMax, good.boundsMax);
+        EXPECT_EQ(a.methods, good.methods);
+        EXPECT_TRUE(a.views.empty());
+    }
+    // A damaged header is refused as the full parser refuses it.
+    for (std::size_t n = 0; n < headerEnd; ++n)
+    {
+        ReliefAsset a;
+        std::string error;
+        ASSERT_FALSE(parseReliefAssetHeader(b.data(), n, "h.relief", a, error)) << n;
+        ASSERT_EQ(error.rfind("h.relief: ", 0), 0u) << error;
+    }
+    std::vector<std::uint8_t> x = b;
+    x[chunks(b)[0].at + 8] = 0x80; // unknown ASET flag
+    std::string error;
+    ReliefAsset a;
+    EXPECT_FALSE(parseReliefAssetHeader(x.data(), x.size(), "h.relief", a, error));
+    EXPECT_NE(error.find("asset header (ASET): unknown flags"), std::string::npos) << error;
+}
+
 TEST(ReliefAsset, RandomCorruptionNeverCrashes)
 {
     // A small in-test fuzz: flip bytes and reseal the checksum so the parser's field checks run.

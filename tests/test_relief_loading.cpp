@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -143,6 +144,84 @@ TEST(ReliefLoading, MeshIsPagedInOnlyWhenACameraWantsIt)
     osgDB::ReaderWriter::ReadResult rr = osgDB::Registry::instance()->readNode(file, osg::ref_ptr<osgDB::Options>(new osgDB::Options("threshold=far")).get());
     EXPECT_FALSE(rr.validNode());
     EXPECT_NE(rr.message().find("threshold=far"), std::string::npos) << rr.message();
+}
+
+TEST(ReliefLoading, ADamagedAssetDrawsItsMeshWithOneWarning)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    Dir d("osgrelief_damaged_");
+    ASSERT_TRUE(osgDB::writeNodeFile(*ball({1, 0, 0, 1}, 1.0f), (d.path / "ball.osgt").string()));
+    BakeOptions o;
+    o.depthResolution = 32;
+    o.colorResolution = 32;
+    ReliefAsset asset;
+    BakeReport report;
+    osg::ref_ptr<osg::Node> green = ball({0, 1, 0, 1}, 1.0f);
+    ASSERT_TRUE(ReliefBaker(ctx.get()).bake(green.get(), o, asset, report, error)) << error;
+    asset.source = "../ball.osgt";
+    const std::vector<std::uint8_t> good = encodeReliefAsset(asset);
+    const std::string file = (d.path / "assets" / "ball.relief").string();
+    auto install = [&](const std::vector<std::uint8_t>& bytes) {
+        std::ofstream(file, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    };
+    std::vector<std::uint8_t> flipped = good;
+    flipped[good.size() * 3 / 4] ^= 0x10; // inside the last view's data
+    const std::vector<std::uint8_t> truncated(good.begin(), good.begin() + std::ptrdiff_t(good.size() - 1000));
+    struct Case { const char* what; std::vector<std::uint8_t> bytes; const char* says; };
+    for (const Case& c : {Case{"a flipped bit", flipped, "checksum"}, Case{"a truncated copy", truncated, "truncated"}})
+    {
+        SCOPED_TRACE(c.what);
+        install(c.bytes);
+        osgRelief::test::NotifyCapture warnings(osg::WARN);
+        osg::ref_ptr<osgDB::Options> opts = new osgDB::Options("threshold=100");
+        osg::ref_ptr<osg::Node> node = osgDB::readRefNodeFile(file, opts.get());
+        ReliefLOD* l = asLOD(node.get());
+        ASSERT_NE(l, nullptr) << warnings.text();
+        osg::PagedLOD* paged = pagedMesh(node.get());
+        ASSERT_NE(paged, nullptr);
+        EXPECT_EQ(fs::path(paged->getFileName(0)), (d.path / "ball.osgt").lexically_normal());
+        // Well inside the imposter's range: the pager brings the mesh and the mesh is drawn.
+        View v(ctx.get(), node.get(), 120, 120);
+        const double r = std::sqrt(3.0);
+        for (int f = 0; f < 500 && paged->getNumChildren() == 0; ++f)
+        {
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+            v.frameAt(45.0, r, 40.0);
+        }
+        ASSERT_EQ(paged->getNumChildren(), 1u) << "the DatabasePager loaded the mesh";
+        for (int f = 0; f < 3; ++f) v.frameAt(45.0, r, 40.0);
+        EXPECT_EQ(v.drawn(), 'm');
+        v.frameAt(45.0, r, 110.0);
+        EXPECT_EQ(v.drawn(), 'm');
+        // One message, naming the file, what is wrong and what is drawn instead.
+        const std::string& text = warnings.text();
+        EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
+        EXPECT_NE(text.find(file), std::string::npos) << text;
+        EXPECT_NE(text.find(c.says), std::string::npos) << text;
+        EXPECT_NE(text.find("drawing its mesh " + (d.path / "ball.osgt").string()), std::string::npos) << text;
+        std::vector<std::uint8_t> after(c.bytes.size());
+        std::ifstream(file, std::ios::binary).read(reinterpret_cast<char*>(after.data()), std::streamsize(after.size()));
+        EXPECT_EQ(after, c.bytes) << "the damaged file is left as it was";
+    }
+
+    // Where the mesh cannot stand in, the read fails and says why, both ways.
+    install(flipped);
+    osgDB::ReaderWriter::ReadResult rr =
+        osgDB::Registry::instance()->readNode(file, osg::ref_ptr<osgDB::Options>(new osgDB::Options("imposterOnly")).get());
+    EXPECT_FALSE(rr.validNode());
+    EXPECT_NE(rr.message().find("checksum"), std::string::npos) << rr.message();
+    fs::remove(d.path / "ball.osgt");
+    rr = osgDB::Registry::instance()->readNode(file, nullptr);
+    EXPECT_FALSE(rr.validNode());
+    EXPECT_NE(rr.message().find("is not there to draw instead"), std::string::npos) << rr.message();
+    // A damaged header names no mesh: the header's own error.
+    std::vector<std::uint8_t> header = good;
+    header[8] = 9;
+    install(header);
+    rr = osgDB::Registry::instance()->readNode(file, nullptr);
+    EXPECT_NE(rr.message().find("version 9 is not supported"), std::string::npos) << rr.message();
 }
 
 TEST(ReliefLoading, PseudoLoaderBakesOnLoadAndCachesNextToTheModel)

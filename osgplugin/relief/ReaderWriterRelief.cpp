@@ -176,8 +176,15 @@ public:
             return node ? ReadResult(node.get()) : ReadResult(error);
         }
         if (path.empty()) return ReadResult::FILE_NOT_FOUND;
-        if (!osgRelief::readReliefAsset(path, asset, error)) return ReadResult(error);
-        osg::ref_ptr<osg::Node> node = makeNode(asset, path, options, error, nullptr);
+        osg::ref_ptr<osg::Node> node;
+        if (!osgRelief::readReliefAsset(path, asset, error))
+        {
+            // Damaged views (a truncated copy, a flipped bit): the header may still name the mesh.
+            std::string ignored;
+            if (osgRelief::readReliefAssetHeader(path, asset, ignored)) node = meshInstead(asset, path, options, error);
+        }
+        else
+            node = makeNode(asset, path, options, error, nullptr);
         return node ? ReadResult(node.get()) : ReadResult(error);
     }
 
@@ -239,7 +246,7 @@ private:
         if (!imposter->setAsset(asset, error))
         {
             error = path + ": " + error;
-            return nullptr;
+            return mesh ? nullptr : meshInstead(asset, path, options, error);
         }
         imposter->setName(osgDB::getSimpleFileName(path));
         if (!option(options, "imposterOnly").empty() || (asset.source.empty() && !mesh)) return imposter;
@@ -261,25 +268,61 @@ private:
             lod->setThresholdMode(osgRelief::ReliefLOD::ThresholdMode::GeometricError);
             lod->setMaxScreenSpaceError(pixelError);
         }
-        if (mesh) lod->addChild(mesh);
-        else
-        {
-            // Paged: the DatabasePager loads the mesh the first time a camera wants it, and
-            // expires it when none has for a while. Until then ReliefLOD draws the imposter.
-            osg::ref_ptr<osg::PagedLOD> paged = new osg::PagedLOD;
-            const fs::path source(asset.source);
-            paged->setFileName(0, source.is_absolute() ? asset.source
-                                                       : (fs::path(path).parent_path() / source).lexically_normal().string());
-            paged->setRange(0, 0.0f, FLT_MAX);
-            const osg::BoundingSphere bound = imposter->getBound();
-            paged->setCenterMode(osg::LOD::USER_DEFINED_CENTER);
-            paged->setCenter(bound.center());
-            paged->setRadius(bound.radius());
-            if (options) paged->setDatabaseOptions(const_cast<Options*>(options));
-            lod->addChild(paged.get());
-        }
+        // Paged: the DatabasePager loads the mesh the first time a camera wants it, and expires
+        // it when none has for a while. Until then ReliefLOD draws the imposter.
+        lod->addChild(mesh ? mesh : pagedMesh(sourcePath(asset, path), imposter->getBound(), options).get());
         lod->addChild(imposter.get());
         return lod;
+    }
+
+    // The asset at `path` cannot give an imposter (`error` says why): a ReliefLOD that draws its
+    // mesh at every distance, with one warning, when the header names a mesh that is there.
+    // Otherwise nullptr, and `error` says also why the mesh cannot stand in.
+    osg::ref_ptr<osg::Node> meshInstead(const osgRelief::ReliefAsset& header, const std::string& path, const Options* options,
+                                        std::string& error) const
+    {
+        if (!option(options, "imposterOnly").empty()) return nullptr;
+        if (header.source.empty())
+        {
+            error += "; the asset names no mesh to draw instead";
+            return nullptr;
+        }
+        const std::string meshPath = sourcePath(header, path);
+        std::error_code ec;
+        if (!fs::is_regular_file(meshPath, ec))
+        {
+            error += "; its mesh " + meshPath + " is not there to draw instead";
+            return nullptr;
+        }
+        OSG_WARN << "osgdb_relief: " << error << "; drawing its mesh " << meshPath << " at every distance instead" << std::endl;
+        const glm::dvec3 lo = header.boundsMin, hi = header.boundsMax;
+        const osg::BoundingBox box(osg::Vec3(float(lo.x), float(lo.y), float(lo.z)), osg::Vec3(float(hi.x), float(hi.y), float(hi.z)));
+        osg::ref_ptr<osgRelief::ReliefLOD> lod = new osgRelief::ReliefLOD;
+        lod->setName(osgDB::getSimpleFileName(path));
+        lod->addChild(pagedMesh(meshPath, osg::BoundingSphere(box), options).get());
+        // An imposter without an asset: ReliefLOD draws the mesh in its place.
+        osg::ref_ptr<osgRelief::ReliefImposter> empty = new osgRelief::ReliefImposter;
+        empty->setName(osgDB::getSimpleFileName(path) + " (damaged)");
+        lod->addChild(empty.get());
+        return lod;
+    }
+
+    static std::string sourcePath(const osgRelief::ReliefAsset& asset, const std::string& path)
+    {
+        const fs::path source(asset.source);
+        return source.is_absolute() ? asset.source : (fs::path(path).parent_path() / source).lexically_normal().string();
+    }
+
+    static osg::ref_ptr<osg::PagedLOD> pagedMesh(const std::string& file, const osg::BoundingSphere& bound, const Options* options)
+    {
+        osg::ref_ptr<osg::PagedLOD> paged = new osg::PagedLOD;
+        paged->setFileName(0, file);
+        paged->setRange(0, 0.0f, FLT_MAX);
+        paged->setCenterMode(osg::LOD::USER_DEFINED_CENTER);
+        paged->setCenter(bound.center());
+        paged->setRadius(bound.radius());
+        if (options) paged->setDatabaseOptions(const_cast<Options*>(options));
+        return paged;
     }
 };
 

@@ -253,8 +253,12 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
     return std::move(w.out);
 }
 
-bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& result,
-                      std::string& error)
+namespace {
+
+// headerOnly: stop at the asset header, skipping (but bounding) the chunks before it, and check
+// neither the views nor the checksum.
+bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& result, std::string& error,
+           bool headerOnly)
 {
     auto fail = [&](const std::string& what) {
         error = name + ": " + what;
@@ -287,6 +291,11 @@ bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::str
         if (len > size - at - 8)
             return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": length " + std::to_string(len) +
                         " runs past the end of the file (" + std::to_string(size) + " bytes): the file is truncated");
+        if (headerOnly && tag != "ASET")
+        {
+            at += 8 + len;
+            continue;
+        }
         Reader r{data + at + 8, len, 0, std::string(), std::string()};
         if (tag == "END ")
         {
@@ -337,6 +346,12 @@ bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::str
             }
             r.done();
             if (!r.error.empty()) return fail(r.error);
+            if (headerOnly)
+            {
+                result = std::move(asset);
+                error.clear();
+                return true;
+            }
         }
         else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR")
         {
@@ -493,7 +508,7 @@ bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::str
     return true;
 }
 
-bool readReliefAsset(const std::string& path, ReliefAsset& asset, std::string& error)
+bool readFile(const std::string& path, std::vector<std::uint8_t>& bytes, std::string& error)
 {
     std::ifstream in(path, std::ios::binary);
     if (!in)
@@ -501,13 +516,39 @@ bool readReliefAsset(const std::string& path, ReliefAsset& asset, std::string& e
         error = path + ": cannot open: " + std::strerror(errno);
         return false;
     }
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     if (in.bad())
     {
         error = path + ": read failed: " + std::strerror(errno);
         return false;
     }
-    return parseReliefAsset(bytes.data(), bytes.size(), path, asset, error);
+    return true;
+}
+
+}
+
+bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& asset,
+                      std::string& error)
+{
+    return parse(data, size, name, asset, error, false);
+}
+
+bool parseReliefAssetHeader(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& asset,
+                            std::string& error)
+{
+    return parse(data, size, name, asset, error, true);
+}
+
+bool readReliefAsset(const std::string& path, ReliefAsset& asset, std::string& error)
+{
+    std::vector<std::uint8_t> bytes;
+    return readFile(path, bytes, error) && parseReliefAsset(bytes.data(), bytes.size(), path, asset, error);
+}
+
+bool readReliefAssetHeader(const std::string& path, ReliefAsset& asset, std::string& error)
+{
+    std::vector<std::uint8_t> bytes;
+    return readFile(path, bytes, error) && parseReliefAssetHeader(bytes.data(), bytes.size(), path, asset, error);
 }
 
 bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, std::string& error, const ReliefWriteOptions& options)

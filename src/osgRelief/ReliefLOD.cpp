@@ -251,12 +251,12 @@ void ReliefLOD::traverse(osg::NodeVisitor& nv)
     }
     osg::Node* mesh = getChild(0);
     osg::Node* imposter = getChild(1);
-    // An imposter that cannot draw (its program failed; ReliefImposter has said why, once):
-    // the mesh stands in for it.
+    // An imposter that cannot draw (its program failed, or it holds no asset because its file
+    // was damaged; whoever found out has said why, once): the mesh stands in for it.
     if (level > 0)
     {
         const ReliefImposter* relief = dynamic_cast<const ReliefImposter*>(imposter);
-        if (relief && relief->getShaderFailures() > 0) level = 0;
+        if (relief && (!relief->getAsset() || relief->getShaderFailures() > 0)) level = 0;
     }
     if (level < 16 && meshPending(mesh))
     {
