@@ -117,6 +117,33 @@ case "$cmd" in
       grep -E "^Done|stat::number_of_executed_units" "$FUZZ_DIR/fuzz_$target.log" || true
     done
     ;;
+  tsan)
+    # CI's third stage: two views of a small city on CullThreadPerCameraDrawThreadPerContext for
+    # TSAN_FRAMES frames (default 200) under ThreadSanitizer. Only the project is instrumented;
+    # tests/tsan_reports.sh fails the stage on any report whose access is the project's code and
+    # lists the others (OSG's, which is not instrumented). It runs on Mesa's softpipe: under TSan,
+    # llvmpipe crashes on a draw thread within the first frames (a pointer read inside
+    # swrast_dri.so). The archetypes are baked first by the ordinary build, on llvmpipe.
+    install_packages
+    [ -x "$BUILD_DIR/examples/osgreliefcity" ] || configure_and_build
+    TSAN_DIR=${TSAN_DIR:-build-tsan}
+    log "configure with -fsanitize=thread in $TSAN_DIR"
+    cmake -S . -B "$TSAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=thread -DOSGRELIEF_BUILD_TESTS=OFF \
+      >"$TSAN_DIR.configure.log" 2>&1 || { cat "$TSAN_DIR.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
+    cmake --build "$TSAN_DIR" -j "$JOBS" --target osgreliefcity
+    city=(--buildings 24 --archetypes 6 --threshold 20 --width 128 --height 72 --cache "$TSAN_DIR/city-cache")
+    log "bake the city's archetypes (ordinary build, llvmpipe)"
+    "$BUILD_DIR/examples/osgreliefcity" "${city[@]}" --headless --frames 1 --out "$TSAN_DIR/baked.png" >/dev/null
+    logs="$TSAN_DIR/tsan-logs"
+    rm -rf "$logs"
+    mkdir -p "$logs"
+    log "two views, ${TSAN_FRAMES:-200} frames under ThreadSanitizer (softpipe)"
+    GALLIUM_DRIVER=softpipe TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp log_path=$logs/report exitcode=0 halt_on_error=0" \
+      "$TSAN_DIR/examples/osgreliefcity" "${city[@]}" --headless --views 2 --frames "${TSAN_FRAMES:-200}" --out "$TSAN_DIR/views.png"
+    shopt -s nullglob
+    reports=("$logs"/report.*)
+    if [ ${#reports[@]} -eq 0 ]; then echo "ThreadSanitizer: 0 reports"; else tests/tsan_reports.sh "$PWD" "${reports[@]}"; fi
+    ;;
   *)
     echo "usage: ./run.sh demo | ./run.sh test" >&2
     exit 2

@@ -59,6 +59,11 @@ if(NOT OSGRELIEF_SANITIZE)
   set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300)
 endif()
 
+# CI's ThreadSanitizer stage sorts reports with tsan_reports.sh; it must tell the project's races
+# (a real one, recorded from ReliefLOD without its lock) from OSG's.
+add_test(NAME tsan_reports_classifier COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_tsan_reports.sh)
+set_tests_properties(tsan_reports_classifier PROPERTIES LABELS unit)
+
 # Google Benchmark: ns per ray of each method (prints figures; fails only if it cannot run).
 add_executable(bench_methods bench_methods.cpp)
 target_link_libraries(bench_methods PRIVATE osgRelief::osgRelief osgReliefScenes benchmark::benchmark)

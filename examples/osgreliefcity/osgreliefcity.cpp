@@ -466,6 +466,8 @@ int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     viewer.realize();
     std::cout << "renderer: " << ctx->description() << "\n";
     const auto start = std::chrono::steady_clock::now();
+    long meshes = 0, imposters = 0; // culled in every view, all frames; the cull threads of a frame
+                                    // are done with the counters once the next frame() begins
     for (int f = 0; f < s.frames; ++f)
     {
         for (int k = 0; k < s.views; ++k)
@@ -473,13 +475,17 @@ int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
             const CameraPose& p = path[(std::size_t(f) + std::size_t(k) * path.size() / std::size_t(s.views)) % path.size()];
             views[std::size_t(k)]->getCamera()->setViewMatrixAsLookAt(p.eye, p.centre, p.up);
         }
+        meshes += city.counters->meshes;
+        imposters += city.counters->imposters;
         city.counters->reset();
         viewer.frame();
     }
     viewer.stopThreading();
+    meshes += city.counters->meshes;
+    imposters += city.counters->imposters;
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::cout << "city: " << s.views << " views, " << s.frames << " frames on CullThreadPerCameraDrawThreadPerContext in " << std::fixed
-              << std::setprecision(1) << seconds << " s\n";
+              << std::setprecision(1) << seconds << " s; " << meshes << " buildings drawn as meshes, " << imposters << " as imposters\n";
     std::vector<unsigned char> pixels(std::size_t(s.width) * s.height * 3);
     for (int y = 0; y < s.height; ++y)
         for (int x = 0; x < s.width; ++x)
