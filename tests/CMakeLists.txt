@@ -97,6 +97,11 @@ add_test(NAME bench_report_quick
                  --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.csv --plot ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.png)
 set_tests_properties(bench_report_quick PROPERTIES LABELS bench TIMEOUT 300)
 
+# cube6, box6 and auto on three of the city's archetypes: image error against the mesh, bake time.
+add_test(NAME bench_layouts_quick
+         COMMAND osgreliefbench --layouts --quick --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_layouts_quick.md)
+set_tests_properties(bench_layouts_quick PROPERTIES LABELS bench TIMEOUT 300)
+
 # Memory: a paged city flown out and back six times (tiles load and expire) must not grow by
 # more than 5% after its second cycle; prints resident and peak memory per cycle.
 add_test(NAME city_memory_cycles

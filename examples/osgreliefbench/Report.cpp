@@ -308,3 +308,94 @@ int runReport(const ReportOptions& opt)
     }
     return 0;
 }
+
+int runLayouts(const ReportOptions& opt)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    if (!ctx)
+    {
+        std::cerr << "osgreliefbench: " << error << "\n";
+        return 1;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    const int count = opt.quick ? 3 : 20, size = 320;
+    const BakeLayout layouts[] = {BakeLayout::Cube6, BakeLayout::Box6, BakeLayout::Auto};
+    const double angles[] = {45.0, 80.0};
+    ErrorCamera cam(ctx.get(), size, size);
+    std::ostringstream md;
+    md << "Renderer: " << ctx->description() << ". Machine: " << osgReliefExamples::machineDescription() << ". The city's "
+       << "archetypes (osgreliefcity's seed 1) baked at 128^2 height and 256^2 colour, as the city bakes them. Each imposter "
+       << "(maxmip, exact depth) against its mesh, " << size << "x" << size << ", the bounding sphere from 2.5 radii at polar "
+       << "angles 45 and 80 degrees (azimuth 35), the mean of the two. Cells: PSNR dB / coverage mismatch % / bake s.\n\n"
+       << "| archetype | box (m) | cube6 | box6 | auto | auto keeps |\n|---|---|---|---|---|---|\n";
+    struct Sum { double psnr = 0, coverage = 0, seconds = 0; } sums[3];
+    int cube6Sharper = 0, box6Sharper = 0, box6Tighter = 0;
+    bool finite = true;
+    for (int a = 0; a < count; ++a)
+    {
+        osg::ref_ptr<osg::Geode> raw = buildArchetypeMesh(archetypeParams(a));
+        osg::ref_ptr<osg::Node> mesh = lit(raw.get());
+        const osg::BoundingBox bb = raw->getBoundingBox();
+        md << "| " << a << " | " << num(bb.xMax() - bb.xMin(), 0) << " x " << num(bb.yMax() - bb.yMin(), 0) << " x "
+           << num(bb.zMax() - bb.zMin(), 0) << " |";
+        std::string kept;
+        double psnr[3] = {0, 0, 0}, coverage[3] = {0, 0, 0};
+        for (int l = 0; l < 3; ++l)
+        {
+            std::cerr << "osgreliefbench: archetype " << a + 1 << "/" << count << ", " << bakeLayoutName(layouts[l]) << "\n";
+            BakeOptions o;
+            o.layout = layouts[l];
+            o.depthResolution = 128;
+            o.colorResolution = 256;
+            ReliefAsset asset;
+            BakeReport report;
+            const auto bakeStart = std::chrono::steady_clock::now();
+            if (!ReliefBaker(ctx.get()).bake(raw.get(), o, asset, report, error))
+            {
+                std::cerr << "osgreliefbench: archetype " << a << ", " << bakeLayoutName(layouts[l]) << ": " << error << "\n";
+                return 1;
+            }
+            const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
+            osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+            if (!imposter->setAsset(asset, error))
+            {
+                std::cerr << "osgreliefbench: archetype " << a << ": " << error << "\n";
+                return 1;
+            }
+            imposter->setExactDepth(true);
+            const double diagonal = glm::length(asset.boundsMax - asset.boundsMin);
+            for (double angle : angles)
+            {
+                cam.aim(raw->getBound(), angle, 2.5);
+                const ImageMetrics m = cam.compare(cam.shoot(mesh.get()), cam.shoot(imposter.get()), diagonal);
+                psnr[l] += m.psnr / std::size(angles);
+                coverage[l] += m.coverageMismatch / std::size(angles);
+            }
+            finite = finite && std::isfinite(psnr[l]) && std::isfinite(coverage[l]);
+            sums[l].psnr += psnr[l] / count;
+            sums[l].coverage += coverage[l] / count;
+            sums[l].seconds += seconds;
+            md << " " << num(psnr[l], 2) << " / " << num(100 * coverage[l], 2) << " / " << num(seconds, 1) << " |";
+            if (layouts[l] == BakeLayout::Auto)
+                kept = report.views.size() == 1 ? "box" : std::to_string(report.views.size()) + " cube views";
+        }
+        cube6Sharper += psnr[0] > psnr[1];
+        box6Sharper += psnr[1] > psnr[0];
+        box6Tighter += coverage[1] < coverage[0];
+        md << " " << kept << " |\n";
+    }
+    md << "| mean | |";
+    for (const Sum& s : sums) md << " " << num(s.psnr, 2) << " / " << num(100 * s.coverage, 2) << " / " << num(s.seconds / count, 1) << " |";
+    md << " |\n\nPSNR higher with cube6 for " << cube6Sharper << " of " << count << " archetypes, with box6 for " << box6Sharper
+       << "; coverage mismatch lower with box6 for " << box6Tighter << ". Whole run: "
+       << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s.\n";
+    std::cout << md.str() << std::flush;
+    if (!opt.markdown.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.markdown, md.str())) return 1;
+    if (!finite)
+    {
+        std::cerr << "osgreliefbench: a figure of the layout comparison is not finite\n";
+        return 1;
+    }
+    return 0;
+}

@@ -12,3 +12,7 @@ struct ReportOptions
 };
 
 int runReport(const ReportOptions& options);
+
+/** osgreliefbench --layouts: the city's archetypes baked with cube6, box6 and auto, each imposter
+  * rendered against its mesh (PSNR, coverage mismatch) with its bake time. `quick`: 3 archetypes. */
+int runLayouts(const ReportOptions& options);

@@ -56,7 +56,7 @@ namespace {
 
 struct Options
 {
-    bool cpu = false, quick = false, check = false, bake = false, gpu = false, report = false;
+    bool cpu = false, quick = false, check = false, bake = false, gpu = false, report = false, layouts = false;
     std::string plot;
     std::string csv, precomputeCsv, markdown, radiusPng, picture;
     int stride = 4;
@@ -101,6 +101,9 @@ void usage(std::ostream& out)
            "                      coverage mismatch, depth error, PSNR, miss rate against analytic;\n"
            "                      robust over epsilon (Fig. 12); --quick: terrain and car, 32^2 and 64^2,\n"
            "                      45 degrees; --markdown, --csv, --plot FILE.png (gnuplot)\n"
+           "  --layouts           the city's 20 archetypes baked with cube6, box6 and auto: PSNR and\n"
+           "                      coverage mismatch against the mesh at 45 and 80 degrees, bake time;\n"
+           "                      --quick: 3 archetypes; --markdown\n"
            "  --bake              bake time of a 100k-triangle mesh, cube6, 256^2 depth, 512^2\n"
            "                      colour, split into GPU render and CPU precompute\n"
            "  --radius-png FILE   picture of the safety radius (paper Fig. 12): rows terrain, grid,\n"
@@ -846,6 +849,7 @@ int main(int argc, char** argv)
         else if (a == "--bake") opt.bake = true;
         else if (a == "--gpu") opt.gpu = true;
         else if (a == "--report") opt.report = true;
+        else if (a == "--layouts") opt.layouts = true;
         else if (a == "--plot") opt.plot = value("a PNG file name");
         else if (a == "--picture") opt.picture = value("a file name");
         else if (a == "--csv") opt.csv = value("a file name");
@@ -915,6 +919,21 @@ int main(int argc, char** argv)
             return 1;
         }
     }
+    if (opt.layouts)
+    {
+        ReportOptions r;
+        r.quick = opt.quick;
+        r.markdown = opt.markdown;
+        try
+        {
+            return runLayouts(r);
+        }
+        catch (const std::exception& e)
+        {
+            std::cerr << "osgreliefbench: " << e.what() << "\n";
+            return 1;
+        }
+    }
     if (opt.gpu)
     {
         if (const int rc = runGpu(opt)) return rc;
@@ -927,7 +946,7 @@ int main(int argc, char** argv)
     }
     if (!opt.cpu)
     {
-        std::cerr << "osgreliefbench: choose a report: --cpu, --report, --gpu or --bake\n";
+        std::cerr << "osgreliefbench: choose a report: --cpu, --report, --layouts, --gpu or --bake\n";
         usage(std::cerr);
         return 2;
     }
