@@ -73,6 +73,21 @@ void writeGltfBox(const fs::path& dir)
            R"("buffers":[{"byteLength":168,"uri":"box.bin"}]})";
 }
 
+// The mesh file (d/ball.osgt) is a red ball; `asset` is baked from a green one and names that
+// file as its source (from d/assets), so what is drawn says which child drew it.
+void redMeshGreenImposter(HeadlessContext* ctx, const Dir& d, ReliefAsset& asset)
+{
+    ASSERT_TRUE(osgDB::writeNodeFile(*ball({1, 0, 0, 1}, 1.0f), (d.path / "ball.osgt").string()));
+    BakeOptions o;
+    o.depthResolution = 32;
+    o.colorResolution = 32;
+    BakeReport report;
+    std::string error;
+    osg::ref_ptr<osg::Node> green = ball({0, 1, 0, 1}, 1.0f);
+    ASSERT_TRUE(ReliefBaker(ctx).bake(green.get(), o, asset, report, error)) << error;
+    asset.source = "../ball.osgt";
+}
+
 #ifndef OSGRELIEF_TOOL_PREFIX
 #define OSGRELIEF_TOOL_PREFIX ""
 #endif
@@ -91,16 +106,8 @@ TEST(ReliefLoading, MeshIsPagedInOnlyWhenACameraWantsIt)
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
     ASSERT_TRUE(ctx.valid()) << error;
     Dir d("osgrelief_paged_");
-    // The mesh file is red; the asset is baked from a green ball, so what is drawn says which.
-    ASSERT_TRUE(osgDB::writeNodeFile(*ball({1, 0, 0, 1}, 1.0f), (d.path / "ball.osgt").string()));
-    BakeOptions o;
-    o.depthResolution = 32;
-    o.colorResolution = 32;
     ReliefAsset asset;
-    BakeReport report;
-    osg::ref_ptr<osg::Node> green = ball({0, 1, 0, 1}, 1.0f);
-    ASSERT_TRUE(ReliefBaker(ctx.get()).bake(green.get(), o, asset, report, error)) << error;
-    asset.source = "../ball.osgt";
+    ASSERT_NO_FATAL_FAILURE(redMeshGreenImposter(ctx.get(), d, asset));
     const std::string file = (d.path / "assets" / "ball.relief").string();
     ASSERT_TRUE(writeReliefAsset(asset, file, error)) << error;
 
@@ -152,15 +159,8 @@ TEST(ReliefLoading, ADamagedAssetDrawsItsMeshWithOneWarning)
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
     ASSERT_TRUE(ctx.valid()) << error;
     Dir d("osgrelief_damaged_");
-    ASSERT_TRUE(osgDB::writeNodeFile(*ball({1, 0, 0, 1}, 1.0f), (d.path / "ball.osgt").string()));
-    BakeOptions o;
-    o.depthResolution = 32;
-    o.colorResolution = 32;
     ReliefAsset asset;
-    BakeReport report;
-    osg::ref_ptr<osg::Node> green = ball({0, 1, 0, 1}, 1.0f);
-    ASSERT_TRUE(ReliefBaker(ctx.get()).bake(green.get(), o, asset, report, error)) << error;
-    asset.source = "../ball.osgt";
+    ASSERT_NO_FATAL_FAILURE(redMeshGreenImposter(ctx.get(), d, asset));
     const std::vector<std::uint8_t> good = encodeReliefAsset(asset);
     const std::string file = (d.path / "assets" / "ball.relief").string();
     auto install = [&](const std::vector<std::uint8_t>& bytes) {

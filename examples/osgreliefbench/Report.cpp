@@ -105,17 +105,22 @@ const char* shortRenderer(const std::string& description)
     return description.find("llvmpipe") != std::string::npos ? "llvmpipe" : description.find("NVIDIA") != std::string::npos ? "NVIDIA" : "GPU";
 }
 
+// The headless context, or nullptr having said why.
+osg::ref_ptr<HeadlessContext> context()
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    if (!ctx) std::cerr << "osgreliefbench: " << error << "\n";
+    return ctx;
+}
+
 }
 
 int runReport(const ReportOptions& opt)
 {
     std::string error;
-    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
-    if (!ctx)
-    {
-        std::cerr << "osgreliefbench: " << error << "\n";
-        return 1;
-    }
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    if (!ctx) return 1;
     const auto start = std::chrono::steady_clock::now();
     const std::vector<std::string> names = opt.quick ? std::vector<std::string>{"terrain", "car"}
                                                      : std::vector<std::string>{"terrain", "grid", "car", "statue", "building"};
@@ -312,12 +317,8 @@ int runReport(const ReportOptions& opt)
 int runLayouts(const ReportOptions& opt)
 {
     std::string error;
-    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
-    if (!ctx)
-    {
-        std::cerr << "osgreliefbench: " << error << "\n";
-        return 1;
-    }
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    if (!ctx) return 1;
     const auto start = std::chrono::steady_clock::now();
     const int count = opt.quick ? 3 : 20, size = 320;
     const BakeLayout layouts[] = {BakeLayout::Cube6, BakeLayout::Box6, BakeLayout::Auto};
