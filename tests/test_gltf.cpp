@@ -347,4 +347,8 @@ TEST(Gltf, FuzzRegressionsGiveErrorsNotCrashes)
     EXPECT_GE(n, 1);
     osgDB::ReaderWriter::ReadResult r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/four-triangle-indices.gltf").string());
     EXPECT_NE(r.message().find("do not make whole primitives"), std::string::npos) << r.message();
+    // A BIN chunk whose length runs 4 bytes past the end: tinygltf read past the buffer.
+    r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/bin-chunk-past-the-end.glb").string());
+    EXPECT_NE(r.message().find("glb chunk 1 at offset 664: length 56 runs past the end of the data (724 bytes)"), std::string::npos)
+        << r.message();
 }

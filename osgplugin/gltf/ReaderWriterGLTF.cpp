@@ -18,11 +18,59 @@
 
 #include <cmath>
 #include <cstring>
+#include <cstdint>
+#include <vector>
+#include <iterator>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 
 namespace {
+
+// The glb container (header, then 8-byte chunk headers and their payloads), checked before
+// tinygltf sees it: this tinygltf copies the BIN chunk without checking that it fits in the
+// file (fuzz/regressions/gltf/bin-chunk-past-the-end.glb).
+bool checkGlb(const unsigned char* data, std::size_t size, std::string& error)
+{
+    auto u32 = [&](std::size_t at) {
+        return std::uint32_t(data[at]) | std::uint32_t(data[at + 1]) << 8 | std::uint32_t(data[at + 2]) << 16 | std::uint32_t(data[at + 3]) << 24;
+    };
+    std::ostringstream e;
+    if (size < 12)
+        e << "glb header: the file is " << size << " bytes, too short for the 12-byte header";
+    else if (std::memcmp(data, "glTF", 4) != 0)
+        e << "glb header: the magic is not \"glTF\"";
+    else if (u32(4) != 2)
+        e << "glb header: version " << u32(4) << ", expected 2";
+    else if (u32(8) > size)
+        e << "glb header: length " << u32(8) << " is more than the file's " << size << " bytes";
+    else if (size > 0xffffffffu)
+        e << "glb header: the file is larger than 4 GiB";
+    else
+    {
+        const std::size_t end = u32(8);
+        std::size_t at = 12;
+        for (int chunk = 0; at < end && e.str().empty(); ++chunk)
+        {
+            if (end - at < 8)
+            {
+                e << "glb chunk " << chunk << " at offset " << at << ": " << (end - at) << " bytes left, too few for a chunk header";
+                break;
+            }
+            const std::uint32_t length = u32(at), type = u32(at + 4);
+            if (length > end - at - 8)
+                e << "glb chunk " << chunk << " at offset " << at << ": length " << length << " runs past the end of the data ("
+                  << end << " bytes): the file is truncated";
+            else if (chunk == 0 && type != 0x4E4F534Au)
+                e << "glb chunk 0: type 0x" << std::hex << type << ", expected JSON (0x4e4f534a)";
+            at += 8 + std::size_t(length);
+        }
+        if (e.str().empty() && end < 20) e << "glb: no JSON chunk";
+    }
+    error = e.str();
+    return error.empty();
+}
 
 struct Failure
 {
@@ -395,8 +443,18 @@ public:
         tinygltf::TinyGLTF loader;
         tinygltf::Model model;
         std::string err, warn;
-        const bool ok = ext == "glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, path)
-                                     : loader.LoadASCIIFromFile(&model, &err, &warn, path);
+        bool ok;
+        if (ext == "glb")
+        {
+            std::ifstream in(path, std::ios::binary);
+            const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+            if (!in.good() && !in.eof()) return ReadResult(path + ": cannot be read");
+            if (!checkGlb(bytes.data(), bytes.size(), err)) return ReadResult(path + ": " + err);
+            ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()),
+                                             osgDB::getFilePath(path));
+        }
+        else
+            ok = loader.LoadASCIIFromFile(&model, &err, &warn, path);
         if (!warn.empty()) OSG_NOTICE << "osgdb_gltf: " << path << ": " << warn << std::endl;
         if (!ok) return ReadResult(path + ": " + (err.empty() ? std::string("tinygltf could not parse it") : err));
         try
@@ -424,6 +482,12 @@ osg::ref_ptr<osg::Node> osgReliefGltfFromMemory(const unsigned char* data, std::
     tinygltf::Model model;
     std::string warn;
     const bool glb = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
+    if (glb && !checkGlb(data, size, error)) return nullptr;
+    if (size > 0xffffffffu)
+    {
+        error = "larger than 4 GiB";
+        return nullptr;
+    }
     const bool ok = glb ? loader.LoadBinaryFromMemory(&model, &error, &warn, data, static_cast<unsigned int>(size), "")
                         : loader.LoadASCIIFromString(&model, &error, &warn, reinterpret_cast<const char*>(data),
                                                      static_cast<unsigned int>(size), "");
