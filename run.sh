@@ -44,10 +44,17 @@ install_packages() {
   $sudo apt-get install -y -q --no-install-recommends "${PACKAGES[@]}"
 }
 
+# configure DIR [cmake options...]: its output goes to DIR.configure.log, shown if it fails.
+configure() {
+  local dir=$1
+  shift
+  cmake -S . -B "$dir" "$@" >"$dir.configure.log" 2>&1 \
+    || { cat "$dir.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
+}
+
 configure_and_build() {
   log "configure ($BUILD_TYPE) in $BUILD_DIR"
-  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE="$BUILD_TYPE" >"$BUILD_DIR.configure.log" 2>&1 \
-    || { cat "$BUILD_DIR.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
+  configure "$BUILD_DIR" -DCMAKE_BUILD_TYPE="$BUILD_TYPE"
   log "build with $JOBS jobs"
   cmake --build "$BUILD_DIR" -j "$JOBS"
 }
@@ -83,8 +90,7 @@ case "$cmd" in
     install_packages
     SAN_DIR=${SAN_DIR:-build-asan}
     log "configure with -fsanitize=address,undefined in $SAN_DIR"
-    cmake -S . -B "$SAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=address,undefined >"$SAN_DIR.configure.log" 2>&1 \
-      || { cat "$SAN_DIR.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
+    configure "$SAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=address,undefined
     cmake --build "$SAN_DIR" -j "$JOBS"
     log "ctest -L 'unit|gl' under the sanitizers"
     # The broken-shader test runs without leak checking: after it passes, LeakSanitizer's own
@@ -99,9 +105,8 @@ case "$cmd" in
     install_packages
     FUZZ_DIR=${FUZZ_DIR:-build-fuzz}
     log "configure the fuzzers with clang in $FUZZ_DIR"
-    CXX=clang++ cmake -S . -B "$FUZZ_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_FUZZ=ON \
-      -DOSGRELIEF_BUILD_TESTS=OFF -DOSGRELIEF_BUILD_EXAMPLES=OFF >"$FUZZ_DIR.configure.log" 2>&1 \
-      || { cat "$FUZZ_DIR.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
+    CXX=clang++ configure "$FUZZ_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_FUZZ=ON \
+      -DOSGRELIEF_BUILD_TESTS=OFF -DOSGRELIEF_BUILD_EXAMPLES=OFF
     cmake --build "$FUZZ_DIR" -j "$JOBS" --target fuzz_relief fuzz_gltf
     for target in relief gltf; do
       corpus="$FUZZ_DIR/corpus/$target"
@@ -128,8 +133,7 @@ case "$cmd" in
     [ -x "$BUILD_DIR/examples/osgreliefcity" ] || configure_and_build
     TSAN_DIR=${TSAN_DIR:-build-tsan}
     log "configure with -fsanitize=thread in $TSAN_DIR"
-    cmake -S . -B "$TSAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=thread -DOSGRELIEF_BUILD_TESTS=OFF \
-      >"$TSAN_DIR.configure.log" 2>&1 || { cat "$TSAN_DIR.configure.log" >&2; echo "run.sh: configure failed" >&2; exit 1; }
+    configure "$TSAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=thread -DOSGRELIEF_BUILD_TESTS=OFF
     cmake --build "$TSAN_DIR" -j "$JOBS" --target osgreliefcity
     city=(--buildings 24 --archetypes 6 --threshold 20 --width 128 --height 72 --cache "$TSAN_DIR/city-cache")
     log "bake the city's archetypes (ordinary build, llvmpipe)"

@@ -17,14 +17,14 @@
 #include <tiny_gltf.h>
 
 #include <cmath>
-#include <cstring>
 #include <cstdint>
-#include <vector>
-#include <iterator>
+#include <cstring>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <sstream>
+#include <vector>
 
 namespace {
 
@@ -45,8 +45,6 @@ bool checkGlb(const unsigned char* data, std::size_t size, std::string& error)
         e << "glb header: version " << u32(4) << ", expected 2";
     else if (u32(8) > size)
         e << "glb header: length " << u32(8) << " is more than the file's " << size << " bytes";
-    else if (size > 0xffffffffu)
-        e << "glb header: the file is larger than 4 GiB";
     else
     {
         const std::size_t end = u32(8);
@@ -70,6 +68,23 @@ bool checkGlb(const unsigned char* data, std::size_t size, std::string& error)
     }
     error = e.str();
     return error.empty();
+}
+
+// glb (its container checked first) or JSON from bytes in memory; external files relative to
+// baseDir.
+bool loadModel(const unsigned char* data, std::size_t size, bool glb, const std::string& baseDir, tinygltf::Model& model,
+               std::string& error, std::string& warn)
+{
+    if (glb && !checkGlb(data, size, error)) return false;
+    if (size > 0xffffffffu)
+    {
+        error = "larger than 4 GiB";
+        return false;
+    }
+    tinygltf::TinyGLTF loader;
+    return glb ? loader.LoadBinaryFromMemory(&model, &error, &warn, data, static_cast<unsigned int>(size), baseDir)
+               : loader.LoadASCIIFromString(&model, &error, &warn, reinterpret_cast<const char*>(data), static_cast<unsigned int>(size),
+                                            baseDir);
 }
 
 struct Failure
@@ -440,7 +455,6 @@ public:
         const std::string path = osgDB::findDataFile(file, options);
         if (path.empty()) return ReadResult::FILE_NOT_FOUND;
 
-        tinygltf::TinyGLTF loader;
         tinygltf::Model model;
         std::string err, warn;
         bool ok;
@@ -449,12 +463,10 @@ public:
             std::ifstream in(path, std::ios::binary);
             const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
             if (!in.good() && !in.eof()) return ReadResult(path + ": cannot be read");
-            if (!checkGlb(bytes.data(), bytes.size(), err)) return ReadResult(path + ": " + err);
-            ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()),
-                                             osgDB::getFilePath(path));
+            ok = loadModel(bytes.data(), bytes.size(), true, osgDB::getFilePath(path), model, err, warn);
         }
         else
-            ok = loader.LoadASCIIFromFile(&model, &err, &warn, path);
+            ok = tinygltf::TinyGLTF().LoadASCIIFromFile(&model, &err, &warn, path);
         if (!warn.empty()) OSG_NOTICE << "osgdb_gltf: " << path << ": " << warn << std::endl;
         if (!ok) return ReadResult(path + ": " + (err.empty() ? std::string("tinygltf could not parse it") : err));
         try
@@ -478,20 +490,10 @@ public:
 // with OSGRELIEF_GLTF_FUZZ defined): glb when it starts with the glTF magic, JSON otherwise.
 osg::ref_ptr<osg::Node> osgReliefGltfFromMemory(const unsigned char* data, std::size_t size, std::string& error)
 {
-    tinygltf::TinyGLTF loader;
     tinygltf::Model model;
     std::string warn;
     const bool glb = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
-    if (glb && !checkGlb(data, size, error)) return nullptr;
-    if (size > 0xffffffffu)
-    {
-        error = "larger than 4 GiB";
-        return nullptr;
-    }
-    const bool ok = glb ? loader.LoadBinaryFromMemory(&model, &error, &warn, data, static_cast<unsigned int>(size), "")
-                        : loader.LoadASCIIFromString(&model, &error, &warn, reinterpret_cast<const char*>(data),
-                                                     static_cast<unsigned int>(size), "");
-    if (!ok) return nullptr;
+    if (!loadModel(data, size, glb, "", model, error, warn)) return nullptr;
     try
     {
         return Converter(model).scene();
