@@ -1,4 +1,4 @@
-add_executable(osgreliefbench osgreliefbench/osgreliefbench.cpp osgreliefbench/Report.cpp)
+add_executable(osgreliefbench osgreliefbench/osgreliefbench.cpp osgreliefbench/Report.cpp osgreliefbench/FidelityBench.cpp)
 target_link_libraries(osgreliefbench PRIVATE osgRelief::osgRelief osgReliefScenes osgRelief::OpenImageIO Threads::Threads
                       -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 target_compile_options(osgreliefbench PRIVATE ${OSGRELIEF_WARNINGS})

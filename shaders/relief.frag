@@ -1,34 +1,59 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR)
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
 #extension GL_ARB_conservative_depth : enable
 // The hit is never in front of the front face drawn, so early depth testing can stay on.
 layout(depth_greater) out float gl_FragDepth;
 #endif
-// osgRelief: ray casting of one relief view per fragment. The same algorithms as the CPU
-// reference in src/osgRelief (Intersection.cpp, RobustSearch.cpp, MaxMipSearch.cpp), in float.
-// Every loop has a hard bound; every division by a ray component has a result for 0 and -0.
+// osgRelief: ray casting of relief views per fragment (doc/design.md, "Rendering"). The same
+// algorithms as the CPU reference in src/osgRelief (Intersection.cpp, RobustSearch.cpp,
+// MaxMipSearch.cpp), in float. Every loop has a hard bound; every division by a ray component
+// has a result for 0 and -0.
+//
+// One view (box, frustum, cube6, box6): the ray is cast through this view's heightfield.
+// OSGRELIEF_HULL = n: n orthographic views of the whole object, each a heightfield solid; the
+// object is their intersection (the depth hull). The ray advances through each view's own
+// search until a point lies inside every solid; the view that sees the hit most head-on gives
+// its colour, normal and material.
+// Shading is OSG's fixed-function equation from baked per-texel terms (OSGRELIEF_MATERIALS):
+// emission, ambient with the light model's, diffuse, specular with shininess, every enabled
+// light, two-sided where the light model is, the colour mode, texture 0 and its mode.
 
 #ifndef OSGRELIEF_METHOD
 #define OSGRELIEF_METHOD 3
 #endif
 // 0 binary, 1 exact, 2 robust, 3 analytic, 4 maxmip
 
-uniform mat4 osgRelief_toNormalized;  // local -> normalized (u, v, w), homogeneous
+#ifdef OSGRELIEF_HULL
+#define VIEWS OSGRELIEF_HULL
+uniform mat4 osgRelief_viewToNormalized[VIEWS]; // local -> view k's normalized (u, v, w), affine
+uniform mat4 osgRelief_viewToLocal[VIEWS];      // their inverses
+uniform sampler2DArray osgRelief_surface;       // R32F: the depth w each view sees per texel
+#else
+#define VIEWS 1
+#endif
+uniform mat4 osgRelief_toNormalized;  // local -> normalized (u, v, w) of the view (of view 0 in a hull)
 uniform mat4 osgRelief_toLocal;       // its inverse
-uniform sampler2D osgRelief_height;   // R32F, W x H
-uniform sampler2D osgRelief_radius;   // R32F packed safety radius (robust)
-uniform sampler2D osgRelief_pyramid;  // R32F atlas of the max pyramid (maxmip)
+uniform sampler2DArray osgRelief_height;   // R32F, W x H x views
+uniform sampler2DArray osgRelief_radius;   // R32F packed safety radius (robust)
+uniform sampler2DArray osgRelief_pyramid;  // R32F atlas of the max pyramid (maxmip)
 uniform int osgRelief_levelOffset[16];
 uniform int osgRelief_levels;
 uniform int osgRelief_linearSteps;
 uniform int osgRelief_binarySteps;
 uniform bool osgRelief_clampZeroRadius;
-uniform sampler2D osgRelief_normals;  // RGB32F local-space unit normals, (0,0,0) where none
-uniform sampler2D osgRelief_color;    // RGBA8 albedo
+uniform sampler2DArray osgRelief_normals;  // RGB32F world (= local) normals as the mesh has them, (0,0,0) where none
+uniform sampler2DArray osgRelief_color;    // RGBA8: texture 0's colour (with materials) or the albedo, RGB premultiplied by coverage
+uniform sampler2DArray osgRelief_vcolor;   // RGBA8: vertex colour (RGB, premultiplied by coverage), material index (A)
+uniform sampler2D osgRelief_materials;     // RGBA32F, 9 texels per material (row)
 uniform float osgRelief_inset;        // rays keep to u, v in [inset, 1 - inset]
 uniform float osgRelief_fade;         // cross-fade: the fraction of pixels the imposter keeps
-uniform vec4 osgRelief_tint;          // multiplies the albedo (1 by default; placements recolour with it)
+uniform vec4 osgRelief_tint;          // multiplies the colour (1 by default; placements recolour with it)
+// Set at each draw from the state the imposter is drawn in (ReliefImposter's draw callback).
+uniform int osgRelief_lightMask;      // bit i: GL_LIGHTi enabled
+uniform int osgRelief_lighting;       // GL_LIGHTING enabled
+uniform int osgRelief_lightModel;     // bit 0 two-sided, bit 1 local viewer, bit 2 separate specular colour
+uniform vec4 osgRelief_stateMaterial[9]; // the osg::Material in force, laid out as a row of osgRelief_materials
 
 // 4x4 ordered-dither threshold in (0, 1) of a pixel. The imposter keeps a pixel where it is below
 // the fade fraction; the mesh, in ReliefLOD, where it is not: complementary masks.
@@ -45,13 +70,15 @@ out vec4 osgRelief_colour;
 const float INF = 1e30;
 const float GROUND = 1e-4;
 
-ivec2 fieldSize() { return textureSize(osgRelief_height, 0); }
+int gLayer = 0; // the view whose heightfield the methods read
+
+ivec2 fieldSize() { return textureSize(osgRelief_height, 0).xy; }
 int bound() { ivec2 s = fieldSize(); return 2 * (s.x + s.y) + 16; }
 
 float texel(int i, int j)
 {
     ivec2 s = fieldSize();
-    return texelFetch(osgRelief_height, clamp(ivec2(i, j), ivec2(0), s - 1), 0).r;
+    return texelFetch(osgRelief_height, ivec3(clamp(ivec2(i, j), ivec2(0), s - 1), gLayer), 0).r;
 }
 
 // Bilinear at continuous texel coordinates, clamped to the edge texels (Heightfield::sample).
@@ -196,7 +223,8 @@ float intersectRobust(float t0, float t1)
         ++iterations;
         int ci = clamp(int(c), 0, majorSize - 1);
         int cj = clamp(int(floor(on + t * dn)), 0, minorSize - 1);
-        int step = int(texelFetch(osgRelief_radius, xMajor ? ivec2(ci, cj) : ivec2(cj, ci), 0).r + 0.5);
+        ivec2 rs = textureSize(osgRelief_radius, 0).xy; // 1 x 1 (0: exact steps) when the asset has no radii
+        int step = int(texelFetch(osgRelief_radius, ivec3(clamp(xMajor ? ivec2(ci, cj) : ivec2(cj, ci), ivec2(0), rs - 1), gLayer), 0).r + 0.5);
         if (step == 0)
         {
             if (osgRelief_clampZeroRadius) step = 1;
@@ -237,7 +265,7 @@ float intersectRobust(float t0, float t1)
     return INF;
 }
 
-float pyramidMax(int level, int i, int j) { return texelFetch(osgRelief_pyramid, ivec2(osgRelief_levelOffset[level] + i, j), 0).r; }
+float pyramidMax(int level, int i, int j) { return texelFetch(osgRelief_pyramid, ivec3(osgRelief_levelOffset[level] + i, j, gLayer), 0).r; }
 
 float intersectMaxMip(float t0, float t1)
 {
@@ -286,15 +314,31 @@ float intersectMaxMip(float t0, float t1)
     return INF;
 }
 
+// The configured method from t0 to t1 on the current view.
+float search(float t0, float t1)
+{
+#if OSGRELIEF_METHOD == 0
+    return intersectBinary(t0, t1);
+#elif OSGRELIEF_METHOD == 1
+    return intersectExact(t0, t1);
+#elif OSGRELIEF_METHOD == 2
+    return intersectRobust(t0, t1);
+#elif OSGRELIEF_METHOD == 4
+    return intersectMaxMip(t0, t1);
+#else
+    return analyticSegment(t0, t1);
+#endif
+}
+
 // Clip to the view's box [inset, 1 - inset]^2 x [0, 1] for t >= 0 (the eye may be inside);
 // false when it misses.
-bool clipUnitBox(vec3 o, vec3 d, out float t0, out float t1)
+bool clipUnitBox(vec3 o, vec3 d, float inset, out float t0, out float t1)
 {
     t0 = 0.0;
     t1 = INF;
     for (int a = 0; a < 3; ++a)
     {
-        float lo = a < 2 ? osgRelief_inset : 0.0, hi = a < 2 ? 1.0 - osgRelief_inset : 1.0;
+        float lo = a < 2 ? inset : 0.0, hi = a < 2 ? 1.0 - inset : 1.0;
         if (d[a] == 0.0) { if (o[a] < lo || o[a] > hi) return false; continue; }
         float ta = (lo - o[a]) / d[a], tb = (hi - o[a]) / d[a];
         t0 = max(t0, min(ta, tb));
@@ -303,11 +347,247 @@ bool clipUnitBox(vec3 o, vec3 d, out float t0, out float t1)
     return t0 <= t1;
 }
 
+// Sets the methods' ray (O, D, gLayer) to a normalized line of one view.
+void useView(int layer, vec3 no, vec3 nd)
+{
+    ivec2 sz = fieldSize();
+    gLayer = layer;
+    O = vec3(no.x * float(sz.x) - 0.5, no.y * float(sz.y) - 0.5, no.z);
+    D = vec3(nd.x * float(sz.x), nd.y * float(sz.y), nd.z);
+}
+
+#ifdef OSGRELIEF_HULL
+vec3 viewPoint(int k, vec3 local) { return (osgRelief_viewToNormalized[k] * vec4(local, 1.0)).xyz; }
+vec3 viewDirection(int k, vec3 local) { return (osgRelief_viewToNormalized[k] * vec4(local, 0.0)).xyz; }
+
+// The first t in [t0, t1] where the local ray lo + t ld lies inside every view's solid; INF if
+// none. `owner`: the view whose search gave the last advance (the hull's surface is its there).
+// Steep views first: their searches are short, and the others usually only confirm.
+float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner)
+{
+    int order[VIEWS];
+    float steep[VIEWS];
+    for (int k = 0; k < VIEWS; ++k)
+    {
+        steep[k] = abs(viewDirection(k, ld).z);
+        int q = k;
+        while (q > 0 && steep[order[q - 1]] < steep[k]) { order[q] = order[q - 1]; --q; }
+        order[q] = k;
+    }
+    owner = order[0];
+    float t = t0;
+    for (int round = 0; round < 4 * VIEWS; ++round)
+    {
+        bool moved = false;
+        for (int q = 0; q < VIEWS; ++q)
+        {
+            int k = order[q];
+            useView(k, viewPoint(k, lo), viewDirection(k, ld));
+            if (gap(t) <= 1e-5) continue; // inside this solid already
+            float tk = search(t, t1);
+            if (!(tk < INF) || !(at(tk).z > GROUND)) return INF;
+            if (tk > t) { t = tk; moved = true; owner = k; }
+        }
+        if (!moved) return t;
+    }
+    return t; // bound reached: the last point found
+}
+#endif
+
+// Fixed-function lighting of one point (OpenGL 2.1 section 2.14.1), in eye space. `n` faces the
+// side lit; the material terms already hold the vertex colour where the colour mode puts it.
+struct Material { vec4 emission, ambient, diffuse, specular; float shininess; };
+
+void lightPoint(vec3 n, vec3 eyePos, Material m, out vec4 primary, out vec3 specularSum)
+{
+    vec3 c = m.emission.rgb + gl_LightModel.ambient.rgb * m.ambient.rgb;
+    specularSum = vec3(0.0);
+    bool localViewer = (osgRelief_lightModel & 2) != 0;
+    vec3 toEye = localViewer ? normalize(-eyePos) : vec3(0.0, 0.0, 1.0);
+    for (int i = 0; i < 8; ++i)
+    {
+        if ((osgRelief_lightMask & (1 << i)) == 0) continue;
+        vec4 pos = gl_LightSource[i].position;
+        vec3 L;
+        float attenuation = 1.0;
+        if (pos.w == 0.0) L = normalize(pos.xyz);
+        else
+        {
+            vec3 v = pos.xyz / pos.w - eyePos;
+            float d = length(v);
+            L = d > 0.0 ? v / d : vec3(0.0, 0.0, 1.0);
+            float k = gl_LightSource[i].constantAttenuation + d * (gl_LightSource[i].linearAttenuation + d * gl_LightSource[i].quadraticAttenuation);
+            attenuation = k > 0.0 ? 1.0 / k : 1.0;
+            if (gl_LightSource[i].spotCutoff <= 90.0)
+            {
+                float s = dot(-L, normalize(gl_LightSource[i].spotDirection));
+                attenuation *= s >= gl_LightSource[i].spotCosCutoff ? pow(max(s, 0.0), gl_LightSource[i].spotExponent) : 0.0;
+            }
+        }
+        float nl = dot(n, L);
+        vec3 term = gl_LightSource[i].ambient.rgb * m.ambient.rgb;
+        if (nl > 0.0)
+        {
+            term += nl * gl_LightSource[i].diffuse.rgb * m.diffuse.rgb;
+            float nh = max(dot(n, normalize(L + toEye)), 0.0);
+            float f = m.shininess > 0.0 ? pow(nh, m.shininess) : 1.0;
+            specularSum += attenuation * f * gl_LightSource[i].specular.rgb * m.specular.rgb;
+        }
+        c += attenuation * term;
+    }
+    primary = vec4(c, m.diffuse.a);
+}
+
+vec4 fetchMaterial(int index, int texelIndex) { return texelFetch(osgRelief_materials, ivec2(texelIndex, index), 0); }
+
+struct Shaded { vec3 rgb; float alpha; };
+
+// The colour of a surface point: its baked terms (albedo or texture colour, vertex colour,
+// material) lit as the mesh is (doc/design.md, "Shading"). n: the mesh's normal there (local);
+// nFacing: whether to turn it toward the viewer first (version 1 assets, whose normals are baked
+// facing their view); lit: the shadow factor of light 0's diffuse.
+Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColour, vec4 vertexColour, int materialIndex, bool flipToViewer, float lit)
+{
+    vec4 eyePos4 = gl_ModelViewMatrix * vec4(localHit, 1.0);
+    vec3 eyePos = eyePos4.xyz / eyePos4.w;
+    vec3 n = gl_NormalMatrix * nLocal; // not normalized: as fixed function does without GL_NORMALIZE
+    if (flipToViewer && dot(n, -eyePos) < 0.0) n = -n;
+#ifdef OSGRELIEF_MATERIALS
+    vec4 f0 = fetchMaterial(materialIndex, 0); // (inherit, colour mode, lighting, texture)
+    bool inherit = f0.x > 0.5;
+    int colorMode = int(f0.y + 0.5), lighting = int(f0.z + 0.5), textureMode = int(f0.w + 0.5);
+    bool blend = fetchMaterial(materialIndex, 9).x > 0.5;
+    // The mesh sets no material: it takes the one in force where it is drawn, OSG's default
+    // (ambient and diffuse from the vertex colour) unless a parent sets another.
+    if (inherit) colorMode = int(osgRelief_stateMaterial[0].y + 0.5);
+#else
+    bool inherit = false, blend = false;
+    int colorMode = 5, lighting = 0, textureMode = 0; // the albedo stands for ambient and diffuse
+#endif
+    bool twoSided = (osgRelief_lightModel & 1) != 0;
+    bool back = twoSided && dot(n, -eyePos) < 0.0;
+    if (back) n = -n;
+    vec4 c;
+    vec3 secondary = vec3(0.0);
+    bool lightingOn = lighting == 1 || (lighting == 0 && osgRelief_lighting != 0);
+    if (!lightingOn) c = vertexColour;
+    else
+    {
+        Material m;
+        if (inherit)
+        {
+            int b = back ? 4 : 0;
+            m.emission = osgRelief_stateMaterial[1 + b];
+            m.ambient = osgRelief_stateMaterial[2 + b];
+            m.diffuse = osgRelief_stateMaterial[3 + b];
+            m.specular = vec4(osgRelief_stateMaterial[4 + b].rgb, 1.0);
+            m.shininess = osgRelief_stateMaterial[4 + b].a;
+        }
+        else
+        {
+#ifdef OSGRELIEF_MATERIALS
+            int b = back ? 4 : 0;
+            m.emission = fetchMaterial(materialIndex, 1 + b);
+            m.ambient = fetchMaterial(materialIndex, 2 + b);
+            m.diffuse = fetchMaterial(materialIndex, 3 + b);
+            vec4 s = fetchMaterial(materialIndex, 4 + b);
+            m.specular = vec4(s.rgb, 1.0);
+            m.shininess = s.a;
+#else
+            m.emission = vec4(0.0, 0.0, 0.0, 1.0);
+            m.ambient = m.diffuse = vec4(0.8, 0.8, 0.8, 1.0);
+            m.specular = vec4(0.0, 0.0, 0.0, 1.0);
+            m.shininess = 0.0;
+#endif
+        }
+        if (colorMode == 1 || colorMode == 5) m.ambient = vertexColour;
+        if (colorMode == 2 || colorMode == 5) m.diffuse = vertexColour;
+        if (colorMode == 3) m.specular = vertexColour;
+        if (colorMode == 4) m.emission = vertexColour;
+        vec4 primary;
+        vec3 specularSum;
+        lightPoint(n, eyePos, m, primary, specularSum);
+        if (lit < 1.0 && (osgRelief_lightMask & 1) != 0)
+        {
+            // Self-shadow: light 0's diffuse taken back out where its light is blocked.
+            vec3 L0 = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz) : normalize(gl_LightSource[0].position.xyz - eyePos);
+            primary.rgb -= (1.0 - lit) * max(dot(n, L0), 0.0) * gl_LightSource[0].diffuse.rgb * m.diffuse.rgb;
+        }
+        // GL_SEPARATE_SPECULAR_COLOR adds the specular after texturing.
+        bool separate = (osgRelief_lightModel & 4) != 0;
+        c = vec4(clamp(primary.rgb + (separate ? vec3(0.0) : specularSum), 0.0, 1.0), primary.a);
+        if (separate) secondary = clamp(specularSum, 0.0, 1.0);
+    }
+    // Texture 0 by its mode (1 modulate, 2 replace, 3 decal: opaque textures replace, 4 blend with
+    // a black environment colour, 5 add); the albedo of version 1 assets is in vertexColour.
+    vec3 rgb = c.rgb;
+    if (textureMode == 1) rgb *= texColour.rgb;
+    else if (textureMode == 2 || textureMode == 3) rgb = texColour.rgb;
+    else if (textureMode == 4) rgb *= 1.0 - texColour.rgb;
+    else if (textureMode == 5) rgb = clamp(rgb + texColour.rgb, 0.0, 1.0);
+    Shaded result;
+    result.rgb = clamp(rgb + secondary, 0.0, 1.0) * osgRelief_tint.rgb;
+    // Blended materials keep their alpha (the diffuse one, or the vertex colour's where it
+    // stands for the diffuse or lighting is off); the imposter is then drawn blended.
+    result.alpha = blend ? clamp(c.a, 0.0, 1.0) : 1.0;
+    return result;
+}
+
+// The baked colour terms of view `layer` at (u, v): texture colour, vertex colour, material.
+void bakedTerms(vec2 uv, vec2 footprintX, vec2 footprintY, int layer, out vec4 texColour, out vec4 vertexColour, out int materialIndex)
+{
+    texColour = vec4(1.0);
+    vertexColour = vec4(1.0);
+    materialIndex = 0;
+#ifdef OSGRELIEF_COLOR
+    // Mipmapped, premultiplied by coverage: the mean over the covered texels only.
+    vec4 sampled = textureGrad(osgRelief_color, vec3(uv, float(layer)), footprintX, footprintY);
+    vec4 colour = sampled.a > 0.0 ? vec4(sampled.rgb / sampled.a, 1.0) : vec4(0.8, 0.8, 0.8, 1.0);
+#ifdef OSGRELIEF_MATERIALS
+    texColour = colour;
+#ifdef OSGRELIEF_VERTEX_COLOR
+    // The material index per texel (alpha), and the vertex colour (RGB) where parts have one per
+    // vertex; otherwise the part's one colour is its material's.
+    ivec3 sz = textureSize(osgRelief_vcolor, 0);
+    ivec2 p = clamp(ivec2(uv * vec2(sz.xy)), ivec2(0), sz.xy - 1);
+    materialIndex = int(texelFetch(osgRelief_vcolor, ivec3(p, layer), 0).a * 255.0 + 0.5);
+#ifdef OSGRELIEF_PER_VERTEX_COLOR
+    vec4 vc = textureGrad(osgRelief_vcolor, vec3(uv, float(layer)), footprintX, footprintY);
+    vertexColour = sampled.a > 0.0 ? vec4(vc.rgb / sampled.a, 1.0) : vec4(1.0);
+#else
+    vertexColour = fetchMaterial(materialIndex, 10);
+#endif
+#else
+    vertexColour = fetchMaterial(0, 10);
+#endif
+#else
+    vertexColour = colour; // version 1: the albedo, for ambient and diffuse
+#endif
+#else
+    vertexColour = vec4(0.8, 0.8, 0.8, 1.0);
+#endif
+}
+
+// Whether a normal texel holds geometry (normals are at the colour resolution, or the height one).
+bool normalCovered(ivec2 q, int layer, ivec2 nsz)
+{
+#ifdef OSGRELIEF_HULL
+    return texelFetch(osgRelief_surface, ivec3(q, layer), 0).r > GROUND;
+#else
+#ifdef OSGRELIEF_COLOR
+    if (textureSize(osgRelief_color, 0).xy == nsz) return texelFetch(osgRelief_color, ivec3(q, layer), 0).a > 0.0;
+#endif
+    if (fieldSize() == nsz) return texelFetch(osgRelief_height, ivec3(q, layer), 0).r > GROUND;
+    return true;
+#endif
+}
+
 void main()
 {
-#ifdef OSGRELIEF_COLOR
-    // The colour's filter footprint: the derivatives of the entry point's (u, v), taken here,
-    // before any discard, in uniform control flow. The hit's own (u, v) jumps at every wall.
+    // The colour's filter footprint: derivatives of the entry point, taken here, before any
+    // discard, in uniform control flow (the hit's own (u, v) jumps at every wall).
+    vec3 localX = dFdx(osgRelief_local), localY = dFdy(osgRelief_local);
+#ifndef OSGRELIEF_HULL
     vec4 entryN = osgRelief_toNormalized * vec4(osgRelief_local, 1.0);
     vec2 entryUV = entryN.xy / entryN.w;
     vec2 footprintX = dFdx(entryUV), footprintY = dFdy(entryUV);
@@ -328,6 +608,17 @@ void main()
 #else
     vec3 lo = osgRelief_local;
 #endif
+    ivec2 sz = fieldSize();
+#ifdef OSGRELIEF_HULL
+    // Every view's volume is the same box: clip in view 0's coordinates.
+    float t0, t1;
+    if (!clipUnitBox(viewPoint(0, lo), viewDirection(0, ld), 0.0, t0, t1)) discard;
+    int owner;
+    float t = hullCast(lo, ld, t0, t1, owner);
+    if (!(t < INF)) discard;
+    vec3 localHit = lo + t * ld;
+    vec3 hit = viewPoint(0, localHit);
+#else
     vec4 Y = osgRelief_toNormalized * vec4(lo, 1.0), Z = osgRelief_toNormalized * vec4(ld, 0.0);
 #ifdef OSGRELIEF_PERSPECTIVE_VIEW
     // A reverse-perspective view: the normalized line is the derivative of the projective map.
@@ -337,111 +628,194 @@ void main()
     vec3 no = Y.xyz, nd = Z.xyz; // orthographic: affine
 #endif
     float t0, t1;
-    if (!clipUnitBox(no, nd, t0, t1)) discard;
-    ivec2 sz = fieldSize();
-    O = vec3(no.x * float(sz.x) - 0.5, no.y * float(sz.y) - 0.5, no.z);
-    D = vec3(nd.x * float(sz.x), nd.y * float(sz.y), nd.z);
-#if OSGRELIEF_METHOD == 0
-    float t = intersectBinary(t0, t1);
-#elif OSGRELIEF_METHOD == 1
-    float t = intersectExact(t0, t1);
-#elif OSGRELIEF_METHOD == 2
-    float t = intersectRobust(t0, t1);
-#elif OSGRELIEF_METHOD == 4
-    float t = intersectMaxMip(t0, t1);
-#else
-    float t = analyticSegment(t0, t1);
-#endif
+    if (!clipUnitBox(no, nd, osgRelief_inset, t0, t1)) discard;
+    useView(0, no, nd);
+    float t = search(t0, t1);
     if (!(t < INF)) discard;
     vec3 hit = no + t * nd;
     if (!(hit.z > GROUND)) discard;
     vec4 local = osgRelief_toLocal * vec4(hit, 1.0);
+    vec3 localHit = local.xyz / local.w;
+#endif
 #ifdef OSGRELIEF_EXACT_DEPTH
-    vec4 clip = gl_ModelViewProjectionMatrix * vec4(local.xyz / local.w, 1.0);
+    vec4 clip = gl_ModelViewProjectionMatrix * vec4(localHit, 1.0);
     gl_FragDepth = 0.5 * (clip.z / clip.w) * (gl_DepthRange.far - gl_DepthRange.near) + 0.5 * (gl_DepthRange.near + gl_DepthRange.far);
 #endif
     // Otherwise the proxy face's own depth: conservative (never behind the hit), discard on miss.
 #if defined(OSGRELIEF_OUTPUT_ITERATIONS)
-    osgRelief_colour = vec4(float(iterations), 0.0, 0.0, 1.0); // debug: the method's loop count
+    osgRelief_colour = vec4(float(iterations), 0.0, 0.0, 1.0); // debug: the methods' loop count
 #elif defined(OSGRELIEF_OUTPUT_HIT)
-    osgRelief_colour = vec4(hit, 1.0); // debug: the hit in normalized coordinates
+    osgRelief_colour = vec4(hit, 1.0); // debug: the hit in normalized coordinates (view 0's in a hull)
 #else
-    // Phong with OpenGL's light 0 and light model, as fixed-function lighting of the mesh:
-    // the baked colour stands for the material's ambient and diffuse colours.
+    vec3 toEye = ortho ? (gl_ModelViewMatrixInverse * vec4(0.0, 0.0, 1.0, 0.0)).xyz : -ld;
+    toEye = normalize(toEye);
+#ifdef OSGRELIEF_HULL
+    // The view that gives the hit its terms: one that sees it (the depth it sees there is the
+    // hit's, within two of its texels), and of those the one that looks most as the viewer
+    // does (it then sees what the viewer sees, in front and behind) and sees the surface from
+    // the viewer's side, head-on: (n.axis)(n.toEye) is positive when both see the same side,
+    // whichever way the mesh's normal points. Where every view has the hit hidden behind
+    // something else: the view nearest the viewer's direction, penalised by how far off its
+    // depth is; the normal is then the hull's own.
+    int chosen = owner;
+    float best = -1e30, chosenError = 1e30;
+    for (int k = 0; k < VIEWS; ++k)
+    {
+        vec3 axis = normalize((osgRelief_viewToLocal[k] * vec4(0.0, 0.0, 1.0, 0.0)).xyz);
+        float facing = dot(axis, toEye);
+        vec3 p = viewPoint(k, localHit);
+        ivec2 ssz = textureSize(osgRelief_surface, 0).xy; // the normals' size too
+        ivec2 q = clamp(ivec2(p.xy * vec2(ssz)), ivec2(0), ssz - 1);
+        float seen = texelFetch(osgRelief_surface, ivec3(q, k), 0).r;
+        if (!(seen > GROUND)) continue;
+        // Two texels of the view's lateral size, in its w.
+        float tolerance = 2.0 * length((osgRelief_viewToLocal[k] * vec4(1.0 / float(sz.x), 0.0, 0.0, 0.0)).xyz) /
+                          max(length((osgRelief_viewToLocal[k] * vec4(0.0, 0.0, 1.0, 0.0)).xyz), 1e-30);
+#ifdef OSGRELIEF_NORMALS
+        vec3 nk = texelFetch(osgRelief_normals, ivec3(q, k), 0).xyz;
+#else
+        vec3 nk = vec3(0.0);
+#endif
+        // The depth difference measured across the surface, not along the view: on a slope the
+        // view sees steeply, a texel sideways is many texels deep (at most 5 of them).
+        float slope = 1.0, sameSide = facing * abs(facing);
+        if (length(nk) > 0.0)
+        {
+            nk = normalize(nk);
+            sameSide = dot(nk, axis) * dot(nk, toEye);
+            slope = max(abs(dot(nk, axis)), 0.2);
+        }
+        float error = abs(p.z - seen) * slope / tolerance;
+        float score = error <= 1.0 ? 4.0 + facing + sameSide : facing - 2.0 * (error - 1.0);
+        if (score > best) { best = score; chosen = k; chosenError = error; }
+    }
+    bool hullNormal = !(chosenError <= 1.0);
+#ifdef OSGRELIEF_OUTPUT_VIEW
+    // debug: which view gives the terms (+x red, -x dark red, +y green, -y dark green, +z blue,
+    // -z dark blue), white where none sees the hit and the owner's are taken.
+    vec3 palette[6] = vec3[6](vec3(1, 0, 0), vec3(0.4, 0, 0), vec3(0, 1, 0), vec3(0, 0.4, 0), vec3(0, 0, 1), vec3(0, 0, 0.4));
+    osgRelief_colour = vec4(chosenError > 1.0 ? vec3(1.0) : palette[chosen % 6], 1.0);
+    return;
+#endif
+    vec3 pc = viewPoint(chosen, localHit);
+    vec2 colourUV = pc.xy;
+    vec2 footprintX = viewDirection(chosen, localX).xy, footprintY = viewDirection(chosen, localY).xy;
+    int layer = chosen;
+    // The normal: the chosen view's baked one, or the hull's own (the gradient of the view whose
+    // surface the hull is at the hit).
+    int normalView = hullNormal ? owner : chosen;
+    useView(normalView, viewPoint(normalView, lo), viewDirection(normalView, ld));
+    vec3 hitView = viewPoint(normalView, localHit);
+    mat4 toNormalizedView = osgRelief_viewToNormalized[normalView];
+#else
+    vec2 colourUV = hit.xy;
+    int layer = 0;
+    vec3 hitView = hit;
+    mat4 toNormalizedView = osgRelief_toNormalized;
+#endif
     // The surface drawn is the bilinear heightfield: its normal is the gradient of w - h(u, v)
     // (the bilinear's own derivative in the hit's cell), carried to local space by the
     // transposed Jacobian of the local -> normalized map.
-    vec2 p = clamp(vec2(hit.x * float(sz.x) - 0.5, hit.y * float(sz.y) - 0.5), vec2(-1.0), vec2(sz));
+    vec2 p = clamp(vec2(hitView.x * float(sz.x) - 0.5, hitView.y * float(sz.y) - 0.5), vec2(-1.0), vec2(sz));
     ivec2 cell = ivec2(floor(p));
     vec2 fr = p - vec2(cell);
     float c00 = texel(cell.x, cell.y), c10 = texel(cell.x + 1, cell.y), c01 = texel(cell.x, cell.y + 1), c11 = texel(cell.x + 1, cell.y + 1);
     vec3 gradN = vec3(-((c10 - c00) * (1.0 - fr.y) + (c11 - c01) * fr.y) * float(sz.x),
                       -((c01 - c00) * (1.0 - fr.x) + (c11 - c10) * fr.x) * float(sz.y), 1.0);
-    vec3 localHit = local.xyz / local.w;
-    vec4 Yh = osgRelief_toNormalized * vec4(localHit, 1.0);
+    vec4 Yh = toNormalizedView * vec4(localHit, 1.0);
     vec3 f = Yh.xyz / Yh.w, geometric = vec3(0.0);
     for (int j = 0; j < 3; ++j)
         for (int i = 0; i < 3; ++i)
-            geometric[j] += (osgRelief_toNormalized[j][i] - f[i] * osgRelief_toNormalized[j][3]) / Yh.w * gradN[i];
+            geometric[j] += (toNormalizedView[j][i] - f[i] * toNormalizedView[j][3]) / Yh.w * gradN[i];
     geometric = normalize(geometric);
-    // The baked normal is the mesh's on top of each texel; on a wall between texels (a cell
-    // whose height range spans, in local space, more than two texel widths) the heightfield's
-    // own normal is the one to use.
+    bool wall = false;
+#ifdef OSGRELIEF_HULL
+    wall = hullNormal; // the geometric normal, not a baked one
+#else
+    // One view: the baked normal is the mesh's on top of each texel; on a wall between texels (a
+    // cell whose height range spans, in local space, more than two texel widths) the
+    // heightfield's own normal is the one to use, and the colour that of the cell's highest
+    // corner, whose top the wall hangs from.
     float range = max(max(c00, c10), max(c01, c11)) - min(min(c00, c10), min(c01, c11));
     vec4 a0 = osgRelief_toLocal * vec4(hit, 1.0), a1 = osgRelief_toLocal * vec4(hit + vec3(1.0 / float(sz.x), 0.0, 0.0), 1.0);
     vec4 a2 = osgRelief_toLocal * vec4(hit + vec3(0.0, 0.0, range), 1.0);
-    bool wall = length(a2.xyz / a2.w - a0.xyz / a0.w) > 2.0 * length(a1.xyz / a1.w - a0.xyz / a0.w);
-#ifdef OSGRELIEF_NORMALS
-    vec3 baked = texture(osgRelief_normals, hit.xy).xyz;
-#else
-    vec3 baked = vec3(0.0);
-#endif
-    // Colour: the filtered colour over the covered texels only (alpha is coverage); on a wall,
-    // the colour of the cell's highest corner, whose top the wall hangs from.
-    vec2 colourUV = hit.xy;
+    wall = length(a2.xyz / a2.w - a0.xyz / a0.w) > 2.0 * length(a1.xyz / a1.w - a0.xyz / a0.w);
     if (wall)
     {
         ivec2 topCorner = cell;
-        float best = c00;
-        if (c10 > best) { best = c10; topCorner = cell + ivec2(1, 0); }
-        if (c01 > best) { best = c01; topCorner = cell + ivec2(0, 1); }
-        if (c11 > best) { best = c11; topCorner = cell + ivec2(1, 1); }
+        float top = c00;
+        if (c10 > top) { top = c10; topCorner = cell + ivec2(1, 0); }
+        if (c01 > top) { top = c01; topCorner = cell + ivec2(0, 1); }
+        if (c11 > top) { top = c11; topCorner = cell + ivec2(1, 1); }
         colourUV = (vec2(clamp(topCorner, ivec2(0), sz - 1)) + 0.5) / vec2(sz);
     }
-#ifdef OSGRELIEF_COLOR
-    vec4 sampled = textureGrad(osgRelief_color, colourUV, footprintX, footprintY); // mipmapped, premultiplied by coverage
-    vec4 albedo = sampled.a > 0.0 ? vec4(sampled.rgb / sampled.a, 1.0) : vec4(0.8, 0.8, 0.8, 1.0);
-#else
-    vec4 albedo = vec4(0.8, 0.8, 0.8, 1.0);
 #endif
-    albedo.rgb *= osgRelief_tint.rgb;
-    vec3 n = !wall && length(baked) > 0.0 ? normalize(baked) : geometric;
-    n = normalize(gl_NormalMatrix * n);
-    vec4 eyePos = gl_ModelViewMatrix * vec4(localHit, 1.0);
-    vec3 l = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz)
-                                                 : normalize(gl_LightSource[0].position.xyz - eyePos.xyz / eyePos.w);
-    if (dot(n, -eyePos.xyz) < 0.0) n = -n; // face the viewer
+    vec3 nLocal = geometric;
+#ifdef OSGRELIEF_NORMALS
+    // Bilinear over the normal texels that hold geometry only (the mesh's normal there, even a
+    // zero one, as fixed function lights with it); the heightfield's own where none does.
+    if (!wall)
+    {
+        ivec2 nsz = textureSize(osgRelief_normals, 0).xy;
+        vec2 pn = clamp(hitView.xy * vec2(nsz) - 0.5, vec2(-1.0), vec2(nsz));
+        ivec2 cn = ivec2(floor(pn));
+        vec2 fn = pn - vec2(cn);
+        vec3 sum = vec3(0.0);
+        float weight = 0.0;
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i)
+            {
+                ivec2 q = clamp(cn + ivec2(i, j), ivec2(0), nsz - 1);
+                float w = (i == 1 ? fn.x : 1.0 - fn.x) * (j == 1 ? fn.y : 1.0 - fn.y);
+                if (w > 0.0 && normalCovered(q, layer, nsz))
+                {
+                    sum += w * texelFetch(osgRelief_normals, ivec3(q, layer), 0).xyz;
+                    weight += w;
+                }
+            }
+        if (weight > 0.0) nLocal = sum / weight;
+    }
+#endif
+    vec4 texColour, vertexColour;
+    int materialIndex;
+    bakedTerms(colourUV, footprintX, footprintY, layer, texColour, vertexColour, materialIndex);
     float lit = 1.0;
 #ifdef OSGRELIEF_SELF_SHADOW
-    // A second ray, from the hit toward the light, through the same heightfield (exact method).
+    // A second ray, from the hit toward light 0, through the same heightfield (or hull).
     {
+        vec4 eyeHit = gl_ModelViewMatrix * vec4(localHit, 1.0);
+        vec3 l = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz)
+                                                     : normalize(gl_LightSource[0].position.xyz - eyeHit.xyz / eyeHit.w);
         vec3 lightLocal = (gl_ModelViewMatrixInverse * vec4(l, 0.0)).xyz;
+#ifdef OSGRELIEF_HULL
+        // Start half a texel out along the light so the ray does not find the surface it leaves.
+        float texelLocal = length((osgRelief_viewToLocal[0] * vec4(1.0 / float(sz.x), 0.0, 0.0, 0.0)).xyz);
+        vec3 so = localHit + normalize(lightLocal) * texelLocal;
+        float s0, s1;
+        int ignored;
+        if (clipUnitBox(viewPoint(0, so), viewDirection(0, lightLocal), 0.0, s0, s1) && hullCast(so, lightLocal, s0, s1, ignored) < INF) lit = 0.0;
+#else
         vec4 Ys = osgRelief_toNormalized * vec4(localHit, 1.0), Zs = osgRelief_toNormalized * vec4(lightLocal, 0.0);
         vec3 sd = (Zs.xyz * Ys.w - Ys.xyz * Zs.w) / (Ys.w * Ys.w);
         // Start a little above the surface (half a texel along the normalized w) so the ray
         // does not find the surface it leaves.
         vec3 so = hit + vec3(0.0, 0.0, 0.5 / float(max(sz.x, sz.y)));
         float s0, s1;
-        if (sd.z > 0.0 && clipUnitBox(so, sd, s0, s1))
+        if (sd.z > 0.0 && clipUnitBox(so, sd, 0.0, s0, s1))
         {
-            O = vec3(so.x * float(sz.x) - 0.5, so.y * float(sz.y) - 0.5, so.z);
-            D = vec3(sd.x * float(sz.x), sd.y * float(sz.y), sd.z);
+            useView(0, so, sd);
             float ts = analyticSegment(s0, s1);
             if (ts < INF && (so + ts * sd).z > GROUND) lit = 0.0;
         }
+#endif
     }
 #endif
-    vec3 c = albedo.rgb * (gl_LightModel.ambient.rgb + gl_LightSource[0].ambient.rgb + lit * gl_LightSource[0].diffuse.rgb * max(dot(n, l), 0.0));
-    osgRelief_colour = vec4(c, 1.0);
+#ifdef OSGRELIEF_MATERIALS
+    bool flipToViewer = false; // the mesh's own normals, lit one-sided unless the light model says two
+#else
+    bool flipToViewer = true;  // version 1 assets: normals baked facing their view
+#endif
+    Shaded shaded = shade(localHit, nLocal, texColour, vertexColour, materialIndex, flipToViewer, lit);
+    osgRelief_colour = vec4(shaded.rgb, shaded.alpha);
 #endif
 }

@@ -49,12 +49,14 @@ TEST(BakeProgram, BakesAnObjIntoAnAssetThatRecordsItsSource)
     Dir d;
     writeObj(d.path / "lshape.obj");
     const fs::path out = d.path / "out" / "lshape.relief";
-    ASSERT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --depth-res 64 --color-res 64 --epsilon 0.02"), 0);
+    ASSERT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --depth-res 64 --color-res 64 --methods robust,maxmip --epsilon 0.02"), 0);
     osgRelief::ReliefAsset asset;
     std::string error;
     ASSERT_TRUE(osgRelief::readReliefAsset(out.string(), asset, error)) << error;
     EXPECT_EQ(asset.source, "../lshape.obj");
-    EXPECT_EQ(asset.views.size(), 1u) << "auto: a building is a heightfield over its base";
+    // auto: the depth hull, which looks like the mesh from below too (a single box view cannot).
+    EXPECT_EQ(asset.combine, osgRelief::ReliefAsset::Combine::Intersection);
+    EXPECT_GE(asset.views.size(), 6u);
     EXPECT_EQ(asset.views[0].heights.width(), 64);
     EXPECT_EQ(asset.views[0].radiusEpsilon, 0.02);
     EXPECT_FALSE(asset.views[0].radius.empty());

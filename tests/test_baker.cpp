@@ -186,7 +186,9 @@ TEST(Baker, BoxSphereStaircaseMatchACpuRayCastWithinHalfATexel)
         const ReliefView& v = asset.views[0];
         EXPECT_TRUE(v.heights.hasZeroBorder());
         EXPECT_EQ(v.radius.size(), v.heights.size());
-        EXPECT_EQ(v.normals.size(), v.heights.size());
+        // Normals are shading data: at the colour resolution.
+        EXPECT_EQ(v.normalWidth, v.colorWidth);
+        EXPECT_EQ(v.normals.size(), std::size_t(v.colorWidth) * v.colorHeight);
         EXPECT_EQ(int(v.colorRGBA.size()), 96 * 96 * 4);
         expectHeightsMatchCast(c.second.get(), v, c.first);
         std::cout << c.first << ": " << report.text();
@@ -206,15 +208,20 @@ TEST(Baker, BoxTopIsFlatWithUpwardNormalsAndItsColour)
     ASSERT_TRUE(baker.bake(box.node(osg::Vec4(0.8f, 0.5f, 0.2f, 1.0f)).get(), options(BakeLayout::Box), asset, report, error)) << error;
     const ReliefView& v = asset.views[0];
     const int n = v.heights.width();
-    // The centre texel is on the top face: w = 1, normal +z, the material's diffuse colour.
+    // The centre texel is on the top face: w = 1, normal +z; the material's diffuse colour is in
+    // the material table, the texel holds texture 0's colour (white: none) at full coverage.
     EXPECT_NEAR(v.heights.at(n / 2, n / 2), 1.0, 1e-5);
-    const glm::vec3 nz = v.normals[std::size_t(n / 2) * n + n / 2];
-    EXPECT_NEAR(nz.z, 1.0, 1e-4);
     const int cn = v.colorWidth;
+    const glm::vec3 nz = v.normals[std::size_t(cn / 2) * cn + cn / 2];
+    EXPECT_NEAR(nz.z, 1.0, 1e-4);
     const std::uint8_t* px = &v.colorRGBA[(std::size_t(cn / 2) * cn + cn / 2) * 4];
-    EXPECT_NEAR(px[0], 204, 2);
-    EXPECT_NEAR(px[1], 128, 2);
-    EXPECT_NEAR(px[2], 51, 2);
+    EXPECT_EQ(px[0], 255);
+    EXPECT_EQ(px[3], 255);
+    ASSERT_EQ(asset.materials.size(), 1u);
+    EXPECT_FALSE(asset.materials[0].inherit);
+    EXPECT_NEAR(asset.materials[0].diffuse[0].r, 0.8, 1e-6);
+    EXPECT_NEAR(asset.materials[0].diffuse[0].g, 0.5, 1e-6);
+    EXPECT_NEAR(asset.materials[0].diffuse[0].b, 0.2, 1e-6);
     // One texel of zero border beyond the footprint, and the discrepancy within a texel.
     EXPECT_EQ(v.heights.at(0, n / 2), 0.0f);
     EXPECT_GT(v.heights.at(1, n / 2), 0.99f);
@@ -263,41 +270,66 @@ TEST(Baker, Cube6CoversAHollowTubeThatOneBoxCannot)
     EXPECT_GT(cube, 0.97);
 }
 
-TEST(Baker, AutoKeepsOneBoxForAHeightfieldAndDropsEmptyViews)
+TEST(Baker, AutoKeepsTheCandidateWithTheBestRenderedErrorWithinTheBudget)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
     ASSERT_TRUE(ctx.valid());
     ReliefBaker baker(ctx.get());
-    {
-        ReliefAsset asset;
-        BakeReport report;
-        std::string error;
-        // Overlapping boxes: their inner faces are held by no view and do not decide.
-        ASSERT_TRUE(baker.bake(staircase().node().get(), options(BakeLayout::Auto), asset, report, error)) << error;
-        EXPECT_EQ(asset.views.size(), 1u) << report.text();
-        ASSERT_FALSE(report.leftOut.empty());
-        EXPECT_NE(report.text().find("heightfield over its base"), std::string::npos) << report.text();
-    }
-    {
-        // Two small tables far apart on x: not a heightfield (the undersides of the tops), and
-        // the cube views toward +-y and +-z hold nothing.
-        Mesh m;
-        for (float x : {-1.0f, 1.0f})
-        {
-            m.box({x - 0.25f, -0.25f, 0.1f}, {x + 0.25f, 0.25f, 0.15f});
-            for (float dx : {-0.2f, 0.15f})
-                for (float dy : {-0.2f, 0.15f}) m.box({x + dx, dy, -0.15f}, {x + dx + 0.05f, dy + 0.05f, 0.1f});
-        }
-        ReliefAsset asset;
-        BakeReport report;
-        std::string error;
-        ASSERT_TRUE(baker.bake(m.node().get(), options(BakeLayout::Auto), asset, report, error)) << error;
-        EXPECT_EQ(asset.views.size(), 2u) << report.text();
-        int empty = 0;
-        for (const std::string& l : report.leftOut) empty += l.find("holds nothing") != std::string::npos;
-        EXPECT_EQ(empty, 4) << report.text();
-        EXPECT_NE(report.text().find("left out: the box view: it holds"), std::string::npos) << report.text();
-    }
+    osg::ref_ptr<osg::Node> node = staircase().node();
+    // Unlimited: the depth hull, which a single box view cannot match from below.
+    BakeOptions o = options(BakeLayout::Auto);
+    ReliefAsset asset;
+    BakeReport report;
+    std::string error;
+    ASSERT_TRUE(baker.bake(node.get(), o, asset, report, error)) << error;
+    EXPECT_EQ(report.layout, "hull") << report.text();
+    EXPECT_EQ(asset.combine, ReliefAsset::Combine::Intersection);
+    ASSERT_EQ(report.candidates.size(), 2u) << report.text();
+    EXPECT_EQ(report.candidates[0].rfind("hull: PSNR", 0), 0u) << report.candidates[0];
+    EXPECT_EQ(report.candidates[1].rfind("box: PSNR", 0), 0u) << report.candidates[1];
+    EXPECT_TRUE(report.measured);
+    EXPECT_EQ(report.fidelity.directions.size(), 14u);
+    EXPECT_FALSE(report.verdict.empty());
+    EXPECT_NE(report.text().find("auto kept hull"), std::string::npos) << report.text();
+    const std::size_t hullBytes = encodeReliefAsset(asset).size();
+    // A budget below the hull's size: the box, which fits.
+    o.byteBudget = hullBytes / 2;
+    ASSERT_TRUE(baker.bake(node.get(), o, asset, report, error)) << error;
+    EXPECT_EQ(report.layout, "box") << report.text();
+    EXPECT_EQ(asset.views.size(), 1u);
+    EXPECT_LE(encodeReliefAsset(asset).size(), o.byteBudget);
+    EXPECT_NE(report.text().find("(over the budget)"), std::string::npos) << report.text();
+    // A budget nothing fits: the smallest, and the report says so.
+    o.byteBudget = 16;
+    ASSERT_TRUE(baker.bake(node.get(), o, asset, report, error)) << error;
+    EXPECT_EQ(report.layout, "box") << report.text();
+    EXPECT_NE(report.text().find("none within the byte budget"), std::string::npos) << report.text();
+}
+
+TEST(Baker, APoorBakeSaysSoAndStrictFails)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    ReliefBaker baker(ctx.get());
+    // A tube along x in one box view: from the sides and below it is not there at all.
+    BakeOptions o = options(BakeLayout::Box, 32);
+    ReliefAsset asset;
+    BakeReport report;
+    std::string error;
+    ASSERT_TRUE(baker.bake(tube().node().get(), o, asset, report, error)) << error;
+    EXPECT_TRUE(report.measured);
+    EXPECT_TRUE(report.poor) << report.verdict;
+    EXPECT_EQ(report.verdict.rfind("POOR: ", 0), 0u) << report.verdict;
+    EXPECT_GT(report.fidelity.worstCoverageMismatch, 0.02);
+    o.strict = true;
+    EXPECT_FALSE(baker.bake(tube().node().get(), o, asset, report, error));
+    EXPECT_NE(error.find("the bake is poor (strict)"), std::string::npos) << error;
+    // The same object as a hull is good.
+    o = options(BakeLayout::Hull, 256);
+    o.strict = true;
+    ASSERT_TRUE(baker.bake(tube().node().get(), o, asset, report, error)) << error << report.text();
+    EXPECT_FALSE(report.poor) << report.verdict;
+    EXPECT_EQ(report.verdict.rfind("good: ", 0), 0u) << report.verdict;
 }
 
 TEST(Baker, BadInputGetsAClearError)

@@ -180,7 +180,9 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
             scene.aim(bs, angle);
             const Shot mesh = scene.shoot(c.mesh.get()), imp = scene.shoot(imposter.get());
             const ImageMetrics m = scene.compare(mesh, imp, diagonal);
-            EXPECT_NEAR(m.psnr, oiioPsnr(mesh, imp), 0.01) << c.name << " " << angle;
+            const double oiio = oiioPsnr(mesh, imp);
+            if (std::isinf(m.psnr) || std::isinf(oiio)) EXPECT_EQ(m.psnr, oiio) << c.name << " " << angle; // identical images
+            else EXPECT_NEAR(m.psnr, oiio, 0.01) << c.name << " " << angle;
             EXPECT_LE(m.missRate, 2.0 * m.coverageMismatch + 1e-9) << c.name << " " << angle;
             if (const char* dir = std::getenv("OSGRELIEF_IMAGE_DIR"))
             {

@@ -108,6 +108,85 @@ std::vector<std::uint8_t> without(std::vector<std::uint8_t> b, const std::string
     return b;
 }
 
+ReliefWriteOptions exact()
+{
+    ReliefWriteOptions o;
+    o.float32 = true;
+    return o;
+}
+
+// A depth hull asset of version 2's parts: materials, surfaces, normals at the colour
+// resolution, vertex colours on one view and material indices on the other.
+ReliefAsset hullAsset()
+{
+    ReliefAsset a;
+    a.source = "chair.obj";
+    a.boundsMin = {0.0, 0.0, 0.0};
+    a.boundsMax = {1.0, 1.0, 2.0};
+    a.methods = {Method::MaxMip};
+    a.combine = ReliefAsset::Combine::Intersection;
+    ReliefMaterial m0, m1;
+    m1.inherit = false;
+    m1.colorMode = ReliefMaterial::ColorMode::Diffuse;
+    m1.lighting = ReliefMaterial::Lighting::On;
+    m1.texture = ReliefMaterial::Texture::Modulate;
+    m1.blend = true;
+    m1.emission[0] = {0.5f, 0.25f, 0.0f, 1.0f};
+    m1.specular[1] = {1.0f, 1.0f, 1.0f, 1.0f};
+    m1.shininess[0] = 64.0f;
+    m1.vertexColour = {0.2f, 0.4f, 0.6f, 0.8f};
+    a.materials = {m0, m1};
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (int k = 0; k < 2; ++k)
+    {
+        ReliefView v;
+        v.worldToNormalized = ReliefProjection::box(a.boundsMin, a.boundsMax).worldToNormalized();
+        v.heights = Heightfield(12, 10);
+        for (float& h : v.heights.data()) h = u(rng);
+        v.colorWidth = v.normalWidth = 6;
+        v.colorHeight = v.normalHeight = 4;
+        for (int t = 0; t < 24; ++t)
+        {
+            v.normals.push_back(glm::vec3(u(rng) - 0.5f, u(rng) - 0.5f, u(rng) - 0.5f)); // not unit: as the mesh has them
+            v.surface.push_back(u(rng));
+            for (int c = 0; c < 4; ++c) v.colorRGBA.push_back(std::uint8_t(rng()));
+            if (k == 0)
+            {
+                for (int c = 0; c < 3; ++c) v.vertexColorIndex.push_back(std::uint8_t(rng()));
+                v.vertexColorIndex.push_back(std::uint8_t(t % 2));
+            }
+            else
+                v.materialIndex.push_back(std::uint8_t(t % 2));
+        }
+        v.texelSize = 0.1;
+        a.views.push_back(std::move(v));
+    }
+    return a;
+}
+
+// Version 1 bytes of an asset that has no version 2 parts: the version field, and VIEW chunks
+// without the normal size.
+std::vector<std::uint8_t> asVersion1(std::vector<std::uint8_t> b)
+{
+    b[8] = 1;
+    for (bool changed = true; changed;)
+    {
+        changed = false;
+        for (const Chunk& c : chunks(b))
+            if (c.tag == "VIEW" && c.len == 4 + 4 + 128 + 8 + 32 + 12 + 8)
+            {
+                const std::uint32_t len = c.len - 8;
+                std::memcpy(&b[c.at + 4], &len, 4);
+                b.erase(b.begin() + std::ptrdiff_t(c.at + 8 + len), b.begin() + std::ptrdiff_t(c.at + 8 + c.len));
+                changed = true;
+                break;
+            }
+    }
+    reseal(b);
+    return b;
+}
+
 std::string parseError(const std::vector<std::uint8_t>& b)
 {
     ReliefAsset a;
@@ -148,13 +227,95 @@ TEST(ReliefAsset, RoundTripIsBitExact)
     const ReliefAsset a = sampleAsset();
     const std::string path = (dir.path / "car.relief").string();
     std::string error;
-    ASSERT_TRUE(writeReliefAsset(a, path, error)) << error;
+    ASSERT_TRUE(writeReliefAsset(a, path, error, exact())) << error;
     ReliefAsset b;
     ASSERT_TRUE(readReliefAsset(path, b, error)) << error;
     expectSame(a, b);
-    EXPECT_EQ(encodeReliefAsset(a), encodeReliefAsset(b));
+    EXPECT_EQ(encodeReliefAsset(a, exact()), encodeReliefAsset(b, exact()));
     // Nothing but the asset in the folder: the temporary file was renamed.
     EXPECT_EQ(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()), 1);
+}
+
+TEST(ReliefAsset, CompactByDefault16BitHeightsRoundedUpAnd8BitNormals)
+{
+    const ReliefAsset a = sampleAsset();
+    const std::vector<std::uint8_t> compact = encodeReliefAsset(a), full = encodeReliefAsset(a, exact());
+    EXPECT_LT(compact.size(), full.size());
+    ReliefAsset b;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(compact.data(), compact.size(), "c.relief", b, error)) << error;
+    for (std::size_t i = 0; i < a.views.size(); ++i)
+    {
+        for (std::size_t t = 0; t < a.views[i].heights.size(); ++t)
+        {
+            // Never below (a conservative surface stays above what it holds), within a step above.
+            const float h = a.views[i].heights.data()[t], q = b.views[i].heights.data()[t];
+            EXPECT_GE(q + 1e-7f, h);
+            EXPECT_LE(q, h + 1.0f / 65535.0f + 1e-7f);
+            for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.views[i].normals[t][k], b.views[i].normals[t][k], 0.5 / 127 + 1e-6);
+        }
+        EXPECT_EQ(a.views[i].colorRGBA, b.views[i].colorRGBA);
+    }
+    // What was read encodes to the same bytes (what the fuzzer checks of any accepted input).
+    EXPECT_EQ(encodeReliefAsset(b), compact);
+}
+
+TEST(ReliefAsset, Version2PartsRoundTrip)
+{
+    const ReliefAsset a = hullAsset();
+    const std::vector<std::uint8_t> bytes = encodeReliefAsset(a, exact());
+    ReliefAsset b;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(bytes.data(), bytes.size(), "h.relief", b, error)) << error;
+    EXPECT_EQ(b.combine, ReliefAsset::Combine::Intersection);
+    ASSERT_EQ(b.materials.size(), 2u);
+    EXPECT_TRUE(b.materials[0] == a.materials[0]);
+    EXPECT_TRUE(b.materials[1] == a.materials[1]);
+    ASSERT_EQ(b.views.size(), 2u);
+    for (std::size_t i = 0; i < 2; ++i)
+    {
+        const ReliefView &x = a.views[i], &y = b.views[i];
+        EXPECT_EQ(y.normalWidth, 6);
+        EXPECT_EQ(y.normalHeight, 4);
+        EXPECT_EQ(x.normals, y.normals);
+        EXPECT_EQ(x.surface, y.surface);
+        EXPECT_EQ(x.vertexColorIndex, y.vertexColorIndex);
+        EXPECT_EQ(x.materialIndex, y.materialIndex);
+        EXPECT_EQ(x.heights.data(), y.heights.data());
+    }
+    EXPECT_EQ(encodeReliefAsset(b, exact()), bytes);
+    // A material index past the table is refused, reading and writing.
+    ReliefAsset bad = a;
+    bad.views[1].materialIndex[3] = 2;
+    TempDir dir;
+    EXPECT_FALSE(writeReliefAsset(bad, (dir.path / "bad.relief").string(), error));
+    EXPECT_NE(error.find("names material 2"), std::string::npos) << error;
+    const std::vector<std::uint8_t> badBytes = encodeReliefAsset(bad, exact());
+    EXPECT_NE(parseError(badBytes).find("view 1 material index (MIDX): names material 2, but the asset has 2 materials"), std::string::npos);
+    // A depth hull of perspective views is refused.
+    bad = a;
+    bad.views[0].kind = ReliefProjection::Kind::Perspective;
+    EXPECT_NE(parseError(encodeReliefAsset(bad, exact())).find("a depth hull's views must be orthographic"), std::string::npos);
+}
+
+TEST(ReliefAsset, Version1FilesStillRead)
+{
+    const ReliefAsset a = sampleAsset();
+    const std::vector<std::uint8_t> v1 = asVersion1(encodeReliefAsset(a, exact()));
+    ASSERT_EQ(v1[8], 1);
+    ReliefAsset b;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(v1.data(), v1.size(), "old.relief", b, error)) << error;
+    expectSame(a, b);
+    EXPECT_TRUE(b.materials.empty());
+    EXPECT_EQ(b.views[0].normalWidth, 0);
+    // Version 2 chunks are unknown in a version 1 file.
+    ReliefAsset m = a;
+    m.materials.resize(1);
+    const std::vector<std::uint8_t> v2 = encodeReliefAsset(m, exact());
+    std::vector<std::uint8_t> mixed = asVersion1(v2);
+    EXPECT_NE(parseError(mixed).find("chunk 'MATL' at offset"), std::string::npos) << parseError(mixed);
+    EXPECT_NE(parseError(mixed).find("unknown in version 1"), std::string::npos);
 }
 
 TEST(ReliefAsset, FrustumViewRebuildsItsProjection)
@@ -214,7 +375,7 @@ TEST(ReliefAsset, EveryTruncationIsAnErrorNamingTheFile)
 TEST(ReliefAsset, MalformedFilesGetFieldLevelErrors)
 {
     const ReliefAsset good = sampleAsset();
-    const std::vector<std::uint8_t> b = encodeReliefAsset(good);
+    const std::vector<std::uint8_t> b = encodeReliefAsset(good, exact());
     {
         std::vector<std::uint8_t> x = b;
         x[0] = 'X';
@@ -253,10 +414,10 @@ TEST(ReliefAsset, MalformedFilesGetFieldLevelErrors)
         // NaN and out-of-range heights, written past the writer's own check.
         ReliefAsset bad = good;
         bad.views[1].heights.at(3, 2) = NAN;
-        const std::string e = parseError(encodeReliefAsset(bad));
+        const std::string e = parseError(encodeReliefAsset(bad, exact()));
         EXPECT_NE(e.find("view 1 heights (HGHT): texel (3, 2) is nan"), std::string::npos) << e;
         bad.views[1].heights.at(3, 2) = 2.5f;
-        EXPECT_NE(parseError(encodeReliefAsset(bad)).find("is 2.5"), std::string::npos);
+        EXPECT_NE(parseError(encodeReliefAsset(bad, exact())).find("is 2.5"), std::string::npos);
     }
     {
         ReliefAsset bad = good;
@@ -400,6 +561,9 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
     two.views.push_back(two.views[0]);
     two.source = "../model.glb";
     put("twoviews.relief", encodeReliefAsset(two));
+    put("hull.relief", encodeReliefAsset(hullAsset()));
+    put("hull32.relief", encodeReliefAsset(hullAsset(), exact()));
+    put("version1.relief", asVersion1(encodeReliefAsset(sampleAsset(), exact())));
     put("truncated.relief", std::vector<std::uint8_t>(valid.begin(), valid.begin() + std::ptrdiff_t(valid.size() / 2)));
     std::vector<std::uint8_t> flipped = valid;
     flipped[flipped.size() / 3] ^= 0x5a;

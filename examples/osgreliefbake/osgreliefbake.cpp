@@ -1,9 +1,9 @@
 // osgreliefbake: any file osgDB reads (glTF through osgdb_gltf) into a .relief asset.
 //
-//   osgreliefbake INPUT OUTPUT.relief [--layout box|frustum|cube6|box6|auto] [--depth-res N]
+//   osgreliefbake INPUT OUTPUT.relief [--layout auto|hull|box|frustum|cube6|box6] [--depth-res N]
 //                 [--color-res N] [--methods binary,exact,robust,analytic,maxmip] [--epsilon E]
-//                 [--frustum cx,cy,cz,ux,uy,uz,vx,vy,vz,nx,ny,nz,apex,height] [--no-normals]
-//                 [--quantize8] [--threads N] [--quiet]
+//                 [--frustum cx,cy,cz,ux,uy,uz,vx,vy,vz,nx,ny,nz,apex,height] [--hull-views 6|10|18]
+//                 [--no-normals] [--quantize8] [--float32] [--no-measure] [--strict] [--threads N] [--quiet]
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefAsset>
 #include <osgRelief/ReliefBaker>
@@ -26,16 +26,23 @@ namespace {
 void usage(std::ostream& out)
 {
     out << "usage: osgreliefbake INPUT OUTPUT.relief [options]\n"
-           "  --layout L        box, frustum, cube6, box6 or auto (default auto: one box view when the\n"
-           "                    object is a heightfield over its base, else cube6 less empty views)\n"
-           "  --depth-res N     height texels per side, 2..8192 (default 256)\n"
-           "  --color-res N     colour texels per side, 0..8192; 0 bakes no colour (default 512)\n"
-           "  --methods LIST    methods to carry data for (default robust,maxmip)\n"
+           "  --layout L        auto (default: bakes the hull and the box, renders each against the mesh\n"
+           "                    from 14 directions, keeps the better), hull (views of the whole object\n"
+           "                    from every side, intersected), box (one view from the top), frustum,\n"
+           "                    cube6 (the paper's six pyramids), box6\n"
+           "  --depth-res N     height texels per side, 2..8192 (default 512)\n"
+           "  --color-res N     colour (and normal) texels per side, 0..8192; 0 bakes no colour (default 256)\n"
+           "  --methods LIST    methods to carry data for (default maxmip; robust adds the safety radius)\n"
            "  --epsilon E       safety-radius error allowance in [0, 1] (default 0)\n"
            "  --frustum F       for --layout frustum: base centre, u edge, v edge, normal,\n"
            "                    apex distance, height: 14 comma-separated numbers\n"
+           "  --hull-views N    6 (the box's faces), 10 (and the best four diagonals; default) or 18\n"
            "  --no-normals      bake no normals (lighting off)\n"
-           "  --quantize8       store heights and normals in 8 bits\n"
+           "  --quantize8       store heights and normals in 8 bits (default: heights 16, normals 8)\n"
+           "  --float32         store heights and normals as 32-bit floats\n"
+           "  --no-measure      do not render the bake against the mesh for a verdict (auto always does)\n"
+           "  --strict          fail (exit 3, nothing written) when the verdict is poor: worst direction\n"
+           "                    over 2% coverage mismatch or under 25 dB\n"
            "  --threads N       threads for the CPU precompute (default: all)\n"
            "  --quiet           no progress output\n";
 }
@@ -90,11 +97,20 @@ int main(int argc, char** argv)
         else if (a == "--layout")
         {
             const std::string v = value();
-            if (!parseBakeLayout(v, options.layout)) return fail("--layout expects box, frustum, cube6, box6 or auto, got '" + v + "'", 2);
+            if (!parseBakeLayout(v, options.layout)) return fail("--layout expects auto, hull, box, frustum, cube6 or box6, got '" + v + "'", 2);
         }
         else if (a == "--depth-res") options.depthResolution = integer(2, 8192);
         else if (a == "--color-res") options.colorResolution = integer(0, 8192);
         else if (a == "--threads") options.threads = integer(1, 1024);
+        else if (a == "--hull-views")
+        {
+            options.hullViews = integer(6, 18);
+            if (options.hullViews != 6 && options.hullViews != 10 && options.hullViews != 18)
+                return fail("--hull-views expects 6, 10 or 18, got '" + std::to_string(options.hullViews) + "'", 2);
+        }
+        else if (a == "--float32") write.float32 = true;
+        else if (a == "--no-measure") options.measure = false;
+        else if (a == "--strict") options.strict = true;
         else if (a == "--methods")
         {
             const std::string v = value();
@@ -160,7 +176,16 @@ int main(int argc, char** argv)
     ReliefBaker baker(ctx.get());
     ReliefAsset asset;
     BakeReport report;
-    if (!baker.bake(node.get(), options, asset, report, error)) return fail(input + ": " + error);
+    if (!baker.bake(node.get(), options, asset, report, error))
+    {
+        // A poor bake under --strict: the report says why, and nothing is written.
+        if (options.strict && report.poor)
+        {
+            std::cout << report.text();
+            return fail(input + ": " + error + "; nothing written", 3);
+        }
+        return fail(input + ": " + error);
+    }
 
     // The mesh's path relative to the asset, so a loader can find it from the asset alone.
     namespace fs = std::filesystem;
@@ -170,7 +195,8 @@ int main(int argc, char** argv)
     asset.source = ec ? fs::absolute(fs::path(input)).string() : rel.generic_string();
 
     if (!writeReliefAsset(asset, output, error, write)) return fail(error);
-    std::cout << report.text() << "wrote " << output << " (" << fs::file_size(output) << " bytes, layout "
-              << bakeLayoutName(options.layout) << ", source " << asset.source << ")\n";
+    std::cout << report.text() << "wrote " << output << " (" << fs::file_size(output) << " bytes, layout " << report.layout
+              << ", source " << asset.source << ")\n";
+    if (report.poor) std::cerr << "osgreliefbake: warning: " << input << ": " << report.verdict << "\n";
     return 0;
 }

@@ -7,6 +7,7 @@
 // against `analytic`, and prints Markdown tables; the CSV files hold every figure.
 #include "../common/ReportIO.h"
 #include "../common/WritePng.h"
+#include "FidelityBench.h"
 #include "Report.h"
 
 #include <osgRelief/HeadlessContext>
@@ -56,7 +57,8 @@ namespace {
 
 struct Options
 {
-    bool cpu = false, quick = false, check = false, bake = false, gpu = false, report = false, layouts = false;
+    bool cpu = false, quick = false, check = false, bake = false, gpu = false, report = false, layouts = false, fidelity = false;
+    FidelityBenchOptions fid;
     std::string plot;
     std::string csv, precomputeCsv, markdown, radiusPng, picture;
     int stride = 4;
@@ -107,7 +109,22 @@ void usage(std::ostream& out)
            "  --bake              bake time of a 100k-triangle mesh, cube6, 256^2 depth, 512^2\n"
            "                      colour, split into GPU render and CPU precompute\n"
            "  --radius-png FILE   picture of the safety radius (paper Fig. 12): rows terrain, grid,\n"
-           "                      needles at 256^2; columns height, radius at e=0, 0.02, 0.1\n";
+           "                      needles at 256^2; columns height, radius at e=0, 0.02, 0.1\n"
+           "  --fidelity [MODEL...] each model baked with the defaults, its imposter against its mesh from 14\n"
+           "                      directions (6 axes, 8 diagonals), same lights, supersampled: coverage\n"
+           "                      mismatch, PSNR, 99th-percentile difference, depth error; --markdown, --csv\n"
+           "    --corpus DIR      the models of DIR/manifest.tsv (./run.sh corpus), else every model file in DIR\n"
+           "    --archetypes N    also the city's first N archetypes; --objects: also the car and the statue\n"
+           "    --limit N         at most N models from the corpus and the files\n"
+           "    --sizes LIST      bounding-sphere diameters in pixels (default 200; e.g. 100,200,400)\n"
+           "    --supersample S   S x S samples per pixel, both images (default 4)\n"
+           "    --lights L        headlight (osgviewer's default) or sun (a fixed sun and a fill light)\n"
+           "    --layout L, --depth-res N, --color-res N, --method M: instead of the defaults\n"
+           "    --pictures DIR    per model, its worst direction: mesh | imposter | difference x4\n"
+           "    --all-pictures    with --pictures: every direction\n"
+           "    --debug-views     the imposter shows which of its views colours each pixel\n"
+           "    --off-grid        the 14 directions turned off the axes (23 degrees about z, 17 about x)\n"
+           "    --quick           three corpus models (if there) and one archetype, 2x2 samples\n";
 }
 
 bool parseInt(const char* s, int& v)
@@ -850,6 +867,46 @@ int main(int argc, char** argv)
         else if (a == "--gpu") opt.gpu = true;
         else if (a == "--report") opt.report = true;
         else if (a == "--layouts") opt.layouts = true;
+        else if (a == "--fidelity") opt.fidelity = true;
+        else if (a == "--corpus") opt.fid.corpus = value("a folder");
+        else if (a == "--objects") opt.fid.objects = true;
+        else if (a == "--pictures") opt.fid.pictures = value("a folder");
+        else if (a == "--all-pictures") opt.fid.allPictures = true;
+        else if (a == "--debug-views") opt.fid.debugViews = true;
+        else if (a == "--off-grid") opt.fid.offGrid = true;
+        else if (a == "--method") opt.fid.method = value("a method name");
+        else if (a == "--lights")
+        {
+            const char* v = value("headlight or sun");
+            if (!parseFidelityLights(v, opt.fid.lights)) { std::cerr << "osgreliefbench: --lights expects headlight or sun, got '" << v << "'\n"; return 2; }
+        }
+        else if (a == "--layout")
+        {
+            const char* v = value("a layout");
+            if (!parseBakeLayout(v, opt.fid.bake.layout)) { std::cerr << "osgreliefbench: --layout: unknown layout '" << v << "'\n"; return 2; }
+        }
+        else if (a == "--hull-views") opt.fid.bake.hullViews = std::atoi(value("6, 10, 14 or 18"));
+        else if (a == "--archetypes" || a == "--limit" || a == "--supersample" || a == "--depth-res" || a == "--color-res")
+        {
+            const char* v = value("a positive integer");
+            int x = 0;
+            if (!parseInt(v, x) || (a == "--supersample" && x > 8) || ((a == "--depth-res" || a == "--color-res") && x > 8192))
+            {
+                std::cerr << "osgreliefbench: " << a << " expects a positive integer in range, got '" << v << "'\n";
+                return 2;
+            }
+            if (a == "--archetypes") opt.fid.archetypes = x;
+            else if (a == "--limit") opt.fid.limit = x;
+            else if (a == "--supersample") opt.fid.supersample = x;
+            else if (a == "--depth-res") opt.fid.bake.depthResolution = x;
+            else opt.fid.bake.colorResolution = x;
+        }
+        else if (a == "--sizes")
+        {
+            const char* v = value("a comma-separated list");
+            if (!parseList(v, opt.fid.sizes, 8, 4096)) { std::cerr << "osgreliefbench: --sizes expects diameters in [8, 4096], got '" << v << "'\n"; return 2; }
+        }
+        else if (!a.empty() && a[0] != '-') opt.fid.models.push_back(a);
         else if (a == "--plot") opt.plot = value("a PNG file name");
         else if (a == "--picture") opt.picture = value("a file name");
         else if (a == "--csv") opt.csv = value("a file name");
@@ -883,6 +940,11 @@ int main(int argc, char** argv)
             return 2;
         }
     }
+    if (!opt.fid.models.empty() && !opt.fidelity)
+    {
+        std::cerr << "osgreliefbench: unexpected argument '" << opt.fid.models.front() << "' (model files go with --fidelity)\n";
+        return 2;
+    }
     if (!opt.radiusPng.empty())
     {
         try
@@ -912,6 +974,28 @@ int main(int argc, char** argv)
         try
         {
             return runReport(r);
+        }
+        catch (const std::exception& e)
+        {
+            std::cerr << "osgreliefbench: " << e.what() << "\n";
+            return 1;
+        }
+    }
+    if (opt.fidelity)
+    {
+        FidelityBenchOptions f = opt.fid;
+        f.markdown = opt.markdown;
+        f.csv = opt.csv;
+        f.check = opt.check;
+        if (opt.quick)
+        {
+            if (f.limit == 0) f.limit = 3;
+            if (f.archetypes == 0) f.archetypes = 1;
+            f.supersample = std::min(f.supersample, 2);
+        }
+        try
+        {
+            return runFidelity(f);
         }
         catch (const std::exception& e)
         {

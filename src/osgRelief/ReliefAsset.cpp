@@ -16,23 +16,35 @@
 
 namespace osgRelief {
 
-// File layout, version 1, little-endian (README "The .relief asset"):
+// File layout, version 2, little-endian (README "The .relief asset"):
 //   "OSGRLF\r\n", u32 version, then chunks: 4-byte tag, u32 length, payload.
-//   ASET  u32 flags (bit 0: 8-bit heights and normals), source (u32 length + bytes),
-//         f64 x3 bounds min, f64 x3 bounds max, u32 method count, u8 methods
+//   ASET  u32 flags (bit 0: 8-bit heights, surfaces and normals; bit 1: the views intersect, a
+//         depth hull; bit 2: 16-bit heights and surfaces; bit 3: 8-bit normals),
+//         source (u32 length + bytes), f64 x3 bounds min, f64 x3 bounds max, u32 method count,
+//         u8 methods
+//   MATL  u32 count, per material: u8 inherit, u8 colour mode, u8 lighting, u8 texture, u8 flags
+//         (bit 0: blended), then for front and back: f32 x4 emission, ambient, diffuse, specular,
+//         f32 shininess; then f32 x4 the part's one vertex colour
 //   VIEW  u32 index, u32 kind, f64 x16 world-to-normalized (column-major), u32 width, u32 height,
 //         f64 texel size, f64 max discrepancy, f64 radius epsilon, f64 inset, u32 parts (1 normals,
-//         2 radius, 4 colour), u32 colour width, u32 colour height
-//   HGHT  u32 index, heights (f32 or u8 unorm) row by row
-//   NORM  u32 index, normals (f32 x3 or s8 x3)
+//         2 radius, 4 colour, 8 surface, 16 vertex colour, 32 material index), u32 colour width,
+//         u32 colour height,
+//         u32 normal width, u32 normal height (normals and surface; 0 = the height resolution)
+//   HGHT  u32 index, heights (f32, u16 unorm rounded up, or u8 unorm) row by row
+//   NORM  u32 index, normals (f32 x3 or s8 x3) at the normal resolution
 //   RADI  u32 index, u8 radii
 //   COLR  u32 index, u8 RGBA
+//   SURF  u32 index, surface depths (as the heights, rounded to nearest) at the normal resolution
+//   VCOL  u32 index, u8 RGB vertex colour + u8 material index, at the colour resolution
+//   MIDX  u32 index, u8 material index at the colour resolution (no vertex colours)
 //   END   u32 CRC-32 of every byte before this chunk
+// Version 1 is version 2 without MATL, SURF, VCOL, the normal size and ASET flag bits 1 to 3.
 namespace {
 
 const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
-constexpr std::uint32_t kQuantized = 1u;
-constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u;
+constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u;
+constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u;
+constexpr std::uint32_t kMaxMaterials = 256;
 constexpr std::uint32_t kMaxSize = 16384;
 constexpr std::uint32_t kMaxSource = 4096;
 
@@ -69,6 +81,30 @@ struct Writer
         for (int k = 0; k < 4; ++k) out[start - 4 + k] = std::uint8_t(n >> (8 * k));
     }
 };
+
+// How heights, surfaces and normals are stored, as ASET flags.
+std::uint32_t storageFlags(const ReliefWriteOptions& o)
+{
+    if (o.quantize8) return kQuantized;
+    return o.float32 ? 0u : kHeights16 | kNormals8;
+}
+
+// A depth in [0, 1]: heights rounded up (so that a conservative surface stays above what it
+// holds), surfaces to nearest.
+void writeDepth(Writer& w, float h, std::uint32_t storage, bool up)
+{
+    const float c = std::clamp(h, 0.0f, 1.0f);
+    if (storage & kQuantized) w.u8(std::uint8_t(std::lround(c * 255.0f)));
+    else if (storage & kHeights16)
+    {
+        // (Up by a hundredth of a step less, so that a decoded value encodes back to itself.)
+        const double q = up ? std::ceil(double(c) * 65535.0 - 0.01) : std::round(double(c) * 65535.0);
+        const std::uint16_t v = std::uint16_t(std::clamp(q, 0.0, 65535.0));
+        w.u8(std::uint8_t(v & 0xffu));
+        w.u8(std::uint8_t(v >> 8));
+    }
+    else w.f32(h);
+}
 
 // Reads one chunk's payload; every failure names the field.
 struct Reader
@@ -115,6 +151,13 @@ struct Reader
         std::memcpy(&v, &u, 4);
         return v;
     }
+    std::uint16_t u16(const char* what)
+    {
+        if (!need(2, what)) return 0;
+        const std::uint16_t v = std::uint16_t(p[at] | p[at + 1] << 8);
+        at += 2;
+        return v;
+    }
     std::uint8_t u8(const char* what)
     {
         if (!need(1, what)) return 0;
@@ -151,6 +194,16 @@ std::string num(double v)
 
 }
 
+bool ReliefMaterial::operator==(const ReliefMaterial& o) const
+{
+    for (int f = 0; f < 2; ++f)
+        if (emission[f] != o.emission[f] || ambient[f] != o.ambient[f] || diffuse[f] != o.diffuse[f] || specular[f] != o.specular[f] ||
+            shininess[f] != o.shininess[f])
+            return false;
+    return inherit == o.inherit && colorMode == o.colorMode && lighting == o.lighting && texture == o.texture && blend == o.blend &&
+           vertexColour == o.vertexColour;
+}
+
 ReliefProjection ReliefView::projection() const
 {
     const glm::dmat4 toWorld = glm::inverse(worldToNormalized);
@@ -181,7 +234,7 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
     w.u32(kReliefAssetVersion);
     {
         const std::size_t c = w.begin("ASET");
-        w.u32(options.quantize8 ? kQuantized : 0u);
+        w.u32(storageFlags(options) | (asset.combine == ReliefAsset::Combine::Intersection ? kIntersection : 0u));
         w.u32(std::uint32_t(asset.source.size()));
         w.bytes(asset.source.data(), asset.source.size());
         for (int k = 0; k < 3; ++k) w.f64(asset.boundsMin[k]);
@@ -190,11 +243,34 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
         for (Method m : asset.methods) w.u8(std::uint8_t(m));
         w.end(c);
     }
+    if (!asset.materials.empty())
+    {
+        const std::size_t c = w.begin("MATL");
+        w.u32(std::uint32_t(asset.materials.size()));
+        for (const ReliefMaterial& m : asset.materials)
+        {
+            w.u8(m.inherit ? 1 : 0);
+            w.u8(std::uint8_t(m.colorMode));
+            w.u8(std::uint8_t(m.lighting));
+            w.u8(std::uint8_t(m.texture));
+            w.u8(m.blend ? 1 : 0);
+            for (int f = 0; f < 2; ++f)
+            {
+                for (const glm::vec4* v : {&m.emission[f], &m.ambient[f], &m.diffuse[f], &m.specular[f]})
+                    for (int k = 0; k < 4; ++k) w.f32((*v)[k]);
+                w.f32(m.shininess[f]);
+            }
+            for (int k = 0; k < 4; ++k) w.f32(m.vertexColour[k]);
+        }
+        w.end(c);
+    }
     for (std::uint32_t i = 0; i < asset.views.size(); ++i)
     {
         const ReliefView& v = asset.views[i];
         const std::uint32_t parts = (v.normals.empty() ? 0u : kHasNormals) | (v.radius.empty() ? 0u : kHasRadius) |
-                                    (v.colorRGBA.empty() ? 0u : kHasColor);
+                                    (v.colorRGBA.empty() ? 0u : kHasColor) | (v.surface.empty() ? 0u : kHasSurface) |
+                                    (v.colorRGBA.empty() || v.vertexColorIndex.empty() ? 0u : kHasVertexColor) |
+                                    (v.colorRGBA.empty() || v.materialIndex.empty() ? 0u : kHasMaterialIndex);
         std::size_t c = w.begin("VIEW");
         w.u32(i);
         w.u32(v.kind == ReliefProjection::Kind::Orthographic ? 0u : 1u);
@@ -209,15 +285,14 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
         w.u32(parts);
         w.u32(std::uint32_t(v.colorRGBA.empty() ? 0 : v.colorWidth));
         w.u32(std::uint32_t(v.colorRGBA.empty() ? 0 : v.colorHeight));
+        w.u32(std::uint32_t(v.normalWidth));
+        w.u32(std::uint32_t(v.normalHeight));
         w.end(c);
 
+        const std::uint32_t storage = storageFlags(options);
         c = w.begin("HGHT");
         w.u32(i);
-        for (float h : v.heights.data())
-        {
-            if (options.quantize8) w.u8(std::uint8_t(std::lround(std::clamp(h, 0.0f, 1.0f) * 255.0f)));
-            else w.f32(h);
-        }
+        for (float h : v.heights.data()) writeDepth(w, h, storage, true);
         w.end(c);
         if (parts & kHasNormals)
         {
@@ -226,7 +301,7 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
             for (const glm::vec3& n : v.normals)
                 for (int k = 0; k < 3; ++k)
                 {
-                    if (options.quantize8) w.u8(std::uint8_t(std::int8_t(std::lround(std::clamp(n[k], -1.0f, 1.0f) * 127.0f))));
+                    if (storage & (kQuantized | kNormals8)) w.u8(std::uint8_t(std::int8_t(std::lround(std::clamp(n[k], -1.0f, 1.0f) * 127.0f))));
                     else w.f32(n[k]);
                 }
             w.end(c);
@@ -243,6 +318,27 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
             c = w.begin("COLR");
             w.u32(i);
             w.bytes(v.colorRGBA.data(), v.colorRGBA.size());
+            w.end(c);
+        }
+        if (parts & kHasSurface)
+        {
+            c = w.begin("SURF");
+            w.u32(i);
+            for (float h : v.surface) writeDepth(w, h, storage, false);
+            w.end(c);
+        }
+        if (parts & kHasVertexColor)
+        {
+            c = w.begin("VCOL");
+            w.u32(i);
+            w.bytes(v.vertexColorIndex.data(), v.vertexColorIndex.size());
+            w.end(c);
+        }
+        if (parts & kHasMaterialIndex)
+        {
+            c = w.begin("MIDX");
+            w.u32(i);
+            w.bytes(v.materialIndex.data(), v.materialIndex.size());
             w.end(c);
         }
     }
@@ -269,13 +365,14 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
     if (std::memcmp(data, kMagic, 8) != 0) return fail("header: not a .relief file (its first 8 bytes are not \"OSGRLF\\r\\n\")");
     const std::uint32_t version = std::uint32_t(data[8]) | std::uint32_t(data[9]) << 8 | std::uint32_t(data[10]) << 16 |
                                   std::uint32_t(data[11]) << 24;
-    if (version != kReliefAssetVersion)
-        return fail("header: version " + std::to_string(version) + " is not supported (this library reads version " +
+    if (version != 1 && version != kReliefAssetVersion)
+        return fail("header: version " + std::to_string(version) + " is not supported (this library reads versions 1 to " +
                     std::to_string(kReliefAssetVersion) + ")");
 
     ReliefAsset asset;
-    bool quantized = false, haveAsset = false, haveEnd = false;
-    struct Parts { bool view = false, heights = false, normals = false, radius = false, color = false; std::uint32_t flags = 0; };
+    bool quantized = false, heights16 = false, normals8 = false, haveAsset = false, haveEnd = false;
+    struct Parts { bool view = false, heights = false, normals = false, radius = false, color = false, surface = false, vertexColor = false, materialIndex = false; std::uint32_t flags = 0; };
+    bool haveMaterials = false;
     std::vector<Parts> seen;
     std::size_t at = 12;
     while (at < size)
@@ -320,8 +417,12 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
             if (haveAsset) return fail("asset header (ASET): appears twice");
             haveAsset = true;
             const std::uint32_t flags = r.u32("flags");
-            if (flags & ~kQuantized) r.fail("unknown flags 0x" + std::to_string(flags));
+            if (flags & ~(version == 1 ? kQuantized : kQuantized | kIntersection | kHeights16 | kNormals8)) r.fail("unknown flags 0x" + std::to_string(flags));
+            else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8))) r.fail("flags 0x" + std::to_string(flags) + " ask for 8-bit and 16-bit heights at once");
             quantized = flags & kQuantized;
+            heights16 = flags & kHeights16;
+            normals8 = quantized || (flags & kNormals8);
+            asset.combine = flags & kIntersection ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
             const std::uint32_t n = r.u32("source length");
             if (n > kMaxSource) r.fail("source path is " + std::to_string(n) + " bytes, more than " + std::to_string(kMaxSource));
             if (r.need(n, "source path"))
@@ -353,7 +454,58 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
                 return true;
             }
         }
-        else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR")
+        else if (tag == "MATL" && version >= 2)
+        {
+            r.field = "materials (MATL)";
+            if (haveMaterials) return fail("materials (MATL): appears twice");
+            haveMaterials = true;
+            const std::uint32_t n = r.u32("count");
+            if (n < 1 || n > kMaxMaterials) r.fail("count " + std::to_string(n) + " is out of range [1, " + std::to_string(kMaxMaterials) + "]");
+            for (std::uint32_t k = 0; k < n && r.error.empty(); ++k)
+            {
+                ReliefMaterial m;
+                const std::uint8_t inherit = r.u8("inherit"), mode = r.u8("colour mode"), lighting = r.u8("lighting"), texture = r.u8("texture");
+                const std::uint8_t flags = r.u8("flags");
+                const std::string which = "material " + std::to_string(k) + " ";
+                if (inherit > 1) r.fail(which + "inherit is " + std::to_string(inherit) + ", expected 0 or 1");
+                else if (mode > std::uint8_t(ReliefMaterial::ColorMode::AmbientAndDiffuse)) r.fail(which + "colour mode " + std::to_string(mode) + " is unknown (0 to 5)");
+                else if (lighting > std::uint8_t(ReliefMaterial::Lighting::Off)) r.fail(which + "lighting " + std::to_string(lighting) + " is unknown (0 to 2)");
+                else if (texture > std::uint8_t(ReliefMaterial::Texture::Add)) r.fail(which + "texture " + std::to_string(texture) + " is unknown (0 to 5)");
+                else if (flags > 1) r.fail(which + "flags 0x" + std::to_string(flags) + " are unknown (bit 0 only)");
+                m.blend = flags & 1;
+                m.inherit = inherit == 1;
+                m.colorMode = ReliefMaterial::ColorMode(mode);
+                m.lighting = ReliefMaterial::Lighting(lighting);
+                m.texture = ReliefMaterial::Texture(texture);
+                for (int f = 0; f < 2 && r.error.empty(); ++f)
+                {
+                    const char* names[4] = {"emission", "ambient", "diffuse", "specular"};
+                    glm::vec4* terms[4] = {&m.emission[f], &m.ambient[f], &m.diffuse[f], &m.specular[f]};
+                    for (int t = 0; t < 4; ++t)
+                        for (int c = 0; c < 4; ++c)
+                        {
+                            const float x = r.f32(names[t]);
+                            if (r.error.empty() && !(x >= -16.0f && x <= 16.0f))
+                                r.fail(which + (f ? "back " : "front ") + names[t] + " component " + std::to_string(c) + " is " + num(x) + ", expected a finite value in [-16, 16]");
+                            (*terms[t])[c] = x;
+                        }
+                    m.shininess[f] = r.f32("shininess");
+                    if (r.error.empty() && !(m.shininess[f] >= 0.0f && m.shininess[f] <= 128.0f))
+                        r.fail(which + "shininess " + num(m.shininess[f]) + " is out of range [0, 128]");
+                }
+                for (int c = 0; c < 4 && r.error.empty(); ++c)
+                {
+                    m.vertexColour[c] = r.f32("vertex colour");
+                    if (r.error.empty() && !(m.vertexColour[c] >= -16.0f && m.vertexColour[c] <= 16.0f))
+                        r.fail(which + "vertex colour component " + std::to_string(c) + " is " + num(m.vertexColour[c]) + ", expected a finite value in [-16, 16]");
+                }
+                asset.materials.push_back(m);
+            }
+            r.done();
+            if (!r.error.empty()) return fail(r.error);
+        }
+        else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR" ||
+                 (version >= 2 && (tag == "SURF" || tag == "VCOL" || tag == "MIDX")))
         {
             r.field = "chunk '" + tag + "'";
             const std::uint32_t index = r.u32("view index");
@@ -375,6 +527,7 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
                 v.inset = r.f64("inset");
                 const std::uint32_t parts = r.u32("parts");
                 const std::uint32_t cw = r.u32("colour width"), ch = r.u32("colour height");
+                const std::uint32_t nw = version >= 2 ? r.u32("normal width") : 0u, nh = version >= 2 ? r.u32("normal height") : 0u;
                 r.done();
                 if (r.error.empty())
                 {
@@ -385,10 +538,16 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
                     if (!finiteMatrix || !(std::fabs(det) > 1e-300) || !std::isfinite(det)) r.fail("world-to-normalized matrix is not finite and invertible");
                     else if (w < 1 || h < 1 || w > kMaxSize || h > kMaxSize)
                         r.fail("size " + std::to_string(w) + "x" + std::to_string(h) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
-                    else if (parts & ~(kHasNormals | kHasRadius | kHasColor)) r.fail("unknown parts 0x" + std::to_string(parts));
+                    else if (parts & ~(version == 1 ? kHasNormals | kHasRadius | kHasColor
+                                                    : kHasNormals | kHasRadius | kHasColor | kHasSurface | kHasVertexColor | kHasMaterialIndex))
+                        r.fail("unknown parts 0x" + std::to_string(parts));
+                    else if ((parts & (kHasVertexColor | kHasMaterialIndex)) && !(parts & kHasColor)) r.fail("vertex colour or material index without the colour part");
+                    else if ((parts & kHasVertexColor) && (parts & kHasMaterialIndex)) r.fail("both vertex colour and material index (at most one)");
                     else if ((parts & kHasColor) && (cw < 1 || ch < 1 || cw > kMaxSize || ch > kMaxSize))
                         r.fail("colour size " + std::to_string(cw) + "x" + std::to_string(ch) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
                     else if (!(parts & kHasColor) && (cw || ch)) r.fail("colour size given but no colour part");
+                    else if ((nw == 0) != (nh == 0) || nw > kMaxSize || nh > kMaxSize)
+                        r.fail("normal size " + std::to_string(nw) + "x" + std::to_string(nh) + " is neither 0x0 (the height size) nor in [1, " + std::to_string(kMaxSize) + "]");
                     else if (!std::isfinite(v.texelSize) || v.texelSize < 0.0) r.fail("texel size " + num(v.texelSize) + " is not a finite value >= 0");
                     else if (!std::isfinite(v.maxDiscrepancy) || v.maxDiscrepancy < 0.0) r.fail("max discrepancy " + num(v.maxDiscrepancy) + " is not a finite value >= 0");
                     else if (!(v.radiusEpsilon >= 0.0 && v.radiusEpsilon <= 1.0)) r.fail("radius epsilon " + num(v.radiusEpsilon) + " is out of range [0, 1]");
@@ -398,6 +557,8 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
                 v.heights = Heightfield(int(w), int(h));
                 v.colorWidth = int(cw);
                 v.colorHeight = int(ch);
+                v.normalWidth = int(nw);
+                v.normalHeight = int(nh);
                 asset.views.push_back(std::move(v));
                 Parts ps;
                 ps.view = true;
@@ -411,26 +572,34 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
             ReliefView& v = asset.views[index];
             Parts& ps = seen[index];
             const std::size_t texels = v.heights.size();
-            auto expect = [&](std::size_t bytes, const char* what) {
+            const int nw = v.normalWidth ? v.normalWidth : v.heights.width(), nh = v.normalHeight ? v.normalHeight : v.heights.height();
+            const std::size_t normalTexels = std::size_t(nw) * nh;
+            const std::size_t depthSize = quantized ? 1 : heights16 ? 2 : 4;
+            const char* depthName = quantized ? "unorm8" : heights16 ? "unorm16" : "float32";
+            auto readDepth = [&](const char* what) {
+                return quantized ? r.u8(what) / 255.0f : heights16 ? float(r.u16(what) / 65535.0) : r.f32(what);
+            };
+            auto expectSized = [&](std::size_t bytes, int ww, int hh, const char* what) {
                 if (r.n - r.at != bytes)
                 {
                     std::ostringstream s;
-                    s << (r.n - r.at) << " bytes, expected " << bytes << " for " << v.heights.width() << "x" << v.heights.height() << " " << what;
+                    s << (r.n - r.at) << " bytes, expected " << bytes << " for " << ww << "x" << hh << " " << what;
                     r.fail(s.str());
                     return false;
                 }
                 return true;
             };
+            auto expect = [&](std::size_t bytes, const char* what) { return expectSized(bytes, v.heights.width(), v.heights.height(), what); };
             if (tag == "HGHT")
             {
                 r.field = viewField(index, "heights (HGHT)");
                 if (ps.heights) return fail(r.field + ": appears twice");
                 ps.heights = true;
-                if (expect(texels * (quantized ? 1 : 4), quantized ? "unorm8" : "float32"))
+                if (expect(texels * depthSize, depthName))
                     for (int j = 0; j < v.heights.height() && r.error.empty(); ++j)
                         for (int i = 0; i < v.heights.width() && r.error.empty(); ++i)
                         {
-                            const float h = quantized ? r.u8("height") / 255.0f : r.f32("height");
+                            const float h = readDepth("height");
                             if (!std::isfinite(h) || h < 0.0f || h > 1.0f)
                                 r.fail("texel (" + std::to_string(i) + ", " + std::to_string(j) + ") is " + num(h) + ", expected a finite value in [0, 1]");
                             v.heights.at(i, j) = h;
@@ -442,16 +611,16 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
                 if (!(ps.flags & kHasNormals)) return fail(r.field + ": present but the view header lists no normals");
                 if (ps.normals) return fail(r.field + ": appears twice");
                 ps.normals = true;
-                if (expect(texels * 3 * (quantized ? 1 : 4), quantized ? "snorm8 x3" : "float32 x3"))
+                if (expectSized(normalTexels * 3 * (normals8 ? 1 : 4), nw, nh, normals8 ? "snorm8 x3" : "float32 x3"))
                 {
-                    v.normals.resize(texels);
-                    for (std::size_t t = 0; t < texels && r.error.empty(); ++t)
+                    v.normals.resize(normalTexels);
+                    for (std::size_t t = 0; t < normalTexels && r.error.empty(); ++t)
                     {
                         for (int k = 0; k < 3; ++k)
-                            v.normals[t][k] = quantized ? std::max(-1.0f, float(std::int8_t(r.u8("normal"))) / 127.0f) : r.f32("normal");
+                            v.normals[t][k] = normals8 ? std::max(-1.0f, float(std::int8_t(r.u8("normal"))) / 127.0f) : r.f32("normal");
                         const float len2 = v.normals[t].x * v.normals[t].x + v.normals[t].y * v.normals[t].y + v.normals[t].z * v.normals[t].z;
-                        if (!std::isfinite(len2) || len2 > 1.1f)
-                            r.fail("texel " + std::to_string(t) + " has a normal of squared length " + num(len2) + ", expected at most 1");
+                        if (!std::isfinite(len2) || len2 > 16.0f)
+                            r.fail("texel " + std::to_string(t) + " has a normal of squared length " + num(len2) + ", expected at most 16");
                     }
                 }
             }
@@ -464,6 +633,56 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
                 if (expect(texels, "u8"))
                 {
                     v.radius.assign(r.p + r.at, r.p + r.n);
+                    r.at = r.n;
+                }
+            }
+            else if (tag == "SURF")
+            {
+                r.field = viewField(index, "surface (SURF)");
+                if (!(ps.flags & kHasSurface)) return fail(r.field + ": present but the view header lists no surface");
+                if (ps.surface) return fail(r.field + ": appears twice");
+                ps.surface = true;
+                if (expectSized(normalTexels * depthSize, nw, nh, depthName))
+                {
+                    v.surface.resize(normalTexels);
+                    for (std::size_t t = 0; t < normalTexels && r.error.empty(); ++t)
+                    {
+                        const float h = readDepth("surface");
+                        if (!std::isfinite(h) || h < 0.0f || h > 1.0f)
+                            r.fail("texel " + std::to_string(t) + " is " + num(h) + ", expected a finite value in [0, 1]");
+                        v.surface[t] = h;
+                    }
+                }
+            }
+            else if (tag == "MIDX")
+            {
+                r.field = viewField(index, "material index (MIDX)");
+                if (!(ps.flags & kHasMaterialIndex)) return fail(r.field + ": present but the view header lists no material index");
+                if (ps.materialIndex) return fail(r.field + ": appears twice");
+                ps.materialIndex = true;
+                const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight;
+                if (r.n - r.at != bytes)
+                    r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
+                           std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " u8");
+                else
+                {
+                    v.materialIndex.assign(r.p + r.at, r.p + r.n);
+                    r.at = r.n;
+                }
+            }
+            else if (tag == "VCOL")
+            {
+                r.field = viewField(index, "vertex colour (VCOL)");
+                if (!(ps.flags & kHasVertexColor)) return fail(r.field + ": present but the view header lists no vertex colour");
+                if (ps.vertexColor) return fail(r.field + ": appears twice");
+                ps.vertexColor = true;
+                const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
+                if (r.n - r.at != bytes)
+                    r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
+                           std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA8");
+                else
+                {
+                    v.vertexColorIndex.assign(r.p + r.at, r.p + r.n);
                     r.at = r.n;
                 }
             }
@@ -487,7 +706,7 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
             if (!r.error.empty()) return fail(r.error);
         }
         else
-            return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": unknown in version " + std::to_string(kReliefAssetVersion));
+            return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": unknown in version " + std::to_string(version));
         at += 8 + len;
     }
     if (!haveEnd) return fail("end (END): missing: the file is truncated");
@@ -502,7 +721,26 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
         if ((ps.flags & kHasRadius) && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing");
         if ((ps.flags & kHasColor) && !ps.color) return fail(viewField(index, "colour (COLR)") + ": missing");
         if (robust && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing, but the asset lists the robust method");
+        if ((ps.flags & kHasSurface) && !ps.surface) return fail(viewField(index, "surface (SURF)") + ": missing");
+        if ((ps.flags & kHasVertexColor) && !ps.vertexColor) return fail(viewField(index, "vertex colour (VCOL)") + ": missing");
+        if ((ps.flags & kHasMaterialIndex) && !ps.materialIndex) return fail(viewField(index, "material index (MIDX)") + ": missing");
+        for (std::uint8_t m : asset.views[i].materialIndex)
+            if (m >= std::max<std::size_t>(1, asset.materials.size()))
+                return fail(viewField(index, "material index (MIDX)") + ": names material " + std::to_string(m) + ", but the asset has " +
+                            std::to_string(asset.materials.size()) + " materials");
+        if (ps.vertexColor)
+        {
+            const std::vector<std::uint8_t>& vc = asset.views[i].vertexColorIndex;
+            for (std::size_t t = 3; t < vc.size(); t += 4)
+                if (vc[t] >= std::max<std::size_t>(1, asset.materials.size()))
+                    return fail(viewField(index, "vertex colour (VCOL)") + ": texel " + std::to_string(t / 4) + " names material " +
+                                std::to_string(vc[t]) + ", but the asset has " + std::to_string(asset.materials.size()) + " materials");
+        }
     }
+    if (asset.combine == ReliefAsset::Combine::Intersection)
+        for (std::size_t i = 0; i < asset.views.size(); ++i)
+            if (asset.views[i].kind != ReliefProjection::Kind::Orthographic)
+                return fail(viewField(std::uint32_t(i), "header (VIEW)") + ": a depth hull's views must be orthographic");
     result = std::move(asset);
     error.clear();
     return true;
@@ -553,6 +791,11 @@ bool readReliefAssetHeader(const std::string& path, ReliefAsset& asset, std::str
 
 bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, std::string& error, const ReliefWriteOptions& options)
 {
+    if (asset.materials.size() > kMaxMaterials)
+    {
+        error = path + ": " + std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials) + "; nothing written";
+        return false;
+    }
     for (std::size_t i = 0; i < asset.views.size(); ++i)
     {
         const ReliefView& v = asset.views[i];
@@ -563,8 +806,20 @@ bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, std::st
             return false;
         };
         if (!bad.empty()) return refuse("heights: " + bad);
-        if (!v.normals.empty() && v.normals.size() != v.heights.size()) return refuse("normals: count " + std::to_string(v.normals.size()) + " differs from the texel count " + std::to_string(v.heights.size()));
+        const std::size_t normalTexels = v.normalWidth ? std::size_t(v.normalWidth) * std::size_t(std::max(0, v.normalHeight)) : v.heights.size();
+        if ((v.normalWidth == 0) != (v.normalHeight == 0) || v.normalWidth < 0 || v.normalHeight < 0)
+            return refuse("normal size " + std::to_string(v.normalWidth) + "x" + std::to_string(v.normalHeight) + " is neither 0x0 nor positive");
+        if (!v.normals.empty() && v.normals.size() != normalTexels) return refuse("normals: count " + std::to_string(v.normals.size()) + " differs from the normal texel count " + std::to_string(normalTexels));
         if (!v.radius.empty() && v.radius.size() != v.heights.size()) return refuse("safety radius: count " + std::to_string(v.radius.size()) + " differs from the texel count " + std::to_string(v.heights.size()));
+        if (!v.surface.empty() && v.surface.size() != normalTexels) return refuse("surface: count " + std::to_string(v.surface.size()) + " differs from the normal texel count " + std::to_string(normalTexels));
+        for (std::size_t t = 3; t < v.vertexColorIndex.size(); t += 4)
+            if (v.vertexColorIndex[t] >= std::max<std::size_t>(1, asset.materials.size()))
+                return refuse("vertex colour: texel " + std::to_string(t / 4) + " names material " + std::to_string(v.vertexColorIndex[t]) + " of " + std::to_string(asset.materials.size()));
+        for (std::uint8_t m : v.materialIndex)
+            if (m >= std::max<std::size_t>(1, asset.materials.size())) return refuse("material index: names material " + std::to_string(m) + " of " + std::to_string(asset.materials.size()));
+        if (!v.materialIndex.empty() && v.materialIndex.size() * 4 != v.colorRGBA.size()) return refuse("material index: " + std::to_string(v.materialIndex.size()) + " bytes, not one per colour texel");
+        if (!v.materialIndex.empty() && !v.vertexColorIndex.empty()) return refuse("both vertex colour and material index (at most one)");
+        if (!v.vertexColorIndex.empty() && v.vertexColorIndex.size() != v.colorRGBA.size()) return refuse("vertex colour: " + std::to_string(v.vertexColorIndex.size()) + " bytes, not the colour's " + std::to_string(v.colorRGBA.size()));
         if (!v.colorRGBA.empty() && v.colorRGBA.size() != std::size_t(v.colorWidth) * v.colorHeight * 4)
             return refuse("colour: " + std::to_string(v.colorRGBA.size()) + " bytes for " + std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA");
     }

@@ -1,7 +1,9 @@
 #include <osgRelief/ReliefBaker>
 #include <osgRelief/MinMaxPyramid>
+#include <osgRelief/ReliefImposter>
 #include <osgRelief/SafetyRadius>
 
+#include "BakeScene.h"
 #include "Parallel.h"
 
 #include <osg/ComputeBoundsVisitor>
@@ -10,6 +12,8 @@
 #include <osg/Geometry>
 #include <osg/Material>
 #include <osg/Notify>
+#include <osg/Point>
+#include <osg/PolygonMode>
 #include <osg/Program>
 #include <osg/Texture>
 #include <osg/TriangleFunctor>
@@ -21,6 +25,8 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include <algorithm>
+#include <iomanip>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -36,13 +42,14 @@ const char* bakeLayoutName(BakeLayout layout)
         case BakeLayout::Cube6: return "cube6";
         case BakeLayout::Box6: return "box6";
         case BakeLayout::Auto: return "auto";
+        case BakeLayout::Hull: return "hull";
     }
     return "unknown";
 }
 
 bool parseBakeLayout(const std::string& name, BakeLayout& layout)
 {
-    for (BakeLayout l : {BakeLayout::Box, BakeLayout::Frustum, BakeLayout::Cube6, BakeLayout::Box6, BakeLayout::Auto})
+    for (BakeLayout l : {BakeLayout::Box, BakeLayout::Frustum, BakeLayout::Cube6, BakeLayout::Box6, BakeLayout::Auto, BakeLayout::Hull})
         if (name == bakeLayoutName(l)) { layout = l; return true; }
     return false;
 }
@@ -51,13 +58,16 @@ std::string BakeReport::text() const
 {
     std::ostringstream s;
     s << "renderer: " << renderer << "\n";
+    if (!layout.empty()) s << "layout: " << layout << "\n";
     for (const View& v : views)
         s << "view " << v.name << ": " << v.resolution << "^2 heights, " << v.colorResolution << "^2 colour, texel "
           << v.texelSize << ", max discrepancy " << v.maxDiscrepancy << ", coverage " << 100.0 * v.coverage << "%, "
           << v.bytes << " bytes\n";
+    for (const std::string& c : candidates) s << "candidate " << c << "\n";
     for (const std::string& l : leftOut) s << "left out: " << l << "\n";
     s << "time: " << gpuSeconds << " s GPU render, " << cpuSeconds << " s CPU precompute, " << measureSeconds
-      << " s measuring the views against the mesh\n";
+      << " s measuring against the mesh\n";
+    if (!verdict.empty()) s << "verdict: " << verdict << "\n";
     return s.str();
 }
 
@@ -96,139 +106,6 @@ public:
     }
 };
 
-// Per-drawable facts the colour shader needs, set as uniforms on a copy of the graph.
-class TagColourSources : public osg::NodeVisitor
-{
-public:
-    TagColourSources() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
-    void apply(osg::Node& n) override
-    {
-        push(n.getStateSet());
-        traverse(n);
-        pop(n.getStateSet());
-    }
-    void apply(osg::Drawable& d) override
-    {
-        // Pop what was pushed, not what is there after: getOrCreateStateSet below may add one.
-        const osg::StateSet* own = d.getStateSet();
-        push(own);
-        osg::Vec4 diffuse(1, 1, 1, 1);
-        bool texture = false;
-        for (const osg::StateSet* s : _stack)
-        {
-            if (const osg::Material* m = dynamic_cast<const osg::Material*>(s->getAttribute(osg::StateAttribute::MATERIAL)))
-                diffuse = m->getDiffuse(osg::Material::FRONT);
-            if (s->getTextureAttribute(0, osg::StateAttribute::TEXTURE)) texture = true;
-        }
-        const osg::Geometry* g = d.asGeometry();
-        const bool vertexColour = g && g->getColorArray() && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
-        osg::StateSet* ss = d.getOrCreateStateSet();
-        ss->addUniform(new osg::Uniform("osgRelief_diffuse", diffuse));
-        ss->addUniform(new osg::Uniform("osgRelief_useVertexColour", vertexColour));
-        ss->addUniform(new osg::Uniform("osgRelief_useTexture", texture));
-        ss->addUniform(new osg::Uniform("osgRelief_texture", 0));
-        pop(own);
-    }
-
-private:
-    std::vector<const osg::StateSet*> _stack;
-    void push(const osg::StateSet* s) { if (s) _stack.push_back(s); }
-    void pop(const osg::StateSet* s) { if (s) _stack.pop_back(); }
-};
-
-// On a copy of the graph: geometries with NaN or infinite vertices keep only their finite
-// triangles (OSG would cull the whole geometry, its bound being NaN); the bad vertices take the
-// value of a good one so the bound stays finite.
-struct CollectFiniteTriangles
-{
-    const osg::Vec3Array* v = nullptr;
-    std::vector<unsigned>* out = nullptr;
-    static bool finite(const osg::Vec3& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
-    void operator()(unsigned a, unsigned b, unsigned c)
-    {
-        if (a >= v->size() || b >= v->size() || c >= v->size()) return;
-        if (finite((*v)[a]) && finite((*v)[b]) && finite((*v)[c])) out->insert(out->end(), {a, b, c});
-    }
-};
-
-class DropNonFiniteTriangles : public osg::NodeVisitor
-{
-public:
-    DropNonFiniteTriangles() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
-    void apply(osg::Geometry& g) override
-    {
-        const osg::Vec3Array* v = dynamic_cast<const osg::Vec3Array*>(g.getVertexArray());
-        if (!v) return;
-        const osg::Vec3* good = nullptr;
-        bool bad = false;
-        for (const osg::Vec3& p : *v)
-        {
-            if (CollectFiniteTriangles::finite(p)) { if (!good) good = &p; }
-            else bad = true;
-        }
-        if (!bad) return;
-        std::vector<unsigned> kept;
-        osg::TriangleIndexFunctor<CollectFiniteTriangles> f;
-        f.v = v;
-        f.out = &kept;
-        g.accept(f);
-        osg::ref_ptr<osg::Vec3Array> fixed = new osg::Vec3Array(*v);
-        for (osg::Vec3& p : *fixed)
-            if (!CollectFiniteTriangles::finite(p)) p = good ? *good : osg::Vec3();
-        g.setVertexArray(fixed.get());
-        g.removePrimitiveSet(0, g.getNumPrimitiveSets());
-        if (!kept.empty()) g.addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, kept.begin(), kept.end()));
-        g.dirtyBound();
-    }
-};
-
-const char* kNormalVS = R"(#version 120
-varying vec3 osgRelief_n;
-void main() { osgRelief_n = gl_NormalMatrix * gl_Normal; gl_Position = ftransform(); }
-)";
-const char* kNormalFS = R"(#version 120
-varying vec3 osgRelief_n;
-void main()
-{
-    vec3 n = osgRelief_n;
-    float l = length(n);
-    n = l > 0.0 ? n / l : vec3(0.0);
-    gl_FragColor = vec4(gl_FrontFacing ? n : -n, 1.0);
-}
-)";
-const char* kColourVS = R"(#version 120
-uniform bool osgRelief_useVertexColour;
-varying vec4 osgRelief_c;
-varying vec2 osgRelief_tc;
-void main()
-{
-    osgRelief_c = osgRelief_useVertexColour ? gl_Color : vec4(1.0);
-    osgRelief_tc = gl_MultiTexCoord0.xy;
-    gl_Position = ftransform();
-}
-)";
-const char* kColourFS = R"(#version 120
-uniform vec4 osgRelief_diffuse;
-uniform bool osgRelief_useTexture;
-uniform sampler2D osgRelief_texture;
-varying vec4 osgRelief_c;
-varying vec2 osgRelief_tc;
-void main()
-{
-    vec4 c = osgRelief_diffuse * osgRelief_c;
-    if (osgRelief_useTexture) c *= texture2D(osgRelief_texture, osgRelief_tc);
-    gl_FragColor = vec4(c.rgb, 1.0);
-}
-)";
-
-osg::ref_ptr<osg::Program> program(const char* vs, const char* fs, const char* name)
-{
-    osg::ref_ptr<osg::Program> p = new osg::Program;
-    p->setName(name);
-    p->addShader(new osg::Shader(osg::Shader::VERTEX, vs));
-    p->addShader(new osg::Shader(osg::Shader::FRAGMENT, fs));
-    return p;
-}
 
 // A pre-render FBO camera whose depth buffer receives w = h(u, v): the projection is the view's
 // world-to-normalized map followed by [0,1]^3 -> [-1,1]^3, the test keeps the greatest depth.
@@ -252,15 +129,36 @@ osg::ref_ptr<osg::Camera> passCamera(const glm::dmat4& worldToNormalized, int w,
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
     ss->setMode(GL_LIGHTING, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
     ss->setMode(GL_BLEND, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
+    ss->setMode(GL_ALPHA_TEST, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
     return cam;
 }
+
 
 struct PlannedView
 {
     std::string name;
     ReliefProjection projection;
     bool cube = false; ///< one of the six cube views: a texel wider than its pyramid
+    bool hull = false; ///< a depth-hull view: conservative heights, the whole object
 };
+
+// The depth hull's box: the bounds grown so that every view's zero border and the texel beyond
+// it hold no geometry even after the conservative dilation by a texel (2.5 texels of margin:
+// delta = 2.5 (extent + 2 delta) / N), thin sides given a little thickness.
+void hullBox(const osg::BoundingBox& bb, int n, glm::dvec3& lo, glm::dvec3& hi)
+{
+    lo = glm::dvec3(bb.xMin(), bb.yMin(), bb.zMin());
+    hi = glm::dvec3(bb.xMax(), bb.yMax(), bb.zMax());
+    const glm::dvec3 e = hi - lo;
+    const double big = std::max({e.x, e.y, e.z, 1e-9});
+    const double delta = 2.5 * big / std::max(1.0, double(n) - 5.0);
+    for (int k = 0; k < 3; ++k)
+    {
+        const double d = delta + std::max(0.0, 0.5 * (1e-3 * big - e[k]));
+        lo[k] -= d;
+        hi[k] += d;
+    }
+}
 
 // Widens a view's base by one texel each side so the zero border lies outside the object.
 double paddedScale(int n) { return double(n) / double(std::max(1, n - 2)); }
@@ -271,7 +169,65 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
     const glm::dvec3 lo(bb.xMin(), bb.yMin(), bb.zMin()), hi(bb.xMax(), bb.yMax(), bb.zMax());
     const glm::dvec3 c = 0.5 * (lo + hi);
     const double pad = paddedScale(o.depthResolution);
-    if (layout == BakeLayout::Box)
+    if (layout == BakeLayout::Hull)
+    {
+        // Each view covers the whole object from one face of the grown box, looking across it;
+        // w runs from the opposite face (0) to this one (1). Together they intersect to the
+        // depth hull (doc/design.md, "Layouts").
+        glm::dvec3 blo, bhi;
+        hullBox(bb, o.depthResolution, blo, bhi);
+        const glm::dvec3 e = bhi - blo;
+        const char* names[6] = {"+x", "-x", "+y", "-y", "+z", "-z"};
+        for (int k = 0; k < 6; ++k)
+        {
+            const int axis = k / 2, a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+            const bool positive = k % 2 == 0;
+            glm::dvec3 origin = blo, u(0.0), v(0.0), w(0.0);
+            u[a1] = e[a1];
+            v[a2] = e[a2];
+            w[axis] = positive ? e[axis] : -e[axis];
+            if (!positive) origin[axis] = bhi[axis];
+            PlannedView pv{names[k], ReliefProjection::orthographic(origin, u, v, w)};
+            pv.hull = true;
+            views.push_back(pv);
+        }
+        // Oblique views along the box's diagonals, for what the six leave filled (hollows seen
+        // only at an angle, the corners of round parts). Each covers the whole grown box.
+        // 10: all twelve are baked without colour and the baker keeps the family of four (about
+        // z, x or y) that carves the most; 18: all twelve.
+        std::vector<glm::dvec3> extra;
+        if (o.hullViews >= 10)
+            for (int f = 0; f < 3; ++f)
+                for (int k = 0; k < 4; ++k)
+                {
+                    const double a = k & 1 ? -1 : 1, b = k & 2 ? -1 : 1;
+                    extra.push_back(glm::normalize(f == 0 ? glm::dvec3(a, b, 0) : f == 1 ? glm::dvec3(0, a, b) : glm::dvec3(a, 0, b)));
+                }
+        for (const glm::dvec3& d : extra)
+        {
+            const glm::dvec3 up = std::fabs(d.z) > 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 0, 1);
+            const glm::dvec3 du = glm::normalize(glm::cross(up, d)), dv = glm::cross(d, du);
+            glm::dvec3 mn(1e300), mx(-1e300);
+            for (int c = 0; c < 8; ++c)
+            {
+                const glm::dvec3 p(c & 1 ? bhi.x : blo.x, c & 2 ? bhi.y : blo.y, c & 4 ? bhi.z : blo.z);
+                const glm::dvec3 q(glm::dot(p, du), glm::dot(p, dv), glm::dot(p, d));
+                mn = glm::min(mn, q);
+                mx = glm::max(mx, q);
+            }
+            // The same margin of texels as the axis views, across the view.
+            const double mu = (mx.x - mn.x) * 2.5 / std::max(1.0, o.depthResolution - 5.0), mv = (mx.y - mn.y) * 2.5 / std::max(1.0, o.depthResolution - 5.0);
+            mn.x -= mu; mx.x += mu; mn.y -= mv; mx.y += mv;
+            const glm::dvec3 origin = mn.x * du + mn.y * dv + mn.z * d;
+            std::ostringstream name;
+            for (int a = 0; a < 3; ++a)
+                if (std::fabs(d[a]) > 1e-9) name << (d[a] > 0 ? "+" : "-") << "xyz"[a];
+            PlannedView pv{name.str(), ReliefProjection::orthographic(origin, (mx.x - mn.x) * du, (mx.y - mn.y) * dv, (mx.z - mn.z) * d)};
+            pv.hull = true;
+            views.push_back(pv);
+        }
+    }
+    else if (layout == BakeLayout::Box)
     {
         glm::dvec3 e = hi - lo;
         // A flat object still needs a volume: give the thin side a small thickness.
@@ -323,14 +279,135 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
     return views;
 }
 
+
 struct Rendered
 {
     Heightfield heights{1, 1};
+    std::vector<float> surface;         ///< hull views: the visible depth per texel
     std::vector<glm::vec3> normals;
-    std::vector<std::uint8_t> rgba;
+    std::vector<std::uint8_t> rgba, vci;
     int colorRes = 0;
+    int normalRes = 0; ///< normals and surface: 0 at the height resolution, else at this one
     int borderTexels = 0; ///< texels of the zero border that had geometry
 };
+
+// Supersampling of a hull view's height pass: 1024 samples across where that is at most 4 per texel.
+int hullSupersample(int n) { return std::clamp(1024 / std::max(1, n), 1, 4); }
+
+// Supersampling of the colour pass, likewise.
+int colourSupersample(int n) { return std::clamp(1024 / std::max(1, n), 1, 4); }
+
+// Colour-pass samples (n s x n s; colour alpha 255 where covered) to texels: RGB the mean over
+// the texel's samples with the uncovered ones black (premultiplied by coverage), alpha the
+// covered share; the vertex colour likewise, the material index of the most samples; the normal
+// the mean over the covered samples, the surface their largest depth.
+void boxFilterColour(const std::uint8_t* colour, const std::uint8_t* vci, const float* normals, const float* depth, int n, int s,
+                     std::vector<std::uint8_t>& rgba, std::vector<std::uint8_t>& outVci, std::vector<glm::vec3>* outNormals,
+                     std::vector<float>* outSurface)
+{
+    const int S = n * s;
+    rgba.assign(std::size_t(n) * n * 4, 0);
+    outVci.assign(std::size_t(n) * n * 4, 0);
+    if (outNormals) outNormals->assign(std::size_t(n) * n, glm::vec3(0.0f));
+    if (outSurface) outSurface->assign(std::size_t(n) * n, 0.0f);
+    std::vector<int> votes(256);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+        {
+            unsigned sum[4] = {0, 0, 0, 0}, vsum[3] = {0, 0, 0}, covered = 0;
+            glm::vec3 nsum(0.0f);
+            float far = 0.0f;
+            std::fill(votes.begin(), votes.end(), 0);
+            for (int b = 0; b < s; ++b)
+                for (int a = 0; a < s; ++a)
+                {
+                    const std::size_t sample = std::size_t(j * s + b) * S + i * s + a, q = sample * 4;
+                    if (colour[q + 3] == 0) continue;
+                    for (int k = 0; k < 4; ++k) sum[k] += colour[q + k];
+                    for (int k = 0; k < 3; ++k) vsum[k] += vci[q + k];
+                    ++votes[vci[q + 3]];
+                    ++covered;
+                    nsum += glm::vec3(normals[q], normals[q + 1], normals[q + 2]);
+                    if (std::isfinite(depth[sample])) far = std::max(far, std::clamp(depth[sample], 0.0f, 1.0f));
+                }
+            const std::size_t t = std::size_t(j) * n + i;
+            const unsigned count = unsigned(s * s);
+            for (int k = 0; k < 4; ++k) rgba[4 * t + k] = std::uint8_t((sum[k] + count / 2) / count);
+            for (int k = 0; k < 3; ++k) outVci[4 * t + k] = std::uint8_t((vsum[k] + count / 2) / count);
+            outVci[4 * t + 3] = std::uint8_t(std::max_element(votes.begin(), votes.end()) - votes.begin());
+            if (outNormals && covered) (*outNormals)[t] = nsum / float(covered);
+            if (outSurface) (*outSurface)[t] = far;
+        }
+}
+
+// From a height pass rendered at s x s samples per texel (fill, lines and points, so that no
+// part thinner than a sample is lost): per texel the largest depth over its bilinear support
+// (texel centres i - 1 .. i + 1, one sample wider), so that the bilinear surface lies on or
+// above every sample of geometry under it (conservative: the hull never cuts into the mesh);
+// the largest depth over the texel's own square (what the view sees there) and the normal of
+// the sample that gives it.
+void conservativeHeights(const float* depth, const float* normals, int n, int s, bool wantNormals, Rendered& r)
+{
+    const int S = n * s;
+    auto range = [&](int i, bool support, int& a0, int& a1) {
+        if (support)
+        {
+            a0 = int(std::ceil(s * i - 0.5 * s - 1.5));
+            a1 = int(std::floor(s * i + 1.5 * s + 0.5));
+        }
+        else
+        {
+            a0 = s * i;
+            a1 = s * i + s - 1;
+        }
+        a0 = std::max(a0, 0);
+        a1 = std::min(a1, S - 1);
+    };
+    // Separable maxima: along x into rows, then along y.
+    std::vector<float> rowSupport(std::size_t(n) * S), rowOwn(std::size_t(n) * S);
+    std::vector<int> rowOwnAt(std::size_t(n) * S);
+    for (int y = 0; y < S; ++y)
+        for (int i = 0; i < n; ++i)
+        {
+            int a0, a1, b0, b1;
+            range(i, true, a0, a1);
+            range(i, false, b0, b1);
+            float m = 0.0f, o = 0.0f;
+            int at = b0;
+            for (int a = a0; a <= a1; ++a) m = std::max(m, depth[std::size_t(y) * S + a]);
+            for (int a = b0; a <= b1; ++a)
+                if (depth[std::size_t(y) * S + a] > o) { o = depth[std::size_t(y) * S + a]; at = a; }
+            rowSupport[std::size_t(y) * n + i] = m;
+            rowOwn[std::size_t(y) * n + i] = o;
+            rowOwnAt[std::size_t(y) * n + i] = at;
+        }
+    r.heights = Heightfield(n, n);
+    r.surface.assign(std::size_t(n) * n, 0.0f);
+    if (wantNormals) r.normals.assign(std::size_t(n) * n, glm::vec3(0.0f));
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+        {
+            int a0, a1, b0, b1;
+            range(j, true, a0, a1);
+            range(j, false, b0, b1);
+            float m = 0.0f, o = 0.0f;
+            std::size_t best = std::size_t(-1);
+            for (int y = a0; y <= a1; ++y) m = std::max(m, rowSupport[std::size_t(y) * n + i]);
+            for (int y = b0; y <= b1; ++y)
+                if (rowOwn[std::size_t(y) * n + i] > o)
+                {
+                    o = rowOwn[std::size_t(y) * n + i];
+                    best = std::size_t(y) * S + rowOwnAt[std::size_t(y) * n + i];
+                }
+            const float h = std::isfinite(m) ? std::clamp(m, 0.0f, 1.0f) : 0.0f;
+            r.heights.at(i, j) = h;
+            r.surface[std::size_t(j) * n + i] = std::isfinite(o) ? std::clamp(o, 0.0f, 1.0f) : 0.0f;
+            if (wantNormals && best != std::size_t(-1) && normals[4 * best + 3] > 0.0f)
+                r.normals[std::size_t(j) * n + i] = glm::vec3(normals[4 * best], normals[4 * best + 1], normals[4 * best + 2]);
+            const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
+            if (border && h > 0.0f) ++r.borderTexels;
+        }
+}
 
 // Gap from mesh samples to one view's relief solid {w <= h(u, v)}, in world units: the nearest
 // of its top-surface points within a texel around the sample's (u, v), and of its base (w = 0,
@@ -376,6 +453,427 @@ std::vector<glm::dvec3> meshSamples(const std::vector<glm::dvec3>& corners)
     return s;
 }
 
+
+bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out, std::string& error);
+double score(const FidelitySummary& s);
+
+// The inputs of one bake, shared by the layouts auto tries.
+struct BakeJob
+{
+    HeadlessContext* context;
+    osg::Node* node;
+    const BakeOptions& o;
+    const std::vector<glm::dvec3>& corners;
+    osg::BoundingBox bb;
+    std::size_t dropped;
+
+    void progress(const std::string& stage, double f) const { if (o.progress) o.progress(stage, f); }
+    bool run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std::string& error) const;
+};
+
+bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std::string& error) const
+{
+    std::vector<PlannedView> plan;
+    try
+    {
+        plan = planViews(layout, bb, o);
+    }
+    catch (const std::exception& e)
+    {
+        error = std::string("cannot place the views: ") + e.what();
+        return false;
+    }
+    report.layout = bakeLayoutName(layout);
+    const bool hull = layout == BakeLayout::Hull;
+    const bool chooseDiagonals = hull && o.hullViews == 10 && plan.size() == 18;
+
+    // Render every planned view: heights (depth) and normals in one pass, colour in another.
+    const auto gpuStart = Clock::now();
+    std::vector<Rendered> rendered(plan.size());
+    detail::BakeScene scene = detail::prepareBakeScene(node, dropped > 0);
+    for (const std::string& note : scene.notes) report.leftOut.push_back(note);
+    {
+        osg::ref_ptr<osg::Program> program = detail::bakeProgram();
+        // Blended parts below half opacity are seen through; an object all of glass keeps them.
+        const float blendThreshold = scene.allBlended ? 1.0f / 255.0f : 0.5f;
+        if (scene.allBlended) report.leftOut.push_back("nothing: every part is blended, so faint parts are kept as surfaces");
+        // The height pass of a hull view again as lines and points: parts thinner than a sample
+        // still reach the depth buffer.
+        osg::ref_ptr<osg::Group> lines = new osg::Group, points = new osg::Group;
+        lines->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::LINE),
+                                                           osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        points->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::POINT),
+                                                            osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        points->getOrCreateStateSet()->setAttributeAndModes(new osg::Point(1.0f), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        lines->addChild(scene.graph.get());
+        points->addChild(scene.graph.get());
+        // One view: heights (and normals where there is no colour) in one pass, colour, normals
+        // and a hull view's surface in another (withColour).
+        auto renderOne = [&](const PlannedView& view, bool withColour, Rendered& r) {
+            const int n = o.depthResolution;
+            const int s = view.hull ? hullSupersample(n) : 1, S = n * s;
+            osgViewer::Viewer viewer;
+            context->setUpViewer(viewer, 1, 1);
+            osg::ref_ptr<osg::Image> dummy = new osg::Image;
+            dummy->allocateImage(1, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+            viewer.getCamera()->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+            viewer.getCamera()->attach(osg::Camera::COLOR_BUFFER, dummy.get());
+            osg::ref_ptr<osg::Group> root = new osg::Group;
+
+            const glm::dmat4& M = view.projection.worldToNormalized();
+            osg::ref_ptr<osg::Camera> heightCam = passCamera(M, S, S);
+            osg::ref_ptr<osg::Image> depth = new osg::Image, normals = new osg::Image;
+            depth->allocateImage(S, S, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
+            depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
+            normals->allocateImage(S, S, 1, GL_RGBA, GL_FLOAT);
+            normals->setInternalTextureFormat(GL_RGBA32F_ARB);
+            heightCam->attach(osg::Camera::DEPTH_BUFFER, depth.get());
+            heightCam->attach(osg::Camera::COLOR_BUFFER, normals.get());
+            heightCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+            heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 0));
+            heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
+            heightCam->addChild(scene.graph.get());
+            if (view.hull)
+            {
+                heightCam->addChild(lines.get());
+                heightCam->addChild(points.get());
+            }
+            root->addChild(heightCam.get());
+
+            osg::ref_ptr<osg::Image> colour, vci, colourNormals, colourDepth;
+            // Colour at cs x cs samples per texel, box-filtered below: a texel holds the mean over
+            // its area, as the mesh's pixel does when supersampled, not the colour at its centre.
+            const int cs = o.colorResolution > 0 ? colourSupersample(o.colorResolution) : 1;
+            if (withColour && o.colorResolution > 0)
+            {
+                const int cr = o.colorResolution * cs;
+                osg::ref_ptr<osg::Camera> colourCam = passCamera(M, cr, cr);
+                colour = new osg::Image;
+                colour->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+                vci = new osg::Image;
+                vci->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+                colourNormals = new osg::Image;
+                colourNormals->allocateImage(cr, cr, 1, GL_RGBA, GL_FLOAT);
+                colourNormals->setInternalTextureFormat(GL_RGBA32F_ARB);
+                colourDepth = new osg::Image;
+                colourDepth->allocateImage(cr, cr, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
+                colourDepth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
+                colourCam->attach(osg::Camera::COLOR_BUFFER0, colour.get());
+                colourCam->attach(osg::Camera::COLOR_BUFFER1, vci.get());
+                colourCam->attach(osg::Camera::COLOR_BUFFER2, colourNormals.get());
+                colourCam->attach(osg::Camera::DEPTH_BUFFER, colourDepth.get());
+                colourCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+                colourCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 1));
+                colourCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
+                colourCam->addChild(scene.graph.get());
+                root->addChild(colourCam.get());
+            }
+            viewer.setSceneData(root.get());
+            viewer.realize();
+            if (!viewer.isRealized())
+            {
+                error = "the headless viewer did not realize";
+                return false;
+            }
+            viewer.frame();
+
+            const float* d = reinterpret_cast<const float*>(depth->data());
+            const float* nm = reinterpret_cast<const float*>(normals->data());
+            const bool heightNormals = o.normals && o.colorResolution == 0; // else from the colour pass
+            if (view.hull) conservativeHeights(d, nm, n, s, heightNormals, r);
+            else
+            {
+                r.heights = Heightfield(n, n);
+                if (heightNormals) r.normals.resize(std::size_t(n) * n);
+                for (int j = 0; j < n; ++j)
+                    for (int i = 0; i < n; ++i)
+                    {
+                        const std::size_t t = std::size_t(j) * n + i;
+                        const float h = std::clamp(d[t], 0.0f, 1.0f);
+                        r.heights.at(i, j) = std::isfinite(h) ? h : 0.0f;
+                        if (heightNormals) r.normals[t] = nm[4 * t + 3] > 0.0f ? glm::vec3(nm[4 * t], nm[4 * t + 1], nm[4 * t + 2]) : glm::vec3(0.0f);
+                        const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
+                        if (border && r.heights.at(i, j) > 0.0f) ++r.borderTexels;
+                    }
+            }
+            // Box, frustum and hull views: the zero border keeps side entries above the surface.
+            // The cube views keep their real heights there and are clipped to their pyramid instead.
+            if (!view.cube) r.heights.clearBorder();
+            if (colour.valid())
+            {
+                // Normals (and a hull view's surface) are shading data: at the colour resolution.
+                r.colorRes = o.colorResolution;
+                boxFilterColour(colour->data(), vci->data(), reinterpret_cast<const float*>(colourNormals->data()),
+                                reinterpret_cast<const float*>(colourDepth->data()), r.colorRes, cs, r.rgba, r.vci,
+                                o.normals ? &r.normals : nullptr, view.hull ? &r.surface : nullptr);
+                r.normalRes = r.colorRes;
+            }
+            return true;
+        };
+        for (std::size_t k = 0; k < plan.size(); ++k)
+        {
+            progress("render " + plan[k].name, 0.5 * double(k) / double(plan.size()));
+            if (!renderOne(plan[k], true, rendered[k])) return false;
+        }
+    }
+    report.gpuSeconds += std::chrono::duration<double>(Clock::now() - gpuStart).count();
+
+    // From the rendered views, the asset: what each view's data is, the error measured against
+    // the mesh samples, the acceleration data. (For a hull that chooses its diagonal views, once
+    // per candidate set of views.)
+    auto assemble = [&](std::vector<PlannedView> plan, std::vector<Rendered> rendered, ReliefAsset& asset, BakeReport& report) {
+    // Which view owns each mesh sample: the one it lies deepest inside (the padded cube6 views
+        // overlap by a texel; the deepest is the pyramid that holds it). In a hull every view holds
+        // every sample; a sample's error is how far inside the hull it lies, counted where some view
+        // sees it.
+        const std::vector<glm::dvec3> samples = meshSamples(corners);
+        auto ownerOf = [&](const glm::dvec3& q) {
+            int owner = -1;
+            double best = std::numeric_limits<double>::infinity();
+            for (std::size_t k = 0; k < plan.size(); ++k)
+            {
+                const glm::dvec3 nq = plan[k].projection.toNormalized(q);
+                // Signed distance to the (u, v) square's boundary, negative inside; outside the
+                // [0, 1] range of w it is positive too.
+                double score = std::max({-nq.x, nq.x - 1.0, -nq.y, nq.y - 1.0});
+                if (nq.z < 0.0) score = std::max(score, -nq.z);
+                if (nq.z > 1.0) score = std::max(score, nq.z - 1.0);
+                if (std::isfinite(score) && score < best) { best = score; owner = int(k); }
+            }
+            return owner;
+        };
+        auto texelOf = [&](std::size_t k) {
+            const ReliefProjection& p = plan[k].projection;
+            return glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
+        };
+        auto depthScale = [&](std::size_t k) {
+            const ReliefProjection& p = plan[k].projection;
+            return glm::length(p.toWorld({0.5, 0.5, 1.0}) - p.toWorld({0.5, 0.5, 0.0}));
+        };
+    
+        const auto measureStart = Clock::now();
+        progress("measure views", 0.55);
+        std::vector<double> discrepancy(plan.size(), 0.0);
+        std::vector<double> sampleGap(samples.size(), 0.0);
+        std::vector<int> sampleOwner(samples.size(), -1);
+        std::vector<int> sampleCut(samples.size(), -1); ///< hull: the view that cuts the sample off, if one does
+        const bool overlapped = layout == BakeLayout::Cube6 || layout == BakeLayout::Box6;
+        const int chunk = 4096;
+        detail::parallelFor(int((samples.size() + chunk - 1) / chunk), o.threads, [&](int c) {
+            for (std::size_t q = std::size_t(c) * chunk; q < std::min(samples.size(), std::size_t(c + 1) * chunk); ++q)
+            {
+                if (!hull)
+                {
+                    const int k = ownerOf(samples[q]);
+                    sampleOwner[q] = k;
+                    if (k >= 0) sampleGap[q] = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights, overlapped);
+                    continue;
+                }
+                // Depth below the hull's surface along the view that holds the sample most tightly,
+                // where a view sees the sample (within two texels of the surface it sees).
+                double inside = std::numeric_limits<double>::infinity();
+                int tightest = -1;
+                bool seen = false;
+                for (std::size_t k = 0; k < plan.size(); ++k)
+                {
+                    const glm::dvec3 nq = plan[k].projection.toNormalized(samples[q]);
+                    const Rendered& r = rendered[k];
+                    const double gap = (r.heights.sampleUV(nq.x, nq.y) - nq.z) * depthScale(k);
+                    if (gap < inside) { inside = gap; tightest = int(k); }
+                    const int sres = r.normalRes ? r.normalRes : o.depthResolution;
+                    const int i = std::clamp(int(nq.x * sres), 0, sres - 1);
+                    const int j = std::clamp(int(nq.y * sres), 0, sres - 1);
+                    seen = seen || std::fabs((r.surface[std::size_t(j) * sres + i] - nq.z) * depthScale(k)) <= 2.0 * texelOf(k);
+                }
+                sampleOwner[q] = seen ? tightest : -1;
+                sampleGap[q] = std::fabs(inside);
+                sampleCut[q] = inside < -0.5 * texelOf(std::size_t(tightest)) ? tightest : -1;
+            }
+        });
+        for (std::size_t q = 0; q < samples.size(); ++q)
+            if (sampleOwner[q] >= 0) discrepancy[std::size_t(sampleOwner[q])] = std::max(discrepancy[std::size_t(sampleOwner[q])], sampleGap[q]);
+        if (hull)
+        {
+            // The hull is conservative by construction; say so if it is not.
+            std::vector<std::size_t> cuts(plan.size(), 0);
+            std::size_t cut = 0;
+            for (int k : sampleCut)
+                if (k >= 0) { ++cuts[std::size_t(k)]; ++cut; }
+            if (cut)
+            {
+                std::ostringstream t;
+                t << "hull: " << cut << " of " << samples.size() << " mesh samples lie outside it by more than half a texel (cut by";
+                for (std::size_t k = 0; k < plan.size(); ++k)
+                    if (cuts[k]) t << " " << plan[k].name << ": " << cuts[k];
+                t << ")";
+                report.leftOut.push_back(t.str());
+                OSG_NOTICE << t.str() << std::endl;
+            }
+        }
+        report.measureSeconds += std::chrono::duration<double>(Clock::now() - measureStart).count();
+    
+        const auto precomputeStart = Clock::now();
+        asset = ReliefAsset();
+        asset.boundsMin = {bb.xMin(), bb.yMin(), bb.zMin()};
+        asset.boundsMax = {bb.xMax(), bb.yMax(), bb.zMax()};
+        asset.combine = hull ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
+        asset.methods = o.methods;
+        std::sort(asset.methods.begin(), asset.methods.end());
+        asset.methods.erase(std::unique(asset.methods.begin(), asset.methods.end()), asset.methods.end());
+        const bool needRadius = std::find(asset.methods.begin(), asset.methods.end(), Method::Robust) != asset.methods.end();
+        const bool maxmip = std::find(asset.methods.begin(), asset.methods.end(), Method::MaxMip) != asset.methods.end();
+        if (!needRadius) report.leftOut.push_back("safety radius: robust is not among the methods");
+        if (maxmip) report.leftOut.push_back("max-mip pyramid: not stored, built when the asset is loaded (cheap)");
+        if (!o.normals) report.leftOut.push_back("normals: not asked for (lighting off)");
+        if (o.colorResolution == 0) report.leftOut.push_back("colour: not asked for");
+        // Vertex colours and material indices only where they say something.
+        const bool keepVci = o.colorResolution > 0 && scene.vertexColours;
+        const bool keepIndex = o.colorResolution > 0 && !scene.vertexColours && scene.materials.size() > 1;
+        if (o.colorResolution > 0)
+        {
+            asset.materials = scene.materials;
+            if (!keepVci) report.leftOut.push_back("vertex colours: none that the pipeline uses");
+            if (!keepVci && !keepIndex) report.leftOut.push_back("material indices: one material");
+        }
+    
+        for (std::size_t k = 0; k < plan.size(); ++k)
+        {
+            Rendered& r = rendered[k];
+            double covered = 0;
+            for (float h : r.heights.data()) covered += h > 0.0f;
+            const double coverage = covered / r.heights.size();
+            if ((layout == BakeLayout::Cube6 || layout == BakeLayout::Box6) && coverage == 0.0)
+            {
+                report.leftOut.push_back("view " + plan[k].name + ": holds nothing");
+                continue;
+            }
+            // (In cube6 the border overlaps the neighbouring view, which holds that geometry.)
+            if (r.borderTexels && (layout == BakeLayout::Box || layout == BakeLayout::Frustum || hull))
+                report.leftOut.push_back("view " + plan[k].name + ": " + std::to_string(r.borderTexels) +
+                                         " texels of geometry on the zero border (outside the view's padded volume)");
+            progress("precompute " + plan[k].name, 0.65 + 0.25 * double(k) / std::max<std::size_t>(1, plan.size()));
+            ReliefView v;
+            v.kind = plan[k].projection.kind();
+            v.worldToNormalized = plan[k].projection.worldToNormalized();
+            v.heights = r.heights;
+            v.surface = std::move(r.surface);
+            v.normals = std::move(r.normals);
+            v.normalWidth = v.normalHeight = r.normalRes;
+            if (needRadius)
+            {
+                SafetyRadiusParams sp;
+                sp.epsilon = o.epsilon;
+                sp.threads = o.threads;
+                v.radius = SafetyRadius::compute(v.heights, sp).data();
+                v.radiusEpsilon = o.epsilon;
+            }
+            v.colorWidth = v.colorHeight = r.colorRes;
+            v.colorRGBA = std::move(r.rgba);
+            if (keepVci) v.vertexColorIndex = std::move(r.vci);
+            if (keepIndex)
+            {
+                v.materialIndex.resize(r.vci.size() / 4);
+                for (std::size_t t = 0; t < v.materialIndex.size(); ++t) v.materialIndex[t] = r.vci[4 * t + 3];
+            }
+            const ReliefProjection& p = plan[k].projection;
+            // The largest texel: on the far face (a reverse frustum widens toward it).
+            v.texelSize = glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
+            v.maxDiscrepancy = discrepancy[k];
+            if (plan[k].cube) v.inset = 1.0 / o.depthResolution;
+            BakeReport::View rv;
+            rv.name = plan[k].name;
+            rv.resolution = o.depthResolution;
+            rv.colorResolution = r.colorRes;
+            rv.texelSize = v.texelSize;
+            rv.maxDiscrepancy = v.maxDiscrepancy;
+            rv.coverage = coverage;
+            rv.bytes = v.heights.size() * 4 + v.surface.size() * 4 + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size() +
+                       v.vertexColorIndex.size() + v.materialIndex.size();
+            report.views.push_back(rv);
+            asset.views.push_back(std::move(v));
+        }
+        report.cpuSeconds += std::chrono::duration<double>(Clock::now() - precomputeStart).count();
+        bool anything = false;
+        for (const BakeReport::View& v : report.views) anything = anything || v.coverage > 0.0;
+        if (!anything)
+        {
+            error = std::string("every view is empty: nothing of the node lies inside the ") + bakeLayoutName(layout) + " layout's volume";
+            return false;
+        }
+        return true;
+    };
+    if (!chooseDiagonals) return assemble(plan, std::move(rendered), asset, report);
+    // The family of four diagonal views (about z, x or y) to keep with the six axis views: the one
+    // whose hull renders closest to the mesh. It follows the object, not an up axis: a model
+    // turned on its side gets the same views turned with it.
+    const char* about[3] = {"z", "x", "y"};
+    double bestScore = -1.0;
+    int best = -1;
+    std::string scores;
+    for (int f = 0; f < 3; ++f)
+    {
+        std::vector<PlannedView> p(plan.begin(), plan.begin() + 6);
+        std::vector<Rendered> r(rendered.begin(), rendered.begin() + 6);
+        for (int k = 6 + 4 * f; k < 10 + 4 * f; ++k)
+        {
+            p.push_back(plan[std::size_t(k)]);
+            r.push_back(rendered[std::size_t(k)]);
+        }
+        ReliefAsset candidate;
+        BakeReport candidateReport = report;
+        if (!assemble(std::move(p), std::move(r), candidate, candidateReport)) return false;
+        progress(std::string("measure diagonals about ") + about[f], 0.8 + 0.03 * f);
+        const auto start = Clock::now();
+        if (!measureAsset(context, node, candidate, o, candidateReport.fidelity, error)) return false;
+        candidateReport.measured = true;
+        candidateReport.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+        const double sc = score(candidateReport.fidelity);
+        std::ostringstream t;
+        t << std::fixed << std::setprecision(1) << (f ? ", " : "") << "about " << about[f] << " " << sc << " dB";
+        scores += t.str();
+        if (sc > bestScore)
+        {
+            bestScore = sc;
+            best = f;
+            asset = std::move(candidate);
+            report = std::move(candidateReport);
+        }
+    }
+    report.leftOut.push_back(std::string("diagonal views but those about ") + about[best] + ": the hull with them renders closest to the mesh (mean PSNR over the 14 directions: " + scores + ")");
+    return true;
+}
+
+// The rendered measure of an asset against its mesh, at the bake's small size.
+bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out, std::string& error)
+{
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    if (!imposter->setAsset(asset, error)) return false;
+    FidelityOptions fo;
+    fo.diameter = o.measureDiameter;
+    fo.supersample = o.measureSupersample;
+    fo.depth = false;
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx, fo);
+    out = meter->measure(mesh, imposter.get());
+    return true;
+}
+
+// One number to rank candidates: the mean over directions of the PSNR (capped, so that one
+// perfect direction does not outweigh the others).
+double score(const FidelitySummary& s)
+{
+    double sum = 0.0;
+    for (const FidelityFigures& f : s.directions) sum += std::min(f.psnr, 60.0);
+    return s.directions.empty() ? 0.0 : sum / double(s.directions.size());
+}
+
+std::string figures(const FidelitySummary& s, const BakeOptions& o)
+{
+    std::ostringstream t;
+    t << s.text() << " (" << s.directions.size() << " directions, " << o.measureDiameter << " px, " << o.measureSupersample << "x"
+      << o.measureSupersample << " samples)";
+    return t.str();
+}
+
 }
 
 ReliefBaker::ReliefBaker(HeadlessContext* context) : _context(context) {}
@@ -392,7 +890,8 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     if (o.depthResolution < 2 || o.depthResolution > 8192) return fail("depthResolution " + std::to_string(o.depthResolution) + " is out of range [2, 8192]");
     if (o.colorResolution < 0 || o.colorResolution > 8192) return fail("colorResolution " + std::to_string(o.colorResolution) + " is out of range [0, 8192]");
     if (!(o.epsilon >= 0.0 && o.epsilon <= 1.0)) return fail("epsilon " + std::to_string(o.epsilon) + " is out of range [0, 1]");
-    auto progress = [&](const std::string& stage, double f) { if (o.progress) o.progress(stage, f); };
+    if (o.measureDiameter < 8 || o.measureDiameter > 4096) return fail("measureDiameter " + std::to_string(o.measureDiameter) + " is out of range [8, 4096]");
+    if (o.measureSupersample < 1 || o.measureSupersample > 8) return fail("measureSupersample " + std::to_string(o.measureSupersample) + " is out of range [1, 8]");
 
     // Bounds from the finite vertices only: NaN or infinite ones are reported, not baked.
     CollectTriangles collect;
@@ -411,278 +910,94 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
         return fail(dropped ? "all " + std::to_string(dropped) + " triangles have NaN or infinite vertices" : "the node has no triangles");
     osg::BoundingBox bb;
     for (const glm::dvec3& v : corners) bb.expandBy(osg::Vec3d(v.x, v.y, v.z));
+    const BakeJob job{_context.get(), node, o, corners, bb, dropped};
+
     report = BakeReport();
     report.renderer = _context->description();
-    if (dropped) report.leftOut.push_back(std::to_string(dropped) + " triangles with NaN or infinite vertices");
-
-    BakeLayout layout = o.layout;
-    std::vector<PlannedView> plan;
-    try
-    {
-        plan = planViews(layout == BakeLayout::Auto ? BakeLayout::Cube6 : layout, bb, o);
-        if (layout == BakeLayout::Auto)
-        {
-            // Box first: if every mesh sample lies within a texel of the box view's surface, the
-            // object is a heightfield over its base and one view is enough.
-            std::vector<PlannedView> box = planViews(BakeLayout::Box, bb, o);
-            plan.insert(plan.begin(), box.begin(), box.end());
-        }
-    }
-    catch (const std::exception& e)
-    {
-        return fail(std::string("cannot place the views: ") + e.what());
-    }
-
-    // Render every planned view: heights (depth) and normals in one pass, colour in another.
-    const auto gpuStart = Clock::now();
-    std::vector<Rendered> rendered(plan.size());
-    {
-        // A copy to render: the node itself is left as it was.
-        osg::ref_ptr<osg::Node> graph = static_cast<osg::Node*>(node->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES |
-                                                                           osg::CopyOp::DEEP_COPY_STATESETS));
-        if (dropped)
-        {
-            DropNonFiniteTriangles clean;
-            graph->accept(clean);
-        }
-        osg::ref_ptr<osg::Node> colourGraph;
-        if (o.colorResolution > 0)
-        {
-            colourGraph = graph;
-            TagColourSources tag;
-            colourGraph->accept(tag);
-        }
-        osg::ref_ptr<osg::Program> normalProgram = program(kNormalVS, kNormalFS, "osgRelief_bake_normals");
-        osg::ref_ptr<osg::Program> colourProgram = program(kColourVS, kColourFS, "osgRelief_bake_colour");
-        for (std::size_t k = 0; k < plan.size(); ++k)
-        {
-            progress("render " + plan[k].name, 0.5 * k / plan.size());
-            const int n = o.depthResolution;
-            osgViewer::Viewer viewer;
-            _context->setUpViewer(viewer, 1, 1);
-            osg::ref_ptr<osg::Image> dummy = new osg::Image;
-            dummy->allocateImage(1, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-            viewer.getCamera()->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
-            viewer.getCamera()->attach(osg::Camera::COLOR_BUFFER, dummy.get());
-            osg::ref_ptr<osg::Group> root = new osg::Group;
-
-            const glm::dmat4& M = plan[k].projection.worldToNormalized();
-            osg::ref_ptr<osg::Camera> heightCam = passCamera(M, n, n);
-            osg::ref_ptr<osg::Image> depth = new osg::Image, normals = new osg::Image;
-            depth->allocateImage(n, n, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
-            depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
-            normals->allocateImage(n, n, 1, GL_RGBA, GL_FLOAT);
-            normals->setInternalTextureFormat(GL_RGBA32F_ARB);
-            heightCam->attach(osg::Camera::DEPTH_BUFFER, depth.get());
-            heightCam->attach(osg::Camera::COLOR_BUFFER, normals.get());
-            heightCam->getOrCreateStateSet()->setAttributeAndModes(normalProgram.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-            heightCam->addChild(graph.get());
-            root->addChild(heightCam.get());
-
-            osg::ref_ptr<osg::Image> colour;
-            if (colourGraph.valid())
-            {
-                const int cr = o.colorResolution;
-                osg::ref_ptr<osg::Camera> colourCam = passCamera(M, cr, cr);
-                colour = new osg::Image;
-                colour->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-                colourCam->attach(osg::Camera::COLOR_BUFFER, colour.get());
-                colourCam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT32F);
-                colourCam->getOrCreateStateSet()->setAttributeAndModes(colourProgram.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-                colourCam->addChild(colourGraph.get());
-                root->addChild(colourCam.get());
-            }
-            viewer.setSceneData(root.get());
-            viewer.realize();
-            if (!viewer.isRealized()) return fail("the headless viewer did not realize");
-            viewer.frame();
-
-            Rendered& r = rendered[k];
-            r.heights = Heightfield(n, n);
-            const float* d = reinterpret_cast<const float*>(depth->data());
-            const float* nm = reinterpret_cast<const float*>(normals->data());
-            if (o.normals) r.normals.resize(std::size_t(n) * n);
-            for (int j = 0; j < n; ++j)
-                for (int i = 0; i < n; ++i)
-                {
-                    const std::size_t t = std::size_t(j) * n + i;
-                    const float h = std::clamp(d[t], 0.0f, 1.0f);
-                    r.heights.at(i, j) = std::isfinite(h) ? h : 0.0f;
-                    if (o.normals) r.normals[t] = nm[4 * t + 3] > 0.0f ? glm::vec3(nm[4 * t], nm[4 * t + 1], nm[4 * t + 2]) : glm::vec3(0.0f);
-                    const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
-                    if (border && r.heights.at(i, j) > 0.0f) ++r.borderTexels;
-                }
-            // Box and frustum views: the zero border keeps side entries above the surface. The
-            // cube views keep their real heights there and are clipped to their pyramid instead.
-            if (!plan[k].cube) r.heights.clearBorder();
-            if (colour.valid())
-            {
-                r.colorRes = o.colorResolution;
-                r.rgba.assign(colour->data(), colour->data() + std::size_t(r.colorRes) * r.colorRes * 4);
-            }
-        }
-    }
-    report.gpuSeconds = std::chrono::duration<double>(Clock::now() - gpuStart).count();
-
-    // Which view owns each mesh sample: the one it lies deepest inside (the padded cube6 views
-    // overlap by a texel; the deepest is the pyramid that holds it).
-    const std::vector<glm::dvec3> samples = meshSamples(corners);
-    auto ownerOf = [&](const glm::dvec3& q, std::size_t first, std::size_t last) {
-        int owner = -1;
-        double best = std::numeric_limits<double>::infinity();
-        for (std::size_t k = first; k < last; ++k)
-        {
-            const glm::dvec3 nq = plan[k].projection.toNormalized(q);
-            // Signed distance to the (u, v) square's boundary, negative inside; outside the
-            // [0, 1] range of w it is positive too.
-            double score = std::max({-nq.x, nq.x - 1.0, -nq.y, nq.y - 1.0});
-            if (nq.z < 0.0) score = std::max(score, -nq.z);
-            if (nq.z > 1.0) score = std::max(score, nq.z - 1.0);
-            if (std::isfinite(score) && score < best) { best = score; owner = int(k); }
-        }
-        return owner;
+    auto finish = [&](BakeReport& r) {
+        r.renderer = _context->description();
+        if (dropped) r.leftOut.insert(r.leftOut.begin(), std::to_string(dropped) + " triangles with NaN or infinite vertices");
     };
-    auto texelOf = [&](std::size_t k) {
-        const ReliefProjection& p = plan[k].projection;
-        return glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
-    };
-
-    const auto cpuStart = Clock::now();
-    progress("measure views", 0.55);
-    std::size_t first = 0, last = plan.size();
-    const std::size_t cubeFirst = layout == BakeLayout::Auto ? 1 : 0;
-    std::vector<double> discrepancy(plan.size(), 0.0);
-    std::vector<double> boxGap(samples.size(), 0.0);
-    std::vector<bool> held(samples.size(), false);
-    std::vector<double> sampleGap(samples.size(), 0.0);
-    std::vector<int> sampleOwner(samples.size(), -1);
-    const bool overlapped = layout == BakeLayout::Cube6 || layout == BakeLayout::Box6 || layout == BakeLayout::Auto;
-    const int chunk = 4096;
-    detail::parallelFor(int((samples.size() + chunk - 1) / chunk), o.threads, [&](int c) {
-        for (std::size_t q = std::size_t(c) * chunk; q < std::min(samples.size(), std::size_t(c + 1) * chunk); ++q)
-        {
-            const int k = ownerOf(samples[q], cubeFirst, plan.size());
-            sampleOwner[q] = k;
-            if (k >= 0) sampleGap[q] = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights, overlapped);
-            if (cubeFirst) boxGap[q] = distanceToRelief(samples[q], plan[0].projection, rendered[0].heights, false);
-        }
-    });
-    for (std::size_t q = 0; q < samples.size(); ++q)
+    if (o.layout != BakeLayout::Auto)
     {
-        const int k = sampleOwner[q];
-        if (k < 0) continue;
-        discrepancy[k] = std::max(discrepancy[k], sampleGap[q]);
-        held[q] = sampleGap[q] <= 1.5 * texelOf(k);
+        if (!job.run(o.layout, asset, report, error)) return fail(error);
+        if (o.measure)
+        {
+            job.progress("measure against the mesh", 0.9);
+            const auto start = Clock::now();
+            if (!measureAsset(_context.get(), node, asset, o, report.fidelity, error)) return fail(error);
+            report.measured = true;
+            report.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+        }
     }
-    if (layout == BakeLayout::Auto)
+    else
     {
-        // The box view suffices when it holds, within 1.5 of its texels, every mesh sample that
-        // the six cube views hold: then the object is a heightfield over its base. Samples no
-        // view holds (faces inside the mesh, hidden geometry) do not decide.
-        double worst = 0.0, all = 0.0;
-        std::size_t heldByCube = 0, heldByBox = 0;
-        const double limit = 1.5 * texelOf(0);
-        for (std::size_t q = 0; q < samples.size(); ++q)
+        // Bake each candidate, render it against the mesh, keep the best within the budget.
+        struct Candidate { BakeLayout layout; ReliefAsset asset; BakeReport report; std::size_t bytes = 0; double score = 0.0; };
+        std::vector<Candidate> done;
+        std::string firstError;
+        for (BakeLayout l : {BakeLayout::Hull, BakeLayout::Box})
         {
-            all = std::max(all, boxGap[q]);
-            if (held[q]) worst = std::max(worst, boxGap[q]);
-            heldByCube += held[q];
-            heldByBox += boxGap[q] <= limit;
+            Candidate c;
+            c.layout = l;
+            std::string e;
+            if (!job.run(l, c.asset, c.report, e))
+            {
+                if (firstError.empty()) firstError = std::string(bakeLayoutName(l)) + ": " + e;
+                continue;
+            }
+            job.progress(std::string("measure ") + bakeLayoutName(l), 0.9);
+            const auto start = Clock::now();
+            if (!measureAsset(_context.get(), node, c.asset, o, c.report.fidelity, e)) return fail(e);
+            c.report.measured = true;
+            c.report.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+            c.bytes = encodeReliefAsset(c.asset).size();
+            c.score = score(c.report.fidelity);
+            done.push_back(std::move(c));
         }
-        discrepancy[0] = all;
-        const double boxShare = double(heldByBox) / std::max<std::size_t>(1, samples.size());
-        const double cubeShare = double(heldByCube) / std::max<std::size_t>(1, samples.size());
-        std::ostringstream why;
-        if (worst <= limit && rendered[0].borderTexels == 0)
+        if (done.empty()) return fail(firstError);
+        std::size_t best = 0;
+        bool anyWithin = false;
+        for (std::size_t k = 0; k < done.size(); ++k)
         {
-            last = 1;
-            why << "the six cube views: the object is a heightfield over its base (every sample the cube views hold is within "
-                << worst << " of the box view's surface; 1.5 texels = " << limit << ")";
+            const bool within = done[k].bytes <= o.byteBudget;
+            if (within && (!anyWithin || done[k].score > done[best].score)) best = k;
+            else if (!within && !anyWithin && done[k].bytes < done[best].bytes) best = k;
+            anyWithin = anyWithin || within;
         }
-        else if (boxShare >= cubeShare && rendered[0].borderTexels == 0)
+        double gpu = 0, cpu = 0, measure = 0;
+        std::vector<std::string> lines;
+        for (const Candidate& c : done)
         {
-            // Neither holds everything; the box holds more of the mesh (cube6 fills what is not
-            // star-shaped from its centre, the box what lies under overhangs).
-            last = 1;
-            why << "the six cube views: the box view holds " << 100.0 * boxShare << "% of the mesh samples within 1.5 texels, the six "
-                << 100.0 * cubeShare << "%";
+            gpu += c.report.gpuSeconds;
+            cpu += c.report.cpuSeconds;
+            measure += c.report.measureSeconds;
+            std::ostringstream t;
+            t << bakeLayoutName(c.layout) << ": " << figures(c.report.fidelity, o) << ", mean " << std::fixed << std::setprecision(1)
+              << c.score << " dB, " << c.bytes << " bytes" << (c.bytes > o.byteBudget ? " (over the budget)" : "");
+            lines.push_back(t.str());
         }
-        else
-        {
-            first = 1;
-            why << "the box view: it holds " << 100.0 * boxShare << "% of the mesh samples within 1.5 texels, the six cube views "
-                << 100.0 * cubeShare << "% (samples up to " << worst << " from the box surface)";
-        }
-        report.leftOut.push_back(why.str());
+        asset = std::move(done[best].asset);
+        report = std::move(done[best].report);
+        report.gpuSeconds = gpu;
+        report.cpuSeconds = cpu;
+        report.measureSeconds = measure;
+        report.candidates = lines;
+        report.leftOut.push_back(std::string("auto kept ") + bakeLayoutName(done[best].layout) + ": the best rendered error" +
+                                 (anyWithin ? " within the byte budget" : " (none within the byte budget: the smallest)"));
     }
-
-    report.measureSeconds = std::chrono::duration<double>(Clock::now() - cpuStart).count();
-    const auto precomputeStart = Clock::now();
-    asset = ReliefAsset();
-    asset.boundsMin = {bb.xMin(), bb.yMin(), bb.zMin()};
-    asset.boundsMax = {bb.xMax(), bb.yMax(), bb.zMax()};
-    asset.methods = o.methods;
-    std::sort(asset.methods.begin(), asset.methods.end());
-    asset.methods.erase(std::unique(asset.methods.begin(), asset.methods.end()), asset.methods.end());
-    const bool needRadius = std::find(asset.methods.begin(), asset.methods.end(), Method::Robust) != asset.methods.end();
-    const bool maxmip = std::find(asset.methods.begin(), asset.methods.end(), Method::MaxMip) != asset.methods.end();
-    if (!needRadius) report.leftOut.push_back("safety radius: robust is not among the methods");
-    if (maxmip) report.leftOut.push_back("max-mip pyramid: not stored, built when the asset is loaded (cheap)");
-    if (!o.normals) report.leftOut.push_back("normals: not asked for (lighting off)");
-    if (o.colorResolution == 0) report.leftOut.push_back("colour: not asked for");
-
-    for (std::size_t k = first; k < last; ++k)
+    finish(report);
+    if (report.measured)
     {
-        Rendered& r = rendered[k];
-        double covered = 0;
-        for (float h : r.heights.data()) covered += h > 0.0f;
-        const double coverage = covered / r.heights.size();
-        if (layout == BakeLayout::Auto && coverage == 0.0)
-        {
-            report.leftOut.push_back("view " + plan[k].name + ": holds nothing");
-            continue;
-        }
-        // (In cube6 the border overlaps the neighbouring view, which holds that geometry.)
-        if (r.borderTexels && (layout == BakeLayout::Box || layout == BakeLayout::Frustum || (layout == BakeLayout::Auto && k == 0)))
-            report.leftOut.push_back("view " + plan[k].name + ": " + std::to_string(r.borderTexels) +
-                                     " texels of geometry on the zero border (outside the view's padded volume)");
-        progress("precompute " + plan[k].name, 0.65 + 0.35 * (k - first) / std::max<std::size_t>(1, last - first));
-        ReliefView v;
-        v.kind = plan[k].projection.kind();
-        v.worldToNormalized = plan[k].projection.worldToNormalized();
-        v.heights = r.heights;
-        v.normals = std::move(r.normals);
-        if (needRadius)
-        {
-            SafetyRadiusParams sp;
-            sp.epsilon = o.epsilon;
-            sp.threads = o.threads;
-            v.radius = SafetyRadius::compute(v.heights, sp).data();
-            v.radiusEpsilon = o.epsilon;
-        }
-        v.colorWidth = v.colorHeight = r.colorRes;
-        v.colorRGBA = std::move(r.rgba);
-        const ReliefProjection& p = plan[k].projection;
-        // The largest texel: on the far face (a reverse frustum widens toward it).
-        v.texelSize = glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
-        v.maxDiscrepancy = discrepancy[k];
-        if (plan[k].cube) v.inset = 1.0 / o.depthResolution;
-        BakeReport::View rv;
-        rv.name = plan[k].name;
-        rv.resolution = o.depthResolution;
-        rv.colorResolution = r.colorRes;
-        rv.texelSize = v.texelSize;
-        rv.maxDiscrepancy = v.maxDiscrepancy;
-        rv.coverage = coverage;
-        rv.bytes = v.heights.size() * 4 + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size();
-        report.views.push_back(rv);
-        asset.views.push_back(std::move(v));
+        const FidelitySummary& f = report.fidelity;
+        report.poor = f.worstCoverageMismatch > 0.02 || f.worstPsnr < 25.0;
+        report.verdict = (report.poor ? "POOR: " : "good: ") + figures(f, o) +
+                         (report.poor ? "; the imposter will not look like its mesh from every side (limits: 2% coverage mismatch, 25 dB, worst direction)"
+                                      : "");
+        if (report.poor) OSG_WARN << "osgRelief::ReliefBaker: " << report.verdict << std::endl;
+        if (report.poor && o.strict) return fail("the bake is poor (strict): " + report.verdict);
     }
-    report.cpuSeconds = std::chrono::duration<double>(Clock::now() - precomputeStart).count();
-    progress("done", 1.0);
-    bool anything = false;
-    for (const BakeReport::View& v : report.views) anything = anything || v.coverage > 0.0;
-    if (!anything) return fail(std::string("every view is empty: nothing of the node lies inside the ") + bakeLayoutName(layout) + " layout's volume");
+    job.progress("done", 1.0);
     return true;
 }
 

@@ -4,6 +4,11 @@
 #include <osgRelief/ShaderSource>
 
 #include <osg/CullFace>
+#include <osg/GLExtensions>
+#include <osg/LightModel>
+#include <osg/Material>
+#include <osg/BlendFunc>
+#include <osg/Texture2DArray>
 #include <osgUtil/CullVisitor>
 #include <osg/Geode>
 #include <osg/Geometry>
@@ -23,60 +28,170 @@ namespace osgRelief {
 
 namespace {
 
-osg::ref_ptr<osg::Texture2D> floatTexture(int w, int h, const std::vector<float>& values)
+// A texture array with two OSG 3.6 faults worked around. Its images carry their own mipmap
+// chains: OSG allocates such levels with glTexImage3D after glTexStorage3D has made the texture
+// immutable (an error on every context with texture storage), and its own generation of mipmaps
+// asks a non-power-of-two array for one level too many; with storage the levels exist already
+// and are only filled. And released, it marks its images modified: otherwise a later context
+// given the same id (a new headless window) binds a new texture object that is never filled,
+// and every fetch reads zero (tests/test_imposter.cpp, a new view of one imposter).
+class ReliefTextureArray : public osg::Texture2DArray
+{
+public:
+    ReliefTextureArray() = default;
+    ReliefTextureArray(const ReliefTextureArray& other, const osg::CopyOp& copyop = osg::CopyOp::SHALLOW_COPY)
+        : osg::Texture2DArray(other, copyop) {}
+    META_StateAttribute(osgRelief, ReliefTextureArray, TEXTURE);
+
+    void allocateMipmap(osg::State& state) const override
+    {
+        const osg::GLExtensions* ext = state.get<osg::GLExtensions>();
+        if (ext && ext->isTextureStorageEnabled) return;
+        osg::Texture2DArray::allocateMipmap(state);
+    }
+
+    void releaseGLObjects(osg::State* state) const override
+    {
+        osg::Texture2DArray::releaseGLObjects(state);
+        for (unsigned k = 0; k < getNumImages(); ++k)
+            if (const osg::Image* image = getImage(k)) const_cast<osg::Image*>(image)->dirty();
+    }
+};
+
+// One image per view, stacked into a texture array (views of one drawable share its size).
+osg::ref_ptr<osg::Texture2DArray> layered(const std::vector<osg::ref_ptr<osg::Image>>& images, bool linear, bool mipmap)
+{
+    osg::ref_ptr<osg::Texture2DArray> t = new ReliefTextureArray;
+    t->setSourceFormat(GLenum(images[0]->getPixelFormat()));
+    t->setSourceType(GLenum(images[0]->getDataType()));
+    t->setTextureSize(images[0]->s(), images[0]->t(), int(images.size()));
+    for (std::size_t k = 0; k < images.size(); ++k) t->setImage(unsigned(k), images[k].get());
+    t->setFilter(osg::Texture::MIN_FILTER, mipmap ? osg::Texture::LINEAR_MIPMAP_LINEAR : linear ? osg::Texture::LINEAR : osg::Texture::NEAREST);
+    t->setFilter(osg::Texture::MAG_FILTER, linear ? osg::Texture::LINEAR : osg::Texture::NEAREST);
+    t->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
+    t->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
+    t->setWrap(osg::Texture::WRAP_R, osg::Texture::CLAMP_TO_EDGE);
+    t->setResizeNonPowerOfTwoHint(false);
+    t->setUseHardwareMipMapGeneration(false); // the images carry their mipmaps (rgbaImage)
+    return t;
+}
+
+osg::ref_ptr<osg::Image> floatImage(int w, int h, const std::vector<float>& values)
 {
     osg::ref_ptr<osg::Image> image = new osg::Image;
     image->allocateImage(w, h, 1, GL_RED, GL_FLOAT);
     image->setInternalTextureFormat(GL_R32F);
-    std::copy(values.begin(), values.end(), reinterpret_cast<float*>(image->data()));
-    osg::ref_ptr<osg::Texture2D> t = new osg::Texture2D(image.get());
-    t->setInternalFormat(GL_R32F);
-    t->setSourceFormat(GL_RED);
-    t->setSourceType(GL_FLOAT);
-    t->setFilter(osg::Texture::MIN_FILTER, osg::Texture::NEAREST);
-    t->setFilter(osg::Texture::MAG_FILTER, osg::Texture::NEAREST);
-    t->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
-    t->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
-    t->setResizeNonPowerOfTwoHint(false);
-    t->setUseHardwareMipMapGeneration(false);
-    return t;
+    float* d = reinterpret_cast<float*>(image->data());
+    std::fill(d, d + std::size_t(w) * h, 0.0f);
+    std::copy(values.begin(), values.begin() + std::ptrdiff_t(std::min(values.size(), std::size_t(w) * h)), d);
+    return image;
 }
 
-osg::ref_ptr<osg::Texture2D> normalTexture(const ReliefView& v)
+// The normals' (and surface's) size: their own, or the heights' (version 1).
+int normalWidth(const ReliefView& v) { return v.normalWidth ? v.normalWidth : v.heights.width(); }
+int normalHeight(const ReliefView& v) { return v.normalHeight ? v.normalHeight : v.heights.height(); }
+
+osg::ref_ptr<osg::Image> normalImage(const ReliefView& v)
 {
-    const int W = v.heights.width(), H = v.heights.height();
+    const int W = v.normals.empty() ? 1 : normalWidth(v), H = v.normals.empty() ? 1 : normalHeight(v);
     osg::ref_ptr<osg::Image> image = new osg::Image;
     image->allocateImage(W, H, 1, GL_RGB, GL_FLOAT);
     image->setInternalTextureFormat(GL_RGB32F_ARB);
     float* d = reinterpret_cast<float*>(image->data());
-    for (std::size_t t = 0; t < v.heights.size(); ++t)
+    for (std::size_t t = 0; t < std::size_t(W) * H; ++t)
         for (int k = 0; k < 3; ++k) d[3 * t + k] = v.normals.empty() ? 0.0f : v.normals[t][k];
-    osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(image.get());
-    tex->setInternalFormat(GL_RGB32F_ARB);
-    tex->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR);
-    tex->setFilter(osg::Texture::MAG_FILTER, osg::Texture::LINEAR);
-    tex->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
-    tex->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
-    tex->setResizeNonPowerOfTwoHint(false);
-    return tex;
+    return image;
 }
 
-osg::ref_ptr<osg::Texture2D> colorTexture(const ReliefView& v)
+// RGBA8 at the colour resolution: `bytes`, or one texel of `fill` when there are none; with the
+// whole mipmap chain built here (a 2 x 2 mean per level, clamped at odd edges: RGB is
+// premultiplied by coverage, so covered texels only are averaged), as OSG's own generation of
+// mipmaps for non-power-of-two texture arrays fails on Mesa.
+osg::ref_ptr<osg::Image> rgbaImage(int w, int h, const std::vector<std::uint8_t>& bytes, std::uint8_t fill)
 {
+    w = std::max(1, w);
+    h = std::max(1, h);
+    std::vector<std::uint8_t> level(std::size_t(w) * h * 4, fill);
+    if (bytes.size() == level.size()) level = bytes;
+    std::vector<std::uint8_t> all = level;
+    osg::Image::MipmapDataType offsets;
+    for (int lw = w, lh = h; lw > 1 || lh > 1;)
+    {
+        const int nw = std::max(1, lw / 2), nh = std::max(1, lh / 2);
+        std::vector<std::uint8_t> next(std::size_t(nw) * nh * 4);
+        for (int j = 0; j < nh; ++j)
+            for (int i = 0; i < nw; ++i)
+                for (int k = 0; k < 4; ++k)
+                {
+                    unsigned sum = 0;
+                    for (int b = 0; b < 2; ++b)
+                        for (int a = 0; a < 2; ++a)
+                            sum += level[(std::size_t(std::min(2 * j + b, lh - 1)) * lw + std::min(2 * i + a, lw - 1)) * 4 + k];
+                    next[(std::size_t(j) * nw + i) * 4 + k] = std::uint8_t((sum + 2) / 4);
+                }
+        offsets.push_back(unsigned(all.size()));
+        all.insert(all.end(), next.begin(), next.end());
+        level.swap(next);
+        lw = nw;
+        lh = nh;
+    }
+    unsigned char* data = new unsigned char[all.size()];
+    std::copy(all.begin(), all.end(), data);
     osg::ref_ptr<osg::Image> image = new osg::Image;
-    const int w = std::max(1, v.colorWidth), h = std::max(1, v.colorHeight);
-    image->allocateImage(w, h, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-    if (!v.colorRGBA.empty()) std::copy(v.colorRGBA.begin(), v.colorRGBA.end(), image->data());
-    else std::fill(image->data(), image->data() + 4, 204);
-    osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(image.get());
-    // Mipmapped (generated by GL): distant imposters average their colour instead of aliasing.
-    // RGB is premultiplied by coverage (alpha), so averaging mixes only covered texels.
-    tex->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR_MIPMAP_LINEAR);
-    tex->setFilter(osg::Texture::MAG_FILTER, osg::Texture::LINEAR);
-    tex->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
-    tex->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
-    tex->setResizeNonPowerOfTwoHint(false);
-    return tex;
+    image->setImage(w, h, 1, GL_RGBA8, GL_RGBA, GL_UNSIGNED_BYTE, data, osg::Image::USE_NEW_DELETE);
+    image->setMipmapLevels(offsets);
+    return image;
+}
+
+// The materials as a float texture, one row each: (inherit, colour mode, lighting, texture),
+// then emission, ambient, diffuse, (specular, shininess) for the front and for the back, then
+// (blended, 0, 0, 0), then the part's one vertex colour.
+osg::ref_ptr<osg::Texture2D> materialTexture(const std::vector<ReliefMaterial>& materials)
+{
+    const std::vector<ReliefMaterial> one(1);
+    const std::vector<ReliefMaterial>& m = materials.empty() ? one : materials;
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    image->allocateImage(11, int(m.size()), 1, GL_RGBA, GL_FLOAT);
+    image->setInternalTextureFormat(GL_RGBA32F_ARB);
+    for (std::size_t r = 0; r < m.size(); ++r)
+    {
+        float* d = reinterpret_cast<float*>(image->data(0, int(r)));
+        const ReliefMaterial& x = m[r];
+        const float head[4] = {x.inherit ? 1.0f : 0.0f, float(x.colorMode), float(x.lighting), float(x.texture)};
+        std::copy(head, head + 4, d);
+        for (int f = 0; f < 2; ++f)
+        {
+            float* q = d + 4 + 16 * f;
+            for (int k = 0; k < 4; ++k)
+            {
+                q[k] = x.emission[f][k];
+                q[4 + k] = x.ambient[f][k];
+                q[8 + k] = x.diffuse[f][k];
+                q[12 + k] = k < 3 ? x.specular[f][k] : x.shininess[f];
+            }
+        }
+        const float tail[8] = {x.blend ? 1.0f : 0.0f, 0.0f, 0.0f, 0.0f, x.vertexColour.r, x.vertexColour.g, x.vertexColour.b, x.vertexColour.a};
+        std::copy(tail, tail + 8, d + 36);
+    }
+    osg::ref_ptr<osg::Texture2D> t = new osg::Texture2D(image.get());
+    t->setFilter(osg::Texture::MIN_FILTER, osg::Texture::NEAREST);
+    t->setFilter(osg::Texture::MAG_FILTER, osg::Texture::NEAREST);
+    t->setResizeNonPowerOfTwoHint(false);
+    return t;
+}
+
+// Robust: the packed radius the walk reads (min over the texel and its +x, +y neighbours).
+std::vector<float> packedRadius(const ReliefView& v)
+{
+    const int W = v.heights.width(), H = v.heights.height();
+    std::vector<float> packed(v.heights.size(), 0.0f);
+    if (v.radius.empty()) return packed;
+    SafetyRadius r(W, H, v.radiusEpsilon);
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) r.set(i, j, v.radius[std::size_t(j) * W + i]);
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) packed[std::size_t(j) * W + i] = float(r.packedAt(i, j));
+    return packed;
 }
 
 // Chooses, per camera, between the view's front faces (conservative depth) and its back faces
@@ -129,6 +244,63 @@ private:
     osg::ref_ptr<osg::StateSet> _inside;
 };
 
+// The lighting the mesh would get where the imposter is drawn, which GLSL cannot read itself:
+// which lights are enabled, GL_LIGHTING, and the light model's flags. Set on the program just
+// before the draw, from this context's state, so it is right for every camera and thread.
+void setLightingState(osg::State& state, const osg::Program::PerContextProgram& pcp)
+{
+    static const unsigned maskId = osg::Uniform::getNameID("osgRelief_lightMask");
+    static const unsigned lightingId = osg::Uniform::getNameID("osgRelief_lighting");
+    static const unsigned modelId = osg::Uniform::getNameID("osgRelief_lightModel");
+    const osg::GLExtensions* ext = state.get<osg::GLExtensions>();
+    if (!ext || !ext->glUniform1i) return;
+    int mask = 0;
+    for (int i = 0; i < 8; ++i)
+        if (state.getLastAppliedMode(GLenum(GL_LIGHT0 + i))) mask |= 1 << i;
+    const auto* lm = dynamic_cast<const osg::LightModel*>(state.getLastAppliedAttribute(osg::StateAttribute::LIGHTMODEL));
+    const int model = lm ? (lm->getTwoSided() ? 1 : 0) | (lm->getLocalViewer() ? 2 : 0) |
+                               (lm->getColorControl() == osg::LightModel::SEPARATE_SPECULAR_COLOR ? 4 : 0)
+                         : 0;
+    const int values[3] = {mask, state.getLastAppliedMode(GL_LIGHTING) ? 1 : 0, model};
+    const unsigned ids[3] = {maskId, lightingId, modelId};
+    for (int k = 0; k < 3; ++k)
+    {
+        const GLint location = pcp.getUniformLocation(ids[k]);
+        if (location >= 0) ext->glUniform1i(location, values[k]);
+    }
+    // The material in force, for the parts of the mesh that set none (OSG's global default has
+    // ambient and diffuse follow the vertex colour); OpenGL's own where nothing applied one.
+    static const unsigned materialId = osg::Uniform::getNameID("osgRelief_stateMaterial");
+    const GLint location = pcp.getUniformLocation(materialId);
+    if (location >= 0 && ext->glUniform4fv)
+    {
+        static const osg::ref_ptr<osg::Material> glDefault = new osg::Material;
+        const auto* applied = dynamic_cast<const osg::Material*>(state.getLastAppliedAttribute(osg::StateAttribute::MATERIAL));
+        const osg::Material& m = applied ? *applied : *glDefault;
+        int mode = 0;
+        switch (m.getColorMode())
+        {
+            case osg::Material::AMBIENT: mode = 1; break;
+            case osg::Material::DIFFUSE: mode = 2; break;
+            case osg::Material::SPECULAR: mode = 3; break;
+            case osg::Material::EMISSION: mode = 4; break;
+            case osg::Material::AMBIENT_AND_DIFFUSE: mode = 5; break;
+            default: break;
+        }
+        float data[36] = {1.0f, float(mode), 0.0f, 0.0f};
+        const osg::Material::Face faces[2] = {osg::Material::FRONT, osg::Material::BACK};
+        for (int f = 0; f < 2; ++f)
+        {
+            float* q = data + 4 + 16 * f;
+            const osg::Vec4 terms[4] = {m.getEmission(faces[f]), m.getAmbient(faces[f]), m.getDiffuse(faces[f]), m.getSpecular(faces[f])};
+            for (int t = 0; t < 4; ++t)
+                for (int k = 0; k < 4; ++k) q[4 * t + k] = terms[t][k];
+            q[15] = m.getShininess(faces[f]);
+        }
+        ext->glUniform4fv(location, 9, data);
+    }
+}
+
 // Draws a proxy only when the relief program linked: otherwise OSG would draw the proxy with
 // fixed function, a solid box. The first failure is logged with the GLSL log.
 class DrawIfLinked : public osg::Drawable::DrawCallback
@@ -141,6 +313,7 @@ public:
         const osg::Program::PerContextProgram* pcp = info.getState()->getLastAppliedProgramObject();
         if (pcp && pcp->isLinked())
         {
+            setLightingState(*info.getState(), *pcp);
             drawable->drawImplementation(info);
             return;
         }
@@ -269,7 +442,7 @@ ReliefImposter::ReliefImposter() = default;
 
 ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
-      _outputHit(other._outputHit), _outputIterations(other._outputIterations), _exactDepth(other._exactDepth),
+      _outputHit(other._outputHit), _outputView(other._outputView), _outputIterations(other._outputIterations), _exactDepth(other._exactDepth),
       _selfShadow(other._selfShadow), _crossFade(other._crossFade),
       _shaderFailures(std::make_shared<std::atomic<unsigned>>(0))
 {
@@ -287,6 +460,25 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
         error = "osgRelief::ReliefImposter: the asset has no views";
         return false;
     }
+    const bool hull = asset.combine == ReliefAsset::Combine::Intersection;
+    if (hull)
+        for (const ReliefView& v : asset.views)
+            if (v.kind != ReliefProjection::Kind::Orthographic || v.heights.width() != asset.views[0].heights.width() ||
+                v.heights.height() != asset.views[0].heights.height() || v.colorWidth != asset.views[0].colorWidth ||
+                v.colorHeight != asset.views[0].colorHeight || v.normals.empty() != asset.views[0].normals.empty() ||
+                v.colorRGBA.empty() != asset.views[0].colorRGBA.empty() || v.surface.size() != std::size_t(normalWidth(v)) * normalHeight(v) ||
+                normalWidth(v) != normalWidth(asset.views[0]) || normalHeight(v) != normalHeight(asset.views[0]) ||
+                v.vertexColorIndex.empty() != asset.views[0].vertexColorIndex.empty() ||
+                v.materialIndex.empty() != asset.views[0].materialIndex.empty())
+            {
+                error = "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
+                return false;
+            }
+    if (hull && asset.views.size() > 16)
+    {
+        error = "osgRelief::ReliefImposter: a depth hull of " + std::to_string(asset.views.size()) + " views, more than 16";
+        return false;
+    }
     removeChildren(0, getNumChildren());
     _asset = std::make_shared<ReliefAsset>(asset);
     osg::ref_ptr<osg::Program> program = new osg::Program;
@@ -296,6 +488,13 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
     osg::StateSet* shared = getOrCreateStateSet();
     shared->setAttributeAndModes(program.get());
     shared->setAttributeAndModes(new osg::CullFace(osg::CullFace::BACK));
+    // The materials, for every view (version 1 assets have none: the albedo path).
+    shared->setTextureAttribute(7, materialTexture(_asset->materials).get());
+    shared->addUniform(new osg::Uniform("osgRelief_materials", 7));
+    // Until the draw callback sets them from the state: osgviewer's default lighting.
+    shared->addUniform(new osg::Uniform("osgRelief_lightMask", 1));
+    shared->addUniform(new osg::Uniform("osgRelief_lighting", 1));
+    shared->addUniform(new osg::Uniform("osgRelief_lightModel", 0));
     // For a view whose volume holds the eye: back faces, exact depth.
     osg::ref_ptr<osg::StateSet> inside = new osg::StateSet;
     inside->setAttributeAndModes(new osg::CullFace(osg::CullFace::FRONT), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
@@ -309,59 +508,117 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
     const glm::dmat4 fromCentred = glm::translate(glm::dmat4(1.0), centre);
     osg::ref_ptr<osg::MatrixTransform> centred = new osg::MatrixTransform(osg::Matrixd::translate(centre.x, centre.y, centre.z));
     centred->setName("osgRelief centred views");
-    for (const ReliefView& original : _asset->views)
+    // One drawable per view; a depth hull is one drawable for all of its views.
+    std::vector<std::vector<std::size_t>> drawables;
+    if (hull)
     {
-        ReliefView v; // the view's maps, in centred coordinates (the heavy data is not needed here)
-        v.kind = original.kind;
-        v.inset = original.inset;
-        v.worldToNormalized = original.worldToNormalized * fromCentred;
+        drawables.emplace_back();
+        for (std::size_t k = 0; k < _asset->views.size(); ++k) drawables.back().push_back(k);
+    }
+    else
+        for (std::size_t k = 0; k < _asset->views.size(); ++k) drawables.push_back({k});
+    for (const std::vector<std::size_t>& group : drawables)
+    {
+        const ReliefView& first = _asset->views[group.front()];
+        ReliefView v; // the first view's maps, in centred coordinates (the heavy data is not needed here)
+        v.kind = first.kind;
+        v.inset = first.inset;
+        v.worldToNormalized = first.worldToNormalized * fromCentred;
         osg::ref_ptr<osg::Geode> geode = new osg::Geode;
         osg::ref_ptr<osg::Geometry> box = proxy(v, _asset->boundsMin - centre, _asset->boundsMax - centre);
         box->setDrawCallback(new DrawIfLinked(_shaderFailures));
         geode->addDrawable(box.get());
         osg::StateSet* ss = geode->getOrCreateStateSet();
-        const int W = original.heights.width(), H = original.heights.height();
-        ss->setTextureAttribute(0, floatTexture(W, H, original.heights.data()).get());
-        ss->addUniform(new osg::Uniform("osgRelief_height", 0));
-        // Robust: the packed radius the walk reads (min over the texel and its +x, +y neighbours).
-        std::vector<float> packed(original.heights.size(), 0.0f);
-        if (!original.radius.empty())
-        {
-            SafetyRadius r(W, H, original.radiusEpsilon);
-            for (int j = 0; j < H; ++j)
-                for (int i = 0; i < W; ++i) r.set(i, j, original.radius[std::size_t(j) * W + i]);
-            for (int j = 0; j < H; ++j)
-                for (int i = 0; i < W; ++i) packed[std::size_t(j) * W + i] = float(r.packedAt(i, j));
-        }
-        ss->setTextureAttribute(1, floatTexture(W, H, packed).get());
-        ss->addUniform(new osg::Uniform("osgRelief_radius", 1));
-        // Maxmip: every pyramid level side by side in one texture.
-        const MinMaxPyramid pyramid(original.heights);
+        const int W = first.heights.width(), H = first.heights.height();
+        std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colours, vcolours, surfaces;
         osg::ref_ptr<osg::Uniform> offsets = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelOffset", 16);
-        int width = 0;
-        for (int l = 0; l < pyramid.levels() && l < 16; ++l)
+        int levels = 1;
+        for (std::size_t k : group)
         {
-            offsets->setElement(l, width);
-            width += pyramid.nodesX(l);
+            const ReliefView& view = _asset->views[k];
+            heights.push_back(floatImage(W, H, view.heights.data()));
+            // (Data a view does not have costs one texel.)
+            radii.push_back(view.radius.empty() ? floatImage(1, 1, {}) : floatImage(W, H, packedRadius(view)));
+            // Maxmip: every pyramid level side by side in one image (the same layout for every
+            // view of one size).
+            const MinMaxPyramid pyramid(view.heights);
+            int width = 0;
+            for (int l = 0; l < pyramid.levels() && l < 16; ++l)
+            {
+                offsets->setElement(l, width);
+                width += pyramid.nodesX(l);
+            }
+            std::vector<float> atlas(std::size_t(width) * pyramid.nodesY(0), 0.0f);
+            for (int l = 0, x0 = 0; l < pyramid.levels() && l < 16; x0 += pyramid.nodesX(l), ++l)
+                for (int j = 0; j < pyramid.nodesY(l); ++j)
+                    for (int i = 0; i < pyramid.nodesX(l); ++i) atlas[std::size_t(j) * width + x0 + i] = pyramid.maxAt(l, i, j);
+            pyramids.push_back(floatImage(width, pyramid.nodesY(0), atlas));
+            levels = std::min(pyramid.levels(), 16);
+            normals.push_back(normalImage(view));
+            colours.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.colorRGBA, 204));
+            if (!view.vertexColorIndex.empty()) vcolours.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.vertexColorIndex, 0));
+            else if (!view.materialIndex.empty() && view.materialIndex.size() * 4 == view.colorRGBA.size())
+            {
+                // Material indices alone: white vertex colour (premultiplied by the colour's coverage).
+                std::vector<std::uint8_t> expanded(view.colorRGBA.size());
+                for (std::size_t t = 0; t < view.materialIndex.size(); ++t)
+                {
+                    for (int k = 0; k < 3; ++k) expanded[4 * t + k] = view.colorRGBA[4 * t + 3];
+                    expanded[4 * t + 3] = view.materialIndex[t];
+                }
+                vcolours.push_back(rgbaImage(view.colorWidth, view.colorHeight, expanded, 0));
+            }
+            else vcolours.push_back(rgbaImage(1, 1, {}, 0));
+            if (hull) surfaces.push_back(floatImage(normalWidth(view), normalHeight(view), view.surface));
         }
-        std::vector<float> atlas(std::size_t(width) * pyramid.nodesY(0), 0.0f);
-        for (int l = 0, x0 = 0; l < pyramid.levels() && l < 16; x0 += pyramid.nodesX(l), ++l)
-            for (int j = 0; j < pyramid.nodesY(l); ++j)
-                for (int i = 0; i < pyramid.nodesX(l); ++i) atlas[std::size_t(j) * width + x0 + i] = pyramid.maxAt(l, i, j);
-        ss->setTextureAttribute(2, floatTexture(width, pyramid.nodesY(0), atlas).get());
+        ss->setTextureAttribute(0, layered(heights, false, false).get());
+        ss->addUniform(new osg::Uniform("osgRelief_height", 0));
+        ss->setTextureAttribute(1, layered(radii, false, false).get());
+        ss->addUniform(new osg::Uniform("osgRelief_radius", 1));
+        ss->setTextureAttribute(2, layered(pyramids, false, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_pyramid", 2));
         ss->addUniform(offsets.get());
-        ss->addUniform(new osg::Uniform("osgRelief_levels", std::min(pyramid.levels(), 16)));
-        ss->setTextureAttribute(3, normalTexture(original).get());
+        ss->addUniform(new osg::Uniform("osgRelief_levels", levels));
+        ss->setTextureAttribute(3, layered(normals, true, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_normals", 3));
-        if (!original.normals.empty()) ss->setDefine("OSGRELIEF_NORMALS");
-        ss->setTextureAttribute(4, colorTexture(original).get());
+        if (!first.normals.empty()) ss->setDefine("OSGRELIEF_NORMALS");
+        // Colour is mipmapped (generated by GL): distant imposters average their colour instead
+        // of aliasing. RGB is premultiplied by coverage (alpha), so averaging mixes only covered texels.
+        ss->setTextureAttribute(4, layered(colours, true, true).get());
         ss->addUniform(new osg::Uniform("osgRelief_color", 4));
-        if (!original.colorRGBA.empty()) ss->setDefine("OSGRELIEF_COLOR");
+        ss->setTextureAttribute(5, layered(vcolours, true, vcolours[0]->s() > 1).get());
+        ss->addUniform(new osg::Uniform("osgRelief_vcolor", 5));
+        if (!first.colorRGBA.empty()) ss->setDefine("OSGRELIEF_COLOR");
+        if (!first.colorRGBA.empty() && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_MATERIALS");
+        if ((!first.vertexColorIndex.empty() || !first.materialIndex.empty()) && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_VERTEX_COLOR");
+        if (!first.vertexColorIndex.empty() && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_PER_VERTEX_COLOR");
         if (v.kind == ReliefProjection::Kind::Perspective) ss->setDefine("OSGRELIEF_PERSPECTIVE_VIEW");
         ss->addUniform(new osg::Uniform("osgRelief_inset", float(v.inset)));
         ss->addUniform(new osg::Uniform("osgRelief_toNormalized", toOsg(v.worldToNormalized)));
         ss->addUniform(new osg::Uniform("osgRelief_toLocal", toOsg(glm::inverse(v.worldToNormalized))));
+        if (hull)
+        {
+            ss->setTextureAttribute(6, layered(surfaces, false, false).get());
+            ss->addUniform(new osg::Uniform("osgRelief_surface", 6));
+            ss->setDefine("OSGRELIEF_HULL", std::to_string(group.size()));
+            osg::ref_ptr<osg::Uniform> toN = new osg::Uniform(osg::Uniform::FLOAT_MAT4, "osgRelief_viewToNormalized", int(group.size()));
+            osg::ref_ptr<osg::Uniform> toL = new osg::Uniform(osg::Uniform::FLOAT_MAT4, "osgRelief_viewToLocal", int(group.size()));
+            for (std::size_t q = 0; q < group.size(); ++q)
+            {
+                const glm::dmat4 m = _asset->views[group[q]].worldToNormalized * fromCentred;
+                toN->setElement(unsigned(q), toOsg(m));
+                toL->setElement(unsigned(q), toOsg(glm::inverse(m)));
+            }
+            ss->addUniform(toN.get());
+            ss->addUniform(toL.get());
+        }
+        if (std::any_of(_asset->materials.begin(), _asset->materials.end(), [](const ReliefMaterial& m) { return m.blend; }))
+        {
+            // Blended parts (glass) are drawn with their alpha over what is behind, as the mesh's are.
+            ss->setMode(GL_BLEND, osg::StateAttribute::ON);
+            ss->setAttribute(new osg::BlendFunc(osg::BlendFunc::SRC_ALPHA, osg::BlendFunc::ONE_MINUS_SRC_ALPHA));
+            ss->setRenderingHint(osg::StateSet::TRANSPARENT_BIN);
+        }
         geode->setCullCallback(new ChooseFaces(v.worldToNormalized, v.inset, box->getBoundingBox(), inside.get()));
         centred->addChild(geode.get());
     }
@@ -414,6 +671,12 @@ void ReliefImposter::setOutputIterations(bool iterations)
     applySettings();
 }
 
+void ReliefImposter::setOutputView(bool view)
+{
+    _outputView = view;
+    applySettings();
+}
+
 void ReliefImposter::setOutputHit(bool hit)
 {
     _outputHit = hit;
@@ -429,6 +692,7 @@ void ReliefImposter::applySettings()
     };
     ss->setDefine("OSGRELIEF_METHOD", std::to_string(int(_method)));
     define("OSGRELIEF_OUTPUT_HIT", _outputHit);
+    define("OSGRELIEF_OUTPUT_VIEW", _outputView);
     define("OSGRELIEF_OUTPUT_ITERATIONS", _outputIterations);
     define("OSGRELIEF_CROSSFADE", _crossFade < 1.0f);
     define("OSGRELIEF_SELF_SHADOW", _selfShadow);

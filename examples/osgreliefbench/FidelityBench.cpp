@@ -1,0 +1,472 @@
+// osgreliefbench --fidelity: does the default imposter look like its mesh where ReliefLOD shows
+// it, from every side? Bakes each model as a user would (the baker's defaults), then renders mesh
+// and imposter with the same camera and lights from the 14 directions of FidelityMeter,
+// supersampled, and compares them. Markdown, CSV and, per model, a picture of its worst direction.
+#include "FidelityBench.h"
+
+#include "../common/ReportIO.h"
+#include "../common/WritePng.h"
+
+#include "City.h"
+#include "Objects.h"
+
+#include <osgRelief/HeadlessContext>
+#include <osgRelief/ReliefAsset>
+#include <osgRelief/ReliefImposter>
+#include <osgRelief/Version>
+
+#include <osg/Material>
+#include <osg/TriangleFunctor>
+#include <osgDB/ReadFile>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <sstream>
+
+using namespace osgRelief;
+
+namespace {
+
+struct Model
+{
+    std::string name, category, path;
+    osg::ref_ptr<osg::Node> generated; ///< archetypes and own objects
+};
+
+struct Result
+{
+    Model model;
+    std::string error;
+    unsigned triangles = 0;
+    std::string layout;
+    int views = 0;
+    double bakeSeconds = 0.0;
+    std::size_t bytes = 0;
+    std::map<int, FidelitySummary> bySize;
+};
+
+std::string num(double v, int precision)
+{
+    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+    std::ostringstream s;
+    s << std::fixed << std::setprecision(precision) << v;
+    return s.str();
+}
+
+double median(std::vector<double> v)
+{
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+unsigned triangles(osg::Node* node)
+{
+    struct Count
+    {
+        unsigned n = 0;
+        void operator()(const osg::Vec3&, const osg::Vec3&, const osg::Vec3&) { ++n; }
+    };
+    struct Visitor : osg::NodeVisitor
+    {
+        unsigned n = 0;
+        Visitor() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+        void apply(osg::Drawable& d) override
+        {
+            osg::TriangleFunctor<Count> f;
+            d.accept(f);
+            n += f.n;
+        }
+    } v;
+    node->accept(v);
+    return v.n;
+}
+
+bool isModelFile(const std::filesystem::path& p)
+{
+    std::string e = p.extension().string();
+    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    for (const char* x : {".obj", ".ac", ".glb", ".gltf", ".ply", ".3ds", ".osgt", ".osgb", ".osg", ".ive", ".stl", ".lwo", ".dae", ".fbx"})
+        if (e == x) return true;
+    return false;
+}
+
+bool corpusModels(const std::string& dir, std::vector<Model>& out, std::string& error)
+{
+    namespace fs = std::filesystem;
+    const fs::path manifest = fs::path(dir) / "manifest.tsv";
+    if (fs::exists(manifest))
+    {
+        std::ifstream in(manifest);
+        int line = 0;
+        for (std::string row; std::getline(in, row);)
+        {
+            ++line;
+            if (row.empty()) continue;
+            std::vector<std::string> f;
+            std::stringstream s(row);
+            for (std::string x; std::getline(s, x, '\t');) f.push_back(x);
+            if (f.size() < 3)
+            {
+                error = manifest.string() + ": line " + std::to_string(line) + ": expected path, catalogue, category, ... separated by tabs";
+                return false;
+            }
+            Model m;
+            m.path = (fs::path(dir) / f[0]).string();
+            m.name = fs::path(f[0]).stem().string();
+            m.category = f[2];
+            out.push_back(m);
+        }
+        return true;
+    }
+    std::error_code ec;
+    std::vector<fs::path> found;
+    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+        if (it->is_regular_file() && isModelFile(it->path())) found.push_back(it->path());
+    if (ec)
+    {
+        error = dir + ": " + ec.message();
+        return false;
+    }
+    std::sort(found.begin(), found.end());
+    for (const fs::path& p : found) out.push_back({p.stem().string(), p.parent_path().filename().string(), p.string(), nullptr});
+    if (found.empty()) error = dir + ": no manifest.tsv and no model files (obj, ac, glb, gltf, ply, 3ds, osgt, osgb, ...)";
+    return !found.empty();
+}
+
+// The city's archetypes carry per-vertex colours; a user would show them as AC3D and OBJ
+// readers do, with the material's colour mode taking the vertex colour.
+osg::ref_ptr<osg::Node> vertexColoured(osg::Node* mesh)
+{
+    osg::ref_ptr<osg::Group> g = new osg::Group;
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setColorMode(osg::Material::AMBIENT_AND_DIFFUSE);
+    g->getOrCreateStateSet()->setAttributeAndModes(m.get());
+    g->addChild(mesh);
+    return g;
+}
+
+// Mesh | imposter | colour difference x4 | depth difference (white: 5% of the bounding-sphere
+// diameter or more; red where one of the two covers the pixel centre and the other not), rows
+// from the top, 8 bits: cropped to what either covers (with a margin) and enlarged by whole
+// pixels to about 400 rows, so that the error shows.
+bool writeWorstPicture(const std::string& path, const FidelityImage& a, const FidelityImage& b, double diameter)
+{
+    int x0 = a.width, y0 = a.height, x1 = -1, y1 = -1;
+    for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x)
+        {
+            const std::size_t i = std::size_t(y) * a.width + x;
+            if (a.coverage[i] > 0.0f || b.coverage[i] > 0.0f)
+            {
+                x0 = std::min(x0, x);
+                y0 = std::min(y0, y);
+                x1 = std::max(x1, x);
+                y1 = std::max(y1, y);
+            }
+        }
+    if (x1 < 0) { x0 = y0 = 0; x1 = a.width - 1; y1 = a.height - 1; }
+    x0 = std::max(0, x0 - 4);
+    y0 = std::max(0, y0 - 4);
+    x1 = std::min(a.width - 1, x1 + 4);
+    y1 = std::min(a.height - 1, y1 + 4);
+    const int cw = x1 - x0 + 1, ch = y1 - y0 + 1;
+    const int zoom = std::clamp(400 / std::max(cw, ch), 1, 8);
+    const int w = cw * zoom, h = ch * zoom, gap = 4, panels = 4, W = panels * w + (panels - 1) * gap;
+    std::vector<unsigned char> px(std::size_t(W) * h * 3, 255);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+        {
+            const std::size_t i = std::size_t(y0 + y / zoom) * a.width + x0 + x / zoom;
+            const std::size_t row = std::size_t(h - 1 - y) * W;
+            float depth[3] = {0.0f, 0.0f, 0.0f};
+            const bool da = i < a.distance.size() && a.distance[i] >= 0.0f, db = i < b.distance.size() && b.distance[i] >= 0.0f;
+            if (da && db)
+                std::fill(depth, depth + 3, float(std::fabs(a.distance[i] - b.distance[i]) / (0.05 * diameter)));
+            else if (da != db)
+                depth[0] = 1.0f;
+            for (int k = 0; k < 3; ++k)
+            {
+                const float d = 4.0f * std::fabs(a.rgb[3 * i + k] - b.rgb[3 * i + k]);
+                const float c[panels] = {a.rgb[3 * i + k], b.rgb[3 * i + k], d, depth[k]};
+                for (int col = 0; col < panels; ++col)
+                    px[(row + col * (w + gap) + x) * 3 + k] = (unsigned char)std::lround(255.0 * std::clamp(double(c[col]), 0.0, 1.0));
+            }
+        }
+    return osgReliefExamples::writePng("osgreliefbench", path, W, h, 3, px);
+}
+
+// Horizontal slices of a depth hull (white inside every view's solid, grey inside all but one),
+// for looking at what the views carve: 8 slices from the bottom of the bounds to the top.
+void writeHullSlices(const std::string& path, const ReliefAsset& asset)
+{
+    const int n = 160, slices = 8, gap = 4, W = slices * n + (slices - 1) * gap;
+    std::vector<unsigned char> px(std::size_t(W) * n * 3, 40);
+    const glm::dvec3 lo = asset.boundsMin, hi = asset.boundsMax;
+    for (int s = 0; s < slices; ++s)
+    {
+        const double z = lo.z + (hi.z - lo.z) * (s + 0.5) / slices;
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i)
+            {
+                const glm::dvec3 p(lo.x + (hi.x - lo.x) * (i + 0.5) / n, lo.y + (hi.y - lo.y) * (j + 0.5) / n, z);
+                int outside = 0;
+                for (const ReliefView& v : asset.views)
+                {
+                    const glm::dvec4 q = v.worldToNormalized * glm::dvec4(p, 1.0);
+                    if (q.z > v.heights.sampleUV(q.x, q.y)) ++outside;
+                }
+                const unsigned char c = outside == 0 ? 255 : outside == 1 ? 120 : 40;
+                const std::size_t o = (std::size_t(n - 1 - j) * W + s * (n + gap) + i) * 3;
+                px[o] = px[o + 1] = px[o + 2] = c;
+            }
+    }
+    osgReliefExamples::writePng("osgreliefbench", path, W, n, 3, px);
+}
+
+std::string directionName(const osg::Vec3d& d)
+{
+    std::ostringstream s;
+    auto c = [&](double v, char axis) {
+        if (std::fabs(v) < 1e-9) return;
+        s << (v > 0 ? '+' : '-') << axis;
+    };
+    c(d.x(), 'x');
+    c(d.y(), 'y');
+    c(d.z(), 'z');
+    return s.str();
+}
+
+std::string safeName(std::string s)
+{
+    for (char& c : s)
+        if (!std::isalnum((unsigned char)c) && c != '-' && c != '_') c = '_';
+    return s;
+}
+
+}
+
+int runFidelity(const FidelityBenchOptions& opt)
+{
+    namespace fs = std::filesystem;
+    const auto start = std::chrono::steady_clock::now();
+    Method method;
+    if (!parseMethod(opt.method, method))
+    {
+        std::cerr << "osgreliefbench: --method: unknown method '" << opt.method << "'\n";
+        return 2;
+    }
+    std::vector<Model> models;
+    std::string error;
+    if (!opt.corpus.empty() && !corpusModels(opt.corpus, models, error))
+    {
+        std::cerr << "osgreliefbench: --corpus: " << error << " (./run.sh corpus fetches the corpus)\n";
+        return 1;
+    }
+    for (const std::string& p : opt.models) models.push_back({fs::path(p).stem().string(), fs::path(p).parent_path().filename().string(), p, nullptr});
+    if (opt.limit > 0 && int(models.size()) > opt.limit) models.resize(std::size_t(opt.limit));
+    for (int a = 0; a < opt.archetypes; ++a)
+        models.push_back({"archetype-" + std::to_string(a), "city",
+                          "", vertexColoured(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(a)).get())});
+    if (opt.objects)
+        for (const char* name : {"car", "statue"}) models.push_back({name, "own", "", osgReliefScenes::object(name).get()});
+    if (models.empty())
+    {
+        std::cerr << "osgreliefbench: --fidelity: no models (give files, --corpus DIR, --archetypes N or --objects)\n";
+        return 2;
+    }
+    if (!opt.pictures.empty())
+    {
+        std::error_code ec;
+        fs::create_directories(opt.pictures, ec);
+        if (ec || !fs::is_directory(opt.pictures))
+        {
+            std::cerr << "osgreliefbench: --pictures: cannot create " << opt.pictures << ": " << ec.message() << "\n";
+            return 1;
+        }
+    }
+
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    if (!ctx)
+    {
+        std::cerr << "osgreliefbench: " << error << "\n";
+        return 1;
+    }
+    std::map<int, osg::ref_ptr<FidelityMeter>> meters;
+    for (int size : opt.sizes)
+    {
+        FidelityOptions fo;
+        fo.diameter = size;
+        fo.supersample = opt.supersample;
+        fo.lights = opt.lights;
+        if (opt.offGrid) fo.directions = fidelityDirectionsOffGrid();
+        meters[size] = new FidelityMeter(ctx.get(), fo);
+    }
+    const int mainSize = std::find(opt.sizes.begin(), opt.sizes.end(), 200) != opt.sizes.end() ? 200 : opt.sizes.front();
+
+    std::vector<Result> results;
+    bool finite = true, selfCheck = true;
+    std::string selfCheckText;
+    for (std::size_t k = 0; k < models.size(); ++k)
+    {
+        Result r;
+        r.model = models[k];
+        std::cerr << "osgreliefbench: fidelity " << k + 1 << "/" << models.size() << ": " << r.model.name << " ("
+                  << r.model.category << ")" << std::flush;
+        osg::ref_ptr<osg::Node> mesh = r.model.generated.valid() ? r.model.generated : osgDB::readRefNodeFile(r.model.path);
+        if (!mesh)
+        {
+            r.error = "cannot read " + r.model.path;
+            std::cerr << ": " << r.error << "\n";
+            results.push_back(r);
+            continue;
+        }
+        r.triangles = triangles(mesh.get());
+        ReliefAsset asset;
+        BakeReport report;
+        const auto bakeStart = std::chrono::steady_clock::now();
+        if (!ReliefBaker(ctx.get()).bake(mesh.get(), opt.bake, asset, report, error))
+        {
+            r.error = "bake failed: " + error;
+            std::cerr << ": " << r.error << "\n";
+            results.push_back(r);
+            continue;
+        }
+        r.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
+        r.bytes = encodeReliefAsset(asset).size();
+        r.layout = report.layout;
+        r.views = int(asset.views.size());
+        osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+        if (!imposter->setAsset(asset, error))
+        {
+            r.error = "imposter: " + error;
+            std::cerr << ": " << r.error << "\n";
+            results.push_back(r);
+            continue;
+        }
+        if (!opt.pictures.empty() && opt.allPictures && asset.combine == ReliefAsset::Combine::Intersection)
+            writeHullSlices((fs::path(opt.pictures) / (safeName(r.model.name) + "_hull_slices.png")).string(), asset);
+        imposter->setMethod(method);
+        imposter->setOutputView(opt.debugViews);
+        if (opt.check && k == 0)
+        {
+            // The measure itself: the mesh against itself must be exact.
+            const FidelitySummary self = meters[mainSize]->measure(mesh.get(), mesh.get());
+            selfCheck = self.worstCoverageMismatch == 0.0 && std::isinf(self.worstPsnr);
+            selfCheckText = "self-check (" + r.model.name + " against itself, 14 directions): coverage mismatch " +
+                            num(100.0 * self.worstCoverageMismatch, 4) + "% worst, PSNR " + num(self.worstPsnr, 1) + " dB worst";
+        }
+        for (int size : opt.sizes)
+        {
+            std::vector<std::pair<FidelityImage, FidelityImage>> images;
+            const FidelitySummary s = meters[size]->measure(mesh.get(), imposter.get(), &images);
+            for (const FidelityFigures& f : s.directions)
+                finite = finite && (std::isfinite(f.psnr) || f.psnr > 0) && std::isfinite(f.coverageMismatch) && std::isfinite(f.p99) &&
+                         std::isfinite(f.depthError);
+            r.bySize[size] = s;
+            if (!opt.pictures.empty() && size == mainSize && !images.empty())
+            {
+                const std::string png = (fs::path(opt.pictures) / (safeName(r.model.name) + ".png")).string();
+                writeWorstPicture(png, images[s.worstDirection].first, images[s.worstDirection].second, 2.0 * FidelityMeter::frame(mesh.get()).radius());
+                if (opt.allPictures)
+                    for (std::size_t d = 0; d < images.size(); ++d)
+                        writeWorstPicture((fs::path(opt.pictures) / (safeName(r.model.name) + "_" + safeName(directionName(s.directions[d].direction)) + ".png")).string(),
+                                          images[d].first, images[d].second, 2.0 * FidelityMeter::frame(mesh.get()).radius());
+            }
+        }
+        const FidelitySummary& m = r.bySize[mainSize];
+        std::cerr << ": " << r.layout << ", " << m.text() << ", bake " << num(r.bakeSeconds, 1) << " s\n";
+        results.push_back(std::move(r));
+    }
+
+    // Aggregates over models, per size.
+    std::ostringstream md;
+    md << "Fidelity: the default bake (" << bakeLayoutName(opt.bake.layout) << ", " << opt.bake.depthResolution << "^2 heights, "
+       << opt.bake.colorResolution << "^2 colour) of each model, drawn by " << opt.method << ", against its mesh; the same camera and "
+       << "lights (" << fidelityLightsName(opt.lights) << "), the bounding sphere D px across, 14 directions ("
+       << (opt.offGrid ? "6 axes and 8 diagonals turned by 23 degrees about z and 17 about x" : "6 axes, 8 diagonals") << "), "
+       << opt.supersample << "x" << opt.supersample << " samples per pixel. Renderer: " << ctx->description()
+       << ". Machine: " << osgReliefExamples::machineDescription() << ". osgRelief " << osgReliefGetVersion() << ".\n\n";
+    int measured = 0;
+    for (int size : opt.sizes)
+    {
+        std::vector<double> psnr, cov;
+        int over25 = 0, over5 = 0, n = 0;
+        for (const Result& r : results)
+        {
+            auto it = r.bySize.find(size);
+            if (it == r.bySize.end()) continue;
+            ++n;
+            psnr.push_back(it->second.medianPsnr);
+            cov.push_back(it->second.medianCoverageMismatch);
+            over25 += it->second.medianPsnr >= 25.0;
+            over5 += it->second.worstCoverageMismatch > 0.05;
+        }
+        measured = std::max(measured, n);
+        const double mp = median(psnr), mc = median(cov), share = n ? double(over25) / n : 0.0;
+        md << "D = " << size << " px, " << n << " models (" << (results.size() - std::size_t(n)) << " failed):\n"
+           << "- median over models of the per-model median PSNR: " << num(mp, 1) << " dB (target at least 30: "
+           << (mp >= 30.0 ? "met" : "NOT met") << ")\n"
+           << "- models whose median PSNR is at least 25 dB: " << over25 << " of " << n << ", " << num(100.0 * share, 0)
+           << "% (target at least 90%: " << (share >= 0.9 ? "met" : "NOT met") << ")\n"
+           << "- median over models of the per-model median coverage mismatch: " << num(100.0 * mc, 2) << "% (target at most 1%: "
+           << (mc <= 0.01 ? "met" : "NOT met") << ")\n"
+           << "- models with a direction above 5% coverage mismatch: " << over5 << " (target 0: " << (over5 == 0 ? "met" : "NOT met")
+           << ")\n\n";
+    }
+    if (!selfCheckText.empty()) md << selfCheckText << (selfCheck ? " (as it must be)" : " (WRONG: the measure is broken)") << "\n\n";
+    md << "Per model at D = " << mainSize << " px: PSNR over the union of covered pixels (median / worst direction), coverage "
+       << "mismatch over the union (median / worst), 99th-percentile difference (0-255, median), depth error (mean, % of the "
+       << "bounding-box diagonal, median), PSNR over the pixels both cover fully (shading and colour alone, median), the share "
+       << "of the squared error on partly covered pixels (silhouettes, median).\n\n"
+       << "| model | category | triangles | layout (views) | bake s | asset MB | PSNR dB | coverage mismatch % | p99 | depth % | interior dB | edge share % | worst direction |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const Result& r : results)
+    {
+        md << "| " << r.model.name << " | " << r.model.category << " | ";
+        auto it = r.bySize.find(mainSize);
+        if (!r.error.empty() || it == r.bySize.end())
+        {
+            md << r.triangles << " | failed: " << r.error << " | | | | | | | | | |\n";
+            continue;
+        }
+        const FidelitySummary& s = it->second;
+        md << r.triangles << " | " << r.layout << " (" << r.views << ") | " << num(r.bakeSeconds, 1) << " | " << num(r.bytes / 1e6, 2)
+           << " | " << num(s.medianPsnr, 1) << " / " << num(s.worstPsnr, 1) << " | " << num(100.0 * s.medianCoverageMismatch, 2)
+           << " / " << num(100.0 * s.worstCoverageMismatch, 2) << " | " << num(s.medianP99, 0) << " | " << num(100.0 * s.medianDepthError, 2)
+           << " | " << num(s.medianInteriorPsnr, 1) << " | " << num(100.0 * s.medianEdgeShare, 0) << " | " << directionName(s.directions[s.worstDirection].direction) << " |\n";
+    }
+    md << "\nWhole run: " << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s.\n";
+    std::cout << md.str() << std::flush;
+    if (!opt.markdown.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.markdown, md.str())) return 1;
+    if (!opt.csv.empty())
+    {
+        std::ostringstream csv;
+        csv << "model,category,triangles,layout,views,bake_s,asset_bytes,diameter_px,direction,dx,dy,dz,coverage_mismatch,psnr_db,p99,depth_error,interior_psnr_db,edge_share\n";
+        for (const Result& r : results)
+            for (const auto& [size, s] : r.bySize)
+                for (const FidelityFigures& f : s.directions)
+                    csv << r.model.name << "," << r.model.category << "," << r.triangles << "," << r.layout << "," << r.views << ","
+                        << num(r.bakeSeconds, 3) << "," << r.bytes << "," << size << "," << directionName(f.direction) << ","
+                        << num(f.direction.x(), 4) << "," << num(f.direction.y(), 4) << "," << num(f.direction.z(), 4) << ","
+                        << num(f.coverageMismatch, 6) << "," << num(f.psnr, 3) << "," << num(f.p99, 1) << "," << num(f.depthError, 6) << ","
+                        << num(f.interiorPsnr, 3) << "," << num(f.edgeShare, 4) << "\n";
+        if (!osgReliefExamples::writeAtomically("osgreliefbench", opt.csv, csv.str())) return 1;
+    }
+    if (opt.check)
+    {
+        if (measured == 0) { std::cerr << "osgreliefbench: --check: no model was measured\n"; return 1; }
+        if (!finite) { std::cerr << "osgreliefbench: --check: a figure is not finite\n"; return 1; }
+        if (!selfCheck) { std::cerr << "osgreliefbench: --check: " << selfCheckText << "\n"; return 1; }
+        std::cerr << "osgreliefbench: --check: " << measured << " models measured, every figure finite, the self-check exact\n";
+    }
+    return measured > 0 ? 0 : 1;
+}

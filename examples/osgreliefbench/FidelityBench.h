@@ -1,0 +1,30 @@
+// osgreliefbench --fidelity: the default bake of real models against their meshes, from every side
+// (doc/design.md, "Fidelity").
+#pragma once
+
+#include <osgRelief/FidelityMeter>
+#include <osgRelief/ReliefBaker>
+
+#include <string>
+#include <vector>
+
+struct FidelityBenchOptions
+{
+    std::vector<std::string> models; ///< model files
+    std::string corpus;              ///< a folder: its manifest.tsv (scenes/corpus.sh), else every model file under it
+    int archetypes = 0;              ///< also the first N of the city's archetypes
+    bool objects = false;            ///< also the report's own objects (car, statue)
+    int limit = 0;                   ///< at most this many models (0: all)
+    std::vector<int> sizes{200};     ///< bounding-sphere diameters in pixels
+    int supersample = 4;
+    osgRelief::FidelityLights lights = osgRelief::FidelityLights::Headlight;
+    osgRelief::BakeOptions bake;     ///< what the user gets by default, unless set
+    std::string method = "maxmip";
+    std::string markdown, csv, pictures;
+    bool allPictures = false;
+    bool debugViews = false;         ///< the imposter shows which view colours each pixel (ReliefImposter::setOutputView)        ///< a picture of every direction, not only the worst
+    bool offGrid = false;            ///< the 14 directions turned off the axes (fidelityDirectionsOffGrid)
+    bool check = false;              ///< exit 1 unless every figure is finite and the self-check holds
+};
+
+int runFidelity(const FidelityBenchOptions& options);

@@ -1,0 +1,369 @@
+#include "BakeScene.h"
+
+#include <osg/AlphaFunc>
+#include <osg/Geometry>
+#include <osg/Material>
+#include <osg/NodeVisitor>
+#include <osg/TexEnv>
+#include <osg/Texture>
+#include <osg/TriangleIndexFunctor>
+
+#include <algorithm>
+#include <cmath>
+
+namespace osgRelief {
+namespace detail {
+
+namespace {
+
+// On the copy: geometries with NaN or infinite vertices keep only their finite triangles (OSG
+// would cull the whole geometry, its bound being NaN); the bad vertices take the value of a good
+// one so the bound stays finite.
+struct CollectFiniteTriangles
+{
+    const osg::Vec3Array* v = nullptr;
+    std::vector<unsigned>* out = nullptr;
+    static bool finite(const osg::Vec3& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+    void operator()(unsigned a, unsigned b, unsigned c)
+    {
+        if (a >= v->size() || b >= v->size() || c >= v->size()) return;
+        if (finite((*v)[a]) && finite((*v)[b]) && finite((*v)[c])) out->insert(out->end(), {a, b, c});
+    }
+};
+
+class DropNonFiniteTriangles : public osg::NodeVisitor
+{
+public:
+    DropNonFiniteTriangles() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+    void apply(osg::Geometry& g) override
+    {
+        const osg::Vec3Array* v = dynamic_cast<const osg::Vec3Array*>(g.getVertexArray());
+        if (!v) return;
+        const osg::Vec3* good = nullptr;
+        bool bad = false;
+        for (const osg::Vec3& p : *v)
+        {
+            if (CollectFiniteTriangles::finite(p)) { if (!good) good = &p; }
+            else bad = true;
+        }
+        if (!bad) return;
+        std::vector<unsigned> kept;
+        osg::TriangleIndexFunctor<CollectFiniteTriangles> f;
+        f.v = v;
+        f.out = &kept;
+        g.accept(f);
+        osg::ref_ptr<osg::Vec3Array> fixed = new osg::Vec3Array(*v);
+        for (osg::Vec3& p : *fixed)
+            if (!CollectFiniteTriangles::finite(p)) p = good ? *good : osg::Vec3();
+        g.setVertexArray(fixed.get());
+        g.removePrimitiveSet(0, g.getNumPrimitiveSets());
+        if (!kept.empty()) g.addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, kept.begin(), kept.end()));
+        g.dirtyBound();
+    }
+};
+
+glm::vec4 toGlm(const osg::Vec4& v) { return {v.x(), v.y(), v.z(), v.w()}; }
+
+// What OSG's State would have in force for a drawable: the state sets from the root down, where
+// a value marked OVERRIDE keeps its place against those below it unless they are PROTECTED.
+class ResolvedState
+{
+public:
+    explicit ResolvedState(const std::vector<const osg::StateSet*>& stack) : _stack(stack) {}
+
+    const osg::StateAttribute* attribute(osg::StateAttribute::Type type) const
+    {
+        const osg::StateAttribute* found = nullptr;
+        unsigned value = 0;
+        for (const osg::StateSet* s : _stack)
+            if (const osg::StateSet::RefAttributePair* p = s->getAttributePair(type))
+                if (!(value & osg::StateAttribute::OVERRIDE) || (p->second & osg::StateAttribute::PROTECTED))
+                {
+                    found = p->first.get();
+                    value = p->second;
+                }
+        return found;
+    }
+    const osg::StateAttribute* textureAttribute(unsigned unit, osg::StateAttribute::Type type) const
+    {
+        const osg::StateAttribute* found = nullptr;
+        unsigned value = 0;
+        for (const osg::StateSet* s : _stack)
+            if (const osg::StateSet::RefAttributePair* p = s->getTextureAttributePair(unit, type))
+                if (!(value & osg::StateAttribute::OVERRIDE) || (p->second & osg::StateAttribute::PROTECTED))
+                {
+                    found = p->first.get();
+                    value = p->second;
+                }
+        return found;
+    }
+    /** 1 on, 0 off, -1 not set by the mesh. */
+    int mode(osg::StateAttribute::GLMode mode) const { return resolve([&](const osg::StateSet* s) { return s->getModeList(); }, mode); }
+    int textureMode(unsigned unit, osg::StateAttribute::GLMode mode) const
+    {
+        return resolve([&](const osg::StateSet* s) {
+            const osg::StateSet::TextureModeList& l = s->getTextureModeList();
+            return unit < l.size() ? l[unit] : osg::StateSet::ModeList();
+        }, mode);
+    }
+
+private:
+    template <class F>
+    int resolve(F modes, osg::StateAttribute::GLMode mode) const
+    {
+        int on = -1;
+        unsigned value = 0;
+        for (const osg::StateSet* s : _stack)
+        {
+            const osg::StateSet::ModeList l = modes(s);
+            auto it = l.find(mode);
+            if (it == l.end() || (it->second & osg::StateAttribute::INHERIT)) continue;
+            if (!(value & osg::StateAttribute::OVERRIDE) || (it->second & osg::StateAttribute::PROTECTED))
+            {
+                on = (it->second & osg::StateAttribute::ON) ? 1 : 0;
+                value = it->second;
+            }
+        }
+        return on;
+    }
+    const std::vector<const osg::StateSet*>& _stack;
+};
+
+// Tags each drawable with what the bake shader needs to draw it as the fixed-function pipeline
+// would, and collects the distinct materials.
+class TagDrawables : public osg::NodeVisitor
+{
+public:
+    BakeScene* scene = nullptr;
+
+    TagDrawables() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+    void apply(osg::Node& n) override
+    {
+        push(n.getStateSet());
+        traverse(n);
+        pop(n.getStateSet());
+    }
+    void apply(osg::Drawable& d) override
+    {
+        // Pop what was pushed, not what is there after: getOrCreateStateSet below may add one.
+        const osg::StateSet* own = d.getStateSet();
+        push(own);
+        const ResolvedState state(_stack);
+        ReliefMaterial m;
+        if (const auto* mat = dynamic_cast<const osg::Material*>(state.attribute(osg::StateAttribute::MATERIAL)))
+        {
+            m.inherit = false;
+            const osg::Material::Face faces[2] = {osg::Material::FRONT, osg::Material::BACK};
+            for (int f = 0; f < 2; ++f)
+            {
+                m.emission[f] = toGlm(mat->getEmission(faces[f]));
+                m.ambient[f] = toGlm(mat->getAmbient(faces[f]));
+                m.diffuse[f] = toGlm(mat->getDiffuse(faces[f]));
+                m.specular[f] = toGlm(mat->getSpecular(faces[f]));
+                m.shininess[f] = std::clamp(mat->getShininess(faces[f]), 0.0f, 128.0f);
+            }
+            switch (mat->getColorMode())
+            {
+                case osg::Material::AMBIENT: m.colorMode = ReliefMaterial::ColorMode::Ambient; break;
+                case osg::Material::DIFFUSE: m.colorMode = ReliefMaterial::ColorMode::Diffuse; break;
+                case osg::Material::SPECULAR: m.colorMode = ReliefMaterial::ColorMode::Specular; break;
+                case osg::Material::EMISSION: m.colorMode = ReliefMaterial::ColorMode::Emission; break;
+                case osg::Material::AMBIENT_AND_DIFFUSE: m.colorMode = ReliefMaterial::ColorMode::AmbientAndDiffuse; break;
+                default: m.colorMode = ReliefMaterial::ColorMode::Off; break;
+            }
+        }
+        const int lighting = state.mode(GL_LIGHTING);
+        m.lighting = lighting < 0 ? ReliefMaterial::Lighting::Inherit : lighting ? ReliefMaterial::Lighting::On : ReliefMaterial::Lighting::Off;
+        const auto* texture = dynamic_cast<const osg::Texture*>(state.textureAttribute(0, osg::StateAttribute::TEXTURE));
+        // Fixed function samples a texture only where its target's mode is on.
+        const bool textured = texture && state.textureMode(0, texture->getTextureTarget()) == 1;
+        if (textured)
+        {
+            m.texture = ReliefMaterial::Texture::Modulate;
+            if (const auto* env = dynamic_cast<const osg::TexEnv*>(state.textureAttribute(0, osg::StateAttribute::TEXENV)))
+                switch (env->getMode())
+                {
+                    case osg::TexEnv::REPLACE: m.texture = ReliefMaterial::Texture::Replace; break;
+                    case osg::TexEnv::DECAL: m.texture = ReliefMaterial::Texture::Decal; break;
+                    case osg::TexEnv::BLEND: m.texture = ReliefMaterial::Texture::Blend; break;
+                    case osg::TexEnv::ADD: m.texture = ReliefMaterial::Texture::Add; break;
+                    default: break;
+                }
+        }
+        const osg::Geometry* g = d.asGeometry();
+        bool vertexColour = g && g->getColorArray() && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
+        // One colour for the whole part (an overall binding, or every vertex the same, as OSG's
+        // AC3D reader makes them): it belongs to the material, no texture of colours is needed.
+        if (vertexColour)
+        {
+            const osg::Array* a = g->getColorArray();
+            const osg::Vec4Array* c4 = dynamic_cast<const osg::Vec4Array*>(a);
+            const osg::Vec4ubArray* c4ub = dynamic_cast<const osg::Vec4ubArray*>(a);
+            auto at = [&](std::size_t k) {
+                if (c4) return toGlm((*c4)[k]);
+                const osg::Vec4ub& u = (*c4ub)[k];
+                return glm::vec4(u.r(), u.g(), u.b(), u.a()) / 255.0f;
+            };
+            const std::size_t n = c4 ? c4->size() : c4ub ? c4ub->size() : 0;
+            bool uniform = n > 0 && (c4 || c4ub);
+            for (std::size_t k = 1; k < n && uniform; ++k) uniform = at(k) == at(0);
+            if (uniform)
+            {
+                m.vertexColour = at(0);
+                vertexColour = false;
+            }
+        }
+        // Under lighting the vertex colour counts only through the colour mode (GL_COLOR_MATERIAL),
+        // which for a part with no material of its own is the one in force where it is drawn
+        // (OSG's default: ambient and diffuse).
+        const bool litColour = m.colorMode != ReliefMaterial::ColorMode::Off || m.inherit;
+        if (vertexColour && (litColour || m.lighting == ReliefMaterial::Lighting::Off)) scene->vertexColours = true;
+
+        int alphaFunc = 0;
+        float alphaRef = 0.0f;
+        if (state.mode(GL_ALPHA_TEST) == 1)
+            if (const auto* af = dynamic_cast<const osg::AlphaFunc*>(state.attribute(osg::StateAttribute::ALPHAFUNC)))
+            {
+                alphaFunc = int(af->getFunction());
+                alphaRef = af->getReferenceValue();
+            }
+        const bool blend = state.mode(GL_BLEND) == 1;
+        m.blend = blend;
+        if (!blend) scene->allBlended = false;
+        // Alpha as fixed function computes it: the lit colour's alpha is the diffuse one (the
+        // vertex colour's where the colour mode takes the diffuse), the unlit one the vertex
+        // colour's; the texture multiplies it except in DECAL.
+        const bool diffuseFromVertex = m.colorMode == ReliefMaterial::ColorMode::Diffuse || m.colorMode == ReliefMaterial::ColorMode::AmbientAndDiffuse;
+        const int alphaSource = m.lighting == ReliefMaterial::Lighting::Off || diffuseFromVertex ? 1 : 0;
+
+        std::size_t index = 0;
+        while (index < scene->materials.size() && scene->materials[index] != m) ++index;
+        if (index == scene->materials.size())
+        {
+            if (scene->materials.size() < 256) scene->materials.push_back(m);
+            else
+            {
+                index = 255;
+                if (!_tooMany) scene->notes.push_back("materials beyond 256: drawn with the 256th");
+                _tooMany = true;
+            }
+        }
+        osg::StateSet* ss = d.getOrCreateStateSet();
+        ss->addUniform(new osg::Uniform("osgRelief_materialIndex", float(index)));
+        ss->addUniform(new osg::Uniform("osgRelief_useVertexColour", vertexColour));
+        ss->addUniform(new osg::Uniform("osgRelief_vertexColour", osg::Vec4(m.vertexColour.r, m.vertexColour.g, m.vertexColour.b, m.vertexColour.a)));
+        ss->addUniform(new osg::Uniform("osgRelief_useTexture", textured));
+        ss->addUniform(new osg::Uniform("osgRelief_textureMode", int(m.texture)));
+        ss->addUniform(new osg::Uniform("osgRelief_texture", 0));
+        ss->addUniform(new osg::Uniform("osgRelief_alphaSource", alphaSource));
+        ss->addUniform(new osg::Uniform("osgRelief_diffuseAlpha", m.diffuse[0].a));
+        ss->addUniform(new osg::Uniform("osgRelief_alphaFunc", alphaFunc));
+        ss->addUniform(new osg::Uniform("osgRelief_alphaRef", alphaRef));
+        ss->addUniform(new osg::Uniform("osgRelief_blend", blend));
+        // GL_NORMALIZE or GL_RESCALE_NORMAL: fixed function lights with unit normals then.
+        ss->addUniform(new osg::Uniform("osgRelief_normalize", state.mode(GL_NORMALIZE) == 1 || state.mode(GL_RESCALE_NORMAL) == 1));
+        pop(own);
+    }
+
+private:
+    std::vector<const osg::StateSet*> _stack;
+    bool _tooMany = false;
+    void push(const osg::StateSet* s) { if (s) _stack.push_back(s); }
+    void pop(const osg::StateSet* s) { if (s) _stack.pop_back(); }
+};
+
+const char* kBakeVS = R"(#version 120
+uniform bool osgRelief_useVertexColour;
+uniform vec4 osgRelief_vertexColour;
+varying vec3 osgRelief_n;
+varying vec4 osgRelief_c;
+varying vec2 osgRelief_tc;
+void main()
+{
+    osgRelief_n = gl_NormalMatrix * gl_Normal;
+    osgRelief_c = osgRelief_useVertexColour ? gl_Color : osgRelief_vertexColour;
+    osgRelief_tc = (gl_TextureMatrix[0] * gl_MultiTexCoord0).xy;
+    gl_Position = ftransform();
+}
+)";
+
+// GL's alpha functions: NEVER 0x0200 .. ALWAYS 0x0207.
+const char* kBakeFS = R"(#version 120
+uniform int osgRelief_pass;
+uniform float osgRelief_materialIndex;
+uniform bool osgRelief_useTexture;
+uniform int osgRelief_textureMode;
+uniform sampler2D osgRelief_texture;
+uniform int osgRelief_alphaSource;
+uniform float osgRelief_diffuseAlpha;
+uniform int osgRelief_alphaFunc;
+uniform float osgRelief_alphaRef;
+uniform bool osgRelief_blend;
+uniform float osgRelief_blendThreshold;
+uniform bool osgRelief_normalize;
+varying vec3 osgRelief_n;
+varying vec4 osgRelief_c;
+varying vec2 osgRelief_tc;
+bool passes(float a)
+{
+    if (osgRelief_alphaFunc == 0x0200) return false;
+    if (osgRelief_alphaFunc == 0x0201) return a < osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0202) return a == osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0203) return a <= osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0204) return a > osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0205) return a != osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0206) return a >= osgRelief_alphaRef;
+    return true;
+}
+void main()
+{
+    vec4 t = osgRelief_useTexture ? texture2D(osgRelief_texture, osgRelief_tc) : vec4(1.0);
+    float a = osgRelief_alphaSource == 1 ? osgRelief_c.a : osgRelief_diffuseAlpha;
+    if (osgRelief_textureMode != 3) a *= t.a; // DECAL keeps the primary alpha
+    if (osgRelief_alphaFunc != 0 && !passes(a)) discard;
+    // A blended surface below the threshold is seen through, not drawn.
+    if (osgRelief_blend && a < osgRelief_blendThreshold) discard;
+    // The normal as fixed function lights with it: not normalized (a zero one stays zero) unless
+    // the mesh's state asks for it.
+    vec3 n = osgRelief_n;
+    if (osgRelief_normalize && length(n) > 0.0) n = normalize(n);
+    if (osgRelief_pass == 0)
+        gl_FragData[0] = vec4(n, 1.0);
+    else
+    {
+        gl_FragData[0] = vec4(t.rgb, 1.0);
+        gl_FragData[1] = vec4(osgRelief_c.rgb, osgRelief_materialIndex / 255.0);
+        gl_FragData[2] = vec4(n, 1.0);
+    }
+}
+)";
+
+}
+
+BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite)
+{
+    BakeScene s;
+    s.graph = static_cast<osg::Node*>(node->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES | osg::CopyOp::DEEP_COPY_STATESETS));
+    if (dropNonFinite)
+    {
+        DropNonFiniteTriangles clean;
+        s.graph->accept(clean);
+    }
+    TagDrawables tag;
+    tag.scene = &s;
+    s.graph->accept(tag);
+    if (s.materials.empty()) s.materials.push_back(ReliefMaterial());
+    return s;
+}
+
+osg::ref_ptr<osg::Program> bakeProgram()
+{
+    osg::ref_ptr<osg::Program> p = new osg::Program;
+    p->setName("osgRelief_bake");
+    p->addShader(new osg::Shader(osg::Shader::VERTEX, kBakeVS));
+    p->addShader(new osg::Shader(osg::Shader::FRAGMENT, kBakeFS));
+    return p;
+}
+
+}
+}

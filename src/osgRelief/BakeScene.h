@@ -1,0 +1,43 @@
+// The baker's copy of a scene (internal): what each drawable looks like under OSG's fixed-function
+// pipeline (material, colour mode, lighting, texture and its mode, alpha test, blending), tagged on
+// the drawable as uniforms for the bake shader, and the materials the asset keeps
+// (doc/design.md, "Shading").
+#ifndef OSGRELIEF_BAKESCENE_H
+#define OSGRELIEF_BAKESCENE_H
+
+#include <osgRelief/ReliefAsset>
+
+#include <osg/Node>
+#include <osg/Program>
+
+#include <string>
+#include <vector>
+
+namespace osgRelief {
+namespace detail {
+
+struct BakeScene
+{
+    osg::ref_ptr<osg::Node> graph;        ///< a deep copy of the node, tagged
+    std::vector<ReliefMaterial> materials; ///< what the drawables' material indices name
+    bool vertexColours = false;           ///< some drawable has a colour array the pipeline uses
+    bool allBlended = true;               ///< every drawable is blended (a glass): keep faint parts too
+    std::vector<std::string> notes;       ///< what the copy drops or approximates, for the report
+};
+
+/** Copies `node` (the original is left as it was), drops non-finite triangles when
+  * `dropNonFinite`, and tags every drawable with its fixed-function appearance. */
+BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite);
+
+/** The bake shader: uniform osgRelief_pass 0 writes the world normal as fixed function lights with
+  * it (interpolated, not normalized: a zero normal stays zero), 1 writes texture 0's
+  * colour (target 0), the vertex colour with the material index (target 1) and the normal
+  * (target 2). Fragments the
+  * mesh would not draw (alpha test), and blended ones below osgRelief_blendThreshold opacity
+  * (seen through), are discarded in both. */
+osg::ref_ptr<osg::Program> bakeProgram();
+
+}
+}
+
+#endif
