@@ -362,35 +362,63 @@ vec3 viewDirection(int k, vec3 local) { return (osgRelief_viewToNormalized[k] * 
 
 // The first t in [t0, t1] where the local ray lo + t ld lies inside every view's solid; INF if
 // none. `owner`: the view whose search gave the last advance (the hull's surface is its there).
-// Steep views first: their searches are short, and the others usually only confirm.
+// The views are visited in turn, steep ones first (their searches are short, the others mostly
+// confirm); a view outside its solid at t moves t to where the ray enters it; the ray has hit
+// when every view in a row finds t inside. Bounded: each view at most a few times.
+vec3 hullO[VIEWS], hullD[VIEWS]; // each view's ray in its texel space, for useView
 float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner)
 {
+    ivec2 sz = fieldSize();
     int order[VIEWS];
     float steep[VIEWS];
     for (int k = 0; k < VIEWS; ++k)
     {
-        steep[k] = abs(viewDirection(k, ld).z);
+        vec3 no = viewPoint(k, lo), nd = viewDirection(k, ld);
+        hullO[k] = vec3(no.x * float(sz.x) - 0.5, no.y * float(sz.y) - 0.5, no.z);
+        hullD[k] = vec3(nd.x * float(sz.x), nd.y * float(sz.y), nd.z);
+        steep[k] = abs(nd.z);
         int q = k;
         while (q > 0 && steep[order[q - 1]] < steep[k]) { order[q] = order[q - 1]; --q; }
         order[q] = k;
     }
     owner = order[0];
     float t = t0;
-    for (int round = 0; round < 4 * VIEWS; ++round)
+    int insideInARow = 0, q = 0;
+    for (int step = 0; step < 4 * VIEWS * VIEWS && insideInARow < VIEWS; ++step)
     {
-        bool moved = false;
-        for (int q = 0; q < VIEWS; ++q)
-        {
-            int k = order[q];
-            useView(k, viewPoint(k, lo), viewDirection(k, ld));
-            if (gap(t) <= 1e-5) continue; // inside this solid already
-            float tk = search(t, t1);
-            if (!(tk < INF) || !(at(tk).z > GROUND)) return INF;
-            if (tk > t) { t = tk; moved = true; owner = k; }
-        }
-        if (!moved) return t;
+        int k = order[q];
+        q = q + 1 == VIEWS ? 0 : q + 1;
+        gLayer = k;
+        O = hullO[k];
+        D = hullD[k];
+        if (gap(t) <= 1e-5) { ++insideInARow; continue; } // inside this solid already
+        float tk = search(t, t1);
+        if (!(tk < INF) || !(at(tk).z > GROUND)) return INF;
+        if (tk > t) { t = tk; owner = k; }
+        insideInARow = 1;
     }
-    return t; // bound reached: the last point found
+    return t; // every view inside (or the bound reached: the last point found)
+}
+
+// The normal (local space) of view k's bilinear surface at a point on it: the hull's own normal
+// where k is the view whose surface the hull is.
+vec3 viewSurfaceNormal(int k, vec3 localPoint)
+{
+    ivec2 sz = fieldSize();
+    int saved = gLayer;
+    gLayer = k;
+    vec3 h = viewPoint(k, localPoint);
+    vec2 p = clamp(vec2(h.x * float(sz.x) - 0.5, h.y * float(sz.y) - 0.5), vec2(-1.0), vec2(sz));
+    ivec2 cell = ivec2(floor(p));
+    vec2 fr = p - vec2(cell);
+    float c00 = texel(cell.x, cell.y), c10 = texel(cell.x + 1, cell.y), c01 = texel(cell.x, cell.y + 1), c11 = texel(cell.x + 1, cell.y + 1);
+    gLayer = saved;
+    vec3 g = vec3(-((c10 - c00) * (1.0 - fr.y) + (c11 - c01) * fr.y) * float(sz.x), -((c01 - c00) * (1.0 - fr.x) + (c11 - c10) * fr.x) * float(sz.y), 1.0);
+    mat4 m = osgRelief_viewToNormalized[k];
+    vec3 n = vec3(0.0);
+    for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i) n[j] += m[j][i] * g[i];
+    return normalize(n);
 }
 #endif
 
@@ -657,6 +685,9 @@ void main()
     // whichever way the mesh's normal points. Where every view has the hit hidden behind
     // something else: the view nearest the viewer's direction, penalised by how far off its
     // depth is; the normal is then the hull's own.
+    // And the surface a view sees there must be the hull's surface: its normal agrees with the
+    // hull's (at an edge of the mesh a view seeing the next face lies within the tolerance too).
+    vec3 hullN = viewSurfaceNormal(owner, localHit);
     int chosen = owner;
     float best = -1e30, chosenError = 1e30;
     for (int k = 0; k < VIEWS; ++k)
@@ -678,15 +709,16 @@ void main()
 #endif
         // The depth difference measured across the surface, not along the view: on a slope the
         // view sees steeply, a texel sideways is many texels deep (at most 5 of them).
-        float slope = 1.0, sameSide = facing * abs(facing);
+        float slope = 1.0, sameSide = facing * abs(facing), agree = 0.5;
         if (length(nk) > 0.0)
         {
             nk = normalize(nk);
             sameSide = dot(nk, axis) * dot(nk, toEye);
             slope = max(abs(dot(nk, axis)), 0.2);
+            agree = abs(dot(nk, hullN));
         }
         float error = abs(p.z - seen) * slope / tolerance;
-        float score = error <= 1.0 ? 4.0 + facing + sameSide : facing - 2.0 * (error - 1.0);
+        float score = error <= 1.0 ? 4.0 + facing + sameSide + 2.0 * agree : facing - 2.0 * (error - 1.0);
         if (score > best) { best = score; chosen = k; chosenError = error; }
     }
     bool hullNormal = !(chosenError <= 1.0);

@@ -29,6 +29,7 @@
 #include <limits>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 namespace osgRelief {
@@ -509,76 +510,113 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
         points->addChild(scene.graph.get());
         // One view: heights (and normals where there is no colour) in one pass, colour, normals
         // and a hull view's surface in another (withColour).
+        // One viewer and one pair of pass cameras for every view of the bake (a viewer per view
+        // would make a context, and compile the graph, each time); views of one kind share their
+        // sizes, so only the projection changes between them.
+        struct Passes
+        {
+            osgViewer::Viewer viewer;
+            osg::ref_ptr<osg::Group> root = new osg::Group;
+            osg::ref_ptr<osg::Camera> heightCam, colourCam;
+            osg::ref_ptr<osg::Image> depth, normals, colour, vci, colourNormals, colourDepth;
+            int S = 0, cr = 0;
+            bool hull = false;
+        };
+        std::unique_ptr<Passes> passes;
         auto renderOne = [&](const PlannedView& view, bool withColour, Rendered& r) {
             const int n = o.depthResolution;
             const int s = view.hull ? hullSupersample(n) : 1, S = n * s;
-            osgViewer::Viewer viewer;
-            context->setUpViewer(viewer, 1, 1);
-            osg::ref_ptr<osg::Image> dummy = new osg::Image;
-            dummy->allocateImage(1, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-            viewer.getCamera()->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
-            viewer.getCamera()->attach(osg::Camera::COLOR_BUFFER, dummy.get());
-            osg::ref_ptr<osg::Group> root = new osg::Group;
-
-            const glm::dmat4& M = view.projection.worldToNormalized();
-            osg::ref_ptr<osg::Camera> heightCam = passCamera(M, S, S);
-            osg::ref_ptr<osg::Image> depth = new osg::Image, normals = new osg::Image;
-            depth->allocateImage(S, S, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
-            depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
-            normals->allocateImage(S, S, 1, GL_RGBA, GL_FLOAT);
-            normals->setInternalTextureFormat(GL_RGBA32F_ARB);
-            heightCam->attach(osg::Camera::DEPTH_BUFFER, depth.get());
-            heightCam->attach(osg::Camera::COLOR_BUFFER, normals.get());
-            heightCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-            heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 0));
-            heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
-            heightCam->addChild(scene.graph.get());
-            if (view.hull)
-            {
-                heightCam->addChild(lines.get());
-                heightCam->addChild(points.get());
-            }
-            root->addChild(heightCam.get());
-
-            osg::ref_ptr<osg::Image> colour, vci, colourNormals, colourDepth;
             // Colour at cs x cs samples per texel, box-filtered below: a texel holds the mean over
             // its area, as the mesh's pixel does when supersampled, not the colour at its centre.
             const int cs = o.colorResolution > 0 ? colourSupersample(o.colorResolution) : 1;
-            if (withColour && o.colorResolution > 0)
+            const int cr = o.colorResolution * cs;
+            const glm::dmat4& M = view.projection.worldToNormalized();
+            const glm::dmat4 toNdc = glm::translate(glm::dmat4(1.0), glm::dvec3(-1.0)) * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
+            if (!passes || passes->S != S || passes->hull != view.hull)
             {
-                const int cr = o.colorResolution * cs;
-                osg::ref_ptr<osg::Camera> colourCam = passCamera(M, cr, cr);
-                colour = new osg::Image;
-                colour->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-                vci = new osg::Image;
-                vci->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-                colourNormals = new osg::Image;
-                colourNormals->allocateImage(cr, cr, 1, GL_RGBA, GL_FLOAT);
-                colourNormals->setInternalTextureFormat(GL_RGBA32F_ARB);
-                colourDepth = new osg::Image;
-                colourDepth->allocateImage(cr, cr, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
-                colourDepth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
-                colourCam->attach(osg::Camera::COLOR_BUFFER0, colour.get());
-                colourCam->attach(osg::Camera::COLOR_BUFFER1, vci.get());
-                colourCam->attach(osg::Camera::COLOR_BUFFER2, colourNormals.get());
-                colourCam->attach(osg::Camera::DEPTH_BUFFER, colourDepth.get());
-                colourCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-                colourCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 1));
-                colourCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
-                colourCam->addChild(scene.graph.get());
-                root->addChild(colourCam.get());
+                passes = std::make_unique<Passes>();
+                Passes& p = *passes;
+                p.S = S;
+                p.cr = cr;
+                p.hull = view.hull;
+                context->setUpViewer(p.viewer, 1, 1);
+                osg::ref_ptr<osg::Image> dummy = new osg::Image;
+                dummy->allocateImage(1, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+                p.viewer.getCamera()->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+                p.viewer.getCamera()->attach(osg::Camera::COLOR_BUFFER, dummy.get());
+                p.heightCam = passCamera(M, S, S);
+                p.depth = new osg::Image;
+                p.depth->allocateImage(S, S, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
+                p.depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
+                p.heightCam->attach(osg::Camera::DEPTH_BUFFER, p.depth.get());
+                if (o.normals && o.colorResolution == 0)
+                {
+                    // Normals from the height pass only where there is no colour pass to give them.
+                    p.normals = new osg::Image;
+                    p.normals->allocateImage(S, S, 1, GL_RGBA, GL_FLOAT);
+                    p.normals->setInternalTextureFormat(GL_RGBA32F_ARB);
+                    p.heightCam->attach(osg::Camera::COLOR_BUFFER, p.normals.get());
+                }
+                else
+                    p.heightCam->attach(osg::Camera::COLOR_BUFFER, GL_RGBA8);
+                p.heightCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+                p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 0));
+                p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
+                p.heightCam->addChild(scene.graph.get());
+                if (view.hull)
+                {
+                    p.heightCam->addChild(lines.get());
+                    p.heightCam->addChild(points.get());
+                }
+                p.root->addChild(p.heightCam.get());
+                if (o.colorResolution > 0)
+                {
+                    p.colourCam = passCamera(M, cr, cr);
+                    p.colour = new osg::Image;
+                    p.colour->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+                    p.vci = new osg::Image;
+                    p.vci->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+                    p.colourNormals = new osg::Image;
+                    p.colourNormals->allocateImage(cr, cr, 1, GL_RGBA, GL_FLOAT);
+                    p.colourNormals->setInternalTextureFormat(GL_RGBA32F_ARB);
+                    p.colourDepth = new osg::Image;
+                    p.colourDepth->allocateImage(cr, cr, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
+                    p.colourDepth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
+                    p.colourCam->attach(osg::Camera::COLOR_BUFFER0, p.colour.get());
+                    p.colourCam->attach(osg::Camera::COLOR_BUFFER1, p.vci.get());
+                    p.colourCam->attach(osg::Camera::COLOR_BUFFER2, p.colourNormals.get());
+                    p.colourCam->attach(osg::Camera::DEPTH_BUFFER, p.colourDepth.get());
+                    p.colourCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+                    p.colourCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 1));
+                    p.colourCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
+                    p.colourCam->addChild(scene.graph.get());
+                    p.root->addChild(p.colourCam.get());
+                }
+                p.viewer.setSceneData(p.root.get());
+                p.viewer.realize();
+                if (!p.viewer.isRealized())
+                {
+                    error = "the headless viewer did not realize";
+                    return false;
+                }
             }
-            viewer.setSceneData(root.get());
-            viewer.realize();
-            if (!viewer.isRealized())
+            Passes& p = *passes;
+            p.heightCam->setProjectionMatrix(toOsg(toNdc * M));
+            if (p.colourCam.valid())
             {
-                error = "the headless viewer did not realize";
-                return false;
+                p.colourCam->setProjectionMatrix(toOsg(toNdc * M));
+                p.colourCam->setNodeMask(withColour ? ~0u : 0u);
             }
-            viewer.frame();
+            p.viewer.frame();
+            osg::Image* depth = p.depth.get();
+            osg::Image* normals = p.normals.get(); // null where the colour pass gives the normals
+            osg::Image* colour = withColour ? p.colour.get() : nullptr;
+            osg::Image* vci = p.vci.get();
+            osg::Image* colourNormals = p.colourNormals.get();
+            osg::Image* colourDepth = p.colourDepth.get();
 
             const float* d = reinterpret_cast<const float*>(depth->data());
-            const float* nm = reinterpret_cast<const float*>(normals->data());
+            const float* nm = normals ? reinterpret_cast<const float*>(normals->data()) : nullptr;
             const bool heightNormals = o.normals && o.colorResolution == 0; // else from the colour pass
             if (view.hull) conservativeHeights(d, nm, n, s, heightNormals, r);
             else
@@ -599,7 +637,7 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
             // Box, frustum and hull views: the zero border keeps side entries above the surface.
             // The cube views keep their real heights there and are clipped to their pyramid instead.
             if (!view.cube) r.heights.clearBorder();
-            if (colour.valid())
+            if (colour)
             {
                 // Normals (and a hull view's surface) are shading data: at the colour resolution.
                 r.colorRes = o.colorResolution;
@@ -921,7 +959,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     if (o.layout != BakeLayout::Auto)
     {
         if (!job.run(o.layout, asset, report, error)) return fail(error);
-        if (o.measure)
+        if (o.measure && !report.measured)
         {
             job.progress("measure against the mesh", 0.9);
             const auto start = Clock::now();
@@ -946,11 +984,14 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
                 if (firstError.empty()) firstError = std::string(bakeLayoutName(l)) + ": " + e;
                 continue;
             }
-            job.progress(std::string("measure ") + bakeLayoutName(l), 0.9);
-            const auto start = Clock::now();
-            if (!measureAsset(_context.get(), node, c.asset, o, c.report.fidelity, e)) return fail(e);
-            c.report.measured = true;
-            c.report.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+            if (!c.report.measured) // (a hull choosing its diagonals has measured itself)
+            {
+                job.progress(std::string("measure ") + bakeLayoutName(l), 0.9);
+                const auto start = Clock::now();
+                if (!measureAsset(_context.get(), node, c.asset, o, c.report.fidelity, e)) return fail(e);
+                c.report.measured = true;
+                c.report.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+            }
             c.bytes = encodeReliefAsset(c.asset).size();
             c.score = score(c.report.fidelity);
             done.push_back(std::move(c));
