@@ -32,6 +32,7 @@ osgrelief_test(test_image_error gl test_image_error.cpp)
 osgrelief_test(test_relief_lod gl test_relief_lod.cpp)
 osgrelief_test(test_relief_loading gl test_relief_loading.cpp)
 osgrelief_test(test_city_bake gl test_city_bake.cpp)
+osgrelief_test(test_fidelity gl test_fidelity.cpp)
 add_dependencies(test_relief_loading osgdb_relief osgdb_gltf osgdb_glb osgdb_serializers_osgrelief)
 if(OSGRELIEF_SANITIZE MATCHES "address")
   # Stock osgconv is not instrumented: it loads our instrumented plugins with the runtime preloaded.
@@ -43,7 +44,7 @@ target_link_libraries(test_image_error PRIVATE osgRelief::OpenImageIO)
 target_compile_definitions(test_bake_program PRIVATE OSGRELIEFBAKE="$<TARGET_FILE:osgreliefbake>")
 add_dependencies(test_bake_program osgreliefbake osgdb_gltf osgdb_glb)
 # GL lookups go through the GL library the binary itself links; keep it despite --as-needed.
-foreach(t test_headless_gl test_baker test_imposter test_image_error test_relief_lod test_relief_loading test_city_bake)
+foreach(t test_headless_gl test_baker test_imposter test_image_error test_relief_lod test_relief_loading test_city_bake test_fidelity)
   target_link_libraries(${t} PRIVATE -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 endforeach()
 

@@ -1,0 +1,522 @@
+// Fidelity (doc/design.md, Measurement, Shading, Layouts): the measure itself, imposters of boxes
+// lit as fixed function lights their meshes for each material case, the depth hull holding every
+// part of a mesh, and a mesh drawing the same pixels after an imposter as alone.
+#include <osgRelief/FidelityMeter>
+#include <osgRelief/HeadlessContext>
+#include <osgRelief/ReliefBaker>
+#include <osgRelief/ReliefImposter>
+
+#include <osg/AlphaFunc>
+#include <osg/BlendFunc>
+#include <osg/Geode>
+#include <osg/io_utils>
+#include <osg/Geometry>
+#include <osg/LightModel>
+#include <osg/Material>
+#include <osg/MatrixTransform>
+#include <osg/TexEnv>
+#include <osg/Texture2D>
+#include <osg/TriangleFunctor>
+#include <osgViewer/Viewer>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <iostream>
+#include <limits>
+
+using namespace osgRelief;
+
+namespace {
+
+osg::ref_ptr<HeadlessContext> context()
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    EXPECT_TRUE(ctx.valid()) << error;
+    return ctx;
+}
+
+// A box of separate faces: per-face normals, texture coordinates 0..1 on each face, and (with
+// `faceColours`) a colour per face as per-vertex colours. Each face is `cells` x `cells` quads:
+// fixed function lights per vertex, the imposter per pixel, and the two agree as the mesh is
+// tessellated (a positional light over one quad per face is Gouraud's, not the lighting's).
+osg::ref_ptr<osg::Geometry> boxGeometry(const osg::Vec3& lo, const osg::Vec3& hi, bool faceColours, int cells = 1)
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array, n = new osg::Vec3Array;
+    osg::ref_ptr<osg::Vec2Array> t = new osg::Vec2Array;
+    osg::ref_ptr<osg::Vec4Array> c = new osg::Vec4Array;
+    const osg::Vec3 p[8] = {{lo.x(), lo.y(), lo.z()}, {hi.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), lo.z()}, {lo.x(), hi.y(), lo.z()},
+                            {lo.x(), lo.y(), hi.z()}, {hi.x(), lo.y(), hi.z()}, {hi.x(), hi.y(), hi.z()}, {lo.x(), hi.y(), hi.z()}};
+    const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+    const osg::Vec4 colours[6] = {{0.9f, 0.2f, 0.2f, 1}, {0.2f, 0.9f, 0.2f, 1}, {0.2f, 0.2f, 0.9f, 1},
+                                  {0.9f, 0.9f, 0.2f, 1}, {0.2f, 0.9f, 0.9f, 1}, {0.9f, 0.2f, 0.9f, 1}};
+    const osg::Vec2 uv[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (int f = 0; f < 6; ++f)
+    {
+        const osg::Vec3 a = p[faces[f][0]], b = p[faces[f][1]], d = p[faces[f][3]];
+        osg::Vec3 nn = (b - a) ^ (d - a);
+        nn.normalize();
+        for (int j = 0; j < cells; ++j)
+            for (int i = 0; i < cells; ++i)
+                for (int k : {0, 1, 2, 0, 2, 3})
+                {
+                    const float s = (float(i) + uv[k].x()) / float(cells), r = (float(j) + uv[k].y()) / float(cells);
+                    v->push_back(a + (b - a) * s + (d - a) * r);
+                    n->push_back(nn);
+                    t->push_back(osg::Vec2(s, r));
+                    c->push_back(colours[f]);
+                }
+    }
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(v.get());
+    g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
+    g->setTexCoordArray(0, t.get(), osg::Array::BIND_PER_VERTEX);
+    if (faceColours) g->setColorArray(c.get(), osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())));
+    return g;
+}
+
+osg::ref_ptr<osg::Geode> geode(osg::Drawable* d)
+{
+    osg::ref_ptr<osg::Geode> g = new osg::Geode;
+    g->addDrawable(d);
+    return g;
+}
+
+// A smooth texture (ramps in red and green), so that the comparison is of shading, not of
+// aliasing along sharp texture edges.
+osg::ref_ptr<osg::Texture2D> rampTexture(bool alphaCutOut)
+{
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    image->allocateImage(64, 64, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x)
+        {
+            unsigned char* px = image->data(x, y);
+            px[0] = (unsigned char)(64 + 3 * x);
+            px[1] = (unsigned char)(64 + 3 * y);
+            px[2] = 160;
+            // The cut-out: a square hole in the middle of each face.
+            px[3] = alphaCutOut && x >= 20 && x < 44 && y >= 20 && y < 44 ? 0 : 255;
+        }
+    osg::ref_ptr<osg::Texture2D> t = new osg::Texture2D(image.get());
+    t->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR);
+    t->setFilter(osg::Texture::MAG_FILTER, osg::Texture::NEAREST);
+    // Clamped to the edge texels, as the model readers set it: OSG's default (GL_CLAMP) blends
+    // the black border into a face's edges wherever the texture is minified, that is at some
+    // screen sizes and not at others, which no bake at one resolution can follow.
+    t->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
+    t->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
+    return t;
+}
+
+osg::ref_ptr<osg::Material> material()
+{
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setEmission(osg::Material::FRONT_AND_BACK, osg::Vec4(0.1f, 0.05f, 0.0f, 1));
+    m->setAmbient(osg::Material::FRONT_AND_BACK, osg::Vec4(0.3f, 0.2f, 0.1f, 1));
+    m->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.5f, 0.6f, 0.7f, 1));
+    m->setSpecular(osg::Material::FRONT_AND_BACK, osg::Vec4(0.4f, 0.4f, 0.4f, 1));
+    m->setShininess(osg::Material::FRONT_AND_BACK, 24.0f);
+    return m;
+}
+
+struct Baked
+{
+    osg::ref_ptr<ReliefImposter> imposter;
+    ReliefAsset asset;
+    BakeReport report;
+};
+
+// A hull bake at n^2 (heights and colour), or at the default resolutions for n = 0.
+Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128)
+{
+    BakeOptions o;
+    o.layout = BakeLayout::Hull;
+    if (n > 0)
+    {
+        o.depthResolution = n;
+        o.colorResolution = n;
+    }
+    o.measure = false;
+    Baked b;
+    std::string error;
+    EXPECT_TRUE(ReliefBaker(ctx).bake(mesh, o, b.asset, b.report, error)) << error;
+    b.imposter = new ReliefImposter;
+    EXPECT_TRUE(b.imposter->setAsset(b.asset, error)) << error;
+    return b;
+}
+
+// The mesh's world-space triangle corners, centroids and edge midpoints.
+std::vector<glm::dvec3> meshPoints(osg::Node* node)
+{
+    struct Collect
+    {
+        std::vector<glm::dvec3>* out = nullptr;
+        void operator()(const osg::Vec3& a, const osg::Vec3& b, const osg::Vec3& c)
+        {
+            for (const osg::Vec3& p : {a, b, c, (a + b) * 0.5f, (b + c) * 0.5f, (c + a) * 0.5f, (a + b + c) / 3.0f})
+                out->push_back({p.x(), p.y(), p.z()});
+        }
+    };
+    struct Visitor : osg::NodeVisitor
+    {
+        std::vector<glm::dvec3> points;
+        Visitor() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+        void apply(osg::Drawable& d) override
+        {
+            osg::TriangleFunctor<Collect> f;
+            std::vector<glm::dvec3> local;
+            f.out = &local;
+            d.accept(f);
+            const osg::Matrixd m = osg::computeLocalToWorld(getNodePath());
+            for (const glm::dvec3& p : local)
+            {
+                const osg::Vec3d w = osg::Vec3d(p.x, p.y, p.z) * m;
+                points.push_back({w.x(), w.y(), w.z()});
+            }
+        }
+    } v;
+    node->accept(v);
+    return v.points;
+}
+
+// How far a point lies outside the hull: the largest, over the views, of how far it is in front
+// of the view's surface (w - h, in normalized units of that view); negative inside all.
+double outsideHull(const ReliefAsset& a, const glm::dvec3& p)
+{
+    double worst = -std::numeric_limits<double>::infinity();
+    for (const ReliefView& v : a.views)
+    {
+        const glm::dvec4 q = v.worldToNormalized * glm::dvec4(p, 1.0);
+        worst = std::max(worst, q.z - v.heights.sampleUV(q.x, q.y));
+    }
+    return worst;
+}
+
+}
+
+TEST(Fidelity, TheDirectionsAreTheSixAxesAndTheEightDiagonals)
+{
+    const std::vector<osg::Vec3d> d = fidelityDirections(), off = fidelityDirectionsOffGrid();
+    ASSERT_EQ(d.size(), 14u);
+    ASSERT_EQ(off.size(), 14u);
+    int axes = 0, below = 0;
+    for (std::size_t k = 0; k < d.size(); ++k)
+    {
+        EXPECT_NEAR(d[k].length(), 1.0, 1e-12);
+        EXPECT_NEAR(off[k].length(), 1.0, 1e-12);
+        const double big = std::max({std::fabs(d[k].x()), std::fabs(d[k].y()), std::fabs(d[k].z())});
+        axes += big > 0.999;
+        below += d[k].z() < 0.0;
+        // Turned off the axes: no direction within 10 degrees of an axis or a diagonal.
+        for (const osg::Vec3d& g : d) EXPECT_LT(off[k] * g, std::cos(osg::DegreesToRadians(10.0)));
+        for (std::size_t j = 0; j < k; ++j) EXPECT_LT(d[k] * d[j], 0.99);
+    }
+    EXPECT_EQ(axes, 6);
+    EXPECT_EQ(below, 5); // -z and the four lower diagonals
+}
+
+TEST(Fidelity, AMeshAgainstItselfIsExact)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    osg::ref_ptr<osg::Geometry> box = boxGeometry({0, 0, 0}, {2, 1, 0.5f}, true);
+    osg::ref_ptr<osg::Node> mesh = geode(box.get());
+    FidelityOptions o;
+    o.diameter = 64;
+    o.supersample = 2;
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary s = meter->measure(mesh.get(), mesh.get());
+    ASSERT_EQ(s.directions.size(), 14u);
+    for (const FidelityFigures& f : s.directions)
+    {
+        EXPECT_EQ(f.coverageMismatch, 0.0);
+        EXPECT_TRUE(std::isinf(f.psnr));
+        EXPECT_EQ(f.p99, 0.0);
+        EXPECT_EQ(f.depthError, 0.0);
+        EXPECT_GT(f.unionPixels, 100u);
+    }
+    // And the measure does see a difference: the box against a box one tenth longer.
+    osg::ref_ptr<osg::Node> longer = geode(boxGeometry({0, 0, 0}, {2.2f, 1, 0.5f}, true).get());
+    const FidelitySummary d = meter->measure(mesh.get(), longer.get());
+    EXPECT_GT(d.worstCoverageMismatch, 0.02);
+    EXPECT_LT(d.medianPsnr, 30.0);
+}
+
+TEST(Fidelity, CoverageIsWhatAViewerSeesNotWhatWritesDepth)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // The same box, once with a blended texture whose middle is transparent: the transparent
+    // texels write depth but are not covered.
+    osg::ref_ptr<osg::Node> solid = geode(boxGeometry({0, 0, 0}, {1, 1, 1}, false).get());
+    osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {1, 1, 1}, false);
+    g->getOrCreateStateSet()->setTextureAttributeAndModes(0, rampTexture(true).get());
+    g->getOrCreateStateSet()->setMode(GL_BLEND, osg::StateAttribute::ON);
+    osg::ref_ptr<osg::Node> holed = geode(g.get());
+    FidelityOptions o;
+    o.diameter = 64;
+    o.supersample = 2;
+    o.directions = {osg::Vec3d(0, 0, 1)};
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary s = meter->measure(solid.get(), holed.get());
+    // The hole is (24/64)^2 of the face, 14%, seen through to the back face's hole: covered
+    // less by about that share of the union.
+    EXPECT_GT(s.directions[0].coverageMismatch, 0.08);
+    EXPECT_LT(s.directions[0].coverageMismatch, 0.2);
+}
+
+// The cases: a box's imposter against the box, each material case, at least 40 dB.
+TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    struct Case
+    {
+        const char* name;
+        std::function<osg::ref_ptr<osg::Node>()> mesh;
+        FidelityLights lights = FidelityLights::Headlight;
+        int resolution = 128; // 0: the default bake's
+    };
+    auto withState = [](bool colours, const std::function<void(osg::StateSet*)>& set) {
+        osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {2, 1, 0.6f}, colours);
+        set(g->getOrCreateStateSet());
+        return osg::ref_ptr<osg::Node>(geode(g.get()));
+    };
+    const std::vector<Case> cases = {
+        {"material: emission, ambient, diffuse, specular, shininess",
+         [&] { return withState(false, [](osg::StateSet* s) { s->setAttribute(material().get()); }); }},
+        {"colour mode diffuse, per-vertex colours",
+         [&] { return withState(true, [](osg::StateSet* s) {
+               osg::ref_ptr<osg::Material> m = material();
+               m->setColorMode(osg::Material::DIFFUSE);
+               s->setAttribute(m.get());
+           }); }},
+        {"colour mode ambient and diffuse, one colour (as the AC3D reader sets it)",
+         [&] {
+             osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {2, 1, 0.6f}, false);
+             osg::ref_ptr<osg::Vec4Array> c = new osg::Vec4Array;
+             c->push_back(osg::Vec4(0.7f, 0.4f, 0.2f, 1));
+             g->setColorArray(c.get(), osg::Array::BIND_OVERALL);
+             osg::ref_ptr<osg::Material> m = material();
+             m->setColorMode(osg::Material::AMBIENT_AND_DIFFUSE);
+             g->getOrCreateStateSet()->setAttribute(m.get());
+             return osg::ref_ptr<osg::Node>(geode(g.get()));
+         }},
+        {"no material: OSG's default, ambient and diffuse from the vertex colours",
+         [&] { return withState(true, [](osg::StateSet*) {}); }},
+        {"lighting off: the vertex colours as they are", [&] { return withState(true, [](osg::StateSet* s) { s->setMode(GL_LIGHTING, osg::StateAttribute::OFF); }); }},
+        {"texture 0 modulating a material",
+         [&] { return withState(false, [](osg::StateSet* s) {
+               s->setAttribute(material().get());
+               s->setTextureAttributeAndModes(0, rampTexture(false).get());
+           }); }},
+        {"texture 0 replacing", [&] { return withState(false, [](osg::StateSet* s) {
+               s->setAttribute(material().get());
+               s->setTextureAttributeAndModes(0, rampTexture(false).get());
+               s->setTextureAttribute(0, new osg::TexEnv(osg::TexEnv::REPLACE));
+           }); }},
+        // A panel (a railing, a leaf) with a hole: what the test cuts out stays out. (A closed
+        // box with holes would show its inside through them, which views from outside see
+        // only in part: a hull's limit, not the shading's.)
+        {"an alpha-tested cut-out",
+         [&] {
+             osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {2, 1, 0.02f}, false);
+             osg::StateSet* s = g->getOrCreateStateSet();
+             s->setAttribute(material().get());
+             s->setTextureAttributeAndModes(0, rampTexture(true).get());
+             s->setAttributeAndModes(new osg::AlphaFunc(osg::AlphaFunc::GREATER, 0.5f));
+             return osg::ref_ptr<osg::Node>(geode(g.get()));
+         },
+         FidelityLights::Headlight, 0}, // the hole's edges: the silhouette at 128^2 is 37 dB
+        {"a sun, a positional fill light, and a material",
+         [&] {
+             osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {2, 1, 0.6f}, false, 16);
+             g->getOrCreateStateSet()->setAttribute(material().get());
+             return osg::ref_ptr<osg::Node>(geode(g.get()));
+         },
+         FidelityLights::Sun},
+        {"a parent's material over a part with none (inherited where it is drawn)",
+         [&] {
+             osg::ref_ptr<osg::Group> parent = new osg::Group;
+             osg::ref_ptr<osg::Material> m = material();
+             m->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.9f, 0.3f, 0.1f, 1));
+             parent->getOrCreateStateSet()->setAttribute(m.get());
+             parent->addChild(geode(boxGeometry({0, 0, 0}, {2, 1, 0.6f}, false).get()));
+             return osg::ref_ptr<osg::Node>(parent.get());
+         }},
+    };
+    for (const Case& c : cases)
+    {
+        osg::ref_ptr<osg::Node> mesh = c.mesh();
+        Baked b = bake(ctx.get(), mesh.get(), c.resolution);
+        ASSERT_TRUE(b.imposter.valid()) << c.name;
+        FidelityOptions o;
+        o.diameter = 96;
+        o.supersample = 2;
+        o.lights = c.lights;
+        osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+        const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
+        std::cout << c.name << ": " << s.text() << ", shading alone " << s.medianInteriorPsnr << " dB median" << std::endl;
+        EXPECT_GE(s.medianPsnr, 40.0) << c.name;
+        EXPECT_GE(s.medianInteriorPsnr, 40.0) << c.name;
+        EXPECT_LT(s.worstCoverageMismatch, 0.01) << c.name;
+    }
+}
+
+TEST(Shading, TwoSidedLightingGivesTheBackItsOwnMaterial)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A thin plate: its front red, its back blue under two-sided lighting.
+    osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {1, 1, 0.02f}, false);
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setDiffuse(osg::Material::FRONT, osg::Vec4(0.9f, 0.1f, 0.1f, 1));
+    m->setDiffuse(osg::Material::BACK, osg::Vec4(0.1f, 0.1f, 0.9f, 1));
+    g->getOrCreateStateSet()->setAttribute(m.get());
+    osg::ref_ptr<osg::Group> mesh = new osg::Group;
+    mesh->addChild(geode(g.get()).get());
+    Baked b = bake(ctx.get(), mesh.get());
+    ASSERT_TRUE(b.imposter.valid());
+    osg::ref_ptr<osg::LightModel> lm = new osg::LightModel;
+    lm->setTwoSided(true);
+    lm->setAmbientIntensity(osg::Vec4(0.1f, 0.1f, 0.1f, 1));
+    for (osg::Node* n : {static_cast<osg::Node*>(mesh.get()), static_cast<osg::Node*>(b.imposter.get())})
+        n->getOrCreateStateSet()->setAttributeAndModes(lm.get());
+    FidelityOptions o;
+    o.diameter = 96;
+    o.supersample = 2;
+    o.directions = {osg::Vec3d(0, 0, 1), osg::Vec3d(0, 0, -1)};
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
+    for (const FidelityFigures& f : s.directions) EXPECT_GE(f.interiorPsnr, 40.0) << "from z " << f.direction.z();
+}
+
+TEST(Hull, HoldsEveryPartOfTheMeshAndCarvesWhatTheViewsSeeThrough)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A table: a top, four legs, and a wire one fiftieth of a texel thick between two legs.
+    osg::ref_ptr<osg::Geode> table = new osg::Geode;
+    table->addDrawable(boxGeometry({0, 0, 0.7f}, {1.2f, 0.8f, 0.75f}, false).get());
+    for (float x : {0.0f, 1.15f})
+        for (float y : {0.0f, 0.75f}) table->addDrawable(boxGeometry({x, y, 0}, {x + 0.05f, y + 0.05f, 0.7f}, false).get());
+    const float wire = 1.25f / 128 / 50;
+    table->addDrawable(boxGeometry({0.05f, 0.02f, 0.3f}, {1.15f, 0.02f + wire, 0.3f + wire}, false).get());
+    Baked b = bake(ctx.get(), table.get(), 128);
+    ASSERT_EQ(b.asset.combine, ReliefAsset::Combine::Intersection);
+    // Every point of the mesh, the wire's included, is inside every view's solid.
+    int outside = 0;
+    for (const glm::dvec3& p : meshPoints(table.get())) outside += outsideHull(b.asset, p) > 1e-4;
+    EXPECT_EQ(outside, 0);
+    EXPECT_EQ(b.report.text().find("lie outside it"), std::string::npos) << b.report.text();
+    // What the views see through is carved: under the top between the legs, beside the wire.
+    for (const glm::dvec3& p : {glm::dvec3(0.6, 0.4, 0.35), glm::dvec3(0.6, 0.4, 0.1), glm::dvec3(0.6, 0.2, 0.5)})
+        EXPECT_GT(outsideHull(b.asset, p), 0.0) << p.x << " " << p.y << " " << p.z;
+    // And drawn, the wire is there from the front: some pixels along it.
+    FidelityOptions o;
+    o.diameter = 400;
+    o.supersample = 1;
+    o.depth = false;
+    o.directions = {osg::Vec3d(0, -1, 0)};
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const osg::BoundingSphere bs = FidelityMeter::frame(table.get());
+    const FidelityImage im = meter->shoot(b.imposter.get(), bs, o.directions[0]);
+    // The wire's row: between the legs, at a third of the table's height.
+    int row = -1;
+    for (int y = 0; y < im.height && row < 0; ++y)
+    {
+        int run = 0;
+        for (int x = 0; x < im.width; ++x) run += im.coverage[std::size_t(y) * im.width + x] > 0.0f;
+        if (run > im.width / 3 && y < im.height / 2) row = y; // the legs alone cover far less
+    }
+    EXPECT_GE(row, 0) << "the wire was not drawn";
+    meter->release(b.imposter.get());
+}
+
+TEST(Hull, NeedsNoUpAxis)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A chair-like object, and the same turned on its side (z up becomes y up): their hulls
+    // render as alike to their meshes, from directions turned with them.
+    osg::ref_ptr<osg::Geode> chair = new osg::Geode;
+    chair->addDrawable(boxGeometry({0, 0, 0.45f}, {0.5f, 0.5f, 0.5f}, true).get());
+    chair->addDrawable(boxGeometry({0, 0.45f, 0.5f}, {0.5f, 0.5f, 1.0f}, true).get());
+    for (float x : {0.0f, 0.45f})
+        for (float y : {0.0f, 0.45f}) chair->addDrawable(boxGeometry({x, y, 0}, {x + 0.05f, y + 0.05f, 0.45f}, true).get());
+    const osg::Matrixd turn = osg::Matrixd::rotate(osg::DegreesToRadians(-90.0), osg::Vec3d(1, 0, 0));
+    osg::ref_ptr<osg::MatrixTransform> turned = new osg::MatrixTransform(turn);
+    turned->addChild(chair.get());
+    double medians[2];
+    int k = 0;
+    for (osg::Node* mesh : {static_cast<osg::Node*>(chair.get()), static_cast<osg::Node*>(turned.get())})
+    {
+        Baked b = bake(ctx.get(), mesh, 128);
+        FidelityOptions o;
+        o.diameter = 96;
+        o.supersample = 2;
+        for (const osg::Vec3d& d : fidelityDirectionsOffGrid()) o.directions.push_back(k == 0 ? d : osg::Matrixd::transform3x3(d, turn));
+        osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+        const FidelitySummary s = meter->measure(mesh, b.imposter.get());
+        std::cout << (k == 0 ? "z up: " : "y up: ") << s.text() << std::endl;
+        medians[k++] = s.medianPsnr;
+    }
+    EXPECT_NEAR(medians[0], medians[1], 1.5);
+}
+
+TEST(State, AMeshDrawsTheSamePixelsAfterAnImposterAsAlone)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A display-listed fixed-function mesh with the colour mode taking per-vertex colours, as
+    // OSG's AC3D reader draws, beside an imposter drawn first (a lower render bin).
+    osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {1, 1, 1}, true);
+    g->setUseDisplayList(true);
+    g->setUseVertexBufferObjects(false);
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setColorMode(osg::Material::DIFFUSE);
+    g->getOrCreateStateSet()->setAttribute(m.get());
+    osg::ref_ptr<osg::Node> mesh = geode(g.get());
+    Baked b = bake(ctx.get(), geode(boxGeometry({0, 0, 0}, {1, 1, 1}, false).get()).get(), 64);
+    ASSERT_TRUE(b.imposter.valid());
+    osg::ref_ptr<osg::MatrixTransform> beside = new osg::MatrixTransform(osg::Matrixd::translate(-1.5, 0, 0));
+    beside->addChild(b.imposter.get());
+    beside->getOrCreateStateSet()->setRenderBinDetails(-1, "RenderBin");
+    auto render = [&](bool withImposter) {
+        osgViewer::Viewer viewer;
+        ctx->setUpViewer(viewer, 160, 120);
+        osg::ref_ptr<osg::Image> image = new osg::Image;
+        image->allocateImage(160, 120, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+        viewer.getCamera()->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+        viewer.getCamera()->attach(osg::Camera::COLOR_BUFFER, image.get());
+        viewer.getCamera()->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
+        viewer.getCamera()->setClearColor(osg::Vec4(0, 0, 0, 1));
+        viewer.getCamera()->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
+        viewer.getCamera()->setProjectionMatrixAsPerspective(40.0, 160.0 / 120.0, 0.1, 100.0);
+        viewer.getCamera()->setViewMatrixAsLookAt(osg::Vec3d(-0.2, -5, 3), osg::Vec3d(-0.2, 0.5, 0.5), osg::Vec3d(0, 0, 1));
+        osg::ref_ptr<osg::Group> root = new osg::Group;
+        if (withImposter) root->addChild(beside.get());
+        root->addChild(mesh.get());
+        viewer.setSceneData(root.get());
+        viewer.realize();
+        viewer.frame();
+        viewer.frame();
+        return image;
+    };
+    osg::ref_ptr<osg::Image> alone = render(false), after = render(true);
+    // The mesh's pixels (the right half of the picture, where the imposter is not).
+    int differ = 0, meshPixels = 0;
+    for (int y = 0; y < 120; ++y)
+        for (int x = 85; x < 160; ++x)
+        {
+            const unsigned char *a = alone->data(x, y), *c = after->data(x, y);
+            if (a[0] + a[1] + a[2] > 30) ++meshPixels;
+            differ += std::abs(a[0] - c[0]) + std::abs(a[1] - c[1]) + std::abs(a[2] - c[2]) > 3;
+        }
+    EXPECT_GT(meshPixels, 500);
+    EXPECT_EQ(differ, 0);
+}
