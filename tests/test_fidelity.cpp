@@ -130,11 +130,12 @@ struct Baked
     BakeReport report;
 };
 
-// A hull bake at n^2 (heights and colour), or at the default resolutions for n = 0.
-Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128)
+// A hull bake (or another layout's) at n^2 (heights and colour), or at the default resolutions
+// for n = 0.
+Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128, BakeLayout layout = BakeLayout::Hull)
 {
     BakeOptions o;
-    o.layout = BakeLayout::Hull;
+    o.layout = layout;
     if (n > 0)
     {
         o.depthResolution = n;
@@ -435,6 +436,32 @@ TEST(Hull, HoldsEveryPartOfTheMeshAndCarvesWhatTheViewsSeeThrough)
     }
     EXPECT_GE(row, 0) << "the wire was not drawn";
     meter->release(b.imposter.get());
+}
+
+TEST(Layouts, EveryViewOfASixViewBakeDrawsAtTheSwitchSize)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A stepped tower. Seen at 200 px the camera's near plane is about three radii away, closer
+    // than the imposter by less than its size: each view must still draw its own part (a test
+    // by distance took the views for cut by the near plane and drew them from the eye, and of
+    // cube6 from the side only the middle third was left).
+    osg::ref_ptr<osg::Geode> tower = new osg::Geode;
+    tower->addDrawable(boxGeometry({0, 0, 0}, {1.0f, 0.8f, 2.0f}, true).get());
+    tower->addDrawable(boxGeometry({0.2f, 0.2f, 2.0f}, {0.8f, 0.6f, 3.0f}, true).get());
+    for (BakeLayout layout : {BakeLayout::Cube6, BakeLayout::Box6})
+    {
+        Baked b = bake(ctx.get(), tower.get(), 128, layout);
+        FidelityOptions o;
+        o.diameter = 200;
+        o.supersample = 1;
+        osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+        const FidelitySummary s = meter->measure(tower.get(), b.imposter.get());
+        std::cout << bakeLayoutName(layout) << ": " << s.text() << std::endl;
+        EXPECT_LT(s.worstCoverageMismatch, 0.05) << bakeLayoutName(layout) << ": " << s.text();
+        EXPECT_GT(s.medianPsnr, 20.0) << bakeLayoutName(layout) << ": " << s.text();
+        meter->release(b.imposter.get());
+    }
 }
 
 TEST(Hull, NeedsNoUpAxis)

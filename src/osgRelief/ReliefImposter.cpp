@@ -221,15 +221,16 @@ public:
             }
             if (!inside)
             {
-                // Near plane distance in local units (the model-view's scale), times the factor
-                // that reaches the near rectangle's corners for fields of view up to 120 degrees.
+                // The near plane can cut the proxy only where a corner of the proxy box lies
+                // nearer the eye (along the view axis) than the near plane, or behind the eye.
+                // (A test by distance to the eye instead took any imposter within a few near
+                // distances of the camera for cut, and drew it from the eye needlessly.)
                 const double zNear = std::fabs(p(3, 2) / (p(2, 2) - 1.0));
-                const double scale = osg::Vec3d(mv(0, 0), mv(0, 1), mv(0, 2)).length();
-                const double reach = 2.5 * zNear / (scale > 0.0 ? scale : 1.0);
-                const double dx = std::max({_box.xMin() - eye.x(), 0.0, eye.x() - _box.xMax()});
-                const double dy = std::max({_box.yMin() - eye.y(), 0.0, eye.y() - _box.yMax()});
-                const double dz = std::max({_box.zMin() - eye.z(), 0.0, eye.z() - _box.zMax()});
-                inside = dx * dx + dy * dy + dz * dz < reach * reach;
+                for (int c = 0; c < 8 && !inside; ++c)
+                {
+                    const osg::Vec3d e = _box.corner(c) * mv;
+                    inside = -e.z() < zNear * (1.0 + 1e-6);
+                }
             }
         }
         if (inside) cv->pushStateSet(_inside.get());
