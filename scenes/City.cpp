@@ -6,6 +6,7 @@
 #include <osgRelief/Version>
 
 #include <osg/Geometry>
+#include <osg/Material>
 #include <osg/MatrixTransform>
 #include <osg/Notify>
 #include <osg/PagedLOD>
@@ -472,15 +473,12 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
     bake.depthResolution = o.depthResolution;
     bake.colorResolution = o.colorResolution;
     bake.methods = {osgRelief::Method::MaxMip};
-    // Buildings are box-like and tall or long: the six frusta fitted to the box see each
-    // facade head-on (cube6's top and bottom views would see the upper and lower facades at
-    // grazing angles).
-    bake.layout = osgRelief::BakeLayout::Box6;
+    bake.layout = o.layout;
     bake.threads = 1;
     auto cachePath = [&](const Archetype& a) {
         std::ostringstream key;
         key << a.params.key() << " " << osgRelief::bakeLayoutName(bake.layout) << " depth" << bake.depthResolution << " colour" << bake.colorResolution << " osgRelief "
-            << osgReliefGetVersion();
+            << osgReliefGetVersion() << " asset " << osgRelief::kReliefAssetVersion;
         std::ostringstream name;
         name << "archetype" << std::setw(3) << std::setfill('0') << a.params.index << "-" << std::hex << std::setw(16)
              << fnv1a(key.str()) << ".relief";
@@ -567,6 +565,12 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
     osg::StateSet* ss = city.root->getOrCreateStateSet();
     ss->setAttributeAndModes(meshProgram().get());
     ss->addUniform(new osg::Uniform("osgRelief_tint", osg::Vec4(1, 1, 1, 1)));
+    // The buildings' vertex colours are their ambient and diffuse (as osgViewer's global default
+    // material has them): the mesh program does so, and the imposters shade as the material in
+    // force says. Without it, OpenGL's default material would light them white.
+    osg::ref_ptr<osg::Material> material = new osg::Material;
+    material->setColorMode(osg::Material::AMBIENT_AND_DIFFUSE);
+    ss->setAttributeAndModes(material.get());
     city.root->addChild(buildGround(city.layout).get());
     city.lods.clear();
     if (o.tileBlocks <= 0)

@@ -1,10 +1,11 @@
-// The procedural city of the LOD viewer and its benchmark (DESIGN.md sections 1 and 8): building
+// The procedural city of the LOD viewer and its benchmark (doc/design.md, Product and dependencies, Measurement): building
 // archetypes with real facade geometry, a street grid, and placements of the archetypes, each a
 // ReliefLOD sharing its archetype's mesh and baked imposter.
 #ifndef OSGRELIEF_SCENES_CITY_H
 #define OSGRELIEF_SCENES_CITY_H
 
 #include <osgRelief/ReliefAsset>
+#include <osgRelief/ReliefBaker>
 #include <osgRelief/ReliefImposter>
 #include <osgRelief/ReliefLOD>
 
@@ -100,6 +101,10 @@ struct CityOptions
     unsigned seed = 1;
     int depthResolution = 128;
     int colorResolution = 256;
+    /** How each archetype is baked. box6 by default: buildings are box-like, the six views fitted
+      * to the box see each facade head-on, and they draw in about 0.7 of the depth hull's time at
+      * about 1 dB less (doc/design.md, "The city"); hull, cube6 and box for comparison. */
+    osgRelief::BakeLayout layout = osgRelief::BakeLayout::Box6;
     std::string cacheDir;   ///< where bakes are kept between runs ("" = none)
     int jobs = 0;           ///< bake threads (0 = one per core)
     double threshold = 200.0;

@@ -1,7 +1,7 @@
 // osgreliefcity: the procedural city, every building a ReliefLOD, interactive or headless.
 //
 //   osgreliefcity [--buildings N | --big] [--archetypes N] [--seed S] [--cache DIR | --no-cache]
-//                 [--jobs N] [--depth-res N] [--color-res N] [--threshold PX] [--cross-fade B]
+//                 [--jobs N] [--layout L] [--depth-res N] [--color-res N] [--threshold PX] [--cross-fade B]
 //                 [--method M] [--paged [--tile-blocks N] [--page-range M] [--max-tiles N]]
 //   interactive (a display):   osgreliefcity [city options]
 //   headless (EGL):            osgreliefcity --headless [--frames N] [--out city.png]
@@ -76,6 +76,7 @@ void usage()
                  "  --cache DIR         keep bakes here between runs (default ./osgrelief-city-cache)\n"
                  "  --no-cache          bake everything, keep nothing\n"
                  "  --jobs N            bake threads, each with its own GL context (default: cores)\n"
+                 "  --layout L          how the archetypes are baked: box6 (default), hull, cube6, box\n"
                  "  --depth-res N       height texels per view side (default 128)\n"
                  "  --color-res N       colour texels per view side (default 256)\n"
                  "  --threshold PX      ReliefLOD switch diameter in pixels (default 200)\n"
@@ -148,6 +149,12 @@ bool parse(int argc, char** argv, Settings& s, std::string& error)
             else if (a == "--jobs") s.city.jobs = integer(1, 256);
             else if (a == "--depth-res") s.city.depthResolution = integer(2, 8192);
             else if (a == "--color-res") s.city.colorResolution = integer(0, 8192);
+            else if (a == "--layout")
+            {
+                const std::string v = value();
+                if (!osgRelief::parseBakeLayout(v, s.city.layout) || s.city.layout == osgRelief::BakeLayout::Auto || s.city.layout == osgRelief::BakeLayout::Frustum)
+                    throw std::runtime_error("--layout expects hull, box6, cube6 or box, got '" + v + "'");
+            }
             else if (a == "--threshold") s.city.threshold = number(0.0, 1e6);
             else if (a == "--cross-fade") s.city.crossFadeBand = number(0.0, 0.95);
             else if (a == "--method")
@@ -230,7 +237,10 @@ osg::ref_ptr<osg::Group> withSun(osg::Node* city)
     sun->setReferenceFrame(osg::LightSource::RELATIVE_RF); // a sun fixed in the world
     root->addChild(sun.get());
     root->addChild(city);
+    // Lighting on, as the city's mesh program lights: the imposters follow the fixed-function
+    // state in force (GL_LIGHTING, the enabled lights, the material), as a mesh would.
     root->getOrCreateStateSet()->setMode(GL_LIGHT0, osg::StateAttribute::ON);
+    root->getOrCreateStateSet()->setMode(GL_LIGHTING, osg::StateAttribute::ON);
     return root;
 }
 
@@ -604,7 +614,7 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     md << "City benchmark: " << city.layout.placements.size() << " buildings of " << city.archetypes.size() << " archetypes, "
        << path.size() << " frames along the fixed path at " << s.width << "x" << s.height << ", threshold " << s.city.threshold
        << " px, imposters " << osgRelief::methodName(s.method) << " at " << s.city.depthResolution << "^2 (colour "
-       << s.city.colorResolution << "^2, box6). Renderer: " << ctx->description() << ". Machine: " << machine()
+       << s.city.colorResolution << "^2, " << osgRelief::bakeLayoutName(s.city.layout) << "). Renderer: " << ctx->description() << ". Machine: " << machine()
        << ". Frame time: the wall time of one viewer frame, the read-back included; with n x n samples the frame is rendered at "
        << "n times the size and box-filtered (filter not timed). Image error: each mode's frame against always-mesh's frame at "
        << "the same sampling.\n\n";
