@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(osgRelief VERSION 0.1.0 LANGUAGES CXX)
+project(osgRelief VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -25,7 +25,7 @@ endif()
 
 include(GNUInstallDirs)
 
-# Every dependency comes from Debian bookworm packages (DESIGN.md section 1).
+# Every dependency comes from Debian bookworm packages (doc/design.md, Product and dependencies).
 find_package(OpenSceneGraph 3.6 REQUIRED COMPONENTS osgDB osgUtil osgGA osgViewer)
 find_package(OpenThreads REQUIRED)
 find_package(glm REQUIRED)

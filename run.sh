@@ -2,6 +2,8 @@
 # osgRelief set-up. Two commands, each complete on a fresh Debian bookworm machine:
 #   ./run.sh demo   install what is needed, build, bake the city and show it
 #   ./run.sh test   install what is needed, build, and run the whole test suite (ctest)
+# and, for development (not set-up commands):
+#   ./run.sh corpus fetch and cache the fidelity corpus in $BUILD_DIR/corpus (scenes/corpus.sh)
 # Environment: BUILD_DIR (default ./build), JOBS (default 2), BUILD_TYPE (default RelWithDebInfo).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
@@ -10,8 +12,9 @@ BUILD_DIR=${BUILD_DIR:-build}
 JOBS=${JOBS:-2}
 BUILD_TYPE=${BUILD_TYPE:-RelWithDebInfo}
 
-# Debian bookworm packages only (DESIGN.md section 1). openimageio-tools is there because
-# OpenImageIO's CMake package refers to its programs; gnuplot-nox draws the report's plot.
+# Debian bookworm packages only (doc/design.md, Product and dependencies). openimageio-tools is there because
+# OpenImageIO's CMake package refers to its programs; gnuplot-nox draws the report's plot;
+# unzip opens the fidelity corpus's catalogues.
 PACKAGES=(
   build-essential cmake pkg-config
   libopenscenegraph-dev openscenegraph
@@ -20,6 +23,7 @@ PACKAGES=(
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev
   libgtest-dev libbenchmark-dev
   gnuplot-nox
+  unzip
 )
 
 log() { printf '==> %s\n' "$*"; }
@@ -59,6 +63,12 @@ configure_and_build() {
   cmake --build "$BUILD_DIR" -j "$JOBS"
 }
 
+# The fidelity corpus (doc/design.md, Measurement) in $BUILD_DIR/corpus: a fixed sample of
+# Debian's sweethome3d-furniture, downloaded (not installed) and unpacked; never committed.
+fetch_corpus() {
+  scenes/corpus.sh "$BUILD_DIR/corpus"
+}
+
 cmd=${1:-}
 case "$cmd" in
   demo)
@@ -79,26 +89,34 @@ case "$cmd" in
   test)
     install_packages
     configure_and_build
+    # The fidelity corpus for bench_fidelity_quick: fetched once and cached. Without the
+    # registry the test measures the city's archetypes alone, and says so.
+    fetch_corpus || log "corpus: not fetched; bench_fidelity_quick measures the archetypes alone"
     log "ctest"
     ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
     ;;
+  corpus)
+    install_packages
+    fetch_corpus
+    log "corpus: $(wc -l <"$BUILD_DIR/corpus/manifest.tsv") models in $BUILD_DIR/corpus; measure them with"
+    log "  $BUILD_DIR/examples/osgreliefbench --fidelity --corpus $BUILD_DIR/corpus --archetypes 4 --objects"
+    ;;
   sanitize)
     # CI's second stage (not one of the two set-up commands): the unit and gl tests again in a
-    # tree built with AddressSanitizer and UndefinedBehaviorSanitizer, leak checking on. A test
-    # is run a second time if the first fails: LeakSanitizer's tracer itself sometimes crashes at
-    # exit while llvmpipe's threads wind down (seen once in CI, after the test had passed).
+    # tree built with AddressSanitizer and UndefinedBehaviorSanitizer, leak checking on.
+    # intercept_tls_get_addr=0: up to GCC 13 the runtime's __tls_get_addr interceptor takes a
+    # dynamic TLS block that happens to start 16 bytes into a page for a pre-2.25 glibc header and
+    # reads the words before it; Mesa's driver (dlopen'ed, with TLS) makes that likely, and
+    # LeakSanitizer's tracer then crashes at exit (signal 11) after the test has passed. A test is
+    # still run a second time if the first fails.
     install_packages
     SAN_DIR=${SAN_DIR:-build-asan}
     log "configure with -fsanitize=address,undefined in $SAN_DIR"
     configure "$SAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=address,undefined
     cmake --build "$SAN_DIR" -j "$JOBS"
     log "ctest -L 'unit|gl' under the sanitizers"
-    # The broken-shader test runs without leak checking: after it passes, LeakSanitizer's own
-    # tracer crashes at exit (signal 11) every time in CI, once Mesa has failed a program.
-    ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E 'AnImposterThatCannotDraw' --output-on-failure -j "$JOBS" --repeat until-pass:2
-    ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$SAN_DIR" -R 'AnImposterThatCannotDraw' --output-on-failure
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --test-dir "$SAN_DIR" -L 'unit|gl' --output-on-failure -j "$JOBS" --repeat until-pass:2
     # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 60), from
     # the seed corpus those tests wrote and the past crashes in fuzz/regressions.
     PACKAGES=(clang libclang-rt-14-dev)
@@ -149,7 +167,7 @@ case "$cmd" in
     if [ ${#reports[@]} -eq 0 ]; then echo "ThreadSanitizer: 0 reports"; else tests/tsan_reports.sh "$PWD" "${reports[@]}"; fi
     ;;
   *)
-    echo "usage: ./run.sh demo | ./run.sh test" >&2
+    echo "usage: ./run.sh demo | ./run.sh test | ./run.sh corpus" >&2
     exit 2
     ;;
 esac

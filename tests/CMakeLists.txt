@@ -109,3 +109,12 @@ add_test(NAME city_memory_cycles
          COMMAND osgreliefcity --headless --paged --page-range 500 --max-tiles 4 --memory-cycles 6 --frames 10
                  --width 320 --height 180 --max-growth 5 --cache ${PROJECT_BINARY_DIR}/city-cache)
 set_tests_properties(city_memory_cycles PROPERTIES LABELS gl TIMEOUT 600 DEPENDS bench_city)
+
+# Fidelity, quick: three corpus models spread over the catalogues (./run.sh test fetches the
+# corpus; without it, said, the archetype alone) and one archetype, at 2x2 samples, and the
+# mesh against itself exact; every figure finite.
+add_test(NAME bench_fidelity_quick
+         COMMAND osgreliefbench --fidelity --quick --corpus ${PROJECT_BINARY_DIR}/corpus --check
+                 --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.md --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.csv
+                 --pictures ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick)
+set_tests_properties(bench_fidelity_quick PROPERTIES LABELS bench TIMEOUT 600)

@@ -266,13 +266,22 @@ int runFidelity(const FidelityBenchOptions& opt)
     }
     std::vector<Model> models;
     std::string error;
-    if (!opt.corpus.empty() && !corpusModels(opt.corpus, models, error))
+    if (!opt.corpus.empty() && opt.corpusIfPresent && !fs::exists(fs::path(opt.corpus) / "manifest.tsv"))
+        std::cerr << "osgreliefbench: --corpus: " << opt.corpus << " holds no corpus (./run.sh corpus fetches it); measuring without it\n";
+    else if (!opt.corpus.empty() && !corpusModels(opt.corpus, models, error))
     {
         std::cerr << "osgreliefbench: --corpus: " << error << " (./run.sh corpus fetches the corpus)\n";
         return 1;
     }
     for (const std::string& p : opt.models) models.push_back({fs::path(p).stem().string(), fs::path(p).parent_path().filename().string(), p, nullptr});
-    if (opt.limit > 0 && int(models.size()) > opt.limit) models.resize(std::size_t(opt.limit));
+    // --limit N: N models spread evenly over the list (the corpus is sorted by catalogue and
+    // category, so the first N would all be of one kind).
+    if (opt.limit > 0 && int(models.size()) > opt.limit)
+    {
+        std::vector<Model> spread;
+        for (int k = 0; k < opt.limit; ++k) spread.push_back(models[std::size_t(k) * models.size() / std::size_t(opt.limit)]);
+        models = std::move(spread);
+    }
     for (int a = 0; a < opt.archetypes; ++a)
         models.push_back({"archetype-" + std::to_string(a), "city",
                           "", vertexColoured(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(a)).get())});
@@ -320,12 +329,12 @@ int runFidelity(const FidelityBenchOptions& opt)
         Result r;
         r.model = models[k];
         std::cerr << "osgreliefbench: fidelity " << k + 1 << "/" << models.size() << ": " << r.model.name << " ("
-                  << r.model.category << ")" << std::flush;
+                  << r.model.category << ")\n";
         osg::ref_ptr<osg::Node> mesh = r.model.generated.valid() ? r.model.generated : osgDB::readRefNodeFile(r.model.path);
         if (!mesh)
         {
             r.error = "cannot read " + r.model.path;
-            std::cerr << ": " << r.error << "\n";
+            std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
             results.push_back(r);
             continue;
         }
@@ -336,7 +345,7 @@ int runFidelity(const FidelityBenchOptions& opt)
         if (!ReliefBaker(ctx.get()).bake(mesh.get(), opt.bake, asset, report, error))
         {
             r.error = "bake failed: " + error;
-            std::cerr << ": " << r.error << "\n";
+            std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
             results.push_back(r);
             continue;
         }
@@ -348,7 +357,7 @@ int runFidelity(const FidelityBenchOptions& opt)
         if (!imposter->setAsset(asset, error))
         {
             r.error = "imposter: " + error;
-            std::cerr << ": " << r.error << "\n";
+            std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
             results.push_back(r);
             continue;
         }
@@ -383,7 +392,7 @@ int runFidelity(const FidelityBenchOptions& opt)
             }
         }
         const FidelitySummary& m = r.bySize[mainSize];
-        std::cerr << ": " << r.layout << ", " << m.text() << ", bake " << num(r.bakeSeconds, 1) << " s\n";
+        std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.layout << ", " << m.text() << ", bake " << num(r.bakeSeconds, 1) << " s\n";
         results.push_back(std::move(r));
     }
 

@@ -12,9 +12,10 @@ struct FidelityBenchOptions
 {
     std::vector<std::string> models; ///< model files
     std::string corpus;              ///< a folder: its manifest.tsv (scenes/corpus.sh), else every model file under it
+    bool corpusIfPresent = false;    ///< a missing corpus is said and skipped, not an error (--quick)
     int archetypes = 0;              ///< also the first N of the city's archetypes
     bool objects = false;            ///< also the report's own objects (car, statue)
-    int limit = 0;                   ///< at most this many models (0: all)
+    int limit = 0;                   ///< this many models, spread evenly over the list (0: all)
     std::vector<int> sizes{200};     ///< bounding-sphere diameters in pixels
     int supersample = 4;
     osgRelief::FidelityLights lights = osgRelief::FidelityLights::Headlight;

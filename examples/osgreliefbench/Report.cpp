@@ -1,4 +1,4 @@
-// osgreliefbench --report: the paper's Table 1 and Fig. 12, rendered (DESIGN.md sections 4, 7).
+// osgreliefbench --report: the paper's Table 1 and Fig. 12, rendered (doc/design.md, Methods, Measurement).
 // Every method's shader against the mesh it stands for, per scene, resolution and angle: frame
 // time, coverage mismatch, depth error, colour PSNR, and the miss rate against `analytic`; then
 // `robust` over several epsilon values as error against frame time, with a gnuplot plot.

@@ -115,7 +115,7 @@ void usage(std::ostream& out)
            "                      mismatch, PSNR, 99th-percentile difference, depth error; --markdown, --csv\n"
            "    --corpus DIR      the models of DIR/manifest.tsv (./run.sh corpus), else every model file in DIR\n"
            "    --archetypes N    also the city's first N archetypes; --objects: also the car and the statue\n"
-           "    --limit N         at most N models from the corpus and the files\n"
+           "    --limit N         N models spread evenly over the corpus and the files\n"
            "    --sizes LIST      bounding-sphere diameters in pixels (default 200; e.g. 100,200,400)\n"
            "    --supersample S   S x S samples per pixel, both images (default 4)\n"
            "    --lights L        headlight (osgviewer's default) or sun (a fixed sun and a fill light)\n"
@@ -990,6 +990,7 @@ int main(int argc, char** argv)
         if (opt.quick)
         {
             if (f.limit == 0) f.limit = 3;
+            f.corpusIfPresent = true;
             if (f.archetypes == 0) f.archetypes = 1;
             f.supersample = std::min(f.supersample, 2);
         }
