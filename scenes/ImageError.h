@@ -1,4 +1,4 @@
-// Image error of a rendering against a reference (DESIGN.md section 7), rendered headless:
+// Image error of a rendering against a reference (doc/design.md, Measurement), rendered headless:
 // coverage mismatch, depth error relative to the bounding-box diagonal, colour PSNR, miss rate;
 // and frame time. Shared by the report (osgreliefbench) and the image-error tests.
 #ifndef OSGRELIEF_SCENES_IMAGEERROR_H

@@ -1,4 +1,4 @@
-// Test objects of different character for the report (DESIGN.md section 7) and the tests:
+// Test objects of different character for the report (doc/design.md, Measurement) and the tests:
 // a car (a closed body with wheel arches and cavities under it), a statue (a figure on a
 // pedestal: limbs, overhangs, concavities), and, from the city, a building.
 #ifndef OSGRELIEF_SCENES_OBJECTS_H

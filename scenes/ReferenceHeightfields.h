@@ -1,4 +1,4 @@
-// Reference heightfields of the cost/accuracy report (DESIGN.md section 7). Each is a fixed,
+// Reference heightfields of the cost/accuracy report (doc/design.md, Measurement). Each is a fixed,
 // seeded description sampled at any resolution, so one scene can be compared across sizes.
 #ifndef OSGRELIEF_SCENES_REFERENCEHEIGHTFIELDS_H
 #define OSGRELIEF_SCENES_REFERENCEHEIGHTFIELDS_H

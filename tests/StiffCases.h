@@ -1,4 +1,4 @@
-// The stiff and extreme heightfields of DESIGN.md section 7 that apply to one heightfield.
+// The stiff and extreme heightfields of doc/design.md, Measurement that apply to one heightfield.
 #ifndef OSGRELIEF_TESTS_STIFFCASES_H
 #define OSGRELIEF_TESTS_STIFFCASES_H
 

@@ -1,4 +1,4 @@
-// Image error of imposters against the meshes they were baked from (DESIGN.md section 7):
+// Image error of imposters against the meshes they were baked from (doc/design.md, Measurement):
 // coverage mismatch, depth error relative to the bounding-box diagonal, colour PSNR (OpenImageIO).
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefBaker>

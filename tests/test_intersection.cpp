@@ -45,7 +45,7 @@ std::vector<Ray> randomRays(int count, unsigned seed)
     return rays;
 }
 
-// The stiff rays of DESIGN.md section 7 that are about direction, not the field.
+// The stiff rays of doc/design.md, Measurement that are about direction, not the field.
 std::vector<Ray> stiffRays()
 {
     std::vector<Ray> rays;
