@@ -115,8 +115,10 @@ case "$cmd" in
     configure "$SAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=address,undefined
     cmake --build "$SAN_DIR" -j "$JOBS"
     log "ctest -L 'unit|gl' under the sanitizers"
+    # city_memory_cycles is left to the plain stage: under ASan's quarantine its resident-memory
+    # figures say nothing, and it is the longest test (3 minutes).
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$SAN_DIR" -L 'unit|gl' --output-on-failure -j "$JOBS" --repeat until-pass:2
+      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E '^city_memory_cycles$' --output-on-failure -j "$JOBS" --repeat until-pass:2
     # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 60), from
     # the seed corpus those tests wrote and the past crashes in fuzz/regressions.
     PACKAGES=(clang libclang-rt-14-dev)
