@@ -464,6 +464,45 @@ TEST(Layouts, EveryViewOfASixViewBakeDrawsAtTheSwitchSize)
     }
 }
 
+TEST(Shading, TexturesAboveUnitZeroModulateAsFixedFunctionDoes)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A box, and beside it a plate whose opacity map sits on unit 1 with no coordinates of its
+    // own, as OSG's OBJ reader loads a map_d: fixed function reads the map's (0, 0) texel, here
+    // transparent, and with blending on the plate is not drawn at all. The imposter must leave
+    // it out too (before, the bake looked at unit 0 only and drew it opaque).
+    osg::ref_ptr<osg::Geode> mesh = new osg::Geode;
+    mesh->addDrawable(boxGeometry({0, 0, 0}, {0.6f, 0.6f, 0.6f}, true).get());
+    osg::ref_ptr<osg::Geometry> plate = boxGeometry({0.8f, 0, 0}, {1.6f, 0.6f, 0.6f}, true);
+    osg::ref_ptr<osg::Image> opacity = new osg::Image;
+    opacity->allocateImage(2, 2, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+    for (int k = 0; k < 4; ++k)
+    {
+        unsigned char* p = opacity->data() + 4 * k;
+        p[0] = p[1] = p[2] = 255;
+        p[3] = k == 0 ? 0 : 255;
+    }
+    osg::ref_ptr<osg::Texture2D> map = new osg::Texture2D(opacity.get());
+    map->setFilter(osg::Texture::MIN_FILTER, osg::Texture::NEAREST);
+    map->setFilter(osg::Texture::MAG_FILTER, osg::Texture::NEAREST);
+    osg::StateSet* ss = plate->getOrCreateStateSet();
+    ss->setTextureAttributeAndModes(1, map.get());
+    ss->setMode(GL_BLEND, osg::StateAttribute::ON);
+    ss->setRenderingHint(osg::StateSet::TRANSPARENT_BIN);
+    mesh->addDrawable(plate.get());
+    Baked b = bake(ctx.get(), mesh.get(), 128);
+    FidelityOptions o;
+    o.diameter = 160;
+    o.supersample = 2;
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
+    std::cout << s.text() << std::endl;
+    EXPECT_LT(s.worstCoverageMismatch, 0.05) << s.text();
+    EXPECT_GT(s.medianPsnr, 35.0) << s.text();
+    meter->release(b.imposter.get());
+}
+
 TEST(Hull, NeedsNoUpAxis)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();

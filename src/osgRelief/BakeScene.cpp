@@ -16,6 +16,9 @@ namespace detail {
 
 namespace {
 
+// Texture units above 0 whose textures the bake multiplies in (fixed function's MODULATE).
+constexpr unsigned kBakeExtraUnits = 3;
+
 // On the copy: geometries with NaN or infinite vertices keep only their finite triangles (OSG
 // would cull the whole geometry, its bound being NaN); the bad vertices take the value of a good
 // one so the bound stays finite.
@@ -190,6 +193,27 @@ public:
                     default: break;
                 }
         }
+        // Units 1 to 3 under the default texture environment (MODULATE) multiply the colour and
+        // alpha as fixed function does, at the unit's own texture coordinates: where the mesh has
+        // none for the unit, at GL's current (0, 0), one texel for the whole part (OSG's OBJ
+        // reader puts an opacity map on unit 1 with no coordinates of its own, and what it draws
+        // is that corner's alpha). Folded into the baked texture colour; other modes are left out.
+        const osg::Texture* extra[kBakeExtraUnits] = {};
+        for (unsigned unit = 1; unit <= kBakeExtraUnits; ++unit)
+        {
+            const auto* t = dynamic_cast<const osg::Texture*>(state.textureAttribute(unit, osg::StateAttribute::TEXTURE));
+            if (!t || t->getTextureTarget() != GL_TEXTURE_2D || state.textureMode(unit, GL_TEXTURE_2D) != 1) continue;
+            const auto* env = dynamic_cast<const osg::TexEnv*>(state.textureAttribute(unit, osg::StateAttribute::TEXENV));
+            if (env && env->getMode() != osg::TexEnv::MODULATE)
+            {
+                if (!_otherModes) scene->notes.push_back("texture units above 0 with a mode other than MODULATE are left out");
+                _otherModes = true;
+                continue;
+            }
+            extra[unit - 1] = t;
+            // Unit 0 untextured passes the colour on; the units above then modulate it.
+            if (m.texture == ReliefMaterial::Texture::None) m.texture = ReliefMaterial::Texture::Modulate;
+        }
         const osg::Geometry* g = d.asGeometry();
         bool vertexColour = g && g->getColorArray() && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
         // One colour for the whole part (an overall binding, or every vertex the same, as OSG's
@@ -255,6 +279,12 @@ public:
         ss->addUniform(new osg::Uniform("osgRelief_useTexture", textured));
         ss->addUniform(new osg::Uniform("osgRelief_textureMode", int(m.texture)));
         ss->addUniform(new osg::Uniform("osgRelief_texture", 0));
+        for (unsigned unit = 1; unit <= kBakeExtraUnits; ++unit)
+        {
+            const std::string k = std::to_string(unit);
+            ss->addUniform(new osg::Uniform(("osgRelief_useTexture" + k).c_str(), extra[unit - 1] != nullptr));
+            ss->addUniform(new osg::Uniform(("osgRelief_texture" + k).c_str(), int(unit)));
+        }
         ss->addUniform(new osg::Uniform("osgRelief_alphaSource", alphaSource));
         ss->addUniform(new osg::Uniform("osgRelief_diffuseAlpha", m.diffuse[0].a));
         ss->addUniform(new osg::Uniform("osgRelief_alphaFunc", alphaFunc));
@@ -268,6 +298,7 @@ public:
 private:
     std::vector<const osg::StateSet*> _stack;
     bool _tooMany = false;
+    bool _otherModes = false;
     void push(const osg::StateSet* s) { if (s) _stack.push_back(s); }
     void pop(const osg::StateSet* s) { if (s) _stack.pop_back(); }
 };
@@ -278,11 +309,16 @@ uniform vec4 osgRelief_vertexColour;
 varying vec3 osgRelief_n;
 varying vec4 osgRelief_c;
 varying vec2 osgRelief_tc;
+varying vec2 osgRelief_tc1, osgRelief_tc2, osgRelief_tc3;
 void main()
 {
     osgRelief_n = gl_NormalMatrix * gl_Normal;
     osgRelief_c = osgRelief_useVertexColour ? gl_Color : osgRelief_vertexColour;
     osgRelief_tc = (gl_TextureMatrix[0] * gl_MultiTexCoord0).xy;
+    // (A unit without coordinates of its own reads GL's current ones, (0, 0, 0, 1).)
+    osgRelief_tc1 = (gl_TextureMatrix[1] * gl_MultiTexCoord1).xy;
+    osgRelief_tc2 = (gl_TextureMatrix[2] * gl_MultiTexCoord2).xy;
+    osgRelief_tc3 = (gl_TextureMatrix[3] * gl_MultiTexCoord3).xy;
     gl_Position = ftransform();
 }
 )";
@@ -294,6 +330,9 @@ uniform float osgRelief_materialIndex;
 uniform bool osgRelief_useTexture;
 uniform int osgRelief_textureMode;
 uniform sampler2D osgRelief_texture;
+uniform bool osgRelief_useTexture1, osgRelief_useTexture2, osgRelief_useTexture3;
+uniform sampler2D osgRelief_texture1, osgRelief_texture2, osgRelief_texture3;
+varying vec2 osgRelief_tc1, osgRelief_tc2, osgRelief_tc3;
 uniform int osgRelief_alphaSource;
 uniform float osgRelief_diffuseAlpha;
 uniform int osgRelief_alphaFunc;
@@ -320,6 +359,13 @@ void main()
     vec4 t = osgRelief_useTexture ? texture2D(osgRelief_texture, osgRelief_tc) : vec4(1.0);
     float a = osgRelief_alphaSource == 1 ? osgRelief_c.a : osgRelief_diffuseAlpha;
     if (osgRelief_textureMode != 3) a *= t.a; // DECAL keeps the primary alpha
+    // Units 1 to 3, MODULATE: colour and alpha multiplied.
+    vec4 u = vec4(1.0);
+    if (osgRelief_useTexture1) u *= texture2D(osgRelief_texture1, osgRelief_tc1);
+    if (osgRelief_useTexture2) u *= texture2D(osgRelief_texture2, osgRelief_tc2);
+    if (osgRelief_useTexture3) u *= texture2D(osgRelief_texture3, osgRelief_tc3);
+    t.rgb *= u.rgb;
+    a *= u.a;
     if (osgRelief_alphaFunc != 0 && !passes(a)) discard;
     // A blended surface below the threshold is seen through, not drawn.
     if (osgRelief_blend && a < osgRelief_blendThreshold) discard;
