@@ -279,17 +279,20 @@ FidelityFigures FidelityMeter::compare(const FidelityImage& ref, const FidelityI
     for (std::size_t i = 0; i < n; ++i)
     {
         const double a = ref.coverage[i], b = other.coverage[i];
-        if (a > 0.0 || b > 0.0)
+        double m = 0.0, pixel = 0.0;
+        for (int k = 0; k < 3; ++k)
+        {
+            const double d = double(ref.rgb[3 * i + k]) - double(other.rgb[3 * i + k]);
+            pixel += d * d;
+            m = std::max(m, std::fabs(d));
+        }
+        // Colour counts over the covered pixels and wherever the colours differ visibly: a
+        // blended surface under half opacity covers nothing but still shows (a glass left out,
+        // or drawn where the mesh has none, is an error).
+        if (a > 0.0 || b > 0.0 || m > 1.0 / 255.0)
         {
             mismatch += std::fabs(a - b);
             unionCoverage += std::max(a, b);
-            double m = 0.0, pixel = 0.0;
-            for (int k = 0; k < 3; ++k)
-            {
-                const double d = double(ref.rgb[3 * i + k]) - double(other.rgb[3 * i + k]);
-                pixel += d * d;
-                m = std::max(m, std::fabs(d));
-            }
             se += pixel;
             if (a >= 1.0 && b >= 1.0)
             {
