@@ -434,6 +434,7 @@ void lightPoint(vec3 n, vec3 eyePos, Material m, out vec4 primary, out vec3 spec
     vec3 toEye = localViewer ? normalize(-eyePos) : vec3(0.0, 0.0, 1.0);
     for (int i = 0; i < 8; ++i)
     {
+        if ((osgRelief_lightMask >> i) == 0) break; // no enabled light beyond
         if ((osgRelief_lightMask & (1 << i)) == 0) continue;
         vec4 pos = gl_LightSource[i].position;
         vec3 L;
@@ -596,16 +597,30 @@ void bakedTerms(vec2 uv, vec2 footprintX, vec2 footprintY, int layer, out vec4 t
 #endif
 }
 
-// Whether a normal texel holds geometry (normals are at the colour resolution, or the height one).
-bool normalCovered(ivec2 q, int layer, ivec2 nsz)
+// Which texture says whether a normal texel holds geometry (normals are at the colour
+// resolution, or the height one): 0 the hull's surface, 1 the colour's coverage, 2 the heights,
+// 3 none (every texel does). Decided once per fragment, not per texel.
+int normalCoverSource(ivec2 nsz)
+{
+#ifdef OSGRELIEF_HULL
+    return 0;
+#else
+#ifdef OSGRELIEF_COLOR
+    if (textureSize(osgRelief_color, 0).xy == nsz) return 1;
+#endif
+    return fieldSize() == nsz ? 2 : 3;
+#endif
+}
+
+bool normalCovered(ivec2 q, int layer, int source)
 {
 #ifdef OSGRELIEF_HULL
     return texelFetch(osgRelief_surface, ivec3(q, layer), 0).r > GROUND;
 #else
 #ifdef OSGRELIEF_COLOR
-    if (textureSize(osgRelief_color, 0).xy == nsz) return texelFetch(osgRelief_color, ivec3(q, layer), 0).a > 0.0;
+    if (source == 1) return texelFetch(osgRelief_color, ivec3(q, layer), 0).a > 0.0;
 #endif
-    if (fieldSize() == nsz) return texelFetch(osgRelief_height, ivec3(q, layer), 0).r > GROUND;
+    if (source == 2) return texelFetch(osgRelief_height, ivec3(q, layer), 0).r > GROUND;
     return true;
 #endif
 }
@@ -794,12 +809,13 @@ void main()
         vec2 fn = pn - vec2(cn);
         vec3 sum = vec3(0.0);
         float weight = 0.0;
+        int coverSource = normalCoverSource(nsz);
         for (int j = 0; j < 2; ++j)
             for (int i = 0; i < 2; ++i)
             {
                 ivec2 q = clamp(cn + ivec2(i, j), ivec2(0), nsz - 1);
                 float w = (i == 1 ? fn.x : 1.0 - fn.x) * (j == 1 ? fn.y : 1.0 - fn.y);
-                if (w > 0.0 && normalCovered(q, layer, nsz))
+                if (w > 0.0 && normalCovered(q, layer, coverSource))
                 {
                     sum += w * texelFetch(osgRelief_normals, ivec3(q, layer), 0).xyz;
                     weight += w;

@@ -324,8 +324,9 @@ TEST(Baker, APoorBakeSaysSoAndStrictFails)
     o.strict = true;
     EXPECT_FALSE(baker.bake(tube().node().get(), o, asset, report, error));
     EXPECT_NE(error.find("the bake is poor (strict)"), std::string::npos) << error;
-    // The same object as a hull is good.
-    o = options(BakeLayout::Hull, 256);
+    // The same object as a hull at the default resolutions is good.
+    o = BakeOptions();
+    o.layout = BakeLayout::Hull;
     o.strict = true;
     ASSERT_TRUE(baker.bake(tube().node().get(), o, asset, report, error)) << error << report.text();
     EXPECT_FALSE(report.poor) << report.verdict;
