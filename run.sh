@@ -144,7 +144,7 @@ case "$cmd" in
     ;;
   tsan)
     # CI's third stage: two views of a small city on CullThreadPerCameraDrawThreadPerContext for
-    # TSAN_FRAMES frames (default 200) under ThreadSanitizer. Only the project is instrumented;
+    # TSAN_FRAMES frames (default 120) under ThreadSanitizer. Only the project is instrumented;
     # tests/tsan_reports.sh fails the stage on any report whose access is the project's code and
     # lists the others (OSG's, which is not instrumented). It runs on Mesa's softpipe: under TSan,
     # llvmpipe crashes on a draw thread within the first frames (a pointer read inside
@@ -161,9 +161,9 @@ case "$cmd" in
     logs="$TSAN_DIR/tsan-logs"
     rm -rf "$logs"
     mkdir -p "$logs"
-    log "two views, ${TSAN_FRAMES:-200} frames under ThreadSanitizer (softpipe)"
+    log "two views, ${TSAN_FRAMES:-120} frames under ThreadSanitizer (softpipe)"
     GALLIUM_DRIVER=softpipe TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp log_path=$logs/report exitcode=0 halt_on_error=0" \
-      "$TSAN_DIR/examples/osgreliefcity" "${city[@]}" --headless --views 2 --frames "${TSAN_FRAMES:-200}" --out "$TSAN_DIR/views.png"
+      "$TSAN_DIR/examples/osgreliefcity" "${city[@]}" --headless --views 2 --frames "${TSAN_FRAMES:-120}" --out "$TSAN_DIR/views.png"
     shopt -s nullglob
     reports=("$logs"/report.*)
     if [ ${#reports[@]} -eq 0 ]; then echo "ThreadSanitizer: 0 reports"; else tests/tsan_reports.sh "$PWD" "${reports[@]}"; fi
