@@ -16,7 +16,6 @@
 #include <osgRelief/Version>
 
 #include <osg/Material>
-#include <osg/TriangleFunctor>
 #include <osgDB/ReadFile>
 
 #include <algorithm>
@@ -66,28 +65,6 @@ double median(std::vector<double> v)
     std::sort(v.begin(), v.end());
     const std::size_t n = v.size();
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-unsigned triangles(osg::Node* node)
-{
-    struct Count
-    {
-        unsigned n = 0;
-        void operator()(const osg::Vec3&, const osg::Vec3&, const osg::Vec3&) { ++n; }
-    };
-    struct Visitor : osg::NodeVisitor
-    {
-        unsigned n = 0;
-        Visitor() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
-        void apply(osg::Drawable& d) override
-        {
-            osg::TriangleFunctor<Count> f;
-            d.accept(f);
-            n += f.n;
-        }
-    } v;
-    node->accept(v);
-    return v.n;
 }
 
 bool isModelFile(const std::filesystem::path& p)
@@ -338,7 +315,7 @@ int runFidelity(const FidelityBenchOptions& opt)
             results.push_back(r);
             continue;
         }
-        r.triangles = triangles(mesh.get());
+        r.triangles = osgReliefScenes::countTriangles(*mesh);
         ReliefAsset asset;
         BakeReport report;
         const auto bakeStart = std::chrono::steady_clock::now();
