@@ -205,16 +205,32 @@ std::size_t ReliefLOD::getNumCamerasRemembered() const
     return _perCamera.size();
 }
 
+osg::BoundingSphere ReliefLOD::computeBound() const
+{
+    const ReliefImposter* relief = getNumChildren() > 1 ? dynamic_cast<const ReliefImposter*>(getChild(1)) : nullptr;
+    if (relief && relief->getAsset()) return relief->getBound();
+    return osg::Group::computeBound();
+}
+
 void ReliefLOD::traverse(osg::NodeVisitor& nv)
 {
     osgUtil::CullVisitor* cv = nv.asCullVisitor();
-    if (!cv || getNumChildren() < 2)
+    if (!cv)
     {
-        if (cv && !_warnedChildren.exchange(true))
+        // As osg::LOD: visitors that want every child (update, compiling GL objects) get both;
+        // those that want the active one (intersections, picking) get the mesh, never the
+        // imposter's proxy volumes, which are boxes nobody sees.
+        if (nv.getTraversalMode() == osg::NodeVisitor::TRAVERSE_ALL_CHILDREN) osg::Group::traverse(nv);
+        else if (nv.getTraversalMode() == osg::NodeVisitor::TRAVERSE_ACTIVE_CHILDREN && getNumChildren() > 0)
+            getChild(0)->accept(nv);
+        return;
+    }
+    if (getNumChildren() < 2)
+    {
+        if (!_warnedChildren.exchange(true))
             OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": " << getNumChildren()
                      << " child(ren), expected 2 (mesh, imposter); drawing what there is whatever its size" << std::endl;
-        if (cv && getNumChildren() == 1) getChild(0)->accept(nv);
-        else osg::Group::traverse(nv);
+        if (getNumChildren() == 1) getChild(0)->accept(nv);
         return;
     }
     int level; // the imposter's share in 16ths
