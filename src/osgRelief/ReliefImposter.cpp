@@ -15,6 +15,7 @@
 #include <osg/MatrixTransform>
 #include <osg/Program>
 #include <osg/Texture2D>
+#include <osg/observer_ptr>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
@@ -23,6 +24,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <mutex>
 
 namespace osgRelief {
 
@@ -332,6 +335,29 @@ private:
     std::shared_ptr<std::atomic<unsigned>> _failures;
 };
 
+// The relief program for the shaders osgDB finds now: one osg::Program per pair of sources, shared
+// by every imposter (as osgText shares its own). OSG compiles and links it once per define set
+// and context, so imposters with different methods and layouts still share the object; an
+// override on the data path gives a program of its own. Released when no imposter uses it.
+osg::ref_ptr<osg::Program> sharedProgram(const osgDB::Options* options)
+{
+    const std::string vert = shaderSource("relief.vert", options), frag = shaderSource("relief.frag", options);
+    static std::mutex* mutex = new std::mutex;
+    static auto* programs = new std::map<std::string, osg::observer_ptr<osg::Program>>;
+    std::lock_guard<std::mutex> lock(*mutex);
+    for (auto it = programs->begin(); it != programs->end();)
+        it = it->second.valid() ? std::next(it) : programs->erase(it);
+    osg::observer_ptr<osg::Program>& slot = (*programs)[vert + '\0' + frag];
+    osg::ref_ptr<osg::Program> program;
+    if (slot.lock(program)) return program;
+    program = new osg::Program;
+    program->setName("osgRelief_relief");
+    program->addShader(new osg::Shader(osg::Shader::VERTEX, vert));
+    program->addShader(new osg::Shader(osg::Shader::FRAGMENT, frag));
+    slot = program;
+    return program;
+}
+
 osg::Matrixf toOsg(const glm::dmat4& m)
 {
     return osg::Matrixf(osg::Matrixd(glm::value_ptr(m)));
@@ -445,8 +471,11 @@ ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& c
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
       _outputHit(other._outputHit), _outputView(other._outputView), _outputIterations(other._outputIterations), _exactDepth(other._exactDepth),
       _selfShadow(other._selfShadow), _crossFade(other._crossFade),
-      _shaderFailures(std::make_shared<std::atomic<unsigned>>(0))
+      _shaderFailures(other._shaderFailures)
 {
+    // The failure count is shared with the original: a shallow copy draws the original's
+    // drawables (their callbacks count into it) with the same program, so both fail together
+    // and a ReliefLOD over the copy falls back to the mesh as it would over the original.
     // The settings live in the top state set (defines, uniforms): a copy gets its own, so that
     // setting one does not change the other; textures and the program stay shared.
     if (getStateSet()) setStateSet(new osg::StateSet(*getStateSet(), osg::CopyOp::DEEP_COPY_UNIFORMS));
@@ -454,7 +483,7 @@ ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& c
 
 ReliefImposter::~ReliefImposter() = default;
 
-bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
+bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error, const osgDB::Options* options)
 {
     if (asset.views.empty())
     {
@@ -482,12 +511,8 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error)
     }
     removeChildren(0, getNumChildren());
     _asset = std::make_shared<ReliefAsset>(asset);
-    osg::ref_ptr<osg::Program> program = new osg::Program;
-    program->setName("osgRelief_relief");
-    program->addShader(new osg::Shader(osg::Shader::VERTEX, shaderSource("relief.vert")));
-    program->addShader(new osg::Shader(osg::Shader::FRAGMENT, shaderSource("relief.frag")));
     osg::StateSet* shared = getOrCreateStateSet();
-    shared->setAttributeAndModes(program.get());
+    shared->setAttributeAndModes(sharedProgram(options).get());
     shared->setAttributeAndModes(new osg::CullFace(osg::CullFace::BACK));
     // The materials, for every view (version 1 assets have none: the albedo path).
     shared->setTextureAttribute(7, materialTexture(_asset->materials).get());
@@ -692,6 +717,14 @@ void ReliefImposter::applySettings()
         else ss->removeDefine(name);
     };
     ss->setDefine("OSGRELIEF_METHOD", std::to_string(int(_method)));
+    if (_method == Method::Robust && _asset && !_warnedNoRadii &&
+        std::any_of(_asset->views.begin(), _asset->views.end(), [](const ReliefView& v) { return v.radius.empty(); }))
+    {
+        _warnedNoRadii = true;
+        OSG_WARN << "osgRelief::ReliefImposter \"" << getName() << "\": robust asked for, but the asset holds no safety radii "
+                 << "(baked without robust); it draws correctly, one texel per step, at many times the cost. Bake with "
+                 << "robust among the methods (osgreliefbake --methods robust) for its radii." << std::endl;
+    }
     define("OSGRELIEF_OUTPUT_HIT", _outputHit);
     define("OSGRELIEF_OUTPUT_VIEW", _outputView);
     define("OSGRELIEF_OUTPUT_ITERATIONS", _outputIterations);

@@ -1,10 +1,9 @@
 #include <osgRelief/ShaderSource>
 
 #include <osg/Notify>
-#include <osgDB/FileUtils>
+#include <osg/Shader>
+#include <osgDB/ReadFile>
 
-#include <fstream>
-#include <iterator>
 #include <map>
 
 namespace osgRelief {
@@ -12,23 +11,8 @@ namespace detail {
 const std::map<std::string, std::string>& embeddedShaders();
 }
 
-std::string shaderSource(const std::string& name)
+std::string shaderSource(const std::string& name, const osgDB::Options* options)
 {
-    const std::string file = osgDB::findDataFile("osgRelief/shaders/" + name);
-    if (!file.empty())
-    {
-        std::ifstream in(file, std::ios::binary);
-        std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-        if (in.bad() || text.empty())
-        {
-            OSG_WARN << "osgRelief: shader override " << file << " could not be read; using the built-in " << name << std::endl;
-        }
-        else
-        {
-            OSG_INFO << "osgRelief: shader " << name << " from " << file << std::endl;
-            return text;
-        }
-    }
     const auto& shaders = detail::embeddedShaders();
     const auto found = shaders.find(name);
     if (found == shaders.end())
@@ -36,7 +20,18 @@ std::string shaderSource(const std::string& name)
         OSG_WARN << "osgRelief: no shader named " << name << std::endl;
         return std::string();
     }
-    return found->second;
+    // osgDB reads an override through its glsl plugin, on the data path and the caller's paths.
+    const std::string file = "osgRelief/shaders/" + name;
+    osg::ref_ptr<osg::Shader> shader = osgDB::readRefShaderFileWithFallback(osg::Shader::UNDEFINED, file, options, found->second.c_str());
+    if (!shader || shader->getFileName().empty()) return found->second;
+    if (shader->getShaderSource().empty())
+    {
+        OSG_WARN << "osgRelief: shader override " << shader->getFileName() << " is empty or could not be read; using the built-in "
+                 << name << std::endl;
+        return found->second;
+    }
+    OSG_INFO << "osgRelief: shader " << name << " from " << shader->getFileName() << std::endl;
+    return shader->getShaderSource();
 }
 
 }
