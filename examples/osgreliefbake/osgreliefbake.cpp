@@ -74,7 +74,7 @@ int main(int argc, char** argv)
     std::vector<std::string> positional;
     BakeOptions options;
     ReliefWriteOptions write;
-    bool quiet = false;
+    bool quiet = false, frustumGiven = false;
     for (int i = 1; i < argc; ++i)
     {
         const std::string a = argv[i];
@@ -133,6 +133,7 @@ int main(int argc, char** argv)
         }
         else if (a == "--frustum")
         {
+            frustumGiven = true;
             const std::string v = value();
             std::vector<double> n;
             if (!parseNumbers(v, n) || n.size() != 14) return fail("--frustum expects 14 comma-separated finite numbers, got '" + v + "'", 2);
@@ -156,6 +157,15 @@ int main(int argc, char** argv)
         return fail("expected INPUT and OUTPUT.relief", 2);
     }
     const std::string input = positional[0], output = positional[1];
+    if (options.layout == BakeLayout::Frustum && !frustumGiven)
+        return fail("--layout frustum needs --frustum F: the reverse-perspective view's base centre, u and v edges, "
+                    "normal, apex distance and height (14 numbers); there is no default frustum that fits a model",
+                    2);
+    // Before any work: an output that cannot be written is found now, not after the bake.
+    {
+        std::string error;
+        if (!checkReliefAssetTarget(output, error)) return fail(error, 2);
+    }
 
     if (!quiet) std::cerr << "osgreliefbake " << osgReliefGetVersion() << ": reading " << input << "\n";
     osg::ref_ptr<osg::Node> node = osgDB::readRefNodeFile(input);
@@ -197,6 +207,7 @@ int main(int argc, char** argv)
     if (!writeReliefAsset(asset, output, error, write)) return fail(error);
     std::cout << report.text() << "wrote " << output << " (" << fs::file_size(output) << " bytes, layout " << report.layout
               << ", source " << asset.source << ")\n";
-    if (report.poor) std::cerr << "osgreliefbake: warning: " << input << ": " << report.verdict << "\n";
+    // (A poor verdict was said once already: the baker warns through OSG's notify stream, and
+    // the report above repeats it with the figures.)
     return 0;
 }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -789,8 +790,53 @@ bool readReliefAssetHeader(const std::string& path, ReliefAsset& asset, std::str
     return readFile(path, bytes, error) && parseReliefAssetHeader(bytes.data(), bytes.size(), path, asset, error);
 }
 
+bool checkReliefAssetTarget(const std::string& path, std::string& error)
+{
+    namespace fs = std::filesystem;
+    const fs::path p(path);
+    std::string ext = p.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext != ".relief")
+    {
+        error = path + ": not a .relief name (a relief asset is written in its own format; convert it afterwards, "
+                       "e.g. osgconv x.relief x.osgt); nothing written";
+        return false;
+    }
+    std::error_code ec;
+    const fs::path dir = fs::absolute(p, ec).parent_path();
+    if (!fs::is_directory(dir, ec))
+    {
+        error = path + ": its directory " + dir.string() + " does not exist; nothing written";
+        return false;
+    }
+    if (::access(dir.c_str(), W_OK) != 0)
+    {
+        error = path + ": its directory " + dir.string() + " is not writable (" + std::strerror(errno) + "); nothing written";
+        return false;
+    }
+    if (fs::exists(p, ec))
+    {
+        if (fs::is_directory(p, ec))
+        {
+            error = path + ": is a directory; nothing written";
+            return false;
+        }
+        // Marked read-only (no write bit for anyone), or not writable by this user: root may
+        // write anything, but a file someone marked read-only is not replaced without a word.
+        const fs::perms perms = fs::status(p, ec).permissions();
+        const fs::perms anyWrite = fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write;
+        if ((perms & anyWrite) == fs::perms::none || ::access(path.c_str(), W_OK) != 0)
+        {
+            error = path + ": exists and is read-only; make it writable or remove it to replace it; nothing written";
+            return false;
+        }
+    }
+    return true;
+}
+
 bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, std::string& error, const ReliefWriteOptions& options)
 {
+    if (!checkReliefAssetTarget(path, error)) return false;
     if (asset.materials.size() > kMaxMaterials)
     {
         error = path + ": " + std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials) + "; nothing written";
