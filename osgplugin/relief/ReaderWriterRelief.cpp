@@ -19,7 +19,10 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <mutex>
+#include <set>
 #include <sstream>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -57,9 +60,10 @@ bool numberOption(const osgDB::Options* options, const std::string& key, double&
 bool bakeOptions(const osgDB::Options* options, osgRelief::BakeOptions& bake, std::string& error)
 {
     const std::string layout = option(options, "layout");
-    if (!layout.empty() && !osgRelief::parseBakeLayout(layout, bake.layout))
+    if (!layout.empty() && (!osgRelief::parseBakeLayout(layout, bake.layout) || bake.layout == osgRelief::BakeLayout::Frustum))
     {
-        error = "option layout=" + layout + " is not one of box, cube6, box6, auto";
+        error = "option layout=" + layout + " is not one of auto, hull, box, cube6, box6" +
+                (layout == "frustum" ? " (a frustum needs its 14 numbers: use osgreliefbake --layout frustum --frustum F)" : "");
         return false;
     }
     double depth = bake.depthResolution, colour = bake.colorResolution;
@@ -69,6 +73,69 @@ bool bakeOptions(const osgDB::Options* options, osgRelief::BakeOptions& bake, st
     bake.depthResolution = int(depth);
     bake.colorResolution = int(colour);
     return true;
+}
+
+// Whether a cached bake (model.<ext>.relief) was made with the bake options asked for now: each
+// option given must match what the asset holds; those not given match any bake. `why` says
+// what differs.
+bool bakeMatches(const osgRelief::ReliefAsset& asset, const osgDB::Options* options, std::string& why)
+{
+    if (asset.views.empty()) return false;
+    osgRelief::BakeOptions asked;
+    std::string ignored;
+    if (!bakeOptions(options, asked, ignored)) return true; // the bake would fail anyway; the read says why
+    const osgRelief::ReliefView& v = asset.views[0];
+    if (!option(options, "depthRes").empty() && v.heights.width() != asked.depthResolution)
+        why = "depthRes=" + std::to_string(asked.depthResolution) + ", cached " + std::to_string(v.heights.width());
+    else if (!option(options, "colorRes").empty() && v.colorWidth != asked.colorResolution)
+        why = "colorRes=" + std::to_string(asked.colorResolution) + ", cached " + std::to_string(v.colorWidth);
+    else if (!option(options, "epsilon").empty() && !v.radius.empty() && v.radiusEpsilon != asked.epsilon)
+        why = "epsilon=" + option(options, "epsilon") + ", cached " + std::to_string(v.radiusEpsilon);
+    else if (!option(options, "layout").empty() && asked.layout != osgRelief::BakeLayout::Auto)
+    {
+        const bool hull = asset.combine == osgRelief::ReliefAsset::Combine::Intersection;
+        const bool wanted = asked.layout == osgRelief::BakeLayout::Hull ? hull
+                          : asked.layout == osgRelief::BakeLayout::Box  ? !hull && asset.views.size() == 1
+                                                                        : !hull && asset.views.size() == 6;
+        if (!wanted) why = "layout=" + option(options, "layout") + ", cached " + (hull ? std::string("hull") : std::to_string(asset.views.size()) + " view(s)");
+    }
+    return why.empty();
+}
+
+// Options osgdb_relief does not know: one warning per option string, naming the known ones (a
+// misspelt "depthres=64" would otherwise be ignored without a word).
+void warnUnknownOptions(const osgDB::Options* options, const osgDB::ReaderWriter::FormatDescriptionMap& known)
+{
+    if (!options || options->getOptionString().empty()) return;
+    static std::mutex mutex;
+    static std::set<std::string> warned;
+    std::istringstream in(options->getOptionString());
+    std::vector<std::string> unknown;
+    for (std::string token; in >> token;)
+    {
+        const std::string key = token.substr(0, token.find('='));
+        bool found = false;
+        for (const auto& k : known) found = found || k.first.substr(0, k.first.find('=')) == key;
+        if (!found) unknown.push_back(token);
+    }
+    if (unknown.empty()) return;
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!warned.insert(options->getOptionString()).second) return;
+    std::string names;
+    for (const auto& k : known) names += (names.empty() ? "" : ", ") + k.first.substr(0, k.first.find('='));
+    for (const std::string& u : unknown)
+    {
+        // Say which known option it resembles when only the letter case differs.
+        std::string hint;
+        const std::string key = u.substr(0, u.find('='));
+        for (const auto& k : known)
+        {
+            const std::string name = k.first.substr(0, k.first.find('='));
+            if (name.size() == key.size() && std::equal(name.begin(), name.end(), key.begin(), [](char a, char b) { return std::tolower(a) == std::tolower(b); }))
+                hint = " (did you mean " + name + "?)";
+        }
+        OSG_WARN << "osgdb_relief: option '" << u << "' is not one of osgdb_relief's; it ignores it" << hint << " (its options: " << names << ")" << std::endl;
+    }
 }
 
 // The baked asset of a node, on a headless context, with progress on OSG's notice stream.
@@ -122,11 +189,11 @@ public:
         supportsOption("pixelError=<pixels>", "read: switch where the baked geometric error projects to this many pixels");
         supportsOption("hysteresis=<0..1>", "read: ReliefLOD hysteresis band (default 0.1)");
         supportsOption("crossFade=<0..1>", "read: ReliefLOD dithered cross-fade band (default 0, off)");
-        supportsOption("layout=<box|cube6|box6|auto>", "bake: view layout (default auto)");
-        supportsOption("depthRes=<N>", "bake: height texels per side (default 256)");
-        supportsOption("colorRes=<N>", "bake: colour texels per side (default 512)");
+        supportsOption("layout=<auto|hull|box|cube6|box6>", "bake: view layout (default auto: the better of hull and box)");
+        supportsOption("depthRes=<N>", "bake: height texels per side (default 512)");
+        supportsOption("colorRes=<N>", "bake: colour texels per side (default 256; 0: no colour)");
         supportsOption("epsilon=<0..1>", "bake: safety-radius error allowance (default 0)");
-        supportsOption("cache", "bake on load: write model.<ext>.relief next to the model, re-baked when the model is newer");
+        supportsOption("cache", "bake on load: write model.<ext>.relief next to the model, re-baked when the model is newer or the bake options differ");
         supportsOption("quantize8", "write: heights and normals in 8 bits");
     }
 
@@ -144,22 +211,41 @@ public:
     ReadResult readNode(const std::string& file, const Options* options) const override
     {
         if (!acceptsExtension(osgDB::getLowerCaseFileExtension(file))) return ReadResult::FILE_NOT_HANDLED;
+        warnUnknownOptions(options, supportedOptions());
         std::string path = osgDB::findDataFile(file, options);
         osgRelief::ReliefAsset asset;
         std::string error;
 
-        // model.glb.relief: bake model.glb unless a bake at least as new as it is there.
+        // model.glb.relief: bake model.glb unless a bake at least as new as it is there, made
+        // with the bake options asked for now.
         const std::string model = osgDB::getNameLessExtension(file);
         const std::string modelPath = osgDB::getFileExtension(model).empty() ? std::string() : osgDB::findDataFile(model, options);
         std::error_code ec;
-        if (!modelPath.empty() && (path.empty() || fs::last_write_time(path, ec) < fs::last_write_time(modelPath, ec)))
+        bool stale = !modelPath.empty() && (path.empty() || fs::last_write_time(path, ec) < fs::last_write_time(modelPath, ec));
+        const bool bakeOptionGiven = !option(options, "depthRes").empty() || !option(options, "colorRes").empty() ||
+                                     !option(options, "epsilon").empty() || !option(options, "layout").empty();
+        if (!modelPath.empty() && !stale && bakeOptionGiven)
         {
+            osgRelief::ReliefAsset cached;
+            std::string why, ignored;
+            if (osgRelief::readReliefAsset(path, cached, ignored) && !bakeMatches(cached, options, why))
+            {
+                OSG_NOTICE << "osgdb_relief: " << path << " was baked with other options (" << why << "); baking again" << std::endl;
+                stale = true;
+            }
+        }
+        if (stale)
+        {
+            const bool cache = !option(options, "cache").empty();
+            std::string unwritable;
+            if (cache && !osgRelief::checkReliefAssetTarget(modelPath + ".relief", unwritable))
+                OSG_WARN << "osgdb_relief: the bake will not be cached: " << unwritable << std::endl;
             osg::ref_ptr<osg::Node> mesh = osgDB::readRefNodeFile(modelPath, options);
             if (!mesh) return ReadResult(modelPath + ": cannot be read, so it cannot be baked");
             if (!bake(mesh.get(), osgDB::getSimpleFileName(modelPath), options, asset, error)) return ReadResult(modelPath + ": " + error);
             asset.source = osgDB::getSimpleFileName(modelPath);
             path = modelPath + ".relief";
-            if (!option(options, "cache").empty())
+            if (cache && unwritable.empty())
             {
                 osgRelief::ReliefWriteOptions w;
                 w.quantize8 = !option(options, "quantize8").empty();
@@ -191,6 +277,12 @@ public:
     WriteResult writeNode(const osg::Node& node, const std::string& file, const Options* options) const override
     {
         if (!acceptsExtension(osgDB::getLowerCaseFileExtension(file))) return WriteResult::FILE_NOT_HANDLED;
+        warnUnknownOptions(options, supportedOptions());
+        {
+            // Before any bake: a target that cannot be written is refused now.
+            std::string error;
+            if (!osgRelief::checkReliefAssetTarget(file, error)) return WriteResult(error);
+        }
         const osgRelief::ReliefImposter* imposter = dynamic_cast<const osgRelief::ReliefImposter*>(&node);
         if (const osgRelief::ReliefLOD* lod = dynamic_cast<const osgRelief::ReliefLOD*>(&node))
             imposter = lod->getNumChildren() > 1 ? dynamic_cast<const osgRelief::ReliefImposter*>(lod->getChild(1)) : nullptr;
@@ -243,13 +335,27 @@ private:
             imposter->setMethod(m);
         }
         imposter->setClampZeroRadius(!option(options, "clampZeroRadius").empty());
-        if (!imposter->setAsset(asset, error))
+        if (!imposter->setAsset(asset, error, options))
         {
             error = path + ": " + error;
             return mesh ? nullptr : meshInstead(asset, path, options, error);
         }
         imposter->setName(osgDB::getSimpleFileName(path));
         if (!option(options, "imposterOnly").empty() || (asset.source.empty() && !mesh)) return imposter;
+        if (!mesh)
+        {
+            // The mesh the asset names is not there (the asset copied elsewhere, the model
+            // renamed): say so once, now, and draw the imposter at every size rather than have
+            // the pager look for it every frame.
+            const std::string meshPath = sourcePath(asset, path);
+            std::error_code ec;
+            if (!fs::is_regular_file(meshPath, ec) && osgDB::findDataFile(meshPath, options).empty())
+            {
+                OSG_WARN << "osgdb_relief: " << path << ": its mesh " << meshPath << " (\"" << asset.source
+                         << "\" in the asset) is not there; drawing the imposter at every distance" << std::endl;
+                return imposter;
+            }
+        }
 
         osg::ref_ptr<osgRelief::ReliefLOD> lod = new osgRelief::ReliefLOD;
         lod->setName(osgDB::getSimpleFileName(path));
