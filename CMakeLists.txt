@@ -24,6 +24,10 @@ if(OSGRELIEF_SANITIZE)
 endif()
 
 include(GNUInstallDirs)
+# The installed tree runs where it lies: programs in bin/ find libosgRelief in the library
+# directory beside it, and the plugins (lib/osgPlugins-<version>/) one level up.
+file(RELATIVE_PATH OSGRELIEF_BIN_TO_LIB ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
+set(CMAKE_INSTALL_RPATH "$ORIGIN/${OSGRELIEF_BIN_TO_LIB}")
 
 # Every dependency comes from Debian bookworm packages (doc/design.md, Product and dependencies).
 find_package(OpenSceneGraph 3.6 REQUIRED COMPONENTS osgDB osgUtil osgGA osgViewer)

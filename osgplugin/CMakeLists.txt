@@ -6,7 +6,8 @@ set(OSGRELIEF_PLUGIN_OUTPUT ${PROJECT_BINARY_DIR}/lib/${OSGRELIEF_PLUGIN_DIR} PA
 function(osgrelief_plugin name)
   add_library(osgdb_${name} MODULE ${ARGN})
   set_target_properties(osgdb_${name} PROPERTIES PREFIX ""
-    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/${OSGRELIEF_PLUGIN_DIR})
+    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/${OSGRELIEF_PLUGIN_DIR}
+    INSTALL_RPATH "$ORIGIN/..")
   target_compile_options(osgdb_${name} PRIVATE ${OSGRELIEF_WARNINGS})
   install(TARGETS osgdb_${name} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/${OSGRELIEF_PLUGIN_DIR})
 endfunction()
