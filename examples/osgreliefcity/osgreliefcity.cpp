@@ -23,6 +23,7 @@
 #include <osg/LightSource>
 #include <osg/PagedLOD>
 #include <osgDB/DatabasePager>
+#include <osgDB/WriteFile>
 #include <osgGA/DriveManipulator>
 #include <osgGA/FlightManipulator>
 #include <osgGA/KeySwitchMatrixManipulator>
@@ -37,6 +38,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -108,7 +110,7 @@ void usage()
                  "  --supersample N     a second pass at N x N samples per pixel, box-filtered (default 2;\n"
                  "                      1: one sample only): without it the mesh reference itself aliases\n"
                  "Keys (interactive): m method, o mesh/imposter/auto, t tint by choice, +/- threshold,\n"
-                 "  e exact depth, f cross-fade, p screenshot, s stats, 1-4 manipulators, h help.\n";
+                 "  e exact depth, c cross-fade, p screenshot, s stats, f full screen, 1-4 manipulators, h help.\n";
 }
 
 bool parse(int argc, char** argv, Settings& s, std::string& error)
@@ -664,7 +666,7 @@ public:
     {
         if (ea.getEventType() == osgGA::GUIEventAdapter::FRAME)
         {
-            if (++_frames % 10 == 0) update();
+            update(); // the counts of the frame just drawn (the text is only re-laid out when it changes)
             _city.counters->reset();
             return false;
         }
@@ -680,15 +682,27 @@ public:
         case '+': case '=': setThreshold(_s.city.threshold * 1.25); break;
         case '-': setThreshold(_s.city.threshold / 1.25); break;
         case 'e': _s.exactDepth = !_s.exactDepth; applyImposterSettings(_city, _s); break;
-        case 'f':
+        case 'c':
             _s.city.crossFadeBand = _s.city.crossFadeBand > 0.0 ? 0.0 : 0.2;
             for (auto& l : _city.lods) l->setCrossFadeBand(_s.city.crossFadeBand);
             break;
-        case 'p': screenshot(); break;
         default: return false;
         }
         update();
         return true;
+    }
+
+    // osgViewer's help screen ([h]) lists these beside its own.
+    void getUsage(osg::ApplicationUsage& usage) const override
+    {
+        usage.addKeyboardMouseBinding("o", "osgRelief: mode (automatic, always mesh, always imposter)");
+        usage.addKeyboardMouseBinding("m", "osgRelief: next intersection method");
+        usage.addKeyboardMouseBinding("+", "osgRelief: switch threshold x1.25");
+        usage.addKeyboardMouseBinding("-", "osgRelief: switch threshold /1.25");
+        usage.addKeyboardMouseBinding("t", "osgRelief: tint each building by what draws it");
+        usage.addKeyboardMouseBinding("e", "osgRelief: exact depth on/off");
+        usage.addKeyboardMouseBinding("c", "osgRelief: cross-fade on/off");
+        usage.addKeyboardMouseBinding("p", "osgRelief: write what is on screen to osgreliefcity-N.png");
     }
 
 private:
@@ -697,18 +711,6 @@ private:
         _s.city.threshold = t;
         for (auto& l : _city.lods) l->setThreshold(t);
     }
-    void screenshot()
-    {
-        osg::Camera* cam = _viewer.getCamera();
-        const osg::Viewport* vp = cam->getViewport();
-        osg::ref_ptr<osg::Image> image = new osg::Image;
-        cam->getGraphicsContext()->makeCurrent();
-        image->readPixels(int(vp->x()), int(vp->y()), int(vp->width()), int(vp->height()), GL_RGB, GL_UNSIGNED_BYTE);
-        std::vector<unsigned char> p(std::size_t(image->s()) * image->t() * 3);
-        for (int y = 0; y < image->t(); ++y) std::copy(image->data(0, image->t() - 1 - y), image->data(0, image->t() - 1 - y) + image->s() * 3, &p[std::size_t(y) * image->s() * 3]);
-        const std::string name = "osgreliefcity-" + std::to_string(++_shots) + ".png";
-        if (osgReliefExamples::writePng("osgreliefcity", name, image->s(), image->t(), 3, p)) std::cout << "wrote " << name << "\n";
-    }
     void update()
     {
         std::ostringstream t;
@@ -716,15 +718,45 @@ private:
           << "mesh " << _city.counters->meshes << "   imposter " << _city.counters->imposters << "   triangles " << _city.counters->triangles << "\n"
           << "[o] mode " << _s.mode << "   [m] method " << osgRelief::methodName(_s.method) << "   [+/-] threshold " << int(_s.city.threshold) << " px\n"
           << "[t] tint by choice " << (_s.showChoice ? "on" : "off") << "   [e] exact depth " << (_s.exactDepth ? "on" : "off")
-          << "   [f] cross-fade " << (_s.city.crossFadeBand > 0 ? "on" : "off") << "\n"
-          << "[p] screenshot   [s] stats   [1-4] manipulators   [h] help";
-        _legend->setText(t.str());
+          << "   [c] cross-fade " << (_s.city.crossFadeBand > 0 ? "on" : "off") << "\n"
+          << "[p] screenshot   [s] stats   [f] full screen   [1-4] manipulators   [h] help";
+        if (t.str() != _shown)
+        {
+            _shown = t.str();
+            _legend->setText(_shown);
+        }
     }
     City& _city;
     Settings& _s;
     osg::ref_ptr<osgText::Text> _legend;
     osgViewer::Viewer& _viewer;
-    int _frames = 0, _shots = 0;
+    std::string _shown;
+};
+
+// [p]: what was on screen, read back after the frame is drawn (ScreenCaptureHandler's final-draw
+// callback), written beside the working directory's others under a new number, and said where.
+class WritePicture : public osgViewer::ScreenCaptureHandler::CaptureOperation
+{
+public:
+    void operator()(const osg::Image& image, const unsigned int) override
+    {
+        namespace fs = std::filesystem;
+        fs::path name;
+        do name = fs::absolute("osgreliefcity-" + std::to_string(++_shots) + ".png");
+        while (fs::exists(name));
+        const fs::path tmp = name.string() + ".tmp.png";
+        std::error_code ec;
+        if (osgDB::writeImageFile(image, tmp.string()) && (fs::rename(tmp, name, ec), !ec))
+            std::cout << "osgreliefcity: wrote " << name.string() << " (" << image.s() << "x" << image.t() << ", what was on screen)" << std::endl;
+        else
+        {
+            fs::remove(tmp, ec);
+            std::cerr << "osgreliefcity: could not write " << name.string() << " (is OSG's png plugin installed?)" << std::endl;
+        }
+    }
+
+private:
+    int _shots = 0;
 };
 
 int runInteractive(City& city, osg::Node* scene, Settings& s)
@@ -762,7 +794,11 @@ int runInteractive(City& city, osg::Node* scene, Settings& s)
     viewer.setCameraManipulator(manip.get());
     viewer.addEventHandler(new osgViewer::StatsHandler);
     viewer.addEventHandler(new osgViewer::HelpHandler);
-    viewer.addEventHandler(new osgViewer::WindowSizeHandler);
+    viewer.addEventHandler(new osgViewer::WindowSizeHandler); // [f] full screen
+    osg::ref_ptr<osgViewer::ScreenCaptureHandler> capture = new osgViewer::ScreenCaptureHandler(new WritePicture);
+    capture->setKeyEventTakeScreenShot('p');
+    capture->setKeyEventToggleContinuousCapture(0); // no key: a picture per frame is not what [p] promises
+    viewer.addEventHandler(capture.get());
     viewer.addEventHandler(new Controls(city, s, legend.get(), viewer));
     if (s.maxTiles > 0) viewer.getDatabasePager()->setTargetMaximumNumberOfPageLOD(unsigned(s.maxTiles));
     viewer.setUpViewInWindow(40, 40, s.width, s.height);
