@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sys/wait.h>
 
 namespace fs = std::filesystem;
@@ -23,6 +24,18 @@ int run(const std::string& args)
 {
     const std::string cmd = std::string(OSGRELIEFBAKE) + " " + args + " > /dev/null 2>&1";
     const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// The same, keeping what it printed (stdout and stderr).
+int runCapturing(const std::string& args, std::string& output)
+{
+    const fs::path log = fs::temp_directory_path() / ("osgrelief_bakeprog_out_" + std::to_string(::getpid()));
+    const std::string cmd = std::string(OSGRELIEFBAKE) + " " + args + " > " + log.string() + " 2>&1";
+    const int status = std::system(cmd.c_str());
+    std::ifstream in(log);
+    output.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    fs::remove(log);
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -79,8 +92,23 @@ TEST(BakeProgram, FailsCleanlyAndLeavesNothing)
     EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --methods binary,fast"), 2);
     EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --frustum 1,2,3"), 2);
     EXPECT_EQ(run((d.path / "missing.obj").string() + " " + out.string()), 1);
-    EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + (d.path / "no" / "dir" / "x.relief").string()), 1);
+    // Outputs that cannot be written are refused before anything is read or baked.
+    const std::string obj = (d.path / "lshape.obj").string();
+    std::string said;
+    EXPECT_EQ(runCapturing(obj + " " + (d.path / "no" / "dir" / "x.relief").string(), said), 2);
+    EXPECT_NE(said.find("no/dir does not exist"), std::string::npos) << said;
+    EXPECT_EQ(said.find("reading"), std::string::npos) << "refused before reading the input: " << said;
+    EXPECT_EQ(runCapturing(obj + " " + (d.path / "out" / "x.osgt").string(), said), 2);
+    EXPECT_NE(said.find("x.osgt: not a .relief name"), std::string::npos) << said;
+    EXPECT_EQ(runCapturing(obj + " " + out.string() + " --layout frustum", said), 2);
+    EXPECT_NE(said.find("--layout frustum needs --frustum"), std::string::npos) << said;
     EXPECT_TRUE(fs::is_empty(d.path / "out"));
+    std::ofstream(d.path / "out" / "ro.relief") << "keep";
+    fs::permissions(d.path / "out" / "ro.relief", fs::perms::owner_read);
+    EXPECT_EQ(runCapturing(obj + " " + (d.path / "out" / "ro.relief").string(), said), 2);
+    EXPECT_NE(said.find("ro.relief: exists and is read-only"), std::string::npos) << said;
+    EXPECT_EQ(fs::file_size(d.path / "out" / "ro.relief"), 4u);
+    fs::remove(d.path / "out" / "ro.relief");
     // A frustum that misses the object bakes nothing and says so.
     EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --layout frustum --frustum 100,100,100,1,0,0,0,1,0,0,0,1,1,1"), 1);
     EXPECT_TRUE(fs::is_empty(d.path / "out"));

@@ -515,6 +515,35 @@ TEST(ReliefAsset, FailedWritesLeaveTheOldFile)
     EXPECT_NE(error.find("missing.relief: cannot open"), std::string::npos) << error;
 }
 
+TEST(ReliefAsset, TheTargetIsCheckedBeforeAnyWork)
+{
+    TempDir dir;
+    std::string error;
+    const std::string good = (dir.path / "a.relief").string();
+    EXPECT_TRUE(checkReliefAssetTarget(good, error)) << error;
+    // Another format's name would get .relief bytes.
+    const std::string osgt = (dir.path / "a.osgt").string();
+    EXPECT_FALSE(checkReliefAssetTarget(osgt, error));
+    EXPECT_NE(error.find("a.osgt: not a .relief name"), std::string::npos) << error;
+    EXPECT_FALSE(writeReliefAsset(sampleAsset(), osgt, error));
+    EXPECT_FALSE(fs::exists(osgt));
+    // A directory that is not there.
+    EXPECT_FALSE(checkReliefAssetTarget((dir.path / "none" / "a.relief").string(), error));
+    EXPECT_NE(error.find("does not exist"), std::string::npos) << error;
+    // A read-only file is not replaced (even by root, who could).
+    ASSERT_TRUE(writeReliefAsset(sampleAsset(), good, error)) << error;
+    const auto before = fs::file_size(good);
+    fs::permissions(good, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+    ReliefAsset other = sampleAsset();
+    other.source += "/a/longer/name";
+    EXPECT_FALSE(writeReliefAsset(other, good, error));
+    EXPECT_NE(error.find("a.relief: exists and is read-only"), std::string::npos) << error;
+    EXPECT_EQ(fs::file_size(good), before);
+    fs::permissions(good, fs::perms::owner_write, fs::perm_options::add);
+    EXPECT_TRUE(writeReliefAsset(other, good, error)) << error;
+    EXPECT_NE(fs::file_size(good), before);
+}
+
 TEST(ReliefAsset, ADiskFullWhileWritingLeavesTheOldFileAndNoTemporary)
 {
     // The file-size limit makes write() fail with EFBIG part-way, as a full disk fails it with

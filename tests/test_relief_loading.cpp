@@ -260,6 +260,38 @@ TEST(ReliefLoading, PseudoLoaderBakesOnLoadAndCachesNextToTheModel)
     EXPECT_EQ(pagedMesh(node.get()), nullptr);
     EXPECT_NE(fs::last_write_time(cache), cachedAt);
 
+    // Other bake options than the cached bake's: baked again with them, and the cache replaced.
+    fs::last_write_time(model, cachedAt - std::chrono::seconds(10)); // the cache is the newer again
+    const auto rebakedAt = fs::last_write_time(cache);
+    {
+        osgRelief::test::NotifyCapture capture(osg::NOTICE);
+        node = osgDB::readRefNodeFile(cache.string(), osg::ref_ptr<osgDB::Options>(new osgDB::Options("layout=box depthRes=48 colorRes=16 cache")).get());
+        EXPECT_NE(capture.text().find("baked with other options (depthRes=48, cached 32)"), std::string::npos) << capture.text();
+        EXPECT_NE(capture.text().find("osgdb_relief: baking ball.osgt"), std::string::npos) << "progress at NOTICE: " << capture.text();
+    }
+    ASSERT_NE(asLOD(node.get()), nullptr);
+    EXPECT_EQ(pagedMesh(node.get()), nullptr) << "baked, not read from the cache";
+    ASSERT_TRUE(readReliefAsset(cache.string(), asset, error)) << error;
+    EXPECT_EQ(asset.views[0].heights.width(), 48);
+    EXPECT_NE(fs::last_write_time(cache), rebakedAt);
+    // The same options again, or none that concern the bake: the cache.
+    node = osgDB::readRefNodeFile(cache.string(), osg::ref_ptr<osgDB::Options>(new osgDB::Options("depthRes=48 cache")).get());
+    EXPECT_NE(pagedMesh(node.get()), nullptr);
+    node = osgDB::readRefNodeFile(cache.string(), osg::ref_ptr<osgDB::Options>(new osgDB::Options("threshold=150")).get());
+    EXPECT_NE(pagedMesh(node.get()), nullptr);
+
+    // A misspelt option is named, once per option string, with the known ones.
+    {
+        osgRelief::test::NotifyCapture capture(osg::WARN);
+        for (int k = 0; k < 3; ++k)
+            node = osgDB::readRefNodeFile(cache.string(), osg::ref_ptr<osgDB::Options>(new osgDB::Options("depthres=64")).get());
+        const std::string said = capture.text();
+        const std::size_t at = said.find("option 'depthres=64' is not one of osgdb_relief's");
+        EXPECT_NE(at, std::string::npos) << said;
+        EXPECT_NE(said.find("did you mean depthRes?"), std::string::npos) << said;
+        EXPECT_EQ(said.find("depthres=64", at + 20), std::string::npos) << "once: " << said;
+    }
+
     // Bad bake options: an error naming the option, no cache written.
     fs::remove(cache);
     for (const char* bad : {"depthRes=many cache", "depthRes=1 cache", "layout=sphere cache"})
@@ -272,6 +304,38 @@ TEST(ReliefLoading, PseudoLoaderBakesOnLoadAndCachesNextToTheModel)
     osgDB::ReaderWriter::ReadResult rr = osgDB::Registry::instance()->readNode(cache.string(), osg::ref_ptr<osgDB::Options>(new osgDB::Options("depthRes=many")).get());
     EXPECT_NE(rr.message().find("depthRes=many"), std::string::npos) << rr.message();
     EXPECT_FALSE(osgDB::readRefNodeFile((d.path / "nothing.osgt.relief").string()).valid());
+}
+
+TEST(ReliefLoading, AnAssetWhoseMeshIsMissingSaysSoOnceAndDrawsItsImposter)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    Dir d("osgrelief_nomesh_");
+    ReliefAsset asset;
+    redMeshGreenImposter(ctx.get(), d, asset);
+    fs::remove(d.path / "ball.osgt"); // the model renamed, or the asset copied without it
+    const std::string file = (d.path / "assets" / "green.relief").string();
+    ASSERT_TRUE(writeReliefAsset(asset, file, error)) << error;
+    std::string said;
+    osg::ref_ptr<osg::Node> node;
+    {
+        osgRelief::test::NotifyCapture capture(osg::WARN);
+        node = osgDB::readRefNodeFile(file);
+        said = capture.text();
+    }
+    ASSERT_TRUE(node.valid());
+    EXPECT_NE(dynamic_cast<ReliefImposter*>(node.get()), nullptr) << "the imposter alone, no pager asked for a mesh";
+    EXPECT_NE(said.find("its mesh " + (d.path / "ball.osgt").string()), std::string::npos) << said;
+    EXPECT_NE(said.find("is not there"), std::string::npos) << said;
+    // Drawn at a mesh-sized distance for many frames: nothing more is said, the imposter draws.
+    {
+        osgRelief::test::NotifyCapture capture(osg::WARN);
+        View v(ctx.get(), node.get(), 96, 96);
+        for (int f = 0; f < 20; ++f) v.frameAt(45.0, node->getBound().radius(), 80.0);
+        EXPECT_EQ(v.drawn(), 'i');
+        EXPECT_EQ(capture.text(), "") << capture.text();
+    }
 }
 
 TEST(ReliefLoading, OsgconvBakesAGltfIntoAReliefThatNamesIt)

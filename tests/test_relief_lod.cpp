@@ -11,6 +11,9 @@
 #include <osg/MatrixTransform>
 #include <osg/ShapeDrawable>
 #include <osgDB/FileUtils>
+#include <osgUtil/IntersectionVisitor>
+#include <osgUtil/LineSegmentIntersector>
+#include <osgUtil/Optimizer>
 #include <osgViewer/CompositeViewer>
 #include <osgViewer/Viewer>
 
@@ -47,6 +50,8 @@ osg::ref_ptr<ReliefImposter> bakedBall(HeadlessContext* ctx, const osg::Vec4& co
     o.depthResolution = 64;
     o.colorResolution = 64;
     o.methods = {Method::MaxMip};
+    o.layout = BakeLayout::Box6; // six views around it, and no measuring against the mesh: quick
+    o.measure = false;
     ReliefAsset asset;
     BakeReport report;
     std::string error;
@@ -395,4 +400,176 @@ TEST(ReliefLOD, AnImposterThatCannotDrawLeavesTheMeshWithOneMessage)
     const std::size_t at = captured.find(ours);
     EXPECT_NE(at, std::string::npos) << captured;
     EXPECT_EQ(captured.find(ours, at + 1), std::string::npos) << "one message, not one per frame";
+}
+
+namespace {
+
+// The hits of a line through the scene, nearest first.
+osgUtil::LineSegmentIntersector::Intersections pick(osg::Node* scene, const osg::Vec3d& from, const osg::Vec3d& to)
+{
+    osg::ref_ptr<osgUtil::LineSegmentIntersector> line = new osgUtil::LineSegmentIntersector(from, to);
+    osgUtil::IntersectionVisitor iv(line.get());
+    scene->accept(iv);
+    return line->getIntersections();
+}
+
+// A red mesh ball over the imposter of a green one, the imposter's sphere the switch sphere.
+osg::ref_ptr<ReliefLOD> bakedLod(HeadlessContext* ctx, double threshold)
+{
+    osg::ref_ptr<ReliefImposter> imposter = bakedBall(ctx, {0, 1, 0, 1});
+    if (!imposter) return nullptr;
+    osg::ref_ptr<ReliefLOD> l = new ReliefLOD;
+    l->addChild(ball({1, 0, 0, 1}, 1.0f).get());
+    l->addChild(imposter.get());
+    l->setThreshold(threshold);
+    l->setHysteresis(0.0);
+    return l;
+}
+
+}
+
+TEST(ReliefLOD, PickingHitsTheMeshNeverTheProxyVolumes)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefLOD> l = bakedLod(ctx.get(), 100.0);
+    ASSERT_TRUE(l.valid());
+    // Through a corner of the bounding box, outside the ball: the proxy box is there, the mesh not.
+    const osg::Vec3d from(0.85, -5.0, 0.85), to(0.85, 5.0, 0.85);
+    EXPECT_FALSE(pick(l->getChild(1), from, to).empty()) << "the line crosses the imposter's proxy (the test can fail)";
+    EXPECT_TRUE(pick(l.get(), from, to).empty()) << "a ReliefLOD is picked by its mesh";
+    // Through the centre: the mesh's front, at y = -1.
+    const auto hits = pick(l.get(), osg::Vec3d(0, -5, 0), osg::Vec3d(0, 5, 0));
+    ASSERT_FALSE(hits.empty());
+    EXPECT_NEAR(hits.begin()->getWorldIntersectPoint().y(), -1.0, 0.02);
+    // A visitor that wants every child still gets both.
+    struct Count : osg::NodeVisitor
+    {
+        int geodes = 0;
+        Count() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+        void apply(osg::Geode&) override { ++geodes; }
+    } all;
+    l->accept(all);
+    EXPECT_GE(all.geodes, 2);
+}
+
+TEST(ReliefLOD, OneSwitchSphereHoweverItWasBuilt)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefLOD> l = bakedLod(ctx.get(), 100.0);
+    ASSERT_TRUE(l.valid());
+    const osg::BoundingSphere baked = l->getChild(1)->getBound();
+    // A mesh reaching beyond the bake (a tall building's union is larger) does not move it.
+    osg::ref_ptr<osg::Group> bigger = new osg::Group;
+    bigger->addChild(ball({1, 0, 0, 1}, 1.0f).get());
+    osg::ref_ptr<osg::MatrixTransform> up = new osg::MatrixTransform(osg::Matrix::translate(0.0, 0.0, 1.5));
+    up->addChild(ball({1, 0, 0, 1}, 0.5f).get());
+    bigger->addChild(up.get());
+    l->setChild(0, bigger.get());
+    EXPECT_GT(l->getChild(0)->getBound().radius(), 1.1f * baked.radius()) << "the union would be larger";
+    EXPECT_EQ(l->getBound().center(), baked.center());
+    EXPECT_FLOAT_EQ(l->getBound().radius(), baked.radius());
+    // Without an imposter with an asset: the children's union, as osg::Group.
+    osg::ref_ptr<ReliefLOD> plain = lod(100.0, 0.0);
+    EXPECT_FLOAT_EQ(plain->getBound().radius(), plain->getChild(0)->getBound().radius());
+}
+
+TEST(ReliefLOD, TheDefaultOptimizerKeepsWhatIsDrawnAndPicked)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefLOD> before = bakedLod(ctx.get(), 100.0), after = bakedLod(ctx.get(), 100.0);
+    ASSERT_TRUE(before.valid() && after.valid());
+    // As osgviewer does to every model it loads, placed off the origin so a flattened
+    // transform would show.
+    osg::ref_ptr<osg::MatrixTransform> a = new osg::MatrixTransform(osg::Matrix::translate(0.3, 0.0, 0.2));
+    osg::ref_ptr<osg::MatrixTransform> b = new osg::MatrixTransform(osg::Matrix::translate(0.3, 0.0, 0.2));
+    a->addChild(before.get());
+    b->addChild(after.get());
+    osg::ref_ptr<osg::Group> optimized = new osg::Group;
+    optimized->addChild(b.get());
+    osgUtil::Optimizer().optimize(optimized.get());
+    for (ReliefLOD::Override o : {ReliefLOD::Override::AlwaysImposter, ReliefLOD::Override::AlwaysMesh})
+    {
+        ReliefLOD::setGlobalOverride(o);
+        View va(ctx.get(), a.get(), 96, 96), vb(ctx.get(), optimized.get(), 96, 96);
+        va.frameAt(45.0, 1.8, 90.0);
+        vb.frameAt(45.0, 1.8, 90.0);
+        int differ = 0, drawn = 0;
+        for (int y = 0; y < 96; ++y)
+            for (int x = 0; x < 96; ++x)
+            {
+                const unsigned char *p = va.image->data(x, y), *q = vb.image->data(x, y);
+                drawn += p[0] > 8 || p[1] > 8;
+                differ += std::abs(int(p[0]) - int(q[0])) > 2 || std::abs(int(p[1]) - int(q[1])) > 2;
+            }
+        EXPECT_GT(drawn, 500);
+        EXPECT_EQ(differ, 0) << (o == ReliefLOD::Override::AlwaysImposter ? "imposter" : "mesh");
+    }
+    ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
+    EXPECT_TRUE(pick(optimized.get(), osg::Vec3d(1.15, -5.0, 1.05), osg::Vec3d(1.15, 5.0, 1.05)).empty());
+    EXPECT_FALSE(pick(optimized.get(), osg::Vec3d(0.3, -5.0, 0.2), osg::Vec3d(0.3, 5.0, 0.2)).empty());
+}
+
+TEST(ReliefLOD, ACopiedImposterReportsShaderFailuresAndItsLODFallsBack)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("osgrelief_copyshader_" + std::to_string(::getpid()));
+    fs::create_directories(dir / "osgRelief" / "shaders");
+    std::ofstream(dir / "osgRelief" / "shaders" / "relief.frag") << "#version 330 compatibility\nvoid main() { broken }\n";
+    osgDB::getDataFilePathList().push_front(dir.string());
+    osg::ref_ptr<ReliefImposter> original = bakedBall(ctx.get(), {0, 1, 0, 1});
+    osgDB::getDataFilePathList().pop_front();
+    fs::remove_all(dir);
+    ASSERT_TRUE(original.valid());
+    for (osg::CopyOp op : {osg::CopyOp(osg::CopyOp::SHALLOW_COPY), osg::CopyOp(osg::CopyOp::DEEP_COPY_ALL)})
+    {
+        osg::ref_ptr<ReliefImposter> copy = static_cast<ReliefImposter*>(original->clone(op));
+        osg::ref_ptr<ReliefLOD> l = new ReliefLOD;
+        l->addChild(ball({1, 0, 0, 1}, 1.0f).get());
+        l->addChild(copy.get());
+        l->setThreshold(100.0);
+        osgRelief::test::NotifyCapture quiet(osg::WARN);
+        View v(ctx.get(), l.get(), 96, 96);
+        for (int f = 0; f < 4; ++f) v.frameAt(45.0, l->getBound().radius(), 50.0);
+        EXPECT_GT(copy->getShaderFailures(), 0u);
+        EXPECT_EQ(v.drawn(), 'm') << "the mesh stands in for the copy that cannot draw";
+    }
+}
+
+TEST(ReliefLOD, ImpostersShareOneProgram)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefImposter> a = bakedBall(ctx.get(), {0, 1, 0, 1}), b = bakedBall(ctx.get(), {0, 0, 1, 1});
+    ASSERT_TRUE(a.valid() && b.valid());
+    b->setMethod(Method::Binary); // other defines, the same program object
+    const osg::StateAttribute* pa = a->getStateSet()->getAttribute(osg::StateAttribute::PROGRAM);
+    const osg::StateAttribute* pb = b->getStateSet()->getAttribute(osg::StateAttribute::PROGRAM);
+    ASSERT_NE(pa, nullptr);
+    EXPECT_EQ(pa, pb);
+}
+
+TEST(ReliefImposter, RobustWithoutRadiiSaysSoOnce)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefImposter> a = bakedBall(ctx.get(), {0, 1, 0, 1}); // maxmip only: no radii
+    ASSERT_TRUE(a.valid());
+    osgRelief::test::NotifyCapture capture(osg::WARN);
+    a->setMethod(Method::Robust);
+    a->setExactDepth(true);
+    const std::string said = capture.text();
+    const std::size_t at = said.find("robust asked for, but the asset holds no safety radii");
+    EXPECT_NE(at, std::string::npos) << said;
+    EXPECT_EQ(said.find("robust asked for", at + 1), std::string::npos) << said;
 }
