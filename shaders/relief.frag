@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH)
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
 #extension GL_ARB_conservative_depth : enable
 // The hit is never in front of the front face drawn, so early depth testing can stay on.
@@ -625,71 +625,13 @@ bool normalCovered(ivec2 q, int layer, int source)
 #endif
 }
 
-void main()
+// The shaded colour of a hit: `localHit` in local space, `hit` in view 0's normalized
+// coordinates; in a hull `owner` is the view whose surface the hull is there. `lo`, `ld`: the
+// ray; `localX`, `localY`: the entry point's screen derivatives (the colour's footprint in a
+// hull), `entryFootprint*` the single view's.
+Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 localX, vec3 localY, vec2 entryFootprintX, vec2 entryFootprintY, bool ortho)
 {
-    // The colour's filter footprint: derivatives of the entry point, taken here, before any
-    // discard, in uniform control flow (the hit's own (u, v) jumps at every wall).
-    vec3 localX = dFdx(osgRelief_local), localY = dFdy(osgRelief_local);
-#ifndef OSGRELIEF_HULL
-    vec4 entryN = osgRelief_toNormalized * vec4(osgRelief_local, 1.0);
-    vec2 entryUV = entryN.xy / entryN.w;
-    vec2 footprintX = dFdx(entryUV), footprintY = dFdy(entryUV);
-#endif
-#ifdef OSGRELIEF_CROSSFADE
-    if (!(osgRelief_dither(gl_FragCoord.xy) < osgRelief_fade)) discard;
-#endif
-    // The viewing ray through this fragment, in local space, in the direction away from the eye
-    // (perspective) or along the view direction (orthographic). It starts at the fragment, on
-    // the face where it enters the volume, so an eye on or behind a frustum's apex plane (where
-    // the projective map has no finite image) does no harm; from the eye itself only when the
-    // back faces are drawn because the eye is inside.
-    vec4 e = gl_ModelViewMatrix * vec4(osgRelief_local, 1.0);
-    bool ortho = gl_ProjectionMatrix[2][3] == 0.0;
-    vec3 ld = (gl_ModelViewMatrixInverse * vec4(ortho ? vec3(0.0, 0.0, -1.0) : e.xyz, 0.0)).xyz;
-#ifdef OSGRELIEF_FROM_EYE
-    vec3 lo = (gl_ModelViewMatrixInverse * vec4(ortho ? vec3(e.xy, 0.0) : vec3(0.0), 1.0)).xyz;
-#else
-    vec3 lo = osgRelief_local;
-#endif
     ivec2 sz = fieldSize();
-#ifdef OSGRELIEF_HULL
-    // Every view's volume is the same box: clip in view 0's coordinates.
-    float t0, t1;
-    if (!clipUnitBox(viewPoint(0, lo), viewDirection(0, ld), 0.0, t0, t1)) discard;
-    int owner;
-    float t = hullCast(lo, ld, t0, t1, owner);
-    if (!(t < INF)) discard;
-    vec3 localHit = lo + t * ld;
-    vec3 hit = viewPoint(0, localHit);
-#else
-    vec4 Y = osgRelief_toNormalized * vec4(lo, 1.0), Z = osgRelief_toNormalized * vec4(ld, 0.0);
-#ifdef OSGRELIEF_PERSPECTIVE_VIEW
-    // A reverse-perspective view: the normalized line is the derivative of the projective map.
-    if (abs(Y.w) < 1e-20) discard;
-    vec3 no = Y.xyz / Y.w, nd = (Z.xyz * Y.w - Y.xyz * Z.w) / (Y.w * Y.w);
-#else
-    vec3 no = Y.xyz, nd = Z.xyz; // orthographic: affine
-#endif
-    float t0, t1;
-    if (!clipUnitBox(no, nd, osgRelief_inset, t0, t1)) discard;
-    useView(0, no, nd);
-    float t = search(t0, t1);
-    if (!(t < INF)) discard;
-    vec3 hit = no + t * nd;
-    if (!(hit.z > GROUND)) discard;
-    vec4 local = osgRelief_toLocal * vec4(hit, 1.0);
-    vec3 localHit = local.xyz / local.w;
-#endif
-#ifdef OSGRELIEF_EXACT_DEPTH
-    vec4 clip = gl_ModelViewProjectionMatrix * vec4(localHit, 1.0);
-    gl_FragDepth = 0.5 * (clip.z / clip.w) * (gl_DepthRange.far - gl_DepthRange.near) + 0.5 * (gl_DepthRange.near + gl_DepthRange.far);
-#endif
-    // Otherwise the proxy face's own depth: conservative (never behind the hit), discard on miss.
-#if defined(OSGRELIEF_OUTPUT_ITERATIONS)
-    osgRelief_colour = vec4(float(iterations), 0.0, 0.0, 1.0); // debug: the methods' loop count
-#elif defined(OSGRELIEF_OUTPUT_HIT)
-    osgRelief_colour = vec4(hit, 1.0); // debug: the hit in normalized coordinates (view 0's in a hull)
-#else
     vec3 toEye = ortho ? (gl_ModelViewMatrixInverse * vec4(0.0, 0.0, 1.0, 0.0)).xyz : -ld;
     toEye = normalize(toEye);
 #ifdef OSGRELIEF_HULL
@@ -741,8 +683,10 @@ void main()
     // debug: which view gives the terms (+x red, -x dark red, +y green, -y dark green, +z blue,
     // -z dark blue), white where none sees the hit and the owner's are taken.
     vec3 palette[6] = vec3[6](vec3(1, 0, 0), vec3(0.4, 0, 0), vec3(0, 1, 0), vec3(0, 0.4, 0), vec3(0, 0, 1), vec3(0, 0, 0.4));
-    osgRelief_colour = vec4(chosenError > 1.0 ? vec3(1.0) : palette[chosen % 6], 1.0);
-    return;
+    Shaded debug;
+    debug.rgb = chosenError > 1.0 ? vec3(1.0) : palette[chosen % 6];
+    debug.alpha = 1.0;
+    return debug;
 #endif
     vec3 pc = viewPoint(chosen, localHit);
     vec2 colourUV = pc.xy;
@@ -756,6 +700,7 @@ void main()
     mat4 toNormalizedView = osgRelief_viewToNormalized[normalView];
 #else
     vec2 colourUV = hit.xy;
+    vec2 footprintX = entryFootprintX, footprintY = entryFootprintY;
     int layer = 0;
     vec3 hitView = hit;
     mat4 toNormalizedView = osgRelief_toNormalized;
@@ -863,7 +808,124 @@ void main()
 #else
     bool flipToViewer = true;  // version 1 assets: normals baked facing their view
 #endif
-    Shaded shaded = shade(localHit, nLocal, texColour, vertexColour, materialIndex, flipToViewer, lit);
+    return shade(localHit, nLocal, texColour, vertexColour, materialIndex, flipToViewer, lit);
+}
+
+#if defined(OSGRELIEF_HULL) && defined(OSGRELIEF_SEE_THROUGH)
+// From a hit on a blended surface (glass), the first t beyond it outside some view's solid: a
+// pane is a sheet a few texels thick in the hull, and what lies behind it (the far side of a
+// window's frame, a car's seats) is the hull's next entry. INF when the ray stays inside for
+// 16 half-texel steps (the glass closes a solid: a tumbler) or leaves the box.
+float leaveSheet(vec3 lo, vec3 ld, float t, float t1)
+{
+    ivec2 sz = fieldSize();
+    float texelLocal = length((osgRelief_viewToLocal[0] * vec4(1.0 / float(sz.x), 0.0, 0.0, 0.0)).xyz);
+    float dt = 0.5 * texelLocal / max(length(ld), 1e-30);
+    for (int step = 1; step <= 16; ++step)
+    {
+        float tt = t + float(step) * dt;
+        if (tt >= t1) return INF;
+        for (int k = 0; k < VIEWS; ++k)
+        {
+            vec3 no = viewPoint(k, lo), nd = viewDirection(k, ld);
+            gLayer = k;
+            O = vec3(no.x * float(sz.x) - 0.5, no.y * float(sz.y) - 0.5, no.z);
+            D = vec3(nd.x * float(sz.x), nd.y * float(sz.y), nd.z);
+            if (gap(tt) > 1e-5) return tt;
+        }
+    }
+    return INF;
+}
+#endif
+
+void main()
+{
+    // The colour's filter footprint: derivatives of the entry point, taken here, before any
+    // discard, in uniform control flow (the hit's own (u, v) jumps at every wall).
+    vec3 localX = dFdx(osgRelief_local), localY = dFdy(osgRelief_local);
+#ifndef OSGRELIEF_HULL
+    vec4 entryN = osgRelief_toNormalized * vec4(osgRelief_local, 1.0);
+    vec2 entryUV = entryN.xy / entryN.w;
+    vec2 footprintX = dFdx(entryUV), footprintY = dFdy(entryUV);
+#endif
+#ifdef OSGRELIEF_CROSSFADE
+    if (!(osgRelief_dither(gl_FragCoord.xy) < osgRelief_fade)) discard;
+#endif
+    // The viewing ray through this fragment, in local space, in the direction away from the eye
+    // (perspective) or along the view direction (orthographic). It starts at the fragment, on
+    // the face where it enters the volume, so an eye on or behind a frustum's apex plane (where
+    // the projective map has no finite image) does no harm; from the eye itself only when the
+    // back faces are drawn because the eye is inside.
+    vec4 e = gl_ModelViewMatrix * vec4(osgRelief_local, 1.0);
+    bool ortho = gl_ProjectionMatrix[2][3] == 0.0;
+    vec3 ld = (gl_ModelViewMatrixInverse * vec4(ortho ? vec3(0.0, 0.0, -1.0) : e.xyz, 0.0)).xyz;
+#ifdef OSGRELIEF_FROM_EYE
+    vec3 lo = (gl_ModelViewMatrixInverse * vec4(ortho ? vec3(e.xy, 0.0) : vec3(0.0), 1.0)).xyz;
+#else
+    vec3 lo = osgRelief_local;
+#endif
+    ivec2 sz = fieldSize();
+#ifdef OSGRELIEF_HULL
+    // Every view's volume is the same box: clip in view 0's coordinates.
+    float t0, t1;
+    if (!clipUnitBox(viewPoint(0, lo), viewDirection(0, ld), 0.0, t0, t1)) discard;
+    int owner;
+    float t = hullCast(lo, ld, t0, t1, owner);
+    if (!(t < INF)) discard;
+    vec3 localHit = lo + t * ld;
+    vec3 hit = viewPoint(0, localHit);
+#else
+    vec4 Y = osgRelief_toNormalized * vec4(lo, 1.0), Z = osgRelief_toNormalized * vec4(ld, 0.0);
+#ifdef OSGRELIEF_PERSPECTIVE_VIEW
+    // A reverse-perspective view: the normalized line is the derivative of the projective map.
+    if (abs(Y.w) < 1e-20) discard;
+    vec3 no = Y.xyz / Y.w, nd = (Z.xyz * Y.w - Y.xyz * Z.w) / (Y.w * Y.w);
+#else
+    vec3 no = Y.xyz, nd = Z.xyz; // orthographic: affine
+#endif
+    float t0, t1;
+    if (!clipUnitBox(no, nd, osgRelief_inset, t0, t1)) discard;
+    useView(0, no, nd);
+    float t = search(t0, t1);
+    if (!(t < INF)) discard;
+    vec3 hit = no + t * nd;
+    if (!(hit.z > GROUND)) discard;
+    vec4 local = osgRelief_toLocal * vec4(hit, 1.0);
+    vec3 localHit = local.xyz / local.w;
+#endif
+#ifdef OSGRELIEF_EXACT_DEPTH
+    vec4 clip = gl_ModelViewProjectionMatrix * vec4(localHit, 1.0);
+    gl_FragDepth = 0.5 * (clip.z / clip.w) * (gl_DepthRange.far - gl_DepthRange.near) + 0.5 * (gl_DepthRange.near + gl_DepthRange.far);
+#endif
+    // Otherwise the proxy face's own depth: conservative (never behind the hit), discard on miss.
+#if defined(OSGRELIEF_OUTPUT_ITERATIONS)
+    osgRelief_colour = vec4(float(iterations), 0.0, 0.0, 1.0); // debug: the methods' loop count
+#elif defined(OSGRELIEF_OUTPUT_HIT)
+    osgRelief_colour = vec4(hit, 1.0); // debug: the hit in normalized coordinates (view 0's in a hull)
+#else
+    vec2 noFootprint = vec2(0.0);
+#ifdef OSGRELIEF_HULL
+    Shaded shaded = shadeHit(lo, ld, localHit, hit, owner, localX, localY, noFootprint, noFootprint, ortho);
+#ifdef OSGRELIEF_SEE_THROUGH
+    if (shaded.alpha < 1.0)
+    {
+        // Glass: what lies behind it inside the object, blended under it as the mesh blends it.
+        float tb = leaveSheet(lo, ld, t, t1);
+        int behindOwner;
+        float t2 = tb < INF ? hullCast(lo, ld, tb, t1, behindOwner) : INF;
+        if (t2 < INF)
+        {
+            vec3 behindLocal = lo + t2 * ld;
+            Shaded behind = shadeHit(lo, ld, behindLocal, viewPoint(0, behindLocal), behindOwner, localX, localY, noFootprint, noFootprint, ortho);
+            float a = shaded.alpha + behind.alpha * (1.0 - shaded.alpha);
+            shaded.rgb = (shaded.rgb * shaded.alpha + behind.rgb * behind.alpha * (1.0 - shaded.alpha)) / max(a, 1e-6);
+            shaded.alpha = a;
+        }
+    }
+#endif
+#else
+    Shaded shaded = shadeHit(lo, ld, localHit, hit, 0, localX, localY, footprintX, footprintY, ortho);
+#endif
     osgRelief_colour = vec4(shaded.rgb, shaded.alpha);
 #endif
 }

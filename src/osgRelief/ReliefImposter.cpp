@@ -644,6 +644,8 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error, cons
             ss->setMode(GL_BLEND, osg::StateAttribute::ON);
             ss->setAttribute(new osg::BlendFunc(osg::BlendFunc::SRC_ALPHA, osg::BlendFunc::ONE_MINUS_SRC_ALPHA));
             ss->setRenderingHint(osg::StateSet::TRANSPARENT_BIN);
+            // A hull continues past glass to what lies behind it (doc/design.md, Shading).
+            if (hull) ss->setDefine("OSGRELIEF_SEE_THROUGH");
         }
         geode->setCullCallback(new ChooseFaces(v.worldToNormalized, v.inset, box->getBoundingBox(), inside.get()));
         centred->addChild(geode.get());
