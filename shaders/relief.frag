@@ -917,9 +917,13 @@ void main()
         {
             vec3 behindLocal = lo + t2 * ld;
             Shaded behind = shadeHit(lo, ld, behindLocal, viewPoint(0, behindLocal), behindOwner, localX, localY, noFootprint, noFootprint, ortho);
-            float a = shaded.alpha + behind.alpha * (1.0 - shaded.alpha);
-            shaded.rgb = (shaded.rgb * shaded.alpha + behind.rgb * behind.alpha * (1.0 - shaded.alpha)) / max(a, 1e-6);
-            shaded.alpha = a;
+            // Only an opaque surface behind: one whose terms are glass again is a surface every
+            // view sees through the glass only, whose own colour no view holds.
+            if (behind.alpha >= 1.0)
+            {
+                shaded.rgb = shaded.rgb * shaded.alpha + behind.rgb * (1.0 - shaded.alpha);
+                shaded.alpha = 1.0;
+            }
         }
     }
 #endif

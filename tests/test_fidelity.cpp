@@ -507,12 +507,14 @@ TEST(Shading, WhatLiesBehindGlassShowsThroughIt)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
     ASSERT_TRUE(ctx.valid());
-    // A box behind a pane of glass (a thin blended box, alpha 0.6: over half, so the bake keeps it as a surface) with a gap between them, as
-    // in a window or a car: the mesh shows the box through the pane. In the hull the pane is a
-    // thin sheet; the imposter used to stop there and draw the glass alone, over nothing.
+    // A box behind a pane of glass (a thin blended box, alpha 0.6: over half, so the bake keeps
+    // it as a surface) with a gap between them, as in a window: the mesh shows the box through
+    // the pane. In the hull the pane is a thin sheet; the imposter used to stop there and draw
+    // the glass alone, over nothing. The pane is smaller than the box's face, so the diagonal
+    // views see the face behind it past its edges and hold its colour.
     osg::ref_ptr<osg::Geode> mesh = new osg::Geode;
     mesh->addDrawable(boxGeometry({0, 0.3f, 0}, {1, 1, 1}, true).get());
-    osg::ref_ptr<osg::Geometry> pane = boxGeometry({0, 0, 0}, {1, 0.02f, 1}, false);
+    osg::ref_ptr<osg::Geometry> pane = boxGeometry({0.25f, 0, 0.25f}, {0.75f, 0.02f, 0.75f}, false);
     osg::ref_ptr<osg::Material> glass = new osg::Material;
     glass->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.3f, 0.4f, 0.8f, 0.6f));
     glass->setAmbient(osg::Material::FRONT_AND_BACK, osg::Vec4(0.3f, 0.4f, 0.8f, 0.6f));
@@ -531,9 +533,7 @@ TEST(Shading, WhatLiesBehindGlassShowsThroughIt)
     const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
     std::cout << s.text() << std::endl;
     EXPECT_LT(s.worstCoverageMismatch, 0.05) << s.text();
-    // 15 dB before (glass over nothing), 24 now; the rest is the box's face that every view sees
-    // through the glass only, whose colour the views do not hold (a known limit: doc/design.md).
-    EXPECT_GT(s.worstPsnr, 21.0) << s.text();
+    EXPECT_GT(s.worstPsnr, 28.0) << s.text();
     meter->release(b.imposter.get());
 }
 
