@@ -19,10 +19,12 @@ layout(depth_greater) out float gl_FragDepth;
 // emission, ambient with the light model's, diffuse, specular with shininess, every enabled
 // light, two-sided where the light model is, the colour mode, texture 0 and its mode.
 
+// The OSGRELIEF_METHOD_*, OSGRELIEF_DEFAULT_METHOD, OSGRELIEF_GROUND, OSGRELIEF_ITERATION_SLACK,
+// OSGRELIEF_LEVEL_CAP, OSGRELIEF_ROBUST_* and OSGRELIEF_BAYER defines come from the C++ side
+// (src/osgRelief/ShaderConstants.h), put after the #version line when the source is loaded.
 #ifndef OSGRELIEF_METHOD
-#define OSGRELIEF_METHOD 3
+#define OSGRELIEF_METHOD OSGRELIEF_DEFAULT_METHOD
 #endif
-// 0 binary, 1 exact, 2 robust, 3 analytic, 4 maxmip
 
 #ifdef OSGRELIEF_HULL
 #define VIEWS OSGRELIEF_HULL
@@ -37,7 +39,7 @@ uniform mat4 osgRelief_toLocal;       // its inverse
 uniform sampler2DArray osgRelief_height;   // R32F, W x H x views
 uniform sampler2DArray osgRelief_radius;   // R32F packed safety radius (robust)
 uniform sampler2DArray osgRelief_pyramid;  // R32F atlas of the max pyramid (maxmip)
-uniform int osgRelief_levelOffset[16];
+uniform int osgRelief_levelOffset[OSGRELIEF_LEVEL_CAP];
 uniform int osgRelief_levels;
 uniform int osgRelief_linearSteps;
 uniform int osgRelief_binarySteps;
@@ -60,7 +62,7 @@ uniform vec4 osgRelief_stateMaterial[9]; // the osg::Material in force, laid out
 float osgRelief_dither(vec2 fragCoord)
 {
     ivec2 p = ivec2(fragCoord) & 3;
-    int bayer[16] = int[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
+    int bayer[16] = int[16](OSGRELIEF_BAYER);
     return (float(bayer[p.y * 4 + p.x]) + 0.5) / 16.0;
 }
 
@@ -68,12 +70,12 @@ in vec3 osgRelief_local;
 out vec4 osgRelief_colour;
 
 const float INF = 1e30;
-const float GROUND = 1e-4;
+const float GROUND = OSGRELIEF_GROUND;
 
 int gLayer = 0; // the view whose heightfield the methods read
 
 ivec2 fieldSize() { return textureSize(osgRelief_height, 0).xy; }
-int bound() { ivec2 s = fieldSize(); return 2 * (s.x + s.y) + 16; }
+int bound() { ivec2 s = fieldSize(); return 2 * (s.x + s.y) + OSGRELIEF_ITERATION_SLACK; }
 
 float texel(int i, int j)
 {
@@ -249,7 +251,7 @@ float intersectRobust(float t0, float t1)
         if (g <= 0.0)
         {
             float lo = t, hi = tn, gLo = gAt, gHi = g;
-            for (int b = 0; b < 20 && (hi - lo) * abs(dm) > 1.0 / 64.0; ++b)
+            for (int b = 0; b < OSGRELIEF_ROBUST_BINARY_STEPS && (hi - lo) * abs(dm) > OSGRELIEF_ROBUST_TOLERANCE; ++b)
             {
                 ++iterations;
                 float mid = 0.5 * (lo + hi), gm = gap(mid);
@@ -317,13 +319,13 @@ float intersectMaxMip(float t0, float t1)
 // The configured method from t0 to t1 on the current view.
 float search(float t0, float t1)
 {
-#if OSGRELIEF_METHOD == 0
+#if OSGRELIEF_METHOD == OSGRELIEF_METHOD_BINARY
     return intersectBinary(t0, t1);
-#elif OSGRELIEF_METHOD == 1
+#elif OSGRELIEF_METHOD == OSGRELIEF_METHOD_EXACT
     return intersectExact(t0, t1);
-#elif OSGRELIEF_METHOD == 2
+#elif OSGRELIEF_METHOD == OSGRELIEF_METHOD_ROBUST
     return intersectRobust(t0, t1);
-#elif OSGRELIEF_METHOD == 4
+#elif OSGRELIEF_METHOD == OSGRELIEF_METHOD_MAXMIP
     return intersectMaxMip(t0, t1);
 #else
     return analyticSegment(t0, t1);

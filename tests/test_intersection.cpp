@@ -5,7 +5,9 @@
 #include <osgRelief/Heightfield>
 #include <osgRelief/Intersection>
 #include <osgRelief/MinMaxPyramid>
+#include <osgRelief/ReliefImposter>
 #include <osgRelief/SafetyRadius>
+#include <osgRelief/ShaderSource>
 
 #include <gtest/gtest.h>
 
@@ -247,4 +249,32 @@ TEST(ClipToUnitBox, HandlesSignedZeroAndOutsideRays)
     EXPECT_TRUE(clipToUnitBox({{0.5, 0.5, 0.5}, {0.0, -0.0, 1.0}}, t0, t1));
     EXPECT_DOUBLE_EQ(t0, 0.0);
     EXPECT_DOUBLE_EQ(t1, 0.5);
+}
+
+// What C++ and GLSL share is written once (src/osgRelief/ShaderConstants.h) and reaches the
+// shader as defines after its #version line.
+TEST(ShaderConstants, TheShaderGetsTheLibrarysValues)
+{
+    const std::string frag = osgRelief::shaderSource("relief.frag");
+    ASSERT_EQ(frag.rfind("#version 330 compatibility\n", 0), 0u) << "the #version line stays first";
+    for (osgRelief::Method m : {osgRelief::Method::Binary, osgRelief::Method::Exact, osgRelief::Method::Robust,
+                                osgRelief::Method::Analytic, osgRelief::Method::MaxMip})
+    {
+        std::string upper = osgRelief::methodName(m);
+        for (char& c : upper) c = char(std::toupper(static_cast<unsigned char>(c)));
+        EXPECT_NE(frag.find("#define OSGRELIEF_METHOD_" + upper + " " + std::to_string(int(m)) + "\n"), std::string::npos) << upper;
+    }
+    osg::ref_ptr<osgRelief::ReliefImposter> imposter = new osgRelief::ReliefImposter;
+    EXPECT_NE(frag.find("#define OSGRELIEF_DEFAULT_METHOD " + std::to_string(int(imposter->getMethod())) + "\n"), std::string::npos)
+        << "the shader's default method is the imposter's";
+    const osgRelief::Heightfield f(8, 8);
+    const int slack = osgRelief::iterationBound(f) - 2 * (8 + 8);
+    EXPECT_NE(frag.find("#define OSGRELIEF_ITERATION_SLACK " + std::to_string(slack) + "\n"), std::string::npos);
+    EXPECT_NE(frag.find("#define OSGRELIEF_GROUND 0.0001"), std::string::npos);
+    const osgRelief::RobustParams rp;
+    EXPECT_NE(frag.find("#define OSGRELIEF_ROBUST_BINARY_STEPS " + std::to_string(rp.maxBinarySteps) + "\n"), std::string::npos);
+    EXPECT_NE(frag.find("#define OSGRELIEF_ROBUST_TOLERANCE 0.015625\n"), std::string::npos);
+    // And no literal is left where a shared value belongs.
+    EXPECT_EQ(frag.find("1.0 / 64.0"), std::string::npos);
+    EXPECT_EQ(frag.find("GROUND = 1e-4"), std::string::npos);
 }

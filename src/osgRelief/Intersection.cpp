@@ -1,3 +1,4 @@
+#include "ShaderConstants.h"
 #include <osgRelief/Intersection>
 
 #include "TexelSpace.h"
@@ -33,7 +34,7 @@ bool parseMethod(const std::string& name, Method& method)
 int iterationBound(const Heightfield& field)
 {
     // A ray crosses at most W + H + 2 cells or centrelines; the rest is slack for ties.
-    return 2 * (field.width() + field.height()) + 16;
+    return 2 * (field.width() + field.height()) + detail::kIterationSlack;
 }
 
 bool clipToUnitBox(const Ray& ray, double& tEnter, double& tExit, double tMin)

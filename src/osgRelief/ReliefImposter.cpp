@@ -2,6 +2,7 @@
 #include <osgRelief/MinMaxPyramid>
 #include <osgRelief/SafetyRadius>
 #include <osgRelief/ShaderSource>
+#include "ShaderConstants.h"
 
 #include <osg/CullFace>
 #include <osg/GLExtensions>
@@ -43,7 +44,8 @@ class ReliefTextureArray : public osg::Texture2DArray
 public:
     ReliefTextureArray() = default;
     ReliefTextureArray(const ReliefTextureArray& other, const osg::CopyOp& copyop = osg::CopyOp::SHALLOW_COPY)
-        : osg::Texture2DArray(other, copyop) {}
+        : osg::Texture2DArray(other, copyop)
+    {}
     META_StateAttribute(osgRelief, ReliefTextureArray, TEXTURE);
 
     void allocateMipmap(osg::State& state) const override
@@ -69,7 +71,10 @@ osg::ref_ptr<osg::Texture2DArray> layered(const std::vector<osg::ref_ptr<osg::Im
     t->setSourceType(GLenum(images[0]->getDataType()));
     t->setTextureSize(images[0]->s(), images[0]->t(), int(images.size()));
     for (std::size_t k = 0; k < images.size(); ++k) t->setImage(unsigned(k), images[k].get());
-    t->setFilter(osg::Texture::MIN_FILTER, mipmap ? osg::Texture::LINEAR_MIPMAP_LINEAR : linear ? osg::Texture::LINEAR : osg::Texture::NEAREST);
+    t->setFilter(osg::Texture::MIN_FILTER,
+                 mipmap       ? osg::Texture::LINEAR_MIPMAP_LINEAR
+                     : linear ? osg::Texture::LINEAR
+                              : osg::Texture::NEAREST);
     t->setFilter(osg::Texture::MAG_FILTER, linear ? osg::Texture::LINEAR : osg::Texture::NEAREST);
     t->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
     t->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
@@ -173,7 +178,8 @@ osg::ref_ptr<osg::Texture2D> materialTexture(const std::vector<ReliefMaterial>& 
                 q[12 + k] = k < 3 ? x.specular[f][k] : x.shininess[f];
             }
         }
-        const float tail[8] = {x.blend ? 1.0f : 0.0f, 0.0f, 0.0f, 0.0f, x.vertexColour.r, x.vertexColour.g, x.vertexColour.b, x.vertexColour.a};
+        const float tail[8] = {x.blend ? 1.0f : 0.0f, 0.0f, 0.0f, 0.0f, x.vertexColour.r, x.vertexColour.g, x.vertexColour.b,
+                               x.vertexColour.a};
         std::copy(tail, tail + 8, d + 36);
     }
     osg::ref_ptr<osg::Texture2D> t = new osg::Texture2D(image.get());
@@ -204,12 +210,17 @@ class ChooseFaces : public osg::NodeCallback
 {
 public:
     ChooseFaces(const glm::dmat4& toNormalized, double inset, const osg::BoundingBox& proxyBox, osg::StateSet* inside)
-        : _toNormalized(toNormalized), _inset(inset), _box(proxyBox), _inside(inside) {}
+        : _toNormalized(toNormalized), _inset(inset), _box(proxyBox), _inside(inside)
+    {}
 
     void operator()(osg::Node* node, osg::NodeVisitor* nv) override
     {
         osgUtil::CullVisitor* cv = nv->asCullVisitor();
-        if (!cv) { traverse(node, nv); return; }
+        if (!cv)
+        {
+            traverse(node, nv);
+            return;
+        }
         const osg::Matrixd& mv = *cv->getModelViewMatrix();
         const osg::Matrixd& p = *cv->getProjectionMatrix();
         bool inside = false;
@@ -263,7 +274,7 @@ void setLightingState(osg::State& state, const osg::Program::PerContextProgram& 
         if (state.getLastAppliedMode(GLenum(GL_LIGHT0 + i))) mask |= 1 << i;
     const auto* lm = dynamic_cast<const osg::LightModel*>(state.getLastAppliedAttribute(osg::StateAttribute::LIGHTMODEL));
     const int model = lm ? (lm->getTwoSided() ? 1 : 0) | (lm->getLocalViewer() ? 2 : 0) |
-                               (lm->getColorControl() == osg::LightModel::SEPARATE_SPECULAR_COLOR ? 4 : 0)
+            (lm->getColorControl() == osg::LightModel::SEPARATE_SPECULAR_COLOR ? 4 : 0)
                          : 0;
     const int values[3] = {mask, state.getLastAppliedMode(GL_LIGHTING) ? 1 : 0, model};
     const unsigned ids[3] = {maskId, lightingId, modelId};
@@ -284,12 +295,12 @@ void setLightingState(osg::State& state, const osg::Program::PerContextProgram& 
         int mode = 0;
         switch (m.getColorMode())
         {
-            case osg::Material::AMBIENT: mode = 1; break;
-            case osg::Material::DIFFUSE: mode = 2; break;
-            case osg::Material::SPECULAR: mode = 3; break;
-            case osg::Material::EMISSION: mode = 4; break;
-            case osg::Material::AMBIENT_AND_DIFFUSE: mode = 5; break;
-            default: break;
+        case osg::Material::AMBIENT: mode = 1; break;
+        case osg::Material::DIFFUSE: mode = 2; break;
+        case osg::Material::SPECULAR: mode = 3; break;
+        case osg::Material::EMISSION: mode = 4; break;
+        case osg::Material::AMBIENT_AND_DIFFUSE: mode = 5; break;
+        default: break;
         }
         float data[36] = {1.0f, float(mode), 0.0f, 0.0f};
         const osg::Material::Face faces[2] = {osg::Material::FRONT, osg::Material::BACK};
@@ -326,8 +337,8 @@ public:
             std::string log;
             if (pcp) pcp->getInfoLog(log);
             OSG_WARN << "osgRelief::ReliefImposter: the relief shader did not " << (pcp ? "link" : "compile")
-                     << "; its views are not drawn (a ReliefLOD draws its mesh instead)"
-                     << (log.empty() ? std::string(".") : ":\n" + log) << std::endl;
+                     << "; its views are not drawn (a ReliefLOD draws its mesh instead)" << (log.empty() ? std::string(".") : ":\n" + log)
+                     << std::endl;
         }
     }
 
@@ -345,8 +356,7 @@ osg::ref_ptr<osg::Program> sharedProgram(const osgDB::Options* options)
     static std::mutex* mutex = new std::mutex;
     static auto* programs = new std::map<std::string, osg::observer_ptr<osg::Program>>;
     std::lock_guard<std::mutex> lock(*mutex);
-    for (auto it = programs->begin(); it != programs->end();)
-        it = it->second.valid() ? std::next(it) : programs->erase(it);
+    for (auto it = programs->begin(); it != programs->end();) it = it->second.valid() ? std::next(it) : programs->erase(it);
     osg::observer_ptr<osg::Program>& slot = (*programs)[vert + '\0' + frag];
     osg::ref_ptr<osg::Program> program;
     if (slot.lock(program)) return program;
@@ -358,10 +368,7 @@ osg::ref_ptr<osg::Program> sharedProgram(const osgDB::Options* options)
     return program;
 }
 
-osg::Matrixf toOsg(const glm::dmat4& m)
-{
-    return osg::Matrixf(osg::Matrixd(glm::value_ptr(m)));
-}
+osg::Matrixf toOsg(const glm::dmat4& m) { return osg::Matrixf(osg::Matrixd(glm::value_ptr(m))); }
 
 // Convex polytope as faces (each a convex polygon, any winding) clipped by half-spaces.
 using Polygon = std::vector<glm::dvec3>;
@@ -441,7 +448,11 @@ osg::ref_ptr<osg::Geometry> proxy(const ReliefView& v, const glm::dvec3& boundsM
     glm::dvec3 centre(0.0);
     std::size_t count = 0;
     for (const Polygon& f : faces)
-        for (const glm::dvec3& p : f) { centre += p; ++count; }
+        for (const glm::dvec3& p : f)
+        {
+            centre += p;
+            ++count;
+        }
     if (count) centre /= double(count);
     osg::ref_ptr<osg::Vec3Array> vertices = new osg::Vec3Array;
     for (const Polygon& f : faces)
@@ -462,16 +473,14 @@ osg::ref_ptr<osg::Geometry> proxy(const ReliefView& v, const glm::dvec3& boundsM
     return g;
 }
 
-
 }
 
 ReliefImposter::ReliefImposter() = default;
 
 ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
-      _outputHit(other._outputHit), _outputView(other._outputView), _outputIterations(other._outputIterations), _exactDepth(other._exactDepth),
-      _selfShadow(other._selfShadow), _crossFade(other._crossFade),
-      _shaderFailures(other._shaderFailures)
+      _outputHit(other._outputHit), _outputView(other._outputView), _outputIterations(other._outputIterations),
+      _exactDepth(other._exactDepth), _selfShadow(other._selfShadow), _crossFade(other._crossFade), _shaderFailures(other._shaderFailures)
 {
     // The failure count is shared with the original: a shallow copy draws the original's
     // drawables (their callbacks count into it) with the same program, so both fail together
@@ -496,12 +505,13 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error, cons
             if (v.kind != ReliefProjection::Kind::Orthographic || v.heights.width() != asset.views[0].heights.width() ||
                 v.heights.height() != asset.views[0].heights.height() || v.colorWidth != asset.views[0].colorWidth ||
                 v.colorHeight != asset.views[0].colorHeight || v.normals.empty() != asset.views[0].normals.empty() ||
-                v.colorRGBA.empty() != asset.views[0].colorRGBA.empty() || v.surface.size() != std::size_t(normalWidth(v)) * normalHeight(v) ||
-                normalWidth(v) != normalWidth(asset.views[0]) || normalHeight(v) != normalHeight(asset.views[0]) ||
-                v.vertexColorIndex.empty() != asset.views[0].vertexColorIndex.empty() ||
+                v.colorRGBA.empty() != asset.views[0].colorRGBA.empty() ||
+                v.surface.size() != std::size_t(normalWidth(v)) * normalHeight(v) || normalWidth(v) != normalWidth(asset.views[0]) ||
+                normalHeight(v) != normalHeight(asset.views[0]) || v.vertexColorIndex.empty() != asset.views[0].vertexColorIndex.empty() ||
                 v.materialIndex.empty() != asset.views[0].materialIndex.empty())
             {
-                error = "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
+                error =
+                    "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
                 return false;
             }
     if (hull && asset.views.size() > 16)
@@ -557,7 +567,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error, cons
         osg::StateSet* ss = geode->getOrCreateStateSet();
         const int W = first.heights.width(), H = first.heights.height();
         std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colours, vcolours, surfaces;
-        osg::ref_ptr<osg::Uniform> offsets = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelOffset", 16);
+        osg::ref_ptr<osg::Uniform> offsets = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelOffset", detail::kPyramidLevelCap);
         int levels = 1;
         for (std::size_t k : group)
         {
@@ -569,17 +579,17 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error, cons
             // view of one size).
             const MinMaxPyramid pyramid(view.heights);
             int width = 0;
-            for (int l = 0; l < pyramid.levels() && l < 16; ++l)
+            for (int l = 0; l < pyramid.levels() && l < detail::kPyramidLevelCap; ++l)
             {
                 offsets->setElement(l, width);
                 width += pyramid.nodesX(l);
             }
             std::vector<float> atlas(std::size_t(width) * pyramid.nodesY(0), 0.0f);
-            for (int l = 0, x0 = 0; l < pyramid.levels() && l < 16; x0 += pyramid.nodesX(l), ++l)
+            for (int l = 0, x0 = 0; l < pyramid.levels() && l < detail::kPyramidLevelCap; x0 += pyramid.nodesX(l), ++l)
                 for (int j = 0; j < pyramid.nodesY(l); ++j)
                     for (int i = 0; i < pyramid.nodesX(l); ++i) atlas[std::size_t(j) * width + x0 + i] = pyramid.maxAt(l, i, j);
             pyramids.push_back(floatImage(width, pyramid.nodesY(0), atlas));
-            levels = std::min(pyramid.levels(), 16);
+            levels = std::min(pyramid.levels(), detail::kPyramidLevelCap);
             normals.push_back(normalImage(view));
             colours.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.colorRGBA, 204));
             if (!view.vertexColorIndex.empty()) vcolours.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.vertexColorIndex, 0));
@@ -616,7 +626,8 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error, cons
         ss->addUniform(new osg::Uniform("osgRelief_vcolor", 5));
         if (!first.colorRGBA.empty()) ss->setDefine("OSGRELIEF_COLOR");
         if (!first.colorRGBA.empty() && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_MATERIALS");
-        if ((!first.vertexColorIndex.empty() || !first.materialIndex.empty()) && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_VERTEX_COLOR");
+        if ((!first.vertexColorIndex.empty() || !first.materialIndex.empty()) && !_asset->materials.empty())
+            ss->setDefine("OSGRELIEF_VERTEX_COLOR");
         if (!first.vertexColorIndex.empty() && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_PER_VERTEX_COLOR");
         if (v.kind == ReliefProjection::Kind::Perspective) ss->setDefine("OSGRELIEF_PERSPECTIVE_VIEW");
         ss->addUniform(new osg::Uniform("osgRelief_inset", float(v.inset)));

@@ -1,6 +1,7 @@
 #include <osgRelief/ReliefAsset>
 #include <osgRelief/ReliefImposter>
 #include <osgRelief/ReliefLOD>
+#include "ShaderConstants.h"
 
 #include <osg/Notify>
 #include <osg/PagedLOD>
@@ -19,9 +20,9 @@ namespace {
 
 std::atomic<int> g_override{int(ReliefLOD::Override::Automatic)};
 
-// The 4x4 ordered-dither matrix of relief.frag's osgRelief_dither, row y, column x. The imposter
-// keeps a pixel of level k (of 16) where its entry is below k, the mesh where it is not.
-const int kBayer[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
+// The 4x4 ordered-dither matrix shared with relief.frag's osgRelief_dither (detail::kBayer): the
+// imposter keeps a pixel of level k (of 16) where its entry is below k, the mesh where it is not.
+using detail::kBayer;
 
 // State sets with the polygon stipple of each level, for the mesh ([0]) and the imposter ([1]).
 // Built once, never changed: safe to push from any cull thread.
@@ -47,8 +48,7 @@ const std::array<std::array<osg::ref_ptr<osg::StateSet>, 17>, 2>& stipples()
                         mask[y * 4 + byte] = b;
                     }
                 osg::ref_ptr<osg::StateSet> ss = new osg::StateSet;
-                ss->setAttributeAndModes(new osg::PolygonStipple(mask),
-                                         osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+                ss->setAttributeAndModes(new osg::PolygonStipple(mask), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
                 s[side][level] = ss;
             }
         return s;
@@ -67,11 +67,9 @@ bool meshPending(osg::Node* mesh)
 ReliefLOD::ReliefLOD() = default;
 
 ReliefLOD::ReliefLOD(const ReliefLOD& other, const osg::CopyOp& copyop)
-    : osg::Group(other, copyop), _threshold(other._threshold), _hysteresis(other._hysteresis),
-      _crossFadeBand(other._crossFadeBand), _mode(other._mode), _maxScreenSpaceError(other._maxScreenSpaceError),
-      _geometricError(other._geometricError)
-{
-}
+    : osg::Group(other, copyop), _threshold(other._threshold), _hysteresis(other._hysteresis), _crossFadeBand(other._crossFadeBand),
+      _mode(other._mode), _maxScreenSpaceError(other._maxScreenSpaceError), _geometricError(other._geometricError)
+{}
 
 ReliefLOD::~ReliefLOD() = default;
 
@@ -101,8 +99,8 @@ void ReliefLOD::setGeometricError(double worldUnits)
 {
     if (!std::isfinite(worldUnits))
     {
-        OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": geometric error " << worldUnits
-                 << " is not finite; keeping " << _geometricError << std::endl;
+        OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": geometric error " << worldUnits << " is not finite; keeping "
+                 << _geometricError << std::endl;
         return;
     }
     _geometricError = worldUnits;
@@ -113,8 +111,7 @@ double clampBand(const char* what, const std::string& name, double band, double 
 {
     if (band >= 0.0 && band < 1.0) return band;
     const double clamped = std::isfinite(band) ? std::fmin(std::fmax(band, 0.0), 0.95) : fallback;
-    OSG_WARN << "osgRelief::ReliefLOD \"" << name << "\": " << what << " " << band << " is outside [0, 1); using "
-             << clamped << std::endl;
+    OSG_WARN << "osgRelief::ReliefLOD \"" << name << "\": " << what << " " << band << " is outside [0, 1); using " << clamped << std::endl;
     return clamped;
 }
 }
@@ -152,8 +149,8 @@ double ReliefLOD::getSwitchDiameter() const
     {
         if (!_warnedNoError.exchange(true))
             OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": geometric-error threshold asked for, but no "
-                     << "error is set and child 1 is not a ReliefImposter with an asset; switching at "
-                     << _threshold << " px instead" << std::endl;
+                     << "error is set and child 1 is not a ReliefImposter with an asset; switching at " << _threshold << " px instead"
+                     << std::endl;
         return _threshold;
     }
     if (e == 0.0) return std::numeric_limits<double>::infinity();
@@ -185,8 +182,7 @@ double ReliefLOD::projectedDiameter(const osgUtil::CullVisitor& cv, const osg::B
     // The focal length in pixels, vertically, from the projection matrix (row-vector layout).
     const double focal = 0.5 * height * p(1, 1);
     double pixels;
-    if (p(2, 3) == 0.0)
-        pixels = 2.0 * r * focal; // orthographic: p(1,1) = 2 / (top - bottom)
+    if (p(2, 3) == 0.0) pixels = 2.0 * r * focal; // orthographic: p(1,1) = 2 / (top - bottom)
     else
     {
         // The cone tangent to the sphere has half-angle asin(r / d); on the image plane its
@@ -221,8 +217,7 @@ void ReliefLOD::traverse(osg::NodeVisitor& nv)
         // those that want the active one (intersections, picking) get the mesh, never the
         // imposter's proxy volumes, which are boxes nobody sees.
         if (nv.getTraversalMode() == osg::NodeVisitor::TRAVERSE_ALL_CHILDREN) osg::Group::traverse(nv);
-        else if (nv.getTraversalMode() == osg::NodeVisitor::TRAVERSE_ACTIVE_CHILDREN && getNumChildren() > 0)
-            getChild(0)->accept(nv);
+        else if (nv.getTraversalMode() == osg::NodeVisitor::TRAVERSE_ACTIVE_CHILDREN && getNumChildren() > 0) getChild(0)->accept(nv);
         return;
     }
     if (getNumChildren() < 2)
@@ -235,13 +230,11 @@ void ReliefLOD::traverse(osg::NodeVisitor& nv)
     }
     int level; // the imposter's share in 16ths
     const Override o = getGlobalOverride();
-    if (o != Override::Automatic)
-        level = o == Override::AlwaysImposter ? 16 : 0;
+    if (o != Override::Automatic) level = o == Override::AlwaysImposter ? 16 : 0;
     else
     {
         const double pixels = projectedDiameter(*cv, getBound());
-        if (_crossFadeBand > 0.0)
-            level = fadeLevel(pixels);
+        if (_crossFadeBand > 0.0) level = fadeLevel(pixels);
         else
         {
             const double t = getSwitchDiameter();
