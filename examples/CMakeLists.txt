@@ -1,5 +1,5 @@
 add_executable(osgreliefbench osgreliefbench/osgreliefbench.cpp osgreliefbench/Report.cpp osgreliefbench/FidelityBench.cpp)
-target_link_libraries(osgreliefbench PRIVATE osgRelief::osgRelief osgReliefScenes osgRelief::OpenImageIO Threads::Threads
+target_link_libraries(osgreliefbench PRIVATE osgRelief::osgRelief osgReliefScenes Threads::Threads
                       -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 target_compile_options(osgreliefbench PRIVATE ${OSGRELIEF_WARNINGS})
 install(TARGETS osgreliefbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -12,7 +12,7 @@ install(TARGETS osgreliefbake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The city viewer's legend is osgText (in libopenscenegraph-dev, not needed by the library).
 find_library(OSGRELIEF_OSGTEXT_LIBRARY osgText REQUIRED)
 add_executable(osgreliefcity osgreliefcity/osgreliefcity.cpp)
-target_link_libraries(osgreliefcity PRIVATE osgRelief::osgRelief osgReliefScenes osgRelief::OpenImageIO Threads::Threads
+target_link_libraries(osgreliefcity PRIVATE osgRelief::osgRelief osgReliefScenes Threads::Threads
                       ${OSGRELIEF_OSGTEXT_LIBRARY}
                       -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 target_compile_options(osgreliefcity PRIVATE ${OSGRELIEF_WARNINGS})

@@ -79,7 +79,11 @@ int main(int argc, char** argv)
     {
         const std::string a = argv[i];
         auto value = [&]() -> std::string {
-            if (i + 1 >= argc) { std::cerr << "osgreliefbake: " << a << " needs a value\n"; std::exit(2); }
+            if (i + 1 >= argc)
+            {
+                std::cerr << "osgreliefbake: " << a << " needs a value\n";
+                std::exit(2);
+            }
             return argv[++i];
         };
         auto integer = [&](int lo, int hi) {
@@ -93,11 +97,16 @@ int main(int argc, char** argv)
             }
             return int(x);
         };
-        if (a == "--help" || a == "-h") { usage(std::cout); return 0; }
+        if (a == "--help" || a == "-h")
+        {
+            usage(std::cout);
+            return 0;
+        }
         else if (a == "--layout")
         {
             const std::string v = value();
-            if (!parseBakeLayout(v, options.layout)) return fail("--layout expects auto, hull, box, frustum, cube6 or box6, got '" + v + "'", 2);
+            if (!parseBakeLayout(v, options.layout))
+                return fail("--layout expects auto, hull, box, frustum, cube6 or box6, got '" + v + "'", 2);
         }
         else if (a == "--depth-res") options.depthResolution = integer(2, 8192);
         else if (a == "--color-res") options.colorResolution = integer(0, 8192);
@@ -119,7 +128,8 @@ int main(int argc, char** argv)
             for (std::string m; std::getline(in, m, ',');)
             {
                 Method method;
-                if (!parseMethod(m, method)) return fail("--methods: unknown method '" + m + "' (expected binary, exact, robust, analytic, maxmip)", 2);
+                if (!parseMethod(m, method))
+                    return fail("--methods: unknown method '" + m + "' (expected binary, exact, robust, analytic, maxmip)", 2);
                 options.methods.push_back(method);
             }
         }
@@ -136,7 +146,8 @@ int main(int argc, char** argv)
             frustumGiven = true;
             const std::string v = value();
             std::vector<double> n;
-            if (!parseNumbers(v, n) || n.size() != 14) return fail("--frustum expects 14 comma-separated finite numbers, got '" + v + "'", 2);
+            if (!parseNumbers(v, n) || n.size() != 14)
+                return fail("--frustum expects 14 comma-separated finite numbers, got '" + v + "'", 2);
             FrustumSpec& f = options.frustum;
             f.baseCentre = {n[0], n[1], n[2]};
             f.uEdge = {n[3], n[4], n[5]};
@@ -148,7 +159,11 @@ int main(int argc, char** argv)
         else if (a == "--no-normals") options.normals = false;
         else if (a == "--quantize8") write.quantize8 = true;
         else if (a == "--quiet") quiet = true;
-        else if (!a.empty() && a[0] == '-') { usage(std::cerr); return fail("unknown option '" + a + "'", 2); }
+        else if (!a.empty() && a[0] == '-')
+        {
+            usage(std::cerr);
+            return fail("unknown option '" + a + "'", 2);
+        }
         else positional.push_back(a);
     }
     if (positional.size() != 2)
@@ -179,8 +194,8 @@ int main(int argc, char** argv)
     if (!quiet)
         options.progress = [](const std::string& stage, double f) {
             const int width = 30, filled = int(std::lround(f * width));
-            std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, '.') << "] " << std::lround(100 * f)
-                      << "% " << stage << "            " << std::flush;
+            std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, '.') << "] " << std::lround(100 * f) << "% "
+                      << stage << "            " << std::flush;
             if (f >= 1.0) std::cerr << "\n";
         };
     ReliefBaker baker(ctx.get());
@@ -205,8 +220,8 @@ int main(int argc, char** argv)
     asset.source = ec ? fs::absolute(fs::path(input)).string() : rel.generic_string();
 
     if (!writeReliefAsset(asset, output, error, write)) return fail(error);
-    std::cout << report.text() << "wrote " << output << " (" << fs::file_size(output) << " bytes, layout " << report.layout
-              << ", source " << asset.source << ")\n";
+    std::cout << report.text() << "wrote " << output << " (" << fs::file_size(output) << " bytes, layout " << report.layout << ", source "
+              << asset.source << ")\n";
     // (A poor verdict was said once already: the baker warns through OSG's notify stream, and
     // the report above repeats it with the figures.)
     return 0;

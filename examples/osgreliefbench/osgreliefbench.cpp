@@ -24,7 +24,6 @@
 
 #include "ReferenceHeightfields.h"
 
-#include <OpenImageIO/imageio.h>
 
 #include <osg/Geode>
 #include <osg/Geometry>
@@ -304,7 +303,7 @@ bool writePng(const std::string& path, int width, int height, int channels, cons
 }
 
 // Grey-level montage: per heightfield, its heights, then its radii at three epsilons (white =
-// 32 texels or more), like the paper's Fig. 12. Written through OpenImageIO, atomically.
+// 32 texels or more), like the paper's Fig. 12. Written through osgDB, atomically.
 int writeRadiusPicture(const std::string& path, int threads)
 {
     const int n = 256, cols = 4;
