@@ -63,7 +63,7 @@ bool bakeOptions(const osgDB::Options* options, osgRelief::BakeOptions& bake, st
     if (!layout.empty() && (!osgRelief::parseBakeLayout(layout, bake.layout) || bake.layout == osgRelief::BakeLayout::Frustum))
     {
         error = "option layout=" + layout + " is not one of auto, hull, box, cube6, box6" +
-                (layout == "frustum" ? " (a frustum needs its 14 numbers: use osgreliefbake --layout frustum --frustum F)" : "");
+            (layout == "frustum" ? " (a frustum needs its 14 numbers: use osgreliefbake --layout frustum --frustum F)" : "");
         return false;
     }
     double depth = bake.depthResolution, colour = bake.colorResolution;
@@ -95,9 +95,11 @@ bool bakeMatches(const osgRelief::ReliefAsset& asset, const osgDB::Options* opti
     {
         const bool hull = asset.combine == osgRelief::ReliefAsset::Combine::Intersection;
         const bool wanted = asked.layout == osgRelief::BakeLayout::Hull ? hull
-                          : asked.layout == osgRelief::BakeLayout::Box  ? !hull && asset.views.size() == 1
+            : asked.layout == osgRelief::BakeLayout::Box                ? !hull && asset.views.size() == 1
                                                                         : !hull && asset.views.size() == 6;
-        if (!wanted) why = "layout=" + option(options, "layout") + ", cached " + (hull ? std::string("hull") : std::to_string(asset.views.size()) + " view(s)");
+        if (!wanted)
+            why = "layout=" + option(options, "layout") + ", cached " +
+                (hull ? std::string("hull") : std::to_string(asset.views.size()) + " view(s)");
     }
     return why.empty();
 }
@@ -131,16 +133,17 @@ void warnUnknownOptions(const osgDB::Options* options, const osgDB::ReaderWriter
         for (const auto& k : known)
         {
             const std::string name = k.first.substr(0, k.first.find('='));
-            if (name.size() == key.size() && std::equal(name.begin(), name.end(), key.begin(), [](char a, char b) { return std::tolower(a) == std::tolower(b); }))
+            if (name.size() == key.size() &&
+                std::equal(name.begin(), name.end(), key.begin(), [](char a, char b) { return std::tolower(a) == std::tolower(b); }))
                 hint = " (did you mean " + name + "?)";
         }
-        OSG_WARN << "osgdb_relief: option '" << u << "' is not one of osgdb_relief's; it ignores it" << hint << " (its options: " << names << ")" << std::endl;
+        OSG_WARN << "osgdb_relief: option '" << u << "' is not one of osgdb_relief's; it ignores it" << hint << " (its options: " << names
+                 << ")" << std::endl;
     }
 }
 
 // The baked asset of a node, on a headless context, with progress on OSG's notice stream.
-bool bake(osg::Node* node, const std::string& name, const osgDB::Options* options, osgRelief::ReliefAsset& asset,
-          std::string& error)
+bool bake(osg::Node* node, const std::string& name, const osgDB::Options* options, osgRelief::ReliefAsset& asset, std::string& error)
 {
     osgRelief::BakeOptions bake;
     if (!bakeOptions(options, bake, error)) return false;
@@ -161,8 +164,8 @@ bool bake(osg::Node* node, const std::string& name, const osgDB::Options* option
     osgRelief::BakeReport report;
     if (!osgRelief::ReliefBaker(context.get()).bake(node, bake, asset, report, error)) return false;
     OSG_NOTICE << "osgdb_relief: baked " << name << " in "
-               << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s, "
-               << asset.views.size() << " view(s), " << bake.depthResolution << "^2 heights" << std::endl;
+               << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s, " << asset.views.size()
+               << " view(s), " << bake.depthResolution << "^2 heights" << std::endl;
     return true;
 }
 
@@ -193,7 +196,9 @@ public:
         supportsOption("depthRes=<N>", "bake: height texels per side (default 512)");
         supportsOption("colorRes=<N>", "bake: colour texels per side (default 256; 0: no colour)");
         supportsOption("epsilon=<0..1>", "bake: safety-radius error allowance (default 0)");
-        supportsOption("cache", "bake on load: write model.<ext>.relief next to the model, re-baked when the model is newer or the bake options differ");
+        supportsOption(
+            "cache",
+            "bake on load: write model.<ext>.relief next to the model, re-baked when the model is newer or the bake options differ");
         supportsOption("quantize8", "write: heights and normals in 8 bits");
     }
 
@@ -223,7 +228,7 @@ public:
         std::error_code ec;
         bool stale = !modelPath.empty() && (path.empty() || fs::last_write_time(path, ec) < fs::last_write_time(modelPath, ec));
         const bool bakeOptionGiven = !option(options, "depthRes").empty() || !option(options, "colorRes").empty() ||
-                                     !option(options, "epsilon").empty() || !option(options, "layout").empty();
+            !option(options, "epsilon").empty() || !option(options, "layout").empty();
         if (!modelPath.empty() && !stale && bakeOptionGiven)
         {
             osgRelief::ReliefAsset cached;
@@ -269,8 +274,7 @@ public:
             std::string ignored;
             if (osgRelief::readReliefAssetHeader(path, asset, ignored)) node = meshInstead(asset, path, options, error);
         }
-        else
-            node = makeNode(asset, path, options, error, nullptr);
+        else node = makeNode(asset, path, options, error, nullptr);
         return node ? ReadResult(node.get()) : ReadResult(error);
     }
 
