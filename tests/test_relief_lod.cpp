@@ -65,6 +65,20 @@ osg::ref_ptr<ReliefImposter> bakedBall(HeadlessContext* ctx, const osg::Vec4& co
     return imposter;
 }
 
+// The same, made while a relief.frag that does not compile is first on osgDB's data path.
+osg::ref_ptr<ReliefImposter> bakedBallWithBrokenShader(HeadlessContext* ctx)
+{
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("osgrelief_badshader_" + std::to_string(::getpid()));
+    fs::create_directories(dir / "osgRelief" / "shaders");
+    std::ofstream(dir / "osgRelief" / "shaders" / "relief.frag") << "#version 330 compatibility\nvoid main() { not glsl }\n";
+    osgDB::getDataFilePathList().push_front(dir.string());
+    osg::ref_ptr<ReliefImposter> imposter = bakedBall(ctx, {0, 1, 0, 1});
+    osgDB::getDataFilePathList().pop_front();
+    fs::remove_all(dir);
+    return imposter;
+}
+
 osg::ref_ptr<ReliefLOD> lod(double threshold, double band)
 {
     osg::ref_ptr<ReliefLOD> l = new ReliefLOD;
@@ -374,14 +388,7 @@ TEST(ReliefLOD, AnImposterThatCannotDrawLeavesTheMeshWithOneMessage)
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
     ASSERT_TRUE(ctx.valid()) << error;
     // A shader override that does not compile, as a broken install or an old GL would give.
-    namespace fs = std::filesystem;
-    const fs::path dir = fs::temp_directory_path() / ("osgrelief_badshader_" + std::to_string(::getpid()));
-    fs::create_directories(dir / "osgRelief" / "shaders");
-    std::ofstream(dir / "osgRelief" / "shaders" / "relief.frag") << "#version 330 compatibility\nvoid main() { not glsl }\n";
-    osgDB::getDataFilePathList().push_front(dir.string());
-    osg::ref_ptr<ReliefImposter> imposter = bakedBall(ctx.get(), {0, 1, 0, 1});
-    osgDB::getDataFilePathList().pop_front();
-    fs::remove_all(dir);
+    osg::ref_ptr<ReliefImposter> imposter = bakedBallWithBrokenShader(ctx.get());
     ASSERT_TRUE(imposter.valid());
     osg::ref_ptr<ReliefLOD> l = new ReliefLOD;
     l->addChild(ball({1, 0, 0, 1}, 1.0f).get());
@@ -520,14 +527,7 @@ TEST(ReliefLOD, ACopiedImposterReportsShaderFailuresAndItsLODFallsBack)
     std::string error;
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
     ASSERT_TRUE(ctx.valid()) << error;
-    namespace fs = std::filesystem;
-    const fs::path dir = fs::temp_directory_path() / ("osgrelief_copyshader_" + std::to_string(::getpid()));
-    fs::create_directories(dir / "osgRelief" / "shaders");
-    std::ofstream(dir / "osgRelief" / "shaders" / "relief.frag") << "#version 330 compatibility\nvoid main() { broken }\n";
-    osgDB::getDataFilePathList().push_front(dir.string());
-    osg::ref_ptr<ReliefImposter> original = bakedBall(ctx.get(), {0, 1, 0, 1});
-    osgDB::getDataFilePathList().pop_front();
-    fs::remove_all(dir);
+    osg::ref_ptr<ReliefImposter> original = bakedBallWithBrokenShader(ctx.get());
     ASSERT_TRUE(original.valid());
     for (osg::CopyOp op : {osg::CopyOp(osg::CopyOp::SHALLOW_COPY), osg::CopyOp(osg::CopyOp::DEEP_COPY_ALL)})
     {
