@@ -2,8 +2,13 @@
 # osgRelief set-up. Two commands, each complete on a fresh Debian bookworm machine:
 #   ./run.sh demo   install what is needed, build, bake the city and show it
 #   ./run.sh test   install what is needed, build, and run the whole test suite (ctest)
-# and, for development (not set-up commands):
-#   ./run.sh corpus fetch and cache the fidelity corpus in $BUILD_DIR/corpus (scenes/corpus.sh)
+# and, for development and CI (not set-up commands):
+#   ./run.sh corpus    fetch and cache the fidelity corpus in $BUILD_DIR/corpus (scenes/corpus.sh)
+#   ./run.sh sanitize  the unit and gl tests under AddressSanitizer and UndefinedBehaviorSanitizer
+#                      (in $SAN_DIR, default build-asan), then libFuzzer on the .relief and glTF
+#                      readers (clang, in $FUZZ_DIR, default build-fuzz, FUZZ_SECONDS each)
+#   ./run.sh tsan      the city with two views on two threads under ThreadSanitizer (in $TSAN_DIR,
+#                      default build-tsan, TSAN_FRAMES frames, default 120); reports sorted
 # Environment: BUILD_DIR (default ./build), JOBS (default 2), BUILD_TYPE (default RelWithDebInfo).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
@@ -169,7 +174,8 @@ case "$cmd" in
     if [ ${#reports[@]} -eq 0 ]; then echo "ThreadSanitizer: 0 reports"; else tests/tsan_reports.sh "$PWD" "${reports[@]}"; fi
     ;;
   *)
-    echo "usage: ./run.sh demo | ./run.sh test | ./run.sh corpus" >&2
+    echo "usage: ./run.sh demo | test    (set-up: build, then the city or the test suite)" >&2
+    echo "       ./run.sh corpus | sanitize | tsan    (development and CI; see the header of run.sh)" >&2
     exit 2
     ;;
 esac
