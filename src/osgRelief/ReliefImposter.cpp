@@ -352,10 +352,13 @@ private:
 // override on the data path gives a program of its own. Released when no imposter uses it.
 osg::ref_ptr<osg::Program> sharedProgram(const osgDB::Options* options)
 {
-    const std::string vert = shaderSource("relief.vert", options), frag = shaderSource("relief.frag", options);
     static std::mutex* mutex = new std::mutex;
     static auto* programs = new std::map<std::string, osg::observer_ptr<osg::Program>>;
+    // Held while reading the shaders too: osgDB's plugin lookup is not safe from several threads
+    // at once (osgGetVersion's static buffer; ThreadSanitizer saw it under the city's parallel
+    // set-up), and the imposters built together then read them one at a time.
     std::lock_guard<std::mutex> lock(*mutex);
+    const std::string vert = shaderSource("relief.vert", options), frag = shaderSource("relief.frag", options);
     for (auto it = programs->begin(); it != programs->end();) it = it->second.valid() ? std::next(it) : programs->erase(it);
     osg::observer_ptr<osg::Program>& slot = (*programs)[vert + '\0' + frag];
     osg::ref_ptr<osg::Program> program;
