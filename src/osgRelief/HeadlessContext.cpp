@@ -103,7 +103,10 @@ std::vector<Candidate> candidateDisplays(std::string& notes)
     return out;
 }
 
+}
+
 // The window OSG sees: every makeCurrent is the real eglMakeCurrent, with its real result.
+// (A friend of HeadlessContext, whose EGL plumbing is private.)
 class EGLWindow : public osgViewer::GraphicsWindowEmbedded
 {
 public:
@@ -131,8 +134,6 @@ private:
     osg::ref_ptr<const HeadlessContext> _context;
     void* _gl;
 };
-
-}
 
 osg::ref_ptr<HeadlessContext> HeadlessContext::create(std::string& error, const Options& options)
 {
