@@ -118,3 +118,6 @@ add_test(NAME bench_fidelity_quick
                  --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.md --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.csv
                  --pictures ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick)
 set_tests_properties(bench_fidelity_quick PROPERTIES LABELS bench TIMEOUT 600)
+
+# The internal headers (not installed) that a test reads private state through.
+target_include_directories(test_relief_lod PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)

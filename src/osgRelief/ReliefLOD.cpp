@@ -1,6 +1,7 @@
 #include <osgRelief/ReliefAsset>
 #include <osgRelief/ReliefImposter>
 #include <osgRelief/ReliefLOD>
+#include "ReliefLODAccess.h"
 #include "ShaderConstants.h"
 
 #include <osg/Notify>
@@ -13,6 +14,8 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <mutex>
 
 namespace osgRelief {
 
@@ -64,11 +67,26 @@ bool meshPending(osg::Node* mesh)
 
 }
 
-ReliefLOD::ReliefLOD() = default;
+// Per camera: showing the imposter (true) or the mesh. The observer tells a camera that was
+// deleted (and whose address may come back) from a live one. A copy starts with none.
+struct ReliefLOD::State
+{
+    struct PerCamera
+    {
+        osg::observer_ptr<osg::Camera> camera;
+        bool imposter = false;
+    };
+    std::mutex mutex;
+    std::map<const osg::Camera*, PerCamera> perCamera;
+    std::atomic<bool> warnedNoError{false};
+    std::atomic<bool> warnedChildren{false};
+};
+
+ReliefLOD::ReliefLOD() : _state(new State) {}
 
 ReliefLOD::ReliefLOD(const ReliefLOD& other, const osg::CopyOp& copyop)
     : osg::Group(other, copyop), _threshold(other._threshold), _hysteresis(other._hysteresis), _crossFadeBand(other._crossFadeBand),
-      _mode(other._mode), _maxScreenSpaceError(other._maxScreenSpaceError), _geometricError(other._geometricError)
+      _mode(other._mode), _maxScreenSpaceError(other._maxScreenSpaceError), _geometricError(other._geometricError), _state(new State)
 {}
 
 ReliefLOD::~ReliefLOD() = default;
@@ -147,7 +165,7 @@ double ReliefLOD::getSwitchDiameter() const
     const double e = getEffectiveGeometricError();
     if (e < 0.0)
     {
-        if (!_warnedNoError.exchange(true))
+        if (!_state->warnedNoError.exchange(true))
             OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": geometric-error threshold asked for, but no "
                      << "error is set and child 1 is not a ReliefImposter with an asset; switching at " << _threshold << " px instead"
                      << std::endl;
@@ -195,10 +213,10 @@ double ReliefLOD::projectedDiameter(const osgUtil::CullVisitor& cv, const osg::B
     return scale > 0.0 ? pixels / scale : pixels;
 }
 
-std::size_t ReliefLOD::getNumCamerasRemembered() const
+std::size_t detail::ReliefLODAccess::camerasRemembered(const ReliefLOD& lod)
 {
-    std::lock_guard<std::mutex> lock(_mutex);
-    return _perCamera.size();
+    std::lock_guard<std::mutex> lock(lod._state->mutex);
+    return lod._state->perCamera.size();
 }
 
 osg::BoundingSphere ReliefLOD::computeBound() const
@@ -222,7 +240,7 @@ void ReliefLOD::traverse(osg::NodeVisitor& nv)
     }
     if (getNumChildren() < 2)
     {
-        if (!_warnedChildren.exchange(true))
+        if (!_state->warnedChildren.exchange(true))
             OSG_WARN << "osgRelief::ReliefLOD \"" << getName() << "\": " << getNumChildren()
                      << " child(ren), expected 2 (mesh, imposter); drawing what there is whatever its size" << std::endl;
         if (getNumChildren() == 1) getChild(0)->accept(nv);
@@ -239,19 +257,19 @@ void ReliefLOD::traverse(osg::NodeVisitor& nv)
         {
             const double t = getSwitchDiameter();
             osg::Camera* camera = cv->getCurrentCamera();
-            std::lock_guard<std::mutex> lock(_mutex);
-            auto found = _perCamera.find(camera);
-            if (found != _perCamera.end() && !found->second.camera.valid())
+            std::lock_guard<std::mutex> lock(_state->mutex);
+            auto found = _state->perCamera.find(camera);
+            if (found != _state->perCamera.end() && !found->second.camera.valid())
             {
-                _perCamera.erase(found); // that camera was deleted; this one only shares its address
-                found = _perCamera.end();
+                _state->perCamera.erase(found); // that camera was deleted; this one only shares its address
+                found = _state->perCamera.end();
             }
-            if (found == _perCamera.end())
+            if (found == _state->perCamera.end())
             {
                 // A new camera: forget the deleted ones first, so the map only holds live cameras.
-                for (auto it = _perCamera.begin(); it != _perCamera.end();)
-                    it = it->second.camera.valid() ? std::next(it) : _perCamera.erase(it);
-                found = _perCamera.emplace(camera, PerCamera{camera, pixels < t}).first;
+                for (auto it = _state->perCamera.begin(); it != _state->perCamera.end();)
+                    it = it->second.camera.valid() ? std::next(it) : _state->perCamera.erase(it);
+                found = _state->perCamera.emplace(camera, State::PerCamera{camera, pixels < t}).first;
             }
             bool& imposter = found->second.imposter;
             imposter = imposter ? pixels < t * (1.0 + _hysteresis) : pixels < t * (1.0 - _hysteresis);
