@@ -381,14 +381,14 @@ osg::ref_ptr<osg::Program> meshProgram()
 {
     static const char* vert = R"(#version 330 compatibility
 out vec3 cityNormal;
-out vec4 cityColour;
+out vec4 cityColor;
 out vec3 cityEye;
 void main()
 {
     vec4 e = gl_ModelViewMatrix * gl_Vertex;
     cityEye = e.xyz;
     cityNormal = gl_NormalMatrix * gl_Normal;
-    cityColour = gl_Color;
+    cityColor = gl_Color;
     gl_Position = gl_ProjectionMatrix * e;
 }
 )";
@@ -397,7 +397,7 @@ void main()
     static const char* frag = R"(#version 330 compatibility
 uniform vec4 osgRelief_tint;
 in vec3 cityNormal;
-in vec4 cityColour;
+in vec4 cityColor;
 in vec3 cityEye;
 out vec4 cityOut;
 void main()
@@ -406,7 +406,7 @@ void main()
     vec3 l = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz)
                                                  : normalize(gl_LightSource[0].position.xyz - cityEye);
     if (dot(n, -cityEye) < 0.0) n = -n;
-    vec3 albedo = cityColour.rgb * osgRelief_tint.rgb;
+    vec3 albedo = cityColor.rgb * osgRelief_tint.rgb;
     cityOut = vec4(albedo * (gl_LightModel.ambient.rgb + gl_LightSource[0].ambient.rgb +
                              gl_LightSource[0].diffuse.rgb * max(dot(n, l), 0.0)), 1.0);
 }

@@ -10,15 +10,15 @@ namespace osgReliefScenes {
 ErrorCamera::ErrorCamera(osgRelief::HeadlessContext* ctx, int w, int h) : _w(w), _h(h)
 {
     ctx->setUpViewer(_viewer, w, h);
-    _colour = new osg::Image;
-    _colour->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
-    _colour->setInternalTextureFormat(GL_RGBA32F_ARB);
+    _color = new osg::Image;
+    _color->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
+    _color->setInternalTextureFormat(GL_RGBA32F_ARB);
     _depth = new osg::Image;
     _depth->allocateImage(w, h, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
     _depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
     osg::Camera* cam = _viewer.getCamera();
     cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
-    cam->attach(osg::Camera::COLOR_BUFFER, _colour.get());
+    cam->attach(osg::Camera::COLOR_BUFFER, _color.get());
     cam->attach(osg::Camera::DEPTH_BUFFER, _depth.get());
     cam->setClearColor(osg::Vec4(0, 0, 0, 0));
     cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
@@ -51,7 +51,7 @@ Shot ErrorCamera::shoot(osg::Node* node)
     for (int y = 0; y < _h; ++y)
         for (int x = 0; x < _w; ++x)
         {
-            const float* c = reinterpret_cast<const float*>(_colour->data(x, y));
+            const float* c = reinterpret_cast<const float*>(_color->data(x, y));
             const bool covered = c[3] > 0.5f;
             for (int k = 0; k < 3; ++k) s.rgb.push_back(covered ? c[k] : 0.0f);
             s.depth.push_back(covered ? *reinterpret_cast<const float*>(_depth->data(x, y)) : 1.0f);

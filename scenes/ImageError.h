@@ -55,7 +55,7 @@ private:
     double distance(const osg::Matrixd& toWorld, const osg::Vec3d& eye, int x, int y, float depth) const;
 
     osgViewer::Viewer _viewer;
-    osg::ref_ptr<osg::Image> _colour, _depth;
+    osg::ref_ptr<osg::Image> _color, _depth;
     osg::ref_ptr<osg::Group> _root;
     osg::Matrixd _view, _projection;
     int _w, _h;

@@ -67,7 +67,7 @@ float osgRelief_dither(vec2 fragCoord)
 }
 
 in vec3 osgRelief_local;
-out vec4 osgRelief_colour;
+out vec4 osgRelief_fragColor;
 
 const float INF = 1e30;
 const float GROUND = OSGRELIEF_GROUND;
@@ -477,7 +477,7 @@ struct Shaded { vec3 rgb; float alpha; };
 // material) lit as the mesh is (doc/design.md, "Shading"). n: the mesh's normal there (local);
 // nFacing: whether to turn it toward the viewer first (version 1 assets, whose normals are baked
 // facing their view); lit: the shadow factor of light 0's diffuse.
-Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColour, vec4 vertexColour, int materialIndex, bool flipToViewer, float lit)
+Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int materialIndex, bool flipToViewer, float lit)
 {
     vec4 eyePos4 = gl_ModelViewMatrix * vec4(localHit, 1.0);
     vec3 eyePos = eyePos4.xyz / eyePos4.w;
@@ -501,7 +501,7 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColour, vec4 vertexColour, int 
     vec4 c;
     vec3 secondary = vec3(0.0);
     bool lightingOn = lighting == 1 || (lighting == 0 && osgRelief_lighting != 0);
-    if (!lightingOn) c = vertexColour;
+    if (!lightingOn) c = vertexColor;
     else
     {
         Material m;
@@ -531,10 +531,10 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColour, vec4 vertexColour, int 
             m.shininess = 0.0;
 #endif
         }
-        if (colorMode == 1 || colorMode == 5) m.ambient = vertexColour;
-        if (colorMode == 2 || colorMode == 5) m.diffuse = vertexColour;
-        if (colorMode == 3) m.specular = vertexColour;
-        if (colorMode == 4) m.emission = vertexColour;
+        if (colorMode == 1 || colorMode == 5) m.ambient = vertexColor;
+        if (colorMode == 2 || colorMode == 5) m.diffuse = vertexColor;
+        if (colorMode == 3) m.specular = vertexColor;
+        if (colorMode == 4) m.emission = vertexColor;
         vec4 primary;
         vec3 specularSum;
         lightPoint(n, eyePos, m, primary, specularSum);
@@ -552,10 +552,10 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColour, vec4 vertexColour, int 
     // Texture 0 by its mode (1 modulate, 2 replace, 3 decal: opaque textures replace, 4 blend with
     // a black environment colour, 5 add); the albedo of version 1 assets is in vertexColour.
     vec3 rgb = c.rgb;
-    if (textureMode == 1) rgb *= texColour.rgb;
-    else if (textureMode == 2 || textureMode == 3) rgb = texColour.rgb;
-    else if (textureMode == 4) rgb *= 1.0 - texColour.rgb;
-    else if (textureMode == 5) rgb = clamp(rgb + texColour.rgb, 0.0, 1.0);
+    if (textureMode == 1) rgb *= texColor.rgb;
+    else if (textureMode == 2 || textureMode == 3) rgb = texColor.rgb;
+    else if (textureMode == 4) rgb *= 1.0 - texColor.rgb;
+    else if (textureMode == 5) rgb = clamp(rgb + texColor.rgb, 0.0, 1.0);
     Shaded result;
     result.rgb = clamp(rgb + secondary, 0.0, 1.0) * osgRelief_tint.rgb;
     // Blended materials keep their alpha (the diffuse one, or the vertex colour's where it
@@ -565,17 +565,17 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColour, vec4 vertexColour, int 
 }
 
 // The baked colour terms of view `layer` at (u, v): texture colour, vertex colour, material.
-void bakedTerms(vec2 uv, vec2 footprintX, vec2 footprintY, int layer, out vec4 texColour, out vec4 vertexColour, out int materialIndex)
+void bakedTerms(vec2 uv, vec2 footprintX, vec2 footprintY, int layer, out vec4 texColor, out vec4 vertexColor, out int materialIndex)
 {
-    texColour = vec4(1.0);
-    vertexColour = vec4(1.0);
+    texColor = vec4(1.0);
+    vertexColor = vec4(1.0);
     materialIndex = 0;
 #ifdef OSGRELIEF_COLOR
     // Mipmapped, premultiplied by coverage: the mean over the covered texels only.
     vec4 sampled = textureGrad(osgRelief_color, vec3(uv, float(layer)), footprintX, footprintY);
-    vec4 colour = sampled.a > 0.0 ? vec4(sampled.rgb / sampled.a, 1.0) : vec4(0.8, 0.8, 0.8, 1.0);
+    vec4 color = sampled.a > 0.0 ? vec4(sampled.rgb / sampled.a, 1.0) : vec4(0.8, 0.8, 0.8, 1.0);
 #ifdef OSGRELIEF_MATERIALS
-    texColour = colour;
+    texColor = color;
 #ifdef OSGRELIEF_VERTEX_COLOR
     // The material index per texel (alpha), and the vertex colour (RGB) where parts have one per
     // vertex; otherwise the part's one colour is its material's.
@@ -584,18 +584,18 @@ void bakedTerms(vec2 uv, vec2 footprintX, vec2 footprintY, int layer, out vec4 t
     materialIndex = int(texelFetch(osgRelief_vcolor, ivec3(p, layer), 0).a * 255.0 + 0.5);
 #ifdef OSGRELIEF_PER_VERTEX_COLOR
     vec4 vc = textureGrad(osgRelief_vcolor, vec3(uv, float(layer)), footprintX, footprintY);
-    vertexColour = sampled.a > 0.0 ? vec4(vc.rgb / sampled.a, 1.0) : vec4(1.0);
+    vertexColor = sampled.a > 0.0 ? vec4(vc.rgb / sampled.a, 1.0) : vec4(1.0);
 #else
-    vertexColour = fetchMaterial(materialIndex, 10);
+    vertexColor = fetchMaterial(materialIndex, 10);
 #endif
 #else
-    vertexColour = fetchMaterial(0, 10);
+    vertexColor = fetchMaterial(0, 10);
 #endif
 #else
-    vertexColour = colour; // version 1: the albedo, for ambient and diffuse
+    vertexColor = color; // version 1: the albedo, for ambient and diffuse
 #endif
 #else
-    vertexColour = vec4(0.8, 0.8, 0.8, 1.0);
+    vertexColor = vec4(0.8, 0.8, 0.8, 1.0);
 #endif
 }
 
@@ -691,7 +691,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
     return debug;
 #endif
     vec3 pc = viewPoint(chosen, localHit);
-    vec2 colourUV = pc.xy;
+    vec2 colorUV = pc.xy;
     vec2 footprintX = viewDirection(chosen, localX).xy, footprintY = viewDirection(chosen, localY).xy;
     int layer = chosen;
     // The normal: the chosen view's baked one, or the hull's own (the gradient of the view whose
@@ -701,7 +701,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
     vec3 hitView = viewPoint(normalView, localHit);
     mat4 toNormalizedView = osgRelief_viewToNormalized[normalView];
 #else
-    vec2 colourUV = hit.xy;
+    vec2 colorUV = hit.xy;
     vec2 footprintX = entryFootprintX, footprintY = entryFootprintY;
     int layer = 0;
     vec3 hitView = hit;
@@ -741,7 +741,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
         if (c10 > top) { top = c10; topCorner = cell + ivec2(1, 0); }
         if (c01 > top) { top = c01; topCorner = cell + ivec2(0, 1); }
         if (c11 > top) { top = c11; topCorner = cell + ivec2(1, 1); }
-        colourUV = (vec2(clamp(topCorner, ivec2(0), sz - 1)) + 0.5) / vec2(sz);
+        colorUV = (vec2(clamp(topCorner, ivec2(0), sz - 1)) + 0.5) / vec2(sz);
     }
 #endif
     vec3 nLocal = geometric;
@@ -771,9 +771,9 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
         if (weight > 0.0) nLocal = sum / weight;
     }
 #endif
-    vec4 texColour, vertexColour;
+    vec4 texColor, vertexColor;
     int materialIndex;
-    bakedTerms(colourUV, footprintX, footprintY, layer, texColour, vertexColour, materialIndex);
+    bakedTerms(colorUV, footprintX, footprintY, layer, texColor, vertexColor, materialIndex);
     float lit = 1.0;
 #ifdef OSGRELIEF_SELF_SHADOW
     // A second ray, from the hit toward light 0, through the same heightfield (or hull).
@@ -810,7 +810,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
 #else
     bool flipToViewer = true;  // version 1 assets: normals baked facing their view
 #endif
-    return shade(localHit, nLocal, texColour, vertexColour, materialIndex, flipToViewer, lit);
+    return shade(localHit, nLocal, texColor, vertexColor, materialIndex, flipToViewer, lit);
 }
 
 #if defined(OSGRELIEF_HULL) && defined(OSGRELIEF_SEE_THROUGH)
@@ -901,9 +901,9 @@ void main()
 #endif
     // Otherwise the proxy face's own depth: conservative (never behind the hit), discard on miss.
 #if defined(OSGRELIEF_OUTPUT_ITERATIONS)
-    osgRelief_colour = vec4(float(iterations), 0.0, 0.0, 1.0); // debug: the methods' loop count
+    osgRelief_fragColor = vec4(float(iterations), 0.0, 0.0, 1.0); // debug: the methods' loop count
 #elif defined(OSGRELIEF_OUTPUT_HIT)
-    osgRelief_colour = vec4(hit, 1.0); // debug: the hit in normalized coordinates (view 0's in a hull)
+    osgRelief_fragColor = vec4(hit, 1.0); // debug: the hit in normalized coordinates (view 0's in a hull)
 #else
     vec2 noFootprint = vec2(0.0);
 #ifdef OSGRELIEF_HULL
@@ -932,6 +932,6 @@ void main()
 #else
     Shaded shaded = shadeHit(lo, ld, localHit, hit, 0, localX, localY, footprintX, footprintY, ortho);
 #endif
-    osgRelief_colour = vec4(shaded.rgb, shaded.alpha);
+    osgRelief_fragColor = vec4(shaded.rgb, shaded.alpha);
 #endif
 }

@@ -13,12 +13,12 @@
 namespace osgRelief::test {
 
 /** An unlit ball of one colour. */
-inline osg::ref_ptr<osg::Geode> ball(const osg::Vec4& colour, float radius)
+inline osg::ref_ptr<osg::Geode> ball(const osg::Vec4& color, float radius)
 {
     osg::ref_ptr<osg::TessellationHints> hints = new osg::TessellationHints;
     hints->setDetailRatio(4.0f);
     osg::ref_ptr<osg::ShapeDrawable> d = new osg::ShapeDrawable(new osg::Sphere(osg::Vec3(), radius), hints.get());
-    d->setColor(colour);
+    d->setColor(color);
     d->getOrCreateStateSet()->setMode(GL_LIGHTING, osg::StateAttribute::OFF);
     osg::ref_ptr<osg::Geode> g = new osg::Geode;
     g->addDrawable(d.get());

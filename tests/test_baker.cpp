@@ -40,14 +40,14 @@ struct Mesh
         quad(p[2], p[3], p[7], p[6]);
         quad(p[3], p[0], p[4], p[7]);
     }
-    osg::ref_ptr<osg::Geode> node(const osg::Vec4& colour = osg::Vec4(0.8f, 0.5f, 0.2f, 1.0f))
+    osg::ref_ptr<osg::Geode> node(const osg::Vec4& color = osg::Vec4(0.8f, 0.5f, 0.2f, 1.0f))
     {
         osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
         g->setVertexArray(v.get());
         g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
         g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())));
         osg::ref_ptr<osg::Material> m = new osg::Material;
-        m->setDiffuse(osg::Material::FRONT_AND_BACK, colour);
+        m->setDiffuse(osg::Material::FRONT_AND_BACK, color);
         g->getOrCreateStateSet()->setAttribute(m.get());
         osg::ref_ptr<osg::Geode> geode = new osg::Geode;
         geode->addDrawable(g.get());
@@ -195,7 +195,7 @@ TEST(Baker, BoxSphereStaircaseMatchACpuRayCastWithinHalfATexel)
     }
 }
 
-TEST(Baker, BoxTopIsFlatWithUpwardNormalsAndItsColour)
+TEST(Baker, BoxTopIsFlatWithUpwardNormalsAndItsColor)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
     ASSERT_TRUE(ctx.valid());

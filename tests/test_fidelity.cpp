@@ -42,7 +42,7 @@ osg::ref_ptr<HeadlessContext> context()
 // `faceColours`) a colour per face as per-vertex colours. Each face is `cells` x `cells` quads:
 // fixed function lights per vertex, the imposter per pixel, and the two agree as the mesh is
 // tessellated (a positional light over one quad per face is Gouraud's, not the lighting's).
-osg::ref_ptr<osg::Geometry> boxGeometry(const osg::Vec3& lo, const osg::Vec3& hi, bool faceColours, int cells = 1)
+osg::ref_ptr<osg::Geometry> boxGeometry(const osg::Vec3& lo, const osg::Vec3& hi, bool faceColors, int cells = 1)
 {
     osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array, n = new osg::Vec3Array;
     osg::ref_ptr<osg::Vec2Array> t = new osg::Vec2Array;
@@ -50,7 +50,7 @@ osg::ref_ptr<osg::Geometry> boxGeometry(const osg::Vec3& lo, const osg::Vec3& hi
     const osg::Vec3 p[8] = {{lo.x(), lo.y(), lo.z()}, {hi.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), lo.z()}, {lo.x(), hi.y(), lo.z()},
                             {lo.x(), lo.y(), hi.z()}, {hi.x(), lo.y(), hi.z()}, {hi.x(), hi.y(), hi.z()}, {lo.x(), hi.y(), hi.z()}};
     const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
-    const osg::Vec4 colours[6] = {{0.9f, 0.2f, 0.2f, 1}, {0.2f, 0.9f, 0.2f, 1}, {0.2f, 0.2f, 0.9f, 1},
+    const osg::Vec4 colors[6] = {{0.9f, 0.2f, 0.2f, 1}, {0.2f, 0.9f, 0.2f, 1}, {0.2f, 0.2f, 0.9f, 1},
                                   {0.9f, 0.9f, 0.2f, 1}, {0.2f, 0.9f, 0.9f, 1}, {0.9f, 0.2f, 0.9f, 1}};
     const osg::Vec2 uv[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
     for (int f = 0; f < 6; ++f)
@@ -66,14 +66,14 @@ osg::ref_ptr<osg::Geometry> boxGeometry(const osg::Vec3& lo, const osg::Vec3& hi
                     v->push_back(a + (b - a) * s + (d - a) * r);
                     n->push_back(nn);
                     t->push_back(osg::Vec2(s, r));
-                    c->push_back(colours[f]);
+                    c->push_back(colors[f]);
                 }
     }
     osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
     g->setVertexArray(v.get());
     g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
     g->setTexCoordArray(0, t.get(), osg::Array::BIND_PER_VERTEX);
-    if (faceColours) g->setColorArray(c.get(), osg::Array::BIND_PER_VERTEX);
+    if (faceColors) g->setColorArray(c.get(), osg::Array::BIND_PER_VERTEX);
     g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())));
     return g;
 }
@@ -282,8 +282,8 @@ TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
         FidelityLights lights = FidelityLights::Headlight;
         int resolution = 128; // 0: the default bake's
     };
-    auto withState = [](bool colours, const std::function<void(osg::StateSet*)>& set) {
-        osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {2, 1, 0.6f}, colours);
+    auto withState = [](bool colors, const std::function<void(osg::StateSet*)>& set) {
+        osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {2, 1, 0.6f}, colors);
         set(g->getOrCreateStateSet());
         return osg::ref_ptr<osg::Node>(geode(g.get()));
     };

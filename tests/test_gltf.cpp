@@ -255,7 +255,7 @@ TEST(Gltf, MalformedFilesGetClearErrors)
     }
 }
 
-TEST(Gltf, BaseColourTextureAndTexcoords)
+TEST(Gltf, BaseColorTextureAndTexcoords)
 {
     // A 2x2 24-bit BMP (stb decodes it), red green / blue white, embedded as a data URI.
     std::vector<std::uint8_t> bmp = {'B', 'M'};

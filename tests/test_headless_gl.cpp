@@ -12,7 +12,7 @@
 
 namespace {
 
-osg::ref_ptr<osg::Geode> leftHalfQuad(const osg::Vec4& colour)
+osg::ref_ptr<osg::Geode> leftHalfQuad(const osg::Vec4& color)
 {
     osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
     osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
@@ -22,7 +22,7 @@ osg::ref_ptr<osg::Geode> leftHalfQuad(const osg::Vec4& colour)
     v->push_back({0.0f, 1.0f, 0.0f});
     g->setVertexArray(v.get());
     osg::ref_ptr<osg::Vec4Array> c = new osg::Vec4Array;
-    c->push_back(colour);
+    c->push_back(color);
     g->setColorArray(c.get(), osg::Array::BIND_OVERALL);
     g->addPrimitiveSet(new osg::DrawArrays(GL_QUADS, 0, 4));
     g->getOrCreateStateSet()->setMode(GL_LIGHTING, osg::StateAttribute::OFF);

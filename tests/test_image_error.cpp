@@ -26,15 +26,15 @@ using osgReliefScenes::Shot;
 
 namespace {
 
-osg::ref_ptr<osg::Node> triangles(osg::Vec3Array* v, osg::Vec3Array* n, const osg::Vec4& colour)
+osg::ref_ptr<osg::Node> triangles(osg::Vec3Array* v, osg::Vec3Array* n, const osg::Vec4& color)
 {
     osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
     g->setVertexArray(v);
     g->setNormalArray(n, osg::Array::BIND_PER_VERTEX);
     g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())));
     osg::ref_ptr<osg::Material> m = new osg::Material;
-    m->setDiffuse(osg::Material::FRONT_AND_BACK, colour);
-    m->setAmbient(osg::Material::FRONT_AND_BACK, colour);
+    m->setDiffuse(osg::Material::FRONT_AND_BACK, color);
+    m->setAmbient(osg::Material::FRONT_AND_BACK, color);
     g->getOrCreateStateSet()->setAttribute(m.get());
     osg::ref_ptr<osg::Geode> geode = new osg::Geode;
     geode->addDrawable(g.get());

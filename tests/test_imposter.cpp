@@ -42,7 +42,7 @@ ReliefAsset assetOf(const Heightfield& f)
 
 struct Frame
 {
-    osg::ref_ptr<osg::Image> colour, depth;
+    osg::ref_ptr<osg::Image> color, depth;
     osg::Matrixd view, projection;
 };
 
@@ -56,15 +56,15 @@ struct Renderer
     Renderer(HeadlessContext* ctx, osg::Node* scene, int width, int height) : w(width), h(height)
     {
         ctx->setUpViewer(viewer, w, h);
-        f.colour = new osg::Image;
-        f.colour->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
-        f.colour->setInternalTextureFormat(GL_RGBA32F_ARB);
+        f.color = new osg::Image;
+        f.color->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
+        f.color->setInternalTextureFormat(GL_RGBA32F_ARB);
         f.depth = new osg::Image;
         f.depth->allocateImage(w, h, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
         f.depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
         osg::Camera* cam = viewer.getCamera();
         cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
-        cam->attach(osg::Camera::COLOR_BUFFER, f.colour.get());
+        cam->attach(osg::Camera::COLOR_BUFFER, f.color.get());
         cam->attach(osg::Camera::DEPTH_BUFFER, f.depth.get());
         cam->setClearColor(osg::Vec4(0, 0, 0, 0));
         cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
@@ -123,7 +123,7 @@ Comparison compare(const Heightfield& field, const Frame& f, Method method, int 
                 case Method::Analytic: cpu = intersectAnalytic(field, r); break;
                 case Method::MaxMip: cpu = intersectMaxMip(field, pyramid, r); break;
             }
-            const float* rgba = reinterpret_cast<const float*>(f.colour->data(px, py));
+            const float* rgba = reinterpret_cast<const float*>(f.color->data(px, py));
             const bool gpu = rgba[3] > 0.5f;
             if (gpu || cpu.hit) ++c.covered;
             if (gpu != cpu.hit) { ++c.mismatched; continue; }
@@ -193,7 +193,7 @@ TEST(ReliefImposter, ConservativeDepthNeverInFrontOfTheHitAndEyeInsideStillDraws
     for (int py = 0; py < h; ++py)
         for (int px = 0; px < w; ++px)
         {
-            const float* rgba = reinterpret_cast<const float*>(f.colour->data(px, py));
+            const float* rgba = reinterpret_cast<const float*>(f.color->data(px, py));
             if (rgba[3] < 0.5f) continue;
             ++covered;
             const osg::Vec3d hp = osg::Vec3d(rgba[0], rgba[1], rgba[2]) * vp;
@@ -275,7 +275,7 @@ TEST(ReliefImposter, EveryShaderVariantLinksAndABrokenOneDrawsNothing)
     int drawn = 0, leftHalf = 0;
     for (int y = 0; y < 120; ++y)
         for (int x = 0; x < 160; ++x)
-            if (reinterpret_cast<const float*>(f.colour->data(x, y))[3] > 0.5f)
+            if (reinterpret_cast<const float*>(f.color->data(x, y))[3] > 0.5f)
             {
                 ++drawn;
                 if (x < 80) ++leftHalf;
@@ -307,7 +307,7 @@ TEST(ReliefImposter, SelfShadowDarkensWhatTheHeightfieldHidesFromTheLight)
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
             {
-                const float* p = reinterpret_cast<const float*>(f.colour->data(x, y));
+                const float* p = reinterpret_cast<const float*>(f.color->data(x, y));
                 if (p[3] > 0.5f) lum[std::size_t(y) * w + x] = p[0] + p[1] + p[2];
             }
         return lum;
@@ -360,7 +360,7 @@ TEST(ReliefImposter, OrthographicCameraMatchesTheCpuReference)
                 const Ray r{{a.x(), a.y(), a.z()}, {b.x() - a.x(), b.y() - a.y(), b.z() - a.z()}};
                 const Hit cpu = m == Method::Analytic ? intersectAnalytic(field, r) : m == Method::Exact ? intersectExact(field, r)
                                                                                                : intersectMaxMip(field, pyramid, r);
-                const float* rgba = reinterpret_cast<const float*>(renderer.f.colour->data(px, py));
+                const float* rgba = reinterpret_cast<const float*>(renderer.f.color->data(px, py));
                 const bool gpu = rgba[3] > 0.5f;
                 if (gpu || cpu.hit) ++covered;
                 if (gpu != cpu.hit || (gpu && glm::length(glm::dvec3(rgba[0], rgba[1], rgba[2]) - cpu.uvw) * 48 > 0.05)) ++differ;
@@ -384,7 +384,7 @@ TEST(ReliefImposter, CrossFadeKeepsExactlyTheDitherMasksPixels)
     std::vector<bool> full(std::size_t(w) * h);
     const Frame& f = renderer.render(45.0);
     for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) full[std::size_t(y) * w + x] = reinterpret_cast<const float*>(f.colour->data(x, y))[3] > 0.5f;
+        for (int x = 0; x < w; ++x) full[std::size_t(y) * w + x] = reinterpret_cast<const float*>(f.color->data(x, y))[3] > 0.5f;
     const int bayer[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
     for (float fade : {0.25f, 0.5f, 0.8f})
     {
@@ -397,7 +397,7 @@ TEST(ReliefImposter, CrossFadeKeepsExactlyTheDitherMasksPixels)
                 if (!full[std::size_t(y) * w + x]) continue;
                 ++covered;
                 const bool keep = (bayer[(y & 3) * 4 + (x & 3)] + 0.5f) / 16.0f < fade;
-                const bool drawn = reinterpret_cast<const float*>(g.colour->data(x, y))[3] > 0.5f;
+                const bool drawn = reinterpret_cast<const float*>(g.color->data(x, y))[3] > 0.5f;
                 kept += drawn;
                 wrong += keep != drawn;
             }
@@ -437,7 +437,7 @@ TEST(ReliefImposter, AMillionUnitsFromTheOriginKeepsItsDetail)
             Ray r;
             ASSERT_TRUE(proj.toNormalizedRay({eye.x(), eye.y(), eye.z()}, {far.x() - eye.x(), far.y() - eye.y(), far.z() - eye.z()}, r));
             const Hit cpu = intersectAnalytic(field, r);
-            const float* rgba = reinterpret_cast<const float*>(f.colour->data(px, py));
+            const float* rgba = reinterpret_cast<const float*>(f.color->data(px, py));
             const bool gpu = rgba[3] > 0.5f;
             if (gpu || cpu.hit) ++covered;
             if (gpu != cpu.hit || (gpu && glm::length(glm::dvec3(rgba[0], rgba[1], rgba[2]) - cpu.uvw) * 48 > 0.05)) ++differ;

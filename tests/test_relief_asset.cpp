@@ -134,7 +134,7 @@ ReliefAsset hullAsset()
     m1.emission[0] = {0.5f, 0.25f, 0.0f, 1.0f};
     m1.specular[1] = {1.0f, 1.0f, 1.0f, 1.0f};
     m1.shininess[0] = 64.0f;
-    m1.vertexColour = {0.2f, 0.4f, 0.6f, 0.8f};
+    m1.vertexColor = {0.2f, 0.4f, 0.6f, 0.8f};
     a.materials = {m0, m1};
     std::mt19937 rng(9);
     std::uniform_real_distribution<float> u(0.0f, 1.0f);

@@ -1,5 +1,6 @@
 // ReliefLOD: which child the renderer actually drew, against the sphere's projected size.
 #include "LodView.h"
+#include "ReliefLODAccess.h"
 
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefBaker>
@@ -44,7 +45,7 @@ std::vector<bool> coverage(const View& v)
 }
 
 // The imposter of a ball, baked on the headless context (its error is what the bake measured).
-osg::ref_ptr<ReliefImposter> bakedBall(HeadlessContext* ctx, const osg::Vec4& colour)
+osg::ref_ptr<ReliefImposter> bakedBall(HeadlessContext* ctx, const osg::Vec4& color)
 {
     BakeOptions o;
     o.depthResolution = 64;
@@ -56,7 +57,7 @@ osg::ref_ptr<ReliefImposter> bakedBall(HeadlessContext* ctx, const osg::Vec4& co
     BakeReport report;
     std::string error;
     osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
-    osg::ref_ptr<osg::Node> mesh = ball(colour, 1.0f);
+    osg::ref_ptr<osg::Node> mesh = ball(color, 1.0f);
     if (!ReliefBaker(ctx).bake(mesh.get(), o, asset, report, error) || !imposter->setAsset(asset, error))
     {
         ADD_FAILURE() << error;
@@ -356,12 +357,12 @@ TEST(ReliefLOD, ForgetsDeletedCameras)
             views.emplace_back(new View(ctx.get(), l.get(), 64, 64));
             views.back()->frameAt(45.0, l->getBound().radius(), 50.0);
         }
-        EXPECT_EQ(l->getNumCamerasRemembered(), 4u);
+        EXPECT_EQ(osgRelief::detail::ReliefLODAccess::camerasRemembered(*l), 4u);
     }
     // Those cameras are gone; a new one (perhaps at one of their addresses) is the only one left.
     View v(ctx.get(), l.get(), 64, 64);
     v.frameAt(45.0, l->getBound().radius(), 150.0);
-    EXPECT_EQ(l->getNumCamerasRemembered(), 1u);
+    EXPECT_EQ(osgRelief::detail::ReliefLODAccess::camerasRemembered(*l), 1u);
     EXPECT_EQ(v.drawn(), 'm') << "a new camera starts from its own size, not a deleted camera's choice";
 }
 

@@ -121,7 +121,7 @@ bool corpusModels(const std::string& dir, std::vector<Model>& out, std::string& 
 
 // The city's archetypes carry per-vertex colours; a user would show them as AC3D and OBJ
 // readers do, with the material's colour mode taking the vertex colour.
-osg::ref_ptr<osg::Node> vertexColoured(osg::Node* mesh)
+osg::ref_ptr<osg::Node> vertexColored(osg::Node* mesh)
 {
     osg::ref_ptr<osg::Group> g = new osg::Group;
     osg::ref_ptr<osg::Material> m = new osg::Material;
@@ -261,7 +261,7 @@ int runFidelity(const FidelityBenchOptions& opt)
     }
     for (int a = 0; a < opt.archetypes; ++a)
         models.push_back({"archetype-" + std::to_string(a), "city",
-                          "", vertexColoured(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(a)).get())});
+                          "", vertexColored(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(a)).get())});
     if (opt.objects)
         for (const char* name : {"car", "statue"}) models.push_back({name, "own", "", osgReliefScenes::object(name).get()});
     if (models.empty())

@@ -380,8 +380,8 @@ osg::ref_ptr<osg::Node> bumpySphere(int slices, int stacks)
             const unsigned a = j * (slices + 1) + i, b = a + 1, c = a + slices + 1, d = c + 1;
             for (unsigned k : {a, c, d, a, d, b}) tris->push_back(k);
         }
-    const osg::Vec4 colour(0.7f, 0.6f, 0.5f, 1.0f);
-    return meshNode(v.get(), n.get(), tris.get(), &colour);
+    const osg::Vec4 color(0.7f, 0.6f, 0.5f, 1.0f);
+    return meshNode(v.get(), n.get(), tris.get(), &color);
 }
 
 // Boxes as one triangle mesh (a stepped tower with a cantilevered balcony: not a heightfield).
@@ -405,8 +405,8 @@ osg::ref_ptr<osg::Node> tower()
     box({-0.4f, -0.4f, 2.2f}, {0.4f, 0.4f, 2.8f});
     box({1.0f, -0.5f, 0.7f}, {1.6f, 0.5f, 0.8f}); // balcony, open underneath
     for (int k = 0; k < 4; ++k) box({-1.1f, -0.8f + 0.45f * k, 0.3f}, {-1.0f, -0.55f + 0.45f * k, 0.9f}); // window frames
-    const osg::Vec4 colour(0.85f, 0.75f, 0.6f, 1.0f);
-    return meshNode(v.get(), n.get(), new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())), &colour);
+    const osg::Vec4 color(0.85f, 0.75f, 0.6f, 1.0f);
+    return meshNode(v.get(), n.get(), new osg::DrawArrays(GL_TRIANGLES, 0, GLsizei(v->size())), &color);
 }
 
 int writePicture(const std::string& path)
@@ -526,12 +526,12 @@ int runGpu(const Options& opt)
     const int w = 800, h = 600, frames = opt.quick ? 2 : 5;
     osgViewer::Viewer viewer;
     ctx->setUpViewer(viewer, w, h);
-    osg::ref_ptr<osg::Image> colour = new osg::Image;
-    colour->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
-    colour->setInternalTextureFormat(GL_RGBA32F_ARB);
+    osg::ref_ptr<osg::Image> color = new osg::Image;
+    color->allocateImage(w, h, 1, GL_RGBA, GL_FLOAT);
+    color->setInternalTextureFormat(GL_RGBA32F_ARB);
     osg::Camera* cam = viewer.getCamera();
     cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
-    cam->attach(osg::Camera::COLOR_BUFFER, colour.get());
+    cam->attach(osg::Camera::COLOR_BUFFER, color.get());
     cam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
     cam->setClearColor(osg::Vec4(0, 0, 0, 0));
     cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
@@ -605,7 +605,7 @@ int runGpu(const Options& opt)
                 for (int y = 0; y < h; ++y)
                     for (int x = 0; x < w; ++x)
                     {
-                        const float* p = reinterpret_cast<const float*>(colour->data(x, y));
+                        const float* p = reinterpret_cast<const float*>(color->data(x, y));
                         if (p[3] > 0.5f) { sum += p[0]; ++covered; }
                     }
                 md << " " << fmt(ms.first) << " / " << fmt(ms.second) << " / " << fmt(covered ? sum / covered : 0.0) << " |";

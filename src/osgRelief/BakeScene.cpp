@@ -1,4 +1,5 @@
 #include "BakeScene.h"
+#include "GlmOsg.h"
 
 #include <osg/AlphaFunc>
 #include <osg/Geometry>
@@ -64,8 +65,6 @@ public:
         g.dirtyBound();
     }
 };
-
-glm::vec4 toGlm(const osg::Vec4& v) { return {v.x(), v.y(), v.z(), v.w()}; }
 
 // What OSG's State would have in force for a drawable: the state sets from the root down, where
 // a value marked OVERRIDE keeps its place against those below it unless they are PROTECTED.
@@ -159,10 +158,10 @@ public:
             const osg::Material::Face faces[2] = {osg::Material::FRONT, osg::Material::BACK};
             for (int f = 0; f < 2; ++f)
             {
-                m.emission[f] = toGlm(mat->getEmission(faces[f]));
-                m.ambient[f] = toGlm(mat->getAmbient(faces[f]));
-                m.diffuse[f] = toGlm(mat->getDiffuse(faces[f]));
-                m.specular[f] = toGlm(mat->getSpecular(faces[f]));
+                m.emission[f] = detail::toGlm(mat->getEmission(faces[f]));
+                m.ambient[f] = detail::toGlm(mat->getAmbient(faces[f]));
+                m.diffuse[f] = detail::toGlm(mat->getDiffuse(faces[f]));
+                m.specular[f] = detail::toGlm(mat->getSpecular(faces[f]));
                 m.shininess[f] = std::clamp(mat->getShininess(faces[f]), 0.0f, 128.0f);
             }
             switch (mat->getColorMode())
@@ -215,16 +214,16 @@ public:
             if (m.texture == ReliefMaterial::Texture::None) m.texture = ReliefMaterial::Texture::Modulate;
         }
         const osg::Geometry* g = d.asGeometry();
-        bool vertexColour = g && g->getColorArray() && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
+        bool vertexColor = g && g->getColorArray() && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
         // One colour for the whole part (an overall binding, or every vertex the same, as OSG's
         // AC3D reader makes them): it belongs to the material, no texture of colours is needed.
-        if (vertexColour)
+        if (vertexColor)
         {
             const osg::Array* a = g->getColorArray();
             const osg::Vec4Array* c4 = dynamic_cast<const osg::Vec4Array*>(a);
             const osg::Vec4ubArray* c4ub = dynamic_cast<const osg::Vec4ubArray*>(a);
             auto at = [&](std::size_t k) {
-                if (c4) return toGlm((*c4)[k]);
+                if (c4) return detail::toGlm((*c4)[k]);
                 const osg::Vec4ub& u = (*c4ub)[k];
                 return glm::vec4(u.r(), u.g(), u.b(), u.a()) / 255.0f;
             };
@@ -233,15 +232,15 @@ public:
             for (std::size_t k = 1; k < n && uniform; ++k) uniform = at(k) == at(0);
             if (uniform)
             {
-                m.vertexColour = at(0);
-                vertexColour = false;
+                m.vertexColor = at(0);
+                vertexColor = false;
             }
         }
         // Under lighting the vertex colour counts only through the colour mode (GL_COLOR_MATERIAL),
         // which for a part with no material of its own is the one in force where it is drawn
         // (OSG's default: ambient and diffuse).
-        const bool litColour = m.colorMode != ReliefMaterial::ColorMode::Off || m.inherit;
-        if (vertexColour && (litColour || m.lighting == ReliefMaterial::Lighting::Off)) scene->vertexColours = true;
+        const bool litColor = m.colorMode != ReliefMaterial::ColorMode::Off || m.inherit;
+        if (vertexColor && (litColor || m.lighting == ReliefMaterial::Lighting::Off)) scene->vertexColors = true;
 
         int alphaFunc = 0;
         float alphaRef = 0.0f;
@@ -274,8 +273,8 @@ public:
         }
         osg::StateSet* ss = d.getOrCreateStateSet();
         ss->addUniform(new osg::Uniform("osgRelief_materialIndex", float(index)));
-        ss->addUniform(new osg::Uniform("osgRelief_useVertexColour", vertexColour));
-        ss->addUniform(new osg::Uniform("osgRelief_vertexColour", osg::Vec4(m.vertexColour.r, m.vertexColour.g, m.vertexColour.b, m.vertexColour.a)));
+        ss->addUniform(new osg::Uniform("osgRelief_useVertexColor", vertexColor));
+        ss->addUniform(new osg::Uniform("osgRelief_vertexColor", osg::Vec4(m.vertexColor.r, m.vertexColor.g, m.vertexColor.b, m.vertexColor.a)));
         ss->addUniform(new osg::Uniform("osgRelief_useTexture", textured));
         ss->addUniform(new osg::Uniform("osgRelief_textureMode", int(m.texture)));
         ss->addUniform(new osg::Uniform("osgRelief_texture", 0));
@@ -304,8 +303,8 @@ private:
 };
 
 const char* kBakeVS = R"(#version 120
-uniform bool osgRelief_useVertexColour;
-uniform vec4 osgRelief_vertexColour;
+uniform bool osgRelief_useVertexColor;
+uniform vec4 osgRelief_vertexColor;
 varying vec3 osgRelief_n;
 varying vec4 osgRelief_c;
 varying vec2 osgRelief_tc;
@@ -313,7 +312,7 @@ varying vec2 osgRelief_tc1, osgRelief_tc2, osgRelief_tc3;
 void main()
 {
     osgRelief_n = gl_NormalMatrix * gl_Normal;
-    osgRelief_c = osgRelief_useVertexColour ? gl_Color : osgRelief_vertexColour;
+    osgRelief_c = osgRelief_useVertexColor ? gl_Color : osgRelief_vertexColor;
     osgRelief_tc = (gl_TextureMatrix[0] * gl_MultiTexCoord0).xy;
     // (A unit without coordinates of its own reads GL's current ones, (0, 0, 0, 1).)
     osgRelief_tc1 = (gl_TextureMatrix[1] * gl_MultiTexCoord1).xy;

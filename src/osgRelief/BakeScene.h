@@ -20,7 +20,7 @@ struct BakeScene
 {
     osg::ref_ptr<osg::Node> graph;        ///< a deep copy of the node, tagged
     std::vector<ReliefMaterial> materials; ///< what the drawables' material indices name
-    bool vertexColours = false;           ///< some drawable has a colour array the pipeline uses
+    bool vertexColors = false;           ///< some drawable has a colour array the pipeline uses
     bool allBlended = true;               ///< every drawable is blended (a glass): keep faint parts too
     std::vector<std::string> notes;       ///< what the copy drops or approximates, for the report
 };

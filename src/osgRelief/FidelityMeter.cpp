@@ -93,7 +93,7 @@ private:
 struct FidelityMeter::Pass
 {
     osgViewer::Viewer viewer;
-    osg::ref_ptr<osg::Image> colour, depth;
+    osg::ref_ptr<osg::Image> color, depth;
     osg::ref_ptr<osg::Group> root, content;
     int width = 0, height = 0;
 
@@ -102,14 +102,14 @@ struct FidelityMeter::Pass
     Pass(HeadlessContext* ctx, int w, int h, FidelityLights lights, bool coverage) : width(w), height(h)
     {
         ctx->setUpViewer(viewer, w, h);
-        colour = new osg::Image;
-        colour->allocateImage(w, h, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+        color = new osg::Image;
+        color->allocateImage(w, h, 1, GL_RGBA, GL_UNSIGNED_BYTE);
         depth = new osg::Image;
         depth->allocateImage(w, h, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
         depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
         osg::Camera* cam = viewer.getCamera();
         cam->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
-        cam->attach(osg::Camera::COLOR_BUFFER, colour.get());
+        cam->attach(osg::Camera::COLOR_BUFFER, color.get());
         cam->attach(osg::Camera::DEPTH_BUFFER, depth.get());
         cam->setClearColor(osg::Vec4(0, 0, 0, 0));
         cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
@@ -194,7 +194,7 @@ FidelityMeter::FidelityMeter(HeadlessContext* context, const FidelityOptions& op
     if (!(_options.fieldOfView > 1.0 && _options.fieldOfView < 150.0)) _options.fieldOfView = 30.0;
     if (_options.directions.empty()) _options.directions = fidelityDirections();
     const int size = int(std::ceil(1.1 * _options.diameter)) + 2;
-    _colour = std::make_unique<Pass>(context, size * _options.supersample, size * _options.supersample, _options.lights, false);
+    _color = std::make_unique<Pass>(context, size * _options.supersample, size * _options.supersample, _options.lights, false);
     _coverage = std::make_unique<Pass>(context, size * _options.supersample, size * _options.supersample, _options.lights, true);
 }
 
@@ -203,7 +203,7 @@ FidelityMeter::~FidelityMeter() = default;
 void FidelityMeter::release(osg::Node* node)
 {
     if (!node) return;
-    _colour->release(node);
+    _color->release(node);
     _coverage->release(node);
 }
 
@@ -218,7 +218,7 @@ osg::BoundingSphere FidelityMeter::frame(osg::Node* node)
 FidelityImage FidelityMeter::shoot(osg::Node* node, const osg::BoundingSphere& sphere, const osg::Vec3d& direction)
 {
     const int s = _options.supersample;
-    Pass& p = *_colour;
+    Pass& p = *_color;
     p.aim(sphere, direction, _options.fieldOfView, double(_options.diameter) * s);
     p.draw(node);
     // Coverage and depth in a second pass: alpha-tested at one half, blending off, the
@@ -251,7 +251,7 @@ FidelityImage FidelityMeter::shoot(osg::Node* node, const osg::BoundingSphere& s
         for (int x = 0; x < p.width; ++x)
         {
             const std::size_t i = std::size_t(y / s) * im.width + x / s;
-            const unsigned char* col = p.colour->data(x, y);
+            const unsigned char* col = p.color->data(x, y);
             for (int k = 0; k < 3; ++k) im.rgb[3 * i + k] += inv * (col[k] / 255.0f);
             const float z = *reinterpret_cast<const float*>(c.depth->data(x, y));
             if (!(z < 1.0f)) continue;

@@ -202,7 +202,7 @@ bool ReliefMaterial::operator==(const ReliefMaterial& o) const
             shininess[f] != o.shininess[f])
             return false;
     return inherit == o.inherit && colorMode == o.colorMode && lighting == o.lighting && texture == o.texture && blend == o.blend &&
-           vertexColour == o.vertexColour;
+           vertexColor == o.vertexColor;
 }
 
 ReliefProjection ReliefView::projection() const
@@ -261,7 +261,7 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
                     for (int k = 0; k < 4; ++k) w.f32((*v)[k]);
                 w.f32(m.shininess[f]);
             }
-            for (int k = 0; k < 4; ++k) w.f32(m.vertexColour[k]);
+            for (int k = 0; k < 4; ++k) w.f32(m.vertexColor[k]);
         }
         w.end(c);
     }
@@ -496,9 +496,9 @@ bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, 
                 }
                 for (int c = 0; c < 4 && r.error.empty(); ++c)
                 {
-                    m.vertexColour[c] = r.f32("vertex colour");
-                    if (r.error.empty() && !(m.vertexColour[c] >= -16.0f && m.vertexColour[c] <= 16.0f))
-                        r.fail(which + "vertex colour component " + std::to_string(c) + " is " + num(m.vertexColour[c]) + ", expected a finite value in [-16, 16]");
+                    m.vertexColor[c] = r.f32("vertex colour");
+                    if (r.error.empty() && !(m.vertexColor[c] >= -16.0f && m.vertexColor[c] <= 16.0f))
+                        r.fail(which + "vertex colour component " + std::to_string(c) + " is " + num(m.vertexColor[c]) + ", expected a finite value in [-16, 16]");
                 }
                 asset.materials.push_back(m);
             }

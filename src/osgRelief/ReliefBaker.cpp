@@ -4,6 +4,7 @@
 #include <osgRelief/SafetyRadius>
 
 #include "BakeScene.h"
+#include "GlmOsg.h"
 #include "Parallel.h"
 
 #include <osg/ComputeBoundsVisitor>
@@ -22,7 +23,6 @@
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
-#include <glm/gtc/type_ptr.hpp>
 
 #include <algorithm>
 #include <iomanip>
@@ -76,8 +76,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-osg::Matrixd toOsg(const glm::dmat4& m) { return osg::Matrixd(glm::value_ptr(m)); }
-
 // World-space triangles of a graph, for measuring the bake against the mesh.
 struct TriangleCollector
 {
@@ -88,7 +86,7 @@ struct TriangleCollector
         for (const osg::Vec3& v : {a, b, c})
         {
             const osg::Vec3d w = osg::Vec3d(v) * matrix;
-            out->push_back({w.x(), w.y(), w.z()});
+            out->push_back(detail::toGlm(w));
         }
     }
 };
@@ -115,7 +113,7 @@ osg::ref_ptr<osg::Camera> passCamera(const glm::dmat4& worldToNormalized, int w,
     const glm::dmat4 toNdc = glm::translate(glm::dmat4(1.0), glm::dvec3(-1.0)) * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
     osg::ref_ptr<osg::Camera> cam = new osg::Camera;
     cam->setReferenceFrame(osg::Transform::ABSOLUTE_RF);
-    cam->setProjectionMatrix(toOsg(toNdc * worldToNormalized));
+    cam->setProjectionMatrix(detail::toOsg(toNdc * worldToNormalized));
     cam->setViewMatrix(osg::Matrixd::identity());
     cam->setViewport(0, 0, w, h);
     cam->setRenderOrder(osg::Camera::PRE_RENDER);
@@ -148,8 +146,8 @@ struct PlannedView
 // delta = 2.5 (extent + 2 delta) / N), thin sides given a little thickness.
 void hullBox(const osg::BoundingBox& bb, int n, glm::dvec3& lo, glm::dvec3& hi)
 {
-    lo = glm::dvec3(bb.xMin(), bb.yMin(), bb.zMin());
-    hi = glm::dvec3(bb.xMax(), bb.yMax(), bb.zMax());
+    lo = detail::toGlm(osg::Vec3d(bb._min));
+    hi = detail::toGlm(osg::Vec3d(bb._max));
     const glm::dvec3 e = hi - lo;
     const double big = std::max({e.x, e.y, e.z, 1e-9});
     const double delta = 2.5 * big / std::max(1.0, double(n) - 5.0);
@@ -296,13 +294,13 @@ struct Rendered
 int hullSupersample(int n) { return std::clamp(1024 / std::max(1, n), 1, 4); }
 
 // Supersampling of the colour pass, likewise.
-int colourSupersample(int n) { return std::clamp(1024 / std::max(1, n), 1, 4); }
+int colorSupersample(int n) { return std::clamp(1024 / std::max(1, n), 1, 4); }
 
 // Colour-pass samples (n s x n s; colour alpha 255 where covered) to texels: RGB the mean over
 // the texel's samples with the uncovered ones black (premultiplied by coverage), alpha the
 // covered share; the vertex colour likewise, the material index of the most samples; the normal
 // the mean over the covered samples, the surface their largest depth.
-void boxFilterColour(const std::uint8_t* colour, const std::uint8_t* vci, const float* normals, const float* depth, int n, int s,
+void boxFilterColor(const std::uint8_t* color, const std::uint8_t* vci, const float* normals, const float* depth, int n, int s,
                      std::vector<std::uint8_t>& rgba, std::vector<std::uint8_t>& outVci, std::vector<glm::vec3>* outNormals,
                      std::vector<float>* outSurface)
 {
@@ -323,8 +321,8 @@ void boxFilterColour(const std::uint8_t* colour, const std::uint8_t* vci, const 
                 for (int a = 0; a < s; ++a)
                 {
                     const std::size_t sample = std::size_t(j * s + b) * S + i * s + a, q = sample * 4;
-                    if (colour[q + 3] == 0) continue;
-                    for (int k = 0; k < 4; ++k) sum[k] += colour[q + k];
+                    if (color[q + 3] == 0) continue;
+                    for (int k = 0; k < 4; ++k) sum[k] += color[q + k];
                     for (int k = 0; k < 3; ++k) vsum[k] += vci[q + k];
                     ++votes[vci[q + 3]];
                     ++covered;
@@ -517,18 +515,18 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
         {
             osgViewer::Viewer viewer;
             osg::ref_ptr<osg::Group> root = new osg::Group;
-            osg::ref_ptr<osg::Camera> heightCam, colourCam;
-            osg::ref_ptr<osg::Image> depth, normals, colour, vci, colourNormals, colourDepth;
+            osg::ref_ptr<osg::Camera> heightCam, colorCam;
+            osg::ref_ptr<osg::Image> depth, normals, color, vci, colorNormals, colorDepth;
             int S = 0, cr = 0;
             bool hull = false;
         };
         std::unique_ptr<Passes> passes;
-        auto renderOne = [&](const PlannedView& view, bool withColour, Rendered& r) {
+        auto renderOne = [&](const PlannedView& view, bool withColor, Rendered& r) {
             const int n = o.depthResolution;
             const int s = view.hull ? hullSupersample(n) : 1, S = n * s;
             // Colour at cs x cs samples per texel, box-filtered below: a texel holds the mean over
             // its area, as the mesh's pixel does when supersampled, not the colour at its centre.
-            const int cs = o.colorResolution > 0 ? colourSupersample(o.colorResolution) : 1;
+            const int cs = o.colorResolution > 0 ? colorSupersample(o.colorResolution) : 1;
             const int cr = o.colorResolution * cs;
             const glm::dmat4& M = view.projection.worldToNormalized();
             const glm::dmat4 toNdc = glm::translate(glm::dmat4(1.0), glm::dvec3(-1.0)) * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
@@ -571,26 +569,26 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
                 p.root->addChild(p.heightCam.get());
                 if (o.colorResolution > 0)
                 {
-                    p.colourCam = passCamera(M, cr, cr);
-                    p.colour = new osg::Image;
-                    p.colour->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+                    p.colorCam = passCamera(M, cr, cr);
+                    p.color = new osg::Image;
+                    p.color->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
                     p.vci = new osg::Image;
                     p.vci->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-                    p.colourNormals = new osg::Image;
-                    p.colourNormals->allocateImage(cr, cr, 1, GL_RGBA, GL_FLOAT);
-                    p.colourNormals->setInternalTextureFormat(GL_RGBA32F_ARB);
-                    p.colourDepth = new osg::Image;
-                    p.colourDepth->allocateImage(cr, cr, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
-                    p.colourDepth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
-                    p.colourCam->attach(osg::Camera::COLOR_BUFFER0, p.colour.get());
-                    p.colourCam->attach(osg::Camera::COLOR_BUFFER1, p.vci.get());
-                    p.colourCam->attach(osg::Camera::COLOR_BUFFER2, p.colourNormals.get());
-                    p.colourCam->attach(osg::Camera::DEPTH_BUFFER, p.colourDepth.get());
-                    p.colourCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-                    p.colourCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 1));
-                    p.colourCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
-                    p.colourCam->addChild(scene.graph.get());
-                    p.root->addChild(p.colourCam.get());
+                    p.colorNormals = new osg::Image;
+                    p.colorNormals->allocateImage(cr, cr, 1, GL_RGBA, GL_FLOAT);
+                    p.colorNormals->setInternalTextureFormat(GL_RGBA32F_ARB);
+                    p.colorDepth = new osg::Image;
+                    p.colorDepth->allocateImage(cr, cr, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
+                    p.colorDepth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
+                    p.colorCam->attach(osg::Camera::COLOR_BUFFER0, p.color.get());
+                    p.colorCam->attach(osg::Camera::COLOR_BUFFER1, p.vci.get());
+                    p.colorCam->attach(osg::Camera::COLOR_BUFFER2, p.colorNormals.get());
+                    p.colorCam->attach(osg::Camera::DEPTH_BUFFER, p.colorDepth.get());
+                    p.colorCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+                    p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 1));
+                    p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
+                    p.colorCam->addChild(scene.graph.get());
+                    p.root->addChild(p.colorCam.get());
                 }
                 p.viewer.setSceneData(p.root.get());
                 p.viewer.realize();
@@ -601,19 +599,19 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
                 }
             }
             Passes& p = *passes;
-            p.heightCam->setProjectionMatrix(toOsg(toNdc * M));
-            if (p.colourCam.valid())
+            p.heightCam->setProjectionMatrix(detail::toOsg(toNdc * M));
+            if (p.colorCam.valid())
             {
-                p.colourCam->setProjectionMatrix(toOsg(toNdc * M));
-                p.colourCam->setNodeMask(withColour ? ~0u : 0u);
+                p.colorCam->setProjectionMatrix(detail::toOsg(toNdc * M));
+                p.colorCam->setNodeMask(withColor ? ~0u : 0u);
             }
             p.viewer.frame();
             osg::Image* depth = p.depth.get();
             osg::Image* normals = p.normals.get(); // null where the colour pass gives the normals
-            osg::Image* colour = withColour ? p.colour.get() : nullptr;
+            osg::Image* color = withColor ? p.color.get() : nullptr;
             osg::Image* vci = p.vci.get();
-            osg::Image* colourNormals = p.colourNormals.get();
-            osg::Image* colourDepth = p.colourDepth.get();
+            osg::Image* colorNormals = p.colorNormals.get();
+            osg::Image* colorDepth = p.colorDepth.get();
 
             const float* d = reinterpret_cast<const float*>(depth->data());
             const float* nm = normals ? reinterpret_cast<const float*>(normals->data()) : nullptr;
@@ -637,12 +635,12 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
             // Box, frustum and hull views: the zero border keeps side entries above the surface.
             // The cube views keep their real heights there and are clipped to their pyramid instead.
             if (!view.cube) r.heights.clearBorder();
-            if (colour)
+            if (color)
             {
                 // Normals (and a hull view's surface) are shading data: at the colour resolution.
                 r.colorRes = o.colorResolution;
-                boxFilterColour(colour->data(), vci->data(), reinterpret_cast<const float*>(colourNormals->data()),
-                                reinterpret_cast<const float*>(colourDepth->data()), r.colorRes, cs, r.rgba, r.vci,
+                boxFilterColor(color->data(), vci->data(), reinterpret_cast<const float*>(colorNormals->data()),
+                                reinterpret_cast<const float*>(colorDepth->data()), r.colorRes, cs, r.rgba, r.vci,
                                 o.normals ? &r.normals : nullptr, view.hull ? &r.surface : nullptr);
                 r.normalRes = r.colorRes;
             }
@@ -765,8 +763,8 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
         if (!o.normals) report.leftOut.push_back("normals: not asked for (lighting off)");
         if (o.colorResolution == 0) report.leftOut.push_back("colour: not asked for");
         // Vertex colours and material indices only where they say something.
-        const bool keepVci = o.colorResolution > 0 && scene.vertexColours;
-        const bool keepIndex = o.colorResolution > 0 && !scene.vertexColours && scene.materials.size() > 1;
+        const bool keepVci = o.colorResolution > 0 && scene.vertexColors;
+        const bool keepIndex = o.colorResolution > 0 && !scene.vertexColors && scene.materials.size() > 1;
         if (o.colorResolution > 0)
         {
             asset.materials = scene.materials;
@@ -947,7 +945,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     if (corners.empty())
         return fail(dropped ? "all " + std::to_string(dropped) + " triangles have NaN or infinite vertices" : "the node has no triangles");
     osg::BoundingBox bb;
-    for (const glm::dvec3& v : corners) bb.expandBy(osg::Vec3d(v.x, v.y, v.z));
+    for (const glm::dvec3& v : corners) bb.expandBy(detail::toOsg(v));
     const BakeJob job{_context.get(), node, o, corners, bb, dropped};
 
     report = BakeReport();
