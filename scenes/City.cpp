@@ -2,6 +2,7 @@
 #include "MeshBuilder.h"
 
 #include <osgRelief/HeadlessContext>
+#include <osgRelief/ShaderSource>
 #include <osgRelief/ReliefBaker>
 #include <osgRelief/Version>
 
@@ -379,42 +380,10 @@ osg::ref_ptr<osg::Node> buildGround(const CityLayout& c)
 
 osg::ref_ptr<osg::Program> meshProgram()
 {
-    static const char* vert = R"(#version 330 compatibility
-out vec3 cityNormal;
-out vec4 cityColor;
-out vec3 cityEye;
-void main()
-{
-    vec4 e = gl_ModelViewMatrix * gl_Vertex;
-    cityEye = e.xyz;
-    cityNormal = gl_NormalMatrix * gl_Normal;
-    cityColor = gl_Color;
-    gl_Position = gl_ProjectionMatrix * e;
-}
-)";
-    // The imposter's lighting (relief.frag): ambient of the light model and light 0, diffuse of
-    // light 0, the normal turned to face the viewer.
-    static const char* frag = R"(#version 330 compatibility
-uniform vec4 osgRelief_tint;
-in vec3 cityNormal;
-in vec4 cityColor;
-in vec3 cityEye;
-out vec4 cityOut;
-void main()
-{
-    vec3 n = normalize(cityNormal);
-    vec3 l = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz)
-                                                 : normalize(gl_LightSource[0].position.xyz - cityEye);
-    if (dot(n, -cityEye) < 0.0) n = -n;
-    vec3 albedo = cityColor.rgb * osgRelief_tint.rgb;
-    cityOut = vec4(albedo * (gl_LightModel.ambient.rgb + gl_LightSource[0].ambient.rgb +
-                             gl_LightSource[0].diffuse.rgb * max(dot(n, l), 0.0)), 1.0);
-}
-)";
     osg::ref_ptr<osg::Program> p = new osg::Program;
     p->setName("osgRelief_cityMesh");
-    p->addShader(new osg::Shader(osg::Shader::VERTEX, vert));
-    p->addShader(new osg::Shader(osg::Shader::FRAGMENT, frag));
+    p->addShader(new osg::Shader(osg::Shader::VERTEX, osgRelief::shaderSource("city_mesh.vert")));
+    p->addShader(new osg::Shader(osg::Shader::FRAGMENT, osgRelief::shaderSource("city_mesh.frag")));
     return p;
 }
 

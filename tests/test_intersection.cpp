@@ -251,6 +251,19 @@ TEST(ClipToUnitBox, HandlesSignedZeroAndOutsideRays)
     EXPECT_DOUBLE_EQ(t1, 0.5);
 }
 
+// Every shader the library and the example city draw with lives in shaders/ and is embedded:
+// the baker's and the city's too (no GLSL left inline in C++).
+TEST(ShaderSource, EveryShaderIsEmbeddedWithItsVersionFirst)
+{
+    for (const char* name : {"relief.vert", "relief.frag", "bake.vert", "bake.frag", "city_mesh.vert", "city_mesh.frag"})
+    {
+        const std::string src = osgRelief::shaderSource(name);
+        EXPECT_EQ(src.rfind("#version ", 0), 0u) << name;
+        EXPECT_NE(src.find("void main()"), std::string::npos) << name;
+    }
+    EXPECT_TRUE(osgRelief::shaderSource("no-such.frag").empty());
+}
+
 // What C++ and GLSL share is written once (src/osgRelief/ShaderConstants.h) and reaches the
 // shader as defines after its #version line.
 TEST(ShaderConstants, TheShaderGetsTheLibrarysValues)

@@ -7,6 +7,7 @@
 
 #include <iomanip>
 #include <map>
+#include <mutex>
 #include <sstream>
 
 namespace osgRelief {
@@ -59,7 +60,11 @@ std::string shaderSource(const std::string& name, const osgDB::Options* options)
         OSG_WARN << "osgRelief: no shader named " << name << std::endl;
         return std::string();
     }
-    // osgDB reads an override through its glsl plugin, on the data path and the caller's paths.
+    // osgDB reads an override through its glsl plugin, on the data path and the caller's paths;
+    // one lookup at a time (the bake and the city build imposters on several threads, and
+    // osgDB's plugin loading is not safe to race).
+    static std::mutex lookup;
+    std::lock_guard<std::mutex> lock(lookup);
     const std::string file = "osgRelief/shaders/" + name;
     osg::ref_ptr<osg::Shader> shader = osgDB::readRefShaderFileWithFallback(osg::Shader::UNDEFINED, file, options, found->second.c_str());
     if (!shader || shader->getFileName().empty()) return withConstants(found->second);

@@ -1,0 +1,61 @@
+#version 120
+// osgRelief: the bake's fragment shader: pass 0 writes the normal, pass 1 the texture colour,
+// the vertex colour with the material index, and the normal. GL's alpha functions: NEVER
+// 0x0200 .. ALWAYS 0x0207.
+uniform int osgRelief_pass;
+uniform float osgRelief_materialIndex;
+uniform bool osgRelief_useTexture;
+uniform int osgRelief_textureMode;
+uniform sampler2D osgRelief_texture;
+uniform bool osgRelief_useTexture1, osgRelief_useTexture2, osgRelief_useTexture3;
+uniform sampler2D osgRelief_texture1, osgRelief_texture2, osgRelief_texture3;
+varying vec2 osgRelief_tc1, osgRelief_tc2, osgRelief_tc3;
+uniform int osgRelief_alphaSource;
+uniform float osgRelief_diffuseAlpha;
+uniform int osgRelief_alphaFunc;
+uniform float osgRelief_alphaRef;
+uniform bool osgRelief_blend;
+uniform float osgRelief_blendThreshold;
+uniform bool osgRelief_normalize;
+varying vec3 osgRelief_n;
+varying vec4 osgRelief_c;
+varying vec2 osgRelief_tc;
+bool passes(float a)
+{
+    if (osgRelief_alphaFunc == 0x0200) return false;
+    if (osgRelief_alphaFunc == 0x0201) return a < osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0202) return a == osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0203) return a <= osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0204) return a > osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0205) return a != osgRelief_alphaRef;
+    if (osgRelief_alphaFunc == 0x0206) return a >= osgRelief_alphaRef;
+    return true;
+}
+void main()
+{
+    vec4 t = osgRelief_useTexture ? texture2D(osgRelief_texture, osgRelief_tc) : vec4(1.0);
+    float a = osgRelief_alphaSource == 1 ? osgRelief_c.a : osgRelief_diffuseAlpha;
+    if (osgRelief_textureMode != 3) a *= t.a; // DECAL keeps the primary alpha
+    // Units 1 to 3, MODULATE: colour and alpha multiplied.
+    vec4 u = vec4(1.0);
+    if (osgRelief_useTexture1) u *= texture2D(osgRelief_texture1, osgRelief_tc1);
+    if (osgRelief_useTexture2) u *= texture2D(osgRelief_texture2, osgRelief_tc2);
+    if (osgRelief_useTexture3) u *= texture2D(osgRelief_texture3, osgRelief_tc3);
+    t.rgb *= u.rgb;
+    a *= u.a;
+    if (osgRelief_alphaFunc != 0 && !passes(a)) discard;
+    // A blended surface below the threshold is seen through, not drawn.
+    if (osgRelief_blend && a < osgRelief_blendThreshold) discard;
+    // The normal as fixed function lights with it: not normalized (a zero one stays zero) unless
+    // the mesh's state asks for it.
+    vec3 n = osgRelief_n;
+    if (osgRelief_normalize && length(n) > 0.0) n = normalize(n);
+    if (osgRelief_pass == 0)
+        gl_FragData[0] = vec4(n, 1.0);
+    else
+    {
+        gl_FragData[0] = vec4(t.rgb, 1.0);
+        gl_FragData[1] = vec4(osgRelief_c.rgb, osgRelief_materialIndex / 255.0);
+        gl_FragData[2] = vec4(n, 1.0);
+    }
+}

@@ -1,0 +1,19 @@
+#version 120
+// osgRelief: the bake's vertex shader (src/osgRelief/BakeScene.cpp draws each view with it).
+uniform bool osgRelief_useVertexColor;
+uniform vec4 osgRelief_vertexColor;
+varying vec3 osgRelief_n;
+varying vec4 osgRelief_c;
+varying vec2 osgRelief_tc;
+varying vec2 osgRelief_tc1, osgRelief_tc2, osgRelief_tc3;
+void main()
+{
+    osgRelief_n = gl_NormalMatrix * gl_Normal;
+    osgRelief_c = osgRelief_useVertexColor ? gl_Color : osgRelief_vertexColor;
+    osgRelief_tc = (gl_TextureMatrix[0] * gl_MultiTexCoord0).xy;
+    // (A unit without coordinates of its own reads GL's current ones, (0, 0, 0, 1).)
+    osgRelief_tc1 = (gl_TextureMatrix[1] * gl_MultiTexCoord1).xy;
+    osgRelief_tc2 = (gl_TextureMatrix[2] * gl_MultiTexCoord2).xy;
+    osgRelief_tc3 = (gl_TextureMatrix[3] * gl_MultiTexCoord3).xy;
+    gl_Position = ftransform();
+}
