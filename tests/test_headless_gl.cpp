@@ -100,7 +100,7 @@ TEST(HeadlessContext, ForcedPlatformIsHonouredOrExplained)
     // An impossible minimum version is refused with the version in the message.
     osgRelief::HeadlessContext::Options tooNew;
     tooNew.minMajor = 9;
-    osg::ref_ptr<osgRelief::HeadlessContext> none = osgRelief::HeadlessContext::create(error, tooNew);
+    osg::ref_ptr<osgRelief::HeadlessContext> none = osgRelief::HeadlessContext::create(tooNew, error);
     EXPECT_FALSE(none.valid());
     EXPECT_NE(error.find("9.3"), std::string::npos) << error;
 }
@@ -111,7 +111,7 @@ TEST(HeadlessContext, AContextBelowTheNeededVersionIsRefusedWithAReason)
     osgRelief::HeadlessContext::Options o;
     o.minMajor = 9;
     o.minMinor = 9;
-    osg::ref_ptr<osgRelief::HeadlessContext> ctx = osgRelief::HeadlessContext::create(error, o);
+    osg::ref_ptr<osgRelief::HeadlessContext> ctx = osgRelief::HeadlessContext::create(o, error);
     EXPECT_FALSE(ctx.valid());
     EXPECT_NE(error.find("9.9"), std::string::npos) << error;
     // And the program goes on: a context of the usual version still comes.

@@ -227,7 +227,7 @@ TEST(ReliefAsset, RoundTripIsBitExact)
     const ReliefAsset a = sampleAsset();
     const std::string path = (dir.path / "car.relief").string();
     std::string error;
-    ASSERT_TRUE(writeReliefAsset(a, path, error, exact())) << error;
+    ASSERT_TRUE(writeReliefAsset(a, path, exact(), error)) << error;
     ReliefAsset b;
     ASSERT_TRUE(readReliefAsset(path, b, error)) << error;
     expectSame(a, b);

@@ -219,7 +219,7 @@ int main(int argc, char** argv)
     const fs::path rel = fs::relative(fs::absolute(fs::path(input)), outDir, ec);
     asset.source = ec ? fs::absolute(fs::path(input)).string() : rel.generic_string();
 
-    if (!writeReliefAsset(asset, output, error, write)) return fail(error);
+    if (!writeReliefAsset(asset, output, write, error)) return fail(error);
     std::cout << report.text() << "wrote " << output << " (" << fs::file_size(output) << " bytes, layout " << report.layout << ", source "
               << asset.source << ")\n";
     // (A poor verdict was said once already: the baker warns through OSG's notify stream, and

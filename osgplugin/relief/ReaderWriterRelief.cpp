@@ -254,7 +254,7 @@ public:
             {
                 osgRelief::ReliefWriteOptions w;
                 w.quantize8 = !option(options, "quantize8").empty();
-                if (!osgRelief::writeReliefAsset(asset, path, error, w))
+                if (!osgRelief::writeReliefAsset(asset, path, w, error))
                 {
                     OSG_WARN << "osgdb_relief: not cached: " << error << std::endl;
                 }
@@ -296,7 +296,7 @@ public:
         if (imposter)
         {
             if (!imposter->getAsset()) return WriteResult(file + ": the ReliefImposter holds no asset");
-            if (!osgRelief::writeReliefAsset(*imposter->getAsset(), file, error, w)) return WriteResult(error);
+            if (!osgRelief::writeReliefAsset(*imposter->getAsset(), file, w, error)) return WriteResult(error);
             return WriteResult::FILE_SAVED;
         }
         // Any other node: bake it. The copy keeps the caller's node untouched.
@@ -315,7 +315,7 @@ public:
             const fs::path rel = fs::path(source).lexically_proximate(fs::absolute(file).parent_path());
             asset.source = rel.generic_string();
         }
-        if (!osgRelief::writeReliefAsset(asset, file, error, w)) return WriteResult(error);
+        if (!osgRelief::writeReliefAsset(asset, file, w, error)) return WriteResult(error);
         return WriteResult::FILE_SAVED;
     }
 
@@ -339,7 +339,7 @@ private:
             imposter->setMethod(m);
         }
         imposter->setClampZeroRadius(!option(options, "clampZeroRadius").empty());
-        if (!imposter->setAsset(asset, error, options))
+        if (!imposter->setAsset(asset, options, error))
         {
             error = path + ": " + error;
             return mesh ? nullptr : meshInstead(asset, path, options, error);

@@ -135,7 +135,7 @@ private:
     void* _gl;
 };
 
-osg::ref_ptr<HeadlessContext> HeadlessContext::create(std::string& error, const Options& options)
+osg::ref_ptr<HeadlessContext> HeadlessContext::create(const Options& options, std::string& error)
 {
     std::string notes;
     for (const Candidate& c : candidateDisplays(notes))

@@ -834,7 +834,7 @@ bool checkReliefAssetTarget(const std::string& path, std::string& error)
     return true;
 }
 
-bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, std::string& error, const ReliefWriteOptions& options)
+bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, const ReliefWriteOptions& options, std::string& error)
 {
     if (!checkReliefAssetTarget(path, error)) return false;
     if (asset.materials.size() > kMaxMaterials)

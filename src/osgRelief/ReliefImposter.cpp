@@ -493,7 +493,7 @@ ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& c
 
 ReliefImposter::~ReliefImposter() = default;
 
-bool ReliefImposter::setAsset(const ReliefAsset& asset, std::string& error, const osgDB::Options* options)
+bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* options, std::string& error)
 {
     if (asset.views.empty())
     {
