@@ -456,7 +456,184 @@ std::vector<glm::dvec3> meshSamples(const std::vector<glm::dvec3>& corners)
 bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out, std::string& error);
 double score(const FidelitySummary& s);
 
-// The inputs of one bake, shared by the layouts auto tries.
+// Stage 1 of a bake: renders views of the prepared scene, heights (depth) and normals in one
+// pass, colour, normals and a hull view's surface in another. One viewer and one pair of pass
+// cameras serve every view of the bake (a viewer per view would make a context, and compile the
+// graph, each time); views of one kind share their sizes, so only the projection changes.
+class ViewRenderer
+{
+public:
+    ViewRenderer(HeadlessContext* context, const BakeOptions& o, const detail::BakeScene& scene) : _context(context), _o(o), _graph(scene.graph)
+    {
+        _program = detail::bakeProgram();
+        // Blended parts below half opacity are seen through; an object all of glass keeps them.
+        _blendThreshold = scene.allBlended ? 1.0f / 255.0f : 0.5f;
+        // The height pass of a hull view again as lines and points: parts thinner than a sample
+        // still reach the depth buffer.
+        _lines = new osg::Group;
+        _points = new osg::Group;
+        _lines->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::LINE),
+                                                            osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        _points->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::POINT),
+                                                             osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        _points->getOrCreateStateSet()->setAttributeAndModes(new osg::Point(1.0f), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        _lines->addChild(_graph.get());
+        _points->addChild(_graph.get());
+    }
+
+    /** One view into `r`; `withColor` false skips the colour pass. */
+    bool render(const PlannedView& view, bool withColor, Rendered& r, std::string& error)
+    {
+        const int n = _o.depthResolution;
+        const int s = view.hull ? hullSupersample(n) : 1, S = n * s;
+        // Colour at cs x cs samples per texel, box-filtered below: a texel holds the mean over
+        // its area, as the mesh's pixel does when supersampled, not the colour at its centre.
+        const int cs = _o.colorResolution > 0 ? colorSupersample(_o.colorResolution) : 1;
+        const int cr = _o.colorResolution * cs;
+        const glm::dmat4& M = view.projection.worldToNormalized();
+        const glm::dmat4 toNdc = glm::translate(glm::dmat4(1.0), glm::dvec3(-1.0)) * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
+        if ((!_passes || _passes->S != S || _passes->hull != view.hull) && !setUp(view, M, S, cr, error)) return false;
+        Passes& p = *_passes;
+        p.heightCam->setProjectionMatrix(detail::toOsg(toNdc * M));
+        if (p.colorCam.valid())
+        {
+            p.colorCam->setProjectionMatrix(detail::toOsg(toNdc * M));
+            p.colorCam->setNodeMask(withColor ? ~0u : 0u);
+        }
+        p.viewer.frame();
+        osg::Image* depth = p.depth.get();
+        osg::Image* normals = p.normals.get(); // null where the colour pass gives the normals
+        osg::Image* color = withColor ? p.color.get() : nullptr;
+        osg::Image* vci = p.vci.get();
+        osg::Image* colorNormals = p.colorNormals.get();
+        osg::Image* colorDepth = p.colorDepth.get();
+
+        const float* d = reinterpret_cast<const float*>(depth->data());
+        const float* nm = normals ? reinterpret_cast<const float*>(normals->data()) : nullptr;
+        const bool heightNormals = _o.normals && _o.colorResolution == 0; // else from the colour pass
+        if (view.hull) conservativeHeights(d, nm, n, s, heightNormals, r);
+        else
+        {
+            r.heights = Heightfield(n, n);
+            if (heightNormals) r.normals.resize(std::size_t(n) * n);
+            for (int j = 0; j < n; ++j)
+                for (int i = 0; i < n; ++i)
+                {
+                    const std::size_t t = std::size_t(j) * n + i;
+                    const float h = std::clamp(d[t], 0.0f, 1.0f);
+                    r.heights.at(i, j) = std::isfinite(h) ? h : 0.0f;
+                    if (heightNormals) r.normals[t] = nm[4 * t + 3] > 0.0f ? glm::vec3(nm[4 * t], nm[4 * t + 1], nm[4 * t + 2]) : glm::vec3(0.0f);
+                    const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
+                    if (border && r.heights.at(i, j) > 0.0f) ++r.borderTexels;
+                }
+        }
+        // Box, frustum and hull views: the zero border keeps side entries above the surface.
+        // The cube views keep their real heights there and are clipped to their pyramid instead.
+        if (!view.cube) r.heights.clearBorder();
+        if (color)
+        {
+            // Normals (and a hull view's surface) are shading data: at the colour resolution.
+            r.colorRes = _o.colorResolution;
+            boxFilterColor(color->data(), vci->data(), reinterpret_cast<const float*>(colorNormals->data()),
+                            reinterpret_cast<const float*>(colorDepth->data()), r.colorRes, cs, r.rgba, r.vci,
+                            _o.normals ? &r.normals : nullptr, view.hull ? &r.surface : nullptr);
+            r.normalRes = r.colorRes;
+        }
+        return true;
+    }
+
+private:
+    struct Passes
+    {
+        osgViewer::Viewer viewer;
+        osg::ref_ptr<osg::Group> root = new osg::Group;
+        osg::ref_ptr<osg::Camera> heightCam, colorCam;
+        osg::ref_ptr<osg::Image> depth, normals, color, vci, colorNormals, colorDepth;
+        int S = 0, cr = 0;
+        bool hull = false;
+    };
+
+    // The viewer and pass cameras for views of S x S height samples and cr x cr colour ones.
+    bool setUp(const PlannedView& view, const glm::dmat4& M, int S, int cr, std::string& error)
+    {
+        _passes = std::make_unique<Passes>();
+        Passes& p = *_passes;
+        p.S = S;
+        p.cr = cr;
+        p.hull = view.hull;
+        _context->setUpViewer(p.viewer, 1, 1);
+        osg::ref_ptr<osg::Image> dummy = new osg::Image;
+        dummy->allocateImage(1, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+        p.viewer.getCamera()->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+        p.viewer.getCamera()->attach(osg::Camera::COLOR_BUFFER, dummy.get());
+        p.heightCam = passCamera(M, S, S);
+        p.depth = new osg::Image;
+        p.depth->allocateImage(S, S, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
+        p.depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
+        p.heightCam->attach(osg::Camera::DEPTH_BUFFER, p.depth.get());
+        if (_o.normals && _o.colorResolution == 0)
+        {
+            // Normals from the height pass only where there is no colour pass to give them.
+            p.normals = new osg::Image;
+            p.normals->allocateImage(S, S, 1, GL_RGBA, GL_FLOAT);
+            p.normals->setInternalTextureFormat(GL_RGBA32F_ARB);
+            p.heightCam->attach(osg::Camera::COLOR_BUFFER, p.normals.get());
+        }
+        else
+            p.heightCam->attach(osg::Camera::COLOR_BUFFER, GL_RGBA8);
+        p.heightCam->getOrCreateStateSet()->setAttributeAndModes(_program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 0));
+        p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", _blendThreshold));
+        p.heightCam->addChild(_graph.get());
+        if (view.hull)
+        {
+            p.heightCam->addChild(_lines.get());
+            p.heightCam->addChild(_points.get());
+        }
+        p.root->addChild(p.heightCam.get());
+        if (_o.colorResolution > 0)
+        {
+            p.colorCam = passCamera(M, cr, cr);
+            p.color = new osg::Image;
+            p.color->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+            p.vci = new osg::Image;
+            p.vci->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+            p.colorNormals = new osg::Image;
+            p.colorNormals->allocateImage(cr, cr, 1, GL_RGBA, GL_FLOAT);
+            p.colorNormals->setInternalTextureFormat(GL_RGBA32F_ARB);
+            p.colorDepth = new osg::Image;
+            p.colorDepth->allocateImage(cr, cr, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
+            p.colorDepth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
+            p.colorCam->attach(osg::Camera::COLOR_BUFFER0, p.color.get());
+            p.colorCam->attach(osg::Camera::COLOR_BUFFER1, p.vci.get());
+            p.colorCam->attach(osg::Camera::COLOR_BUFFER2, p.colorNormals.get());
+            p.colorCam->attach(osg::Camera::DEPTH_BUFFER, p.colorDepth.get());
+            p.colorCam->getOrCreateStateSet()->setAttributeAndModes(_program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+            p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 1));
+            p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", _blendThreshold));
+            p.colorCam->addChild(_graph.get());
+            p.root->addChild(p.colorCam.get());
+        }
+        p.viewer.setSceneData(p.root.get());
+        p.viewer.realize();
+        if (!p.viewer.isRealized())
+        {
+            error = "the headless viewer did not realize";
+            return false;
+        }
+        return true;
+    }
+
+    HeadlessContext* _context;
+    const BakeOptions& _o;
+    osg::ref_ptr<osg::Node> _graph;
+    osg::ref_ptr<osg::Program> _program;
+    float _blendThreshold = 0.5f;
+    osg::ref_ptr<osg::Group> _lines, _points;
+    std::unique_ptr<Passes> _passes;
+};
+
+// The inputs of one bake, shared by the layouts auto tries, and its stages.
 struct BakeJob
 {
     HeadlessContext* context;
@@ -468,6 +645,26 @@ struct BakeJob
 
     void progress(const std::string& stage, double f) const { if (o.progress) o.progress(stage, f); }
     bool run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std::string& error) const;
+
+    // Stage 2: each view's largest distance from the mesh samples it holds (a hull: how far
+    // inside the hull a sample lies, counted where some view sees it); notes hull cuts.
+    std::vector<double> measureViews(BakeLayout layout, const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered,
+                                     BakeReport& report) const;
+    // Stage 3: the asset from the rendered views: each view's data, error and acceleration data.
+    bool buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan, std::vector<Rendered> rendered,
+                    const std::vector<double>& discrepancy, const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report,
+                    std::string& error) const;
+    // Stages 2 and 3.
+    bool assemble(BakeLayout layout, const std::vector<PlannedView>& plan, std::vector<Rendered> rendered, const detail::BakeScene& scene,
+                  ReliefAsset& asset, BakeReport& report, std::string& error) const
+    {
+        const std::vector<double> discrepancy = measureViews(layout, plan, rendered, report);
+        return buildAsset(layout, plan, std::move(rendered), discrepancy, scene, asset, report, error);
+    }
+    // Stage 4 (a ten-view hull): of the three families of diagonal views rendered, the one whose
+    // hull renders closest to the mesh.
+    bool chooseDiagonals(const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered, const detail::BakeScene& scene,
+                         ReliefAsset& asset, BakeReport& report, std::string& error) const;
 };
 
 bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std::string& error) const
@@ -484,361 +681,217 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
     }
     report.layout = bakeLayoutName(layout);
     const bool hull = layout == BakeLayout::Hull;
-    const bool chooseDiagonals = hull && o.hullViews == 10 && plan.size() == 18;
 
-    // Render every planned view: heights (depth) and normals in one pass, colour in another.
     const auto gpuStart = Clock::now();
     std::vector<Rendered> rendered(plan.size());
     detail::BakeScene scene = detail::prepareBakeScene(node, dropped > 0);
     for (const std::string& note : scene.notes) report.leftOut.push_back(note);
+    if (scene.allBlended) report.leftOut.push_back("nothing: every part is blended, so faint parts are kept as surfaces");
     {
-        osg::ref_ptr<osg::Program> program = detail::bakeProgram();
-        // Blended parts below half opacity are seen through; an object all of glass keeps them.
-        const float blendThreshold = scene.allBlended ? 1.0f / 255.0f : 0.5f;
-        if (scene.allBlended) report.leftOut.push_back("nothing: every part is blended, so faint parts are kept as surfaces");
-        // The height pass of a hull view again as lines and points: parts thinner than a sample
-        // still reach the depth buffer.
-        osg::ref_ptr<osg::Group> lines = new osg::Group, points = new osg::Group;
-        lines->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::LINE),
-                                                           osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-        points->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::POINT),
-                                                            osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-        points->getOrCreateStateSet()->setAttributeAndModes(new osg::Point(1.0f), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-        lines->addChild(scene.graph.get());
-        points->addChild(scene.graph.get());
-        // One view: heights (and normals where there is no colour) in one pass, colour, normals
-        // and a hull view's surface in another (withColour).
-        // One viewer and one pair of pass cameras for every view of the bake (a viewer per view
-        // would make a context, and compile the graph, each time); views of one kind share their
-        // sizes, so only the projection changes between them.
-        struct Passes
-        {
-            osgViewer::Viewer viewer;
-            osg::ref_ptr<osg::Group> root = new osg::Group;
-            osg::ref_ptr<osg::Camera> heightCam, colorCam;
-            osg::ref_ptr<osg::Image> depth, normals, color, vci, colorNormals, colorDepth;
-            int S = 0, cr = 0;
-            bool hull = false;
-        };
-        std::unique_ptr<Passes> passes;
-        auto renderOne = [&](const PlannedView& view, bool withColor, Rendered& r) {
-            const int n = o.depthResolution;
-            const int s = view.hull ? hullSupersample(n) : 1, S = n * s;
-            // Colour at cs x cs samples per texel, box-filtered below: a texel holds the mean over
-            // its area, as the mesh's pixel does when supersampled, not the colour at its centre.
-            const int cs = o.colorResolution > 0 ? colorSupersample(o.colorResolution) : 1;
-            const int cr = o.colorResolution * cs;
-            const glm::dmat4& M = view.projection.worldToNormalized();
-            const glm::dmat4 toNdc = glm::translate(glm::dmat4(1.0), glm::dvec3(-1.0)) * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
-            if (!passes || passes->S != S || passes->hull != view.hull)
-            {
-                passes = std::make_unique<Passes>();
-                Passes& p = *passes;
-                p.S = S;
-                p.cr = cr;
-                p.hull = view.hull;
-                context->setUpViewer(p.viewer, 1, 1);
-                osg::ref_ptr<osg::Image> dummy = new osg::Image;
-                dummy->allocateImage(1, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-                p.viewer.getCamera()->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
-                p.viewer.getCamera()->attach(osg::Camera::COLOR_BUFFER, dummy.get());
-                p.heightCam = passCamera(M, S, S);
-                p.depth = new osg::Image;
-                p.depth->allocateImage(S, S, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
-                p.depth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
-                p.heightCam->attach(osg::Camera::DEPTH_BUFFER, p.depth.get());
-                if (o.normals && o.colorResolution == 0)
-                {
-                    // Normals from the height pass only where there is no colour pass to give them.
-                    p.normals = new osg::Image;
-                    p.normals->allocateImage(S, S, 1, GL_RGBA, GL_FLOAT);
-                    p.normals->setInternalTextureFormat(GL_RGBA32F_ARB);
-                    p.heightCam->attach(osg::Camera::COLOR_BUFFER, p.normals.get());
-                }
-                else
-                    p.heightCam->attach(osg::Camera::COLOR_BUFFER, GL_RGBA8);
-                p.heightCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-                p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 0));
-                p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
-                p.heightCam->addChild(scene.graph.get());
-                if (view.hull)
-                {
-                    p.heightCam->addChild(lines.get());
-                    p.heightCam->addChild(points.get());
-                }
-                p.root->addChild(p.heightCam.get());
-                if (o.colorResolution > 0)
-                {
-                    p.colorCam = passCamera(M, cr, cr);
-                    p.color = new osg::Image;
-                    p.color->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-                    p.vci = new osg::Image;
-                    p.vci->allocateImage(cr, cr, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-                    p.colorNormals = new osg::Image;
-                    p.colorNormals->allocateImage(cr, cr, 1, GL_RGBA, GL_FLOAT);
-                    p.colorNormals->setInternalTextureFormat(GL_RGBA32F_ARB);
-                    p.colorDepth = new osg::Image;
-                    p.colorDepth->allocateImage(cr, cr, 1, GL_DEPTH_COMPONENT, GL_FLOAT);
-                    p.colorDepth->setInternalTextureFormat(GL_DEPTH_COMPONENT32F);
-                    p.colorCam->attach(osg::Camera::COLOR_BUFFER0, p.color.get());
-                    p.colorCam->attach(osg::Camera::COLOR_BUFFER1, p.vci.get());
-                    p.colorCam->attach(osg::Camera::COLOR_BUFFER2, p.colorNormals.get());
-                    p.colorCam->attach(osg::Camera::DEPTH_BUFFER, p.colorDepth.get());
-                    p.colorCam->getOrCreateStateSet()->setAttributeAndModes(program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-                    p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 1));
-                    p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", blendThreshold));
-                    p.colorCam->addChild(scene.graph.get());
-                    p.root->addChild(p.colorCam.get());
-                }
-                p.viewer.setSceneData(p.root.get());
-                p.viewer.realize();
-                if (!p.viewer.isRealized())
-                {
-                    error = "the headless viewer did not realize";
-                    return false;
-                }
-            }
-            Passes& p = *passes;
-            p.heightCam->setProjectionMatrix(detail::toOsg(toNdc * M));
-            if (p.colorCam.valid())
-            {
-                p.colorCam->setProjectionMatrix(detail::toOsg(toNdc * M));
-                p.colorCam->setNodeMask(withColor ? ~0u : 0u);
-            }
-            p.viewer.frame();
-            osg::Image* depth = p.depth.get();
-            osg::Image* normals = p.normals.get(); // null where the colour pass gives the normals
-            osg::Image* color = withColor ? p.color.get() : nullptr;
-            osg::Image* vci = p.vci.get();
-            osg::Image* colorNormals = p.colorNormals.get();
-            osg::Image* colorDepth = p.colorDepth.get();
-
-            const float* d = reinterpret_cast<const float*>(depth->data());
-            const float* nm = normals ? reinterpret_cast<const float*>(normals->data()) : nullptr;
-            const bool heightNormals = o.normals && o.colorResolution == 0; // else from the colour pass
-            if (view.hull) conservativeHeights(d, nm, n, s, heightNormals, r);
-            else
-            {
-                r.heights = Heightfield(n, n);
-                if (heightNormals) r.normals.resize(std::size_t(n) * n);
-                for (int j = 0; j < n; ++j)
-                    for (int i = 0; i < n; ++i)
-                    {
-                        const std::size_t t = std::size_t(j) * n + i;
-                        const float h = std::clamp(d[t], 0.0f, 1.0f);
-                        r.heights.at(i, j) = std::isfinite(h) ? h : 0.0f;
-                        if (heightNormals) r.normals[t] = nm[4 * t + 3] > 0.0f ? glm::vec3(nm[4 * t], nm[4 * t + 1], nm[4 * t + 2]) : glm::vec3(0.0f);
-                        const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
-                        if (border && r.heights.at(i, j) > 0.0f) ++r.borderTexels;
-                    }
-            }
-            // Box, frustum and hull views: the zero border keeps side entries above the surface.
-            // The cube views keep their real heights there and are clipped to their pyramid instead.
-            if (!view.cube) r.heights.clearBorder();
-            if (color)
-            {
-                // Normals (and a hull view's surface) are shading data: at the colour resolution.
-                r.colorRes = o.colorResolution;
-                boxFilterColor(color->data(), vci->data(), reinterpret_cast<const float*>(colorNormals->data()),
-                                reinterpret_cast<const float*>(colorDepth->data()), r.colorRes, cs, r.rgba, r.vci,
-                                o.normals ? &r.normals : nullptr, view.hull ? &r.surface : nullptr);
-                r.normalRes = r.colorRes;
-            }
-            return true;
-        };
+        ViewRenderer renderer(context, o, scene);
         for (std::size_t k = 0; k < plan.size(); ++k)
         {
             progress("render " + plan[k].name, 0.5 * double(k) / double(plan.size()));
-            if (!renderOne(plan[k], true, rendered[k])) return false;
+            if (!renderer.render(plan[k], true, rendered[k], error)) return false;
         }
     }
     report.gpuSeconds += std::chrono::duration<double>(Clock::now() - gpuStart).count();
 
-    // From the rendered views, the asset: what each view's data is, the error measured against
-    // the mesh samples, the acceleration data. (For a hull that chooses its diagonal views, once
-    // per candidate set of views.)
-    auto assemble = [&](std::vector<PlannedView> plan, std::vector<Rendered> rendered, ReliefAsset& asset, BakeReport& report) {
-    // Which view owns each mesh sample: the one it lies deepest inside (the padded cube6 views
-        // overlap by a texel; the deepest is the pyramid that holds it). In a hull every view holds
-        // every sample; a sample's error is how far inside the hull it lies, counted where some view
-        // sees it.
-        const std::vector<glm::dvec3> samples = meshSamples(corners);
-        auto ownerOf = [&](const glm::dvec3& q) {
-            int owner = -1;
-            double best = std::numeric_limits<double>::infinity();
-            for (std::size_t k = 0; k < plan.size(); ++k)
-            {
-                const glm::dvec3 nq = plan[k].projection.toNormalized(q);
-                // Signed distance to the (u, v) square's boundary, negative inside; outside the
-                // [0, 1] range of w it is positive too.
-                double score = std::max({-nq.x, nq.x - 1.0, -nq.y, nq.y - 1.0});
-                if (nq.z < 0.0) score = std::max(score, -nq.z);
-                if (nq.z > 1.0) score = std::max(score, nq.z - 1.0);
-                if (std::isfinite(score) && score < best) { best = score; owner = int(k); }
-            }
-            return owner;
-        };
-        auto texelOf = [&](std::size_t k) {
-            const ReliefProjection& p = plan[k].projection;
-            return glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
-        };
-        auto depthScale = [&](std::size_t k) {
-            const ReliefProjection& p = plan[k].projection;
-            return glm::length(p.toWorld({0.5, 0.5, 1.0}) - p.toWorld({0.5, 0.5, 0.0}));
-        };
-    
-        const auto measureStart = Clock::now();
-        progress("measure views", 0.55);
-        std::vector<double> discrepancy(plan.size(), 0.0);
-        std::vector<double> sampleGap(samples.size(), 0.0);
-        std::vector<int> sampleOwner(samples.size(), -1);
-        std::vector<int> sampleCut(samples.size(), -1); ///< hull: the view that cuts the sample off, if one does
-        const bool overlapped = layout == BakeLayout::Cube6 || layout == BakeLayout::Box6;
-        const int chunk = 4096;
-        detail::parallelFor(int((samples.size() + chunk - 1) / chunk), o.threads, [&](int c) {
-            for (std::size_t q = std::size_t(c) * chunk; q < std::min(samples.size(), std::size_t(c + 1) * chunk); ++q)
-            {
-                if (!hull)
-                {
-                    const int k = ownerOf(samples[q]);
-                    sampleOwner[q] = k;
-                    if (k >= 0) sampleGap[q] = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights, overlapped);
-                    continue;
-                }
-                // Depth below the hull's surface along the view that holds the sample most tightly,
-                // where a view sees the sample (within two texels of the surface it sees).
-                double inside = std::numeric_limits<double>::infinity();
-                int tightest = -1;
-                bool seen = false;
-                for (std::size_t k = 0; k < plan.size(); ++k)
-                {
-                    const glm::dvec3 nq = plan[k].projection.toNormalized(samples[q]);
-                    const Rendered& r = rendered[k];
-                    const double gap = (r.heights.sampleUV(nq.x, nq.y) - nq.z) * depthScale(k);
-                    if (gap < inside) { inside = gap; tightest = int(k); }
-                    const int sres = r.normalRes ? r.normalRes : o.depthResolution;
-                    const int i = std::clamp(int(nq.x * sres), 0, sres - 1);
-                    const int j = std::clamp(int(nq.y * sres), 0, sres - 1);
-                    seen = seen || std::fabs((r.surface[std::size_t(j) * sres + i] - nq.z) * depthScale(k)) <= 2.0 * texelOf(k);
-                }
-                sampleOwner[q] = seen ? tightest : -1;
-                sampleGap[q] = std::fabs(inside);
-                sampleCut[q] = inside < -0.5 * texelOf(std::size_t(tightest)) ? tightest : -1;
-            }
-        });
-        for (std::size_t q = 0; q < samples.size(); ++q)
-            if (sampleOwner[q] >= 0) discrepancy[std::size_t(sampleOwner[q])] = std::max(discrepancy[std::size_t(sampleOwner[q])], sampleGap[q]);
-        if (hull)
-        {
-            // The hull is conservative by construction; say so if it is not.
-            std::vector<std::size_t> cuts(plan.size(), 0);
-            std::size_t cut = 0;
-            for (int k : sampleCut)
-                if (k >= 0) { ++cuts[std::size_t(k)]; ++cut; }
-            if (cut)
-            {
-                std::ostringstream t;
-                t << "hull: " << cut << " of " << samples.size() << " mesh samples lie outside it by more than half a texel (cut by";
-                for (std::size_t k = 0; k < plan.size(); ++k)
-                    if (cuts[k]) t << " " << plan[k].name << ": " << cuts[k];
-                t << ")";
-                report.leftOut.push_back(t.str());
-                OSG_NOTICE << t.str() << std::endl;
-            }
-        }
-        report.measureSeconds += std::chrono::duration<double>(Clock::now() - measureStart).count();
-    
-        const auto precomputeStart = Clock::now();
-        asset = ReliefAsset();
-        asset.boundsMin = {bb.xMin(), bb.yMin(), bb.zMin()};
-        asset.boundsMax = {bb.xMax(), bb.yMax(), bb.zMax()};
-        asset.combine = hull ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
-        asset.methods = o.methods;
-        std::sort(asset.methods.begin(), asset.methods.end());
-        asset.methods.erase(std::unique(asset.methods.begin(), asset.methods.end()), asset.methods.end());
-        const bool needRadius = std::find(asset.methods.begin(), asset.methods.end(), Method::Robust) != asset.methods.end();
-        const bool maxmip = std::find(asset.methods.begin(), asset.methods.end(), Method::MaxMip) != asset.methods.end();
-        if (!needRadius) report.leftOut.push_back("safety radius: robust is not among the methods");
-        if (maxmip) report.leftOut.push_back("max-mip pyramid: not stored, built when the asset is loaded (cheap)");
-        if (!o.normals) report.leftOut.push_back("normals: not asked for (lighting off)");
-        if (o.colorResolution == 0) report.leftOut.push_back("colour: not asked for");
-        // Vertex colours and material indices only where they say something.
-        const bool keepVci = o.colorResolution > 0 && scene.vertexColors;
-        const bool keepIndex = o.colorResolution > 0 && !scene.vertexColors && scene.materials.size() > 1;
-        if (o.colorResolution > 0)
-        {
-            asset.materials = scene.materials;
-            if (!keepVci) report.leftOut.push_back("vertex colours: none that the pipeline uses");
-            if (!keepVci && !keepIndex) report.leftOut.push_back("material indices: one material");
-        }
-    
+    if (hull && o.hullViews == 10 && plan.size() == 18) return chooseDiagonals(plan, rendered, scene, asset, report, error);
+    return assemble(layout, plan, std::move(rendered), scene, asset, report, error);
+}
+
+std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered,
+                                          BakeReport& report) const
+{
+    const bool hull = layout == BakeLayout::Hull;
+    const std::vector<glm::dvec3> samples = meshSamples(corners);
+    auto ownerOf = [&](const glm::dvec3& q) {
+        int owner = -1;
+        double best = std::numeric_limits<double>::infinity();
         for (std::size_t k = 0; k < plan.size(); ++k)
         {
-            Rendered& r = rendered[k];
-            double covered = 0;
-            for (float h : r.heights.data()) covered += h > 0.0f;
-            const double coverage = covered / r.heights.size();
-            if ((layout == BakeLayout::Cube6 || layout == BakeLayout::Box6) && coverage == 0.0)
+            const glm::dvec3 nq = plan[k].projection.toNormalized(q);
+            // Signed distance to the (u, v) square's boundary, negative inside; outside the
+            // [0, 1] range of w it is positive too.
+            double score = std::max({-nq.x, nq.x - 1.0, -nq.y, nq.y - 1.0});
+            if (nq.z < 0.0) score = std::max(score, -nq.z);
+            if (nq.z > 1.0) score = std::max(score, nq.z - 1.0);
+            if (std::isfinite(score) && score < best) { best = score; owner = int(k); }
+        }
+        return owner;
+    };
+    auto texelOf = [&](std::size_t k) {
+        const ReliefProjection& p = plan[k].projection;
+        return glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
+    };
+    auto depthScale = [&](std::size_t k) {
+        const ReliefProjection& p = plan[k].projection;
+        return glm::length(p.toWorld({0.5, 0.5, 1.0}) - p.toWorld({0.5, 0.5, 0.0}));
+    };
+
+    const auto measureStart = Clock::now();
+    progress("measure views", 0.55);
+    std::vector<double> discrepancy(plan.size(), 0.0);
+    std::vector<double> sampleGap(samples.size(), 0.0);
+    std::vector<int> sampleOwner(samples.size(), -1);
+    std::vector<int> sampleCut(samples.size(), -1); ///< hull: the view that cuts the sample off, if one does
+    const bool overlapped = layout == BakeLayout::Cube6 || layout == BakeLayout::Box6;
+    const int chunk = 4096;
+    detail::parallelFor(int((samples.size() + chunk - 1) / chunk), o.threads, [&](int c) {
+        for (std::size_t q = std::size_t(c) * chunk; q < std::min(samples.size(), std::size_t(c + 1) * chunk); ++q)
+        {
+            if (!hull)
             {
-                report.leftOut.push_back("view " + plan[k].name + ": holds nothing");
+                const int k = ownerOf(samples[q]);
+                sampleOwner[q] = k;
+                if (k >= 0) sampleGap[q] = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights, overlapped);
                 continue;
             }
-            // (In cube6 the border overlaps the neighbouring view, which holds that geometry.)
-            if (r.borderTexels && (layout == BakeLayout::Box || layout == BakeLayout::Frustum || hull))
-                report.leftOut.push_back("view " + plan[k].name + ": " + std::to_string(r.borderTexels) +
-                                         " texels of geometry on the zero border (outside the view's padded volume)");
-            progress("precompute " + plan[k].name, 0.65 + 0.25 * double(k) / std::max<std::size_t>(1, plan.size()));
-            ReliefView v;
-            v.kind = plan[k].projection.kind();
-            v.worldToNormalized = plan[k].projection.worldToNormalized();
-            v.heights = r.heights;
-            v.surface = std::move(r.surface);
-            v.normals = std::move(r.normals);
-            v.normalWidth = v.normalHeight = r.normalRes;
-            if (needRadius)
+            // Depth below the hull's surface along the view that holds the sample most tightly,
+            // where a view sees the sample (within two texels of the surface it sees).
+            double inside = std::numeric_limits<double>::infinity();
+            int tightest = -1;
+            bool seen = false;
+            for (std::size_t k = 0; k < plan.size(); ++k)
             {
-                SafetyRadiusParams sp;
-                sp.epsilon = o.epsilon;
-                sp.threads = o.threads;
-                v.radius = SafetyRadius::compute(v.heights, sp).data();
-                v.radiusEpsilon = o.epsilon;
+                const glm::dvec3 nq = plan[k].projection.toNormalized(samples[q]);
+                const Rendered& r = rendered[k];
+                const double gap = (r.heights.sampleUV(nq.x, nq.y) - nq.z) * depthScale(k);
+                if (gap < inside) { inside = gap; tightest = int(k); }
+                const int sres = r.normalRes ? r.normalRes : o.depthResolution;
+                const int i = std::clamp(int(nq.x * sres), 0, sres - 1);
+                const int j = std::clamp(int(nq.y * sres), 0, sres - 1);
+                seen = seen || std::fabs((r.surface[std::size_t(j) * sres + i] - nq.z) * depthScale(k)) <= 2.0 * texelOf(k);
             }
-            v.colorWidth = v.colorHeight = r.colorRes;
-            v.colorRGBA = std::move(r.rgba);
-            if (keepVci) v.vertexColorIndex = std::move(r.vci);
-            if (keepIndex)
-            {
-                v.materialIndex.resize(r.vci.size() / 4);
-                for (std::size_t t = 0; t < v.materialIndex.size(); ++t) v.materialIndex[t] = r.vci[4 * t + 3];
-            }
-            const ReliefProjection& p = plan[k].projection;
-            // The largest texel: on the far face (a reverse frustum widens toward it).
-            v.texelSize = glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
-            v.maxDiscrepancy = discrepancy[k];
-            if (plan[k].cube) v.inset = 1.0 / o.depthResolution;
-            BakeReport::View rv;
-            rv.name = plan[k].name;
-            rv.resolution = o.depthResolution;
-            rv.colorResolution = r.colorRes;
-            rv.texelSize = v.texelSize;
-            rv.maxDiscrepancy = v.maxDiscrepancy;
-            rv.coverage = coverage;
-            rv.bytes = v.heights.size() * 4 + v.surface.size() * 4 + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size() +
-                       v.vertexColorIndex.size() + v.materialIndex.size();
-            report.views.push_back(rv);
-            asset.views.push_back(std::move(v));
+            sampleOwner[q] = seen ? tightest : -1;
+            sampleGap[q] = std::fabs(inside);
+            sampleCut[q] = inside < -0.5 * texelOf(std::size_t(tightest)) ? tightest : -1;
         }
-        report.cpuSeconds += std::chrono::duration<double>(Clock::now() - precomputeStart).count();
-        bool anything = false;
-        for (const BakeReport::View& v : report.views) anything = anything || v.coverage > 0.0;
-        if (!anything)
+    });
+    for (std::size_t q = 0; q < samples.size(); ++q)
+        if (sampleOwner[q] >= 0) discrepancy[std::size_t(sampleOwner[q])] = std::max(discrepancy[std::size_t(sampleOwner[q])], sampleGap[q]);
+    if (hull)
+    {
+        // The hull is conservative by construction; say so if it is not.
+        std::vector<std::size_t> cuts(plan.size(), 0);
+        std::size_t cut = 0;
+        for (int k : sampleCut)
+            if (k >= 0) { ++cuts[std::size_t(k)]; ++cut; }
+        if (cut)
         {
-            error = std::string("every view is empty: nothing of the node lies inside the ") + bakeLayoutName(layout) + " layout's volume";
-            return false;
+            std::ostringstream t;
+            t << "hull: " << cut << " of " << samples.size() << " mesh samples lie outside it by more than half a texel (cut by";
+            for (std::size_t k = 0; k < plan.size(); ++k)
+                if (cuts[k]) t << " " << plan[k].name << ": " << cuts[k];
+            t << ")";
+            report.leftOut.push_back(t.str());
+            OSG_NOTICE << t.str() << std::endl;
         }
-        return true;
-    };
-    if (!chooseDiagonals) return assemble(plan, std::move(rendered), asset, report);
+    }
+    report.measureSeconds += std::chrono::duration<double>(Clock::now() - measureStart).count();
+    return discrepancy;
+}
+
+bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan, std::vector<Rendered> rendered,
+                         const std::vector<double>& discrepancy, const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report,
+                         std::string& error) const
+{
+    const bool hull = layout == BakeLayout::Hull;
+    const auto precomputeStart = Clock::now();
+    asset = ReliefAsset();
+    asset.boundsMin = {bb.xMin(), bb.yMin(), bb.zMin()};
+    asset.boundsMax = {bb.xMax(), bb.yMax(), bb.zMax()};
+    asset.combine = hull ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
+    asset.methods = o.methods;
+    std::sort(asset.methods.begin(), asset.methods.end());
+    asset.methods.erase(std::unique(asset.methods.begin(), asset.methods.end()), asset.methods.end());
+    const bool needRadius = std::find(asset.methods.begin(), asset.methods.end(), Method::Robust) != asset.methods.end();
+    const bool maxmip = std::find(asset.methods.begin(), asset.methods.end(), Method::MaxMip) != asset.methods.end();
+    if (!needRadius) report.leftOut.push_back("safety radius: robust is not among the methods");
+    if (maxmip) report.leftOut.push_back("max-mip pyramid: not stored, built when the asset is loaded (cheap)");
+    if (!o.normals) report.leftOut.push_back("normals: not asked for (lighting off)");
+    if (o.colorResolution == 0) report.leftOut.push_back("colour: not asked for");
+    // Vertex colours and material indices only where they say something.
+    const bool keepVci = o.colorResolution > 0 && scene.vertexColors;
+    const bool keepIndex = o.colorResolution > 0 && !scene.vertexColors && scene.materials.size() > 1;
+    if (o.colorResolution > 0)
+    {
+        asset.materials = scene.materials;
+        if (!keepVci) report.leftOut.push_back("vertex colours: none that the pipeline uses");
+        if (!keepVci && !keepIndex) report.leftOut.push_back("material indices: one material");
+    }
+
+    for (std::size_t k = 0; k < plan.size(); ++k)
+    {
+        Rendered& r = rendered[k];
+        double covered = 0;
+        for (float h : r.heights.data()) covered += h > 0.0f;
+        const double coverage = covered / r.heights.size();
+        if ((layout == BakeLayout::Cube6 || layout == BakeLayout::Box6) && coverage == 0.0)
+        {
+            report.leftOut.push_back("view " + plan[k].name + ": holds nothing");
+            continue;
+        }
+        // (In cube6 the border overlaps the neighbouring view, which holds that geometry.)
+        if (r.borderTexels && (layout == BakeLayout::Box || layout == BakeLayout::Frustum || hull))
+            report.leftOut.push_back("view " + plan[k].name + ": " + std::to_string(r.borderTexels) +
+                                     " texels of geometry on the zero border (outside the view's padded volume)");
+        progress("precompute " + plan[k].name, 0.65 + 0.25 * double(k) / std::max<std::size_t>(1, plan.size()));
+        ReliefView v;
+        v.kind = plan[k].projection.kind();
+        v.worldToNormalized = plan[k].projection.worldToNormalized();
+        v.heights = r.heights;
+        v.surface = std::move(r.surface);
+        v.normals = std::move(r.normals);
+        v.normalWidth = v.normalHeight = r.normalRes;
+        if (needRadius)
+        {
+            SafetyRadiusParams sp;
+            sp.epsilon = o.epsilon;
+            sp.threads = o.threads;
+            v.radius = SafetyRadius::compute(v.heights, sp).data();
+            v.radiusEpsilon = o.epsilon;
+        }
+        v.colorWidth = v.colorHeight = r.colorRes;
+        v.colorRGBA = std::move(r.rgba);
+        if (keepVci) v.vertexColorIndex = std::move(r.vci);
+        if (keepIndex)
+        {
+            v.materialIndex.resize(r.vci.size() / 4);
+            for (std::size_t t = 0; t < v.materialIndex.size(); ++t) v.materialIndex[t] = r.vci[4 * t + 3];
+        }
+        const ReliefProjection& p = plan[k].projection;
+        // The largest texel: on the far face (a reverse frustum widens toward it).
+        v.texelSize = glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
+        v.maxDiscrepancy = discrepancy[k];
+        if (plan[k].cube) v.inset = 1.0 / o.depthResolution;
+        BakeReport::View rv;
+        rv.name = plan[k].name;
+        rv.resolution = o.depthResolution;
+        rv.colorResolution = r.colorRes;
+        rv.texelSize = v.texelSize;
+        rv.maxDiscrepancy = v.maxDiscrepancy;
+        rv.coverage = coverage;
+        rv.bytes = v.heights.size() * 4 + v.surface.size() * 4 + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size() +
+                   v.vertexColorIndex.size() + v.materialIndex.size();
+        report.views.push_back(rv);
+        asset.views.push_back(std::move(v));
+    }
+    report.cpuSeconds += std::chrono::duration<double>(Clock::now() - precomputeStart).count();
+    bool anything = false;
+    for (const BakeReport::View& v : report.views) anything = anything || v.coverage > 0.0;
+    if (!anything)
+    {
+        error = std::string("every view is empty: nothing of the node lies inside the ") + bakeLayoutName(layout) + " layout's volume";
+        return false;
+    }
+    return true;
+}
+
+bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered, const detail::BakeScene& scene,
+                              ReliefAsset& asset, BakeReport& report, std::string& error) const
+{
     // The family of four diagonal views (about z, x or y) to keep with the six axis views: the one
     // whose hull renders closest to the mesh. It follows the object, not an up axis: a model
     // turned on its side gets the same views turned with it.
@@ -857,7 +910,7 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
         }
         ReliefAsset candidate;
         BakeReport candidateReport = report;
-        if (!assemble(std::move(p), std::move(r), candidate, candidateReport)) return false;
+        if (!assemble(BakeLayout::Hull, p, std::move(r), scene, candidate, candidateReport, error)) return false;
         progress(std::string("measure diagonals about ") + about[f], 0.8 + 0.03 * f);
         const auto start = Clock::now();
         if (!measureAsset(context, node, candidate, o, candidateReport.fidelity, error)) return false;
@@ -879,7 +932,6 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
     return true;
 }
 
-// The rendered measure of an asset against its mesh, at the bake's small size.
 bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out, std::string& error)
 {
     osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
