@@ -113,3 +113,29 @@ TEST(BakeProgram, FailsCleanlyAndLeavesNothing)
     EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --layout frustum --frustum 100,100,100,1,0,0,0,1,0,0,0,1,1,1"), 1);
     EXPECT_TRUE(fs::is_empty(d.path / "out"));
 }
+
+// The options come from osg::ArgumentParser and are listed by osg::ApplicationUsage (osgviewer's
+// format); a misspelt one is refused by name, a missing value too, and the last of a repeated
+// option counts.
+TEST(BakeProgram, HelpListsTheOptionsAndAMisspeltOneIsRefusedByName)
+{
+    std::string said;
+    EXPECT_EQ(runCapturing("--help", said), 0);
+    for (const char* option : {"--layout <L>", "--depth-res <N>", "--color-res <N>", "--strict", "--quiet"})
+        EXPECT_NE(said.find(option), std::string::npos) << option << " missing from:\n" << said;
+    Dir d;
+    writeObj(d.path / "lshape.obj");
+    const std::string obj = (d.path / "lshape.obj").string(), out = (d.path / "out" / "l.relief").string();
+    EXPECT_EQ(runCapturing(obj + " " + out + " --depthres 64", said), 2);
+    EXPECT_NE(said.find("unknown option '--depthres'"), std::string::npos) << said;
+    EXPECT_EQ(runCapturing(obj + " " + out + " --epsilon -0.5", said), 2);
+    EXPECT_NE(said.find("--epsilon expects a number in [0, 1], got '-0.5'"), std::string::npos) << said;
+    EXPECT_EQ(runCapturing(obj + " " + out + " --depth-res", said), 2);
+    EXPECT_NE(said.find("--depth-res needs a value"), std::string::npos) << said;
+    EXPECT_TRUE(fs::is_empty(d.path / "out"));
+    ASSERT_EQ(run(obj + " " + out + " --depth-res 8 --depth-res 32 --color-res 0 --layout box --quiet"), 0);
+    osgRelief::ReliefAsset asset;
+    std::string error;
+    ASSERT_TRUE(osgRelief::readReliefAsset(out, asset, error)) << error;
+    EXPECT_EQ(asset.views[0].heights.width(), 32) << "the last --depth-res counts";
+}
