@@ -8,6 +8,7 @@
 //                                            [--path camera.path] [--width W --height H]
 //                                            [--mode auto|mesh|imposter] [--show-choice]
 //   benchmark:                 osgreliefcity --bench [--frames N] [--markdown FILE] [--csv FILE]
+#include "../common/CommandLine.h"
 #include "../common/ReportIO.h"
 #include "../common/WritePng.h"
 
@@ -68,133 +69,90 @@ struct Settings
     osgRelief::Method method = osgRelief::Method::MaxMip;
 };
 
-void usage()
+// The options, read by osg::ArgumentParser and listed by osg::ApplicationUsage (CommandLine.h).
+// False with `error` for a bad one; exits 0 after printing the list for --help.
+bool parse(int& argc, char** argv, Settings& s, std::string& error)
 {
-    std::cout << "usage: osgreliefcity [options]\n"
-                 "City:\n"
-                 "  --buildings N       buildings (default 1000); --big: 10000\n"
-                 "  --archetypes N      building archetypes (default 20)\n"
-                 "  --seed S            layout and archetype seed (default 1)\n"
-                 "  --cache DIR         keep bakes here between runs (default ./osgrelief-city-cache)\n"
-                 "  --no-cache          bake everything, keep nothing\n"
-                 "  --jobs N            bake threads, each with its own GL context (default: cores)\n"
-                 "  --layout L          how the archetypes are baked: box6 (default), hull, cube6, box\n"
-                 "  --depth-res N       height texels per view side (default 128)\n"
-                 "  --color-res N       colour texels per view side (default 256)\n"
-                 "  --threshold PX      ReliefLOD switch diameter in pixels (default 200)\n"
-                 "  --cross-fade B      dithered cross-fade band, 0..1 (default 0)\n"
-                 "  --method M          binary, exact, robust, analytic, maxmip (default maxmip)\n"
-                 "  --exact-depth       imposters write the hit's depth\n"
-                 "  --paged             tiles through osg::PagedLOD and the DatabasePager\n"
-                 "  --tile-blocks N     blocks per tile side (default 4)\n"
-                 "  --page-range M      tiles load within this distance in metres (default 1500)\n"
-                 "  --max-tiles N       the pager's target of tiles kept in memory (default: its own)\n"
-                 "Headless (no display needed; EGL):\n"
-                 "  --headless          render --frames frames along the path, print per-frame statistics\n"
-                 "  --frames N          frames (default 60)\n"
-                 "  --out FILE.png      the last frame (default city.png)\n"
-                 "  --path FILE         an osg::AnimationPath (osgviewer's 'z' recording) to follow\n"
-                 "  --width W --height H   (default 1280x720)\n"
-                 "  --mode auto|mesh|imposter   the ReliefLOD global override\n"
-                 "  --show-choice       tint buildings: mesh red, imposter green\n"
-                 "  --views N           headless: N views (1-4) of one city in a CompositeViewer with a cull\n"
-                 "                      thread per camera and a draw thread per context (the threading test)\n"
-                 "  --memory-cycles N   fly the path out and back N times (paged cities load and expire tiles)\n"
-                 "                      and print the resident memory after each cycle and the peak\n"
-                 "  --max-growth PCT    with --memory-cycles: fail if the last cycle ends more than PCT% above\n"
-                 "                      the second (the first fills caches)\n"
-                 "Benchmark:\n"
-                 "  --bench             the path for auto, always-mesh and always-imposter: frame times,\n"
-                 "                      triangles, and auto's image error against always-mesh\n"
-                 "  --markdown FILE --csv FILE   the benchmark table\n"
-                 "  --supersample N     a second pass at N x N samples per pixel, box-filtered (default 2;\n"
-                 "                      1: one sample only): without it the mesh reference itself aliases\n"
-                 "Keys (interactive): m method, o mesh/imposter/auto, t tint by choice, +/- threshold,\n"
-                 "  e exact depth, c cross-fade, p screenshot, s stats, f full screen, 1-4 manipulators, h help.\n";
-}
-
-bool parse(int argc, char** argv, Settings& s, std::string& error)
-{
+    using osgReliefExamples::CommandLine;
     s.city.cacheDir = "osgrelief-city-cache";
-    for (int i = 1; i < argc; ++i)
+    CommandLine cl("osgreliefcity", "osgreliefcity [options]",
+                   "A procedural city of ReliefLODs over baked building archetypes: a window, or headless frames and a benchmark. "
+                   "Keys (interactive): m method, o mesh/imposter/auto, t tint by choice, +/- threshold, e exact depth, c cross-fade, "
+                   "p screenshot, s stats, f full screen, 1-4 manipulators, h help.");
+    auto integer = [](const char* name, int lo, int hi, int& out) {
+        return [=, &out](const std::string& v) { out = CommandLine::integer(name, v, lo, hi); };
+    };
+    auto number = [](const char* name, double lo, double hi, double& out) {
+        return [=, &out](const std::string& v) { out = CommandLine::number(name, v, lo, hi); };
+    };
+    auto text = [](std::string& out) { return [&out](const std::string& v) { out = v; }; };
+    // City
+    cl.flag("--big", "10000 buildings", [&] { s.city.buildings = 10000; });
+    cl.value("--buildings", "<N>", "buildings (default 1000)", integer("--buildings", 1, 200000, s.city.buildings));
+    cl.value("--archetypes", "<N>", "building archetypes (default 20)", integer("--archetypes", 1, 1000, s.city.archetypes));
+    cl.value("--seed", "<S>", "layout and archetype seed (default 1)",
+             [&](const std::string& v) { s.city.seed = unsigned(CommandLine::integer("--seed", v, 0, 1 << 30)); });
+    cl.value("--cache", "<DIR>", "keep bakes here between runs (default ./osgrelief-city-cache)", text(s.city.cacheDir));
+    cl.flag("--no-cache", "bake everything, keep nothing (wins over --cache)", [&] { s.city.cacheDir.clear(); });
+    cl.value("--jobs", "<N>", "bake threads, each with its own GL context (default: cores)", integer("--jobs", 1, 256, s.city.jobs));
+    cl.value("--layout", "<L>", "how the archetypes are baked: box6 (default), hull, cube6, box", [&](const std::string& v) {
+        if (!osgRelief::parseBakeLayout(v, s.city.layout) || s.city.layout == osgRelief::BakeLayout::Auto || s.city.layout == osgRelief::BakeLayout::Frustum)
+            throw std::runtime_error("--layout expects hull, box6, cube6 or box, got '" + v + "'");
+    });
+    cl.value("--depth-res", "<N>", "height texels per view side (default 128)", integer("--depth-res", 2, 8192, s.city.depthResolution));
+    cl.value("--color-res", "<N>", "colour texels per view side (default 256)", integer("--color-res", 0, 8192, s.city.colorResolution));
+    cl.value("--threshold", "<PX>", "ReliefLOD switch diameter in pixels (default 200)", number("--threshold", 0.0, 1e6, s.city.threshold));
+    cl.value("--cross-fade", "<B>", "dithered cross-fade band, 0..0.95 (default 0)", number("--cross-fade", 0.0, 0.95, s.city.crossFadeBand));
+    cl.value("--method", "<M>", "binary, exact, robust, analytic, maxmip (default maxmip)", [&](const std::string& v) {
+        if (!osgRelief::parseMethod(v, s.method)) throw std::runtime_error("--method expects binary, exact, robust, analytic or maxmip, got '" + v + "'");
+    });
+    cl.flag("--exact-depth", "imposters write the hit's depth", [&] { s.exactDepth = true; });
+    cl.flag("--paged", "tiles through osg::PagedLOD and the DatabasePager", [&] { s.city.tileBlocks = std::max(s.city.tileBlocks, 4); });
+    cl.value("--tile-blocks", "<N>", "blocks per tile side (default 4; wins over --paged's)", integer("--tile-blocks", 1, 1000, s.city.tileBlocks));
+    cl.value("--page-range", "<M>", "tiles load within this distance in metres (default 1500)", number("--page-range", 1.0, 1e7, s.city.pageRange));
+    cl.value("--max-tiles", "<N>", "the pager's target of tiles kept in memory (default: its own)", integer("--max-tiles", 1, 1000000, s.maxTiles));
+    // Headless (no display needed; EGL)
+    cl.flag("--headless", "render --frames frames along the path with no display (EGL), print per-frame statistics", [&] { s.headless = true; });
+    cl.value("--frames", "<N>", "frames (default 60)", integer("--frames", 1, 100000, s.frames));
+    cl.value("--out", "<FILE.png>", "the last frame (default city.png)", text(s.out));
+    cl.value("--path", "<FILE>", "an osg::AnimationPath (osgviewer's 'z' recording) to follow", text(s.pathFile));
+    cl.value("--width", "<W>", "headless width (default 1280)", integer("--width", 16, 16384, s.width));
+    cl.value("--height", "<H>", "headless height (default 720)", integer("--height", 16, 16384, s.height));
+    cl.value("--mode", "<auto|mesh|imposter>", "the ReliefLOD global override", [&](const std::string& v) {
+        if (v != "auto" && v != "mesh" && v != "imposter") throw std::runtime_error("--mode expects auto, mesh or imposter, got '" + v + "'");
+        s.mode = v;
+    });
+    cl.flag("--show-choice", "tint buildings: mesh red, imposter green", [&] { s.showChoice = true; });
+    cl.value("--views", "<N>",
+             "headless: N views (1-4) of one city in a CompositeViewer with a cull thread per camera and a draw thread per context "
+             "(the threading test)",
+             integer("--views", 1, 4, s.views));
+    cl.value("--memory-cycles", "<N>",
+             "fly the path out and back N times (paged cities load and expire tiles) and print the resident memory after each cycle "
+             "and the peak",
+             integer("--memory-cycles", 1, 100000, s.memoryCycles));
+    cl.value("--max-growth", "<PCT>", "with --memory-cycles: fail if the last cycle ends more than PCT% above the second (the first fills caches)",
+             number("--max-growth", 0.0, 1000.0, s.maxGrowth));
+    // Benchmark
+    cl.flag("--bench", "the path for auto, always-mesh and always-imposter: frame times, triangles, and auto's image error against always-mesh",
+            [&] { s.bench = s.headless = true; });
+    cl.value("--markdown", "<FILE>", "the benchmark table as markdown", text(s.markdown));
+    cl.value("--csv", "<FILE>", "the benchmark table as CSV", text(s.csv));
+    cl.value("--supersample", "<N>",
+             "a second pass at N x N samples per pixel, box-filtered (default 2; 1: one sample only): without it the mesh reference "
+             "itself aliases",
+             integer("--supersample", 1, 4, s.supersample));
+    std::vector<std::string> positional;
+    if (!cl.parse(argc, argv, positional, error)) return false;
+    if (cl.helpAsked())
     {
-        const std::string a = argv[i];
-        auto value = [&]() -> std::string {
-            if (i + 1 >= argc) throw std::runtime_error(a + " expects a value");
-            return argv[++i];
-        };
-        auto integer = [&](int lo, int hi) {
-            const std::string v = value();
-            char* end = nullptr;
-            const long n = std::strtol(v.c_str(), &end, 10);
-            if (v.empty() || *end || n < lo || n > hi)
-                throw std::runtime_error(a + " expects an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + v + "'");
-            return int(n);
-        };
-        auto number = [&](double lo, double hi) {
-            const std::string v = value();
-            char* end = nullptr;
-            const double n = std::strtod(v.c_str(), &end);
-            if (v.empty() || *end || !(n >= lo && n <= hi))
-                throw std::runtime_error(a + " expects a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + v + "'");
-            return n;
-        };
-        try
-        {
-            if (a == "-h" || a == "--help") { usage(); std::exit(0); }
-            else if (a == "--buildings") s.city.buildings = integer(1, 200000);
-            else if (a == "--big") s.city.buildings = 10000;
-            else if (a == "--archetypes") s.city.archetypes = integer(1, 1000);
-            else if (a == "--seed") s.city.seed = unsigned(integer(0, 1 << 30));
-            else if (a == "--cache") s.city.cacheDir = value();
-            else if (a == "--no-cache") s.city.cacheDir.clear();
-            else if (a == "--jobs") s.city.jobs = integer(1, 256);
-            else if (a == "--depth-res") s.city.depthResolution = integer(2, 8192);
-            else if (a == "--color-res") s.city.colorResolution = integer(0, 8192);
-            else if (a == "--layout")
-            {
-                const std::string v = value();
-                if (!osgRelief::parseBakeLayout(v, s.city.layout) || s.city.layout == osgRelief::BakeLayout::Auto || s.city.layout == osgRelief::BakeLayout::Frustum)
-                    throw std::runtime_error("--layout expects hull, box6, cube6 or box, got '" + v + "'");
-            }
-            else if (a == "--threshold") s.city.threshold = number(0.0, 1e6);
-            else if (a == "--cross-fade") s.city.crossFadeBand = number(0.0, 0.95);
-            else if (a == "--method")
-            {
-                const std::string v = value();
-                if (!osgRelief::parseMethod(v, s.method)) throw std::runtime_error("--method expects binary, exact, robust, analytic or maxmip, got '" + v + "'");
-            }
-            else if (a == "--exact-depth") s.exactDepth = true;
-            else if (a == "--paged") s.city.tileBlocks = std::max(s.city.tileBlocks, 4);
-            else if (a == "--tile-blocks") s.city.tileBlocks = integer(1, 1000);
-            else if (a == "--page-range") s.city.pageRange = number(1.0, 1e7);
-            else if (a == "--max-tiles") s.maxTiles = integer(1, 1000000);
-            else if (a == "--headless") s.headless = true;
-            else if (a == "--bench") s.bench = s.headless = true;
-            else if (a == "--frames") s.frames = integer(1, 100000);
-            else if (a == "--out") s.out = value();
-            else if (a == "--path") s.pathFile = value();
-            else if (a == "--width") s.width = integer(16, 16384);
-            else if (a == "--height") s.height = integer(16, 16384);
-            else if (a == "--mode")
-            {
-                s.mode = value();
-                if (s.mode != "auto" && s.mode != "mesh" && s.mode != "imposter") throw std::runtime_error("--mode expects auto, mesh or imposter, got '" + s.mode + "'");
-            }
-            else if (a == "--show-choice") s.showChoice = true;
-            else if (a == "--markdown") s.markdown = value();
-            else if (a == "--supersample") s.supersample = integer(1, 4);
-            else if (a == "--memory-cycles") s.memoryCycles = integer(1, 100000);
-            else if (a == "--views") s.views = integer(1, 4);
-            else if (a == "--max-growth") s.maxGrowth = number(0.0, 1000.0);
-            else if (a == "--csv") s.csv = value();
-            else throw std::runtime_error("unknown option '" + a + "' (--help lists them)");
-        }
-        catch (const std::exception& e)
-        {
-            error = e.what();
-            return false;
-        }
+        cl.writeHelp(std::cout);
+        std::exit(0);
+    }
+    if (!positional.empty())
+    {
+        error = "unexpected argument '" + positional.front() + "' (--help lists the options)";
+        return false;
     }
     return true;
 }
