@@ -121,3 +121,11 @@ set_tests_properties(bench_fidelity_quick PROPERTIES LABELS bench TIMEOUT 600)
 
 # The internal headers (not installed) that a test reads private state through.
 target_include_directories(test_relief_lod PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
+
+# The programs' command lines (examples/common/CommandLine.h): a misspelt option is refused by
+# name with exit 2, a bad value with what was expected, and --help lists the options.
+foreach(p osgreliefbench osgreliefcity)
+  add_test(NAME cli_${p}_unknown_option COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:${p}>
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.cmake)
+  set_tests_properties(cli_${p}_unknown_option PROPERTIES LABELS unit)
+endforeach()

@@ -5,6 +5,7 @@
 //
 // --cpu runs the CPU reference of every method over the reference heightfields (scenes/),
 // against `analytic`, and prints Markdown tables; the CSV files hold every figure.
+#include "../common/CommandLine.h"
 #include "../common/ReportIO.h"
 #include "../common/WritePng.h"
 #include "FidelityBench.h"
@@ -77,62 +78,6 @@ bool parseList(const char* s, std::vector<int>& out, int lo, int hi)
         out.push_back(int(v));
     }
     return !out.empty();
-}
-
-void usage(std::ostream& out)
-{
-    out << "usage: osgreliefbench --cpu [--csv FILE] [--precompute-csv FILE] [--markdown FILE]\n"
-           "                      [--quick] [--stride N] [--threads N] [--check]\n"
-           "  --cpu               CPU reference of every method against analytic (no GL)\n"
-           "  --csv FILE          one row per heightfield, resolution, angle, method, epsilon\n"
-           "  --precompute-csv F  safety-radius precompute times\n"
-           "  --markdown FILE     also write the printed report to FILE\n"
-           "  --quick             32^2 and 64^2 at 45 degrees only, every 16th pixel (seconds)\n"
-           "  --stride N          cast one ray per N x N pixels of the 800x600 image (default 4)\n"
-           "  --threads N         threads for the precompute (default: all)\n"
-           "  --resolutions LIST  e.g. 64,256 (default 32,64,128,256,512,1024,4096; 4096 only\n"
-           "                      for robust, maxmip and analytic)\n"
-           "  --angles LIST       view angles from the vertical in degrees (default 0,45,80)\n"
-           "  --check             exit 1 unless every figure is finite and in range\n"
-           "  --picture FILE      PNG: meshes (left) beside their baked imposters (right)\n"
-           "  --gpu               GPU time per frame (timer queries) and iterations per covered pixel\n"
-           "                      of each method's shader, 800x600, 45 degrees, beside the mesh\n"
-           "  --report            every method's shader against the mesh: terrain, grid, car, statue,\n"
-           "                      building at 32^2..1024^2 (--resolutions), 0/45/80 degrees: frame time,\n"
-           "                      coverage mismatch, depth error, PSNR, miss rate against analytic;\n"
-           "                      robust over epsilon (Fig. 12); --quick: terrain and car, 32^2 and 64^2,\n"
-           "                      45 degrees; --markdown, --csv, --plot FILE.png (gnuplot)\n"
-           "  --layouts           the city's 20 archetypes baked with cube6, box6 and auto: PSNR and\n"
-           "                      coverage mismatch against the mesh at 45 and 80 degrees, bake time;\n"
-           "                      --quick: 3 archetypes; --markdown\n"
-           "  --bake              bake time of a 100k-triangle mesh, cube6, 256^2 depth, 512^2\n"
-           "                      colour, split into GPU render and CPU precompute\n"
-           "  --radius-png FILE   picture of the safety radius (paper Fig. 12): rows terrain, grid,\n"
-           "                      needles at 256^2; columns height, radius at e=0, 0.02, 0.1\n"
-           "  --fidelity [MODEL...] each model baked with the defaults, its imposter against its mesh from 14\n"
-           "                      directions (6 axes, 8 diagonals), same lights, supersampled: coverage\n"
-           "                      mismatch, PSNR, 99th-percentile difference, depth error; --markdown, --csv\n"
-           "    --corpus DIR      the models of DIR/manifest.tsv (./run.sh corpus), else every model file in DIR\n"
-           "    --archetypes N    also the city's first N archetypes; --objects: also the car and the statue\n"
-           "    --limit N         N models spread evenly over the corpus and the files\n"
-           "    --sizes LIST      bounding-sphere diameters in pixels (default 200; e.g. 100,200,400)\n"
-           "    --supersample S   S x S samples per pixel, both images (default 4)\n"
-           "    --lights L        headlight (osgviewer's default) or sun (a fixed sun and a fill light)\n"
-           "    --layout L, --depth-res N, --color-res N, --method M: instead of the defaults\n"
-           "    --pictures DIR    per model, its worst direction: mesh | imposter | difference x4\n"
-           "    --all-pictures    with --pictures: every direction\n"
-           "    --debug-views     the imposter shows which of its views colours each pixel\n"
-           "    --off-grid        the 14 directions turned off the axes (23 degrees about z, 17 about x)\n"
-           "    --quick           three corpus models (if there) and one archetype, 2x2 samples\n";
-}
-
-bool parseInt(const char* s, int& v)
-{
-    char* end = nullptr;
-    const long x = std::strtol(s, &end, 10);
-    if (!s[0] || *end || x < 1 || x > 1 << 20) return false;
-    v = int(x);
-    return true;
 }
 
 std::string machineDescription() { return osgReliefExamples::machineDescription(); }
@@ -849,95 +794,100 @@ int runCpu(const Options& opt)
 
 }
 
+// The options, read by osg::ArgumentParser and listed by osg::ApplicationUsage (CommandLine.h).
+void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
+{
+    using osgReliefExamples::CommandLine;
+    auto text = [](std::string& out) { return [&out](const std::string& v) { out = v; }; };
+    auto integer = [](const char* name, int lo, int hi, int& out) {
+        return [=, &out](const std::string& v) { out = CommandLine::integer(name, v, lo, hi); };
+    };
+    auto list = [](const char* name, int lo, int hi, std::vector<int>& out) {
+        return [=, &out](const std::string& v) {
+            if (!parseList(v.c_str(), out, lo, hi))
+                throw std::runtime_error(std::string(name) + " expects a comma-separated list of integers in [" + std::to_string(lo) + ", " +
+                                         std::to_string(hi) + "], got '" + v + "'");
+        };
+    };
+    // Reports
+    cl.flag("--cpu", "CPU reference of every method against analytic (no GL)", [&] { opt.cpu = true; });
+    cl.flag("--gpu", "GPU time per frame (timer queries) and iterations per covered pixel of each method's shader, 800x600, 45 degrees, beside the mesh",
+            [&] { opt.gpu = true; });
+    cl.flag("--report",
+            "every method's shader against the mesh: terrain, grid, car, statue, building at 32^2..1024^2 (--resolutions), 0/45/80 "
+            "degrees: frame time, coverage mismatch, depth error, PSNR, miss rate against analytic; robust over epsilon (Fig. 12); "
+            "--quick: terrain and car, 32^2 and 64^2, 45 degrees; --markdown, --csv, --plot",
+            [&] { opt.report = true; });
+    cl.flag("--layouts",
+            "the city's 20 archetypes baked with cube6, box6 and auto: PSNR and coverage mismatch against the mesh at 45 and 80 degrees, "
+            "bake time; --quick: 3 archetypes; --markdown",
+            [&] { opt.layouts = true; });
+    cl.flag("--bake", "bake time of a 100k-triangle mesh, cube6, 256^2 depth, 512^2 colour, split into GPU render and CPU precompute",
+            [&] { opt.bake = true; });
+    cl.flag("--fidelity",
+            "each model given (files, or --corpus, --archetypes, --objects) baked with the defaults, its imposter against its mesh from "
+            "14 directions (6 axes, 8 diagonals), same lights, supersampled: coverage mismatch, PSNR, 99th-percentile difference, depth "
+            "error; --markdown, --csv",
+            [&] { opt.fidelity = true; });
+    cl.value("--radius-png", "<FILE>",
+             "picture of the safety radius (paper Fig. 12): rows terrain, grid, needles at 256^2; columns height, radius at e=0, 0.02, 0.1",
+             text(opt.radiusPng));
+    cl.value("--picture", "<FILE>", "PNG: meshes (left) beside their baked imposters (right)", text(opt.picture));
+    // Common
+    cl.flag("--quick", "--cpu: 32^2 and 64^2 at 45 degrees, every 16th pixel; --fidelity: three corpus models (if there) and one archetype, 2x2 samples",
+            [&] { opt.quick = true; });
+    cl.flag("--check", "exit 1 unless every figure is finite and in range", [&] { opt.check = true; });
+    cl.value("--csv", "<FILE>", "--cpu: one row per heightfield, resolution, angle, method, epsilon; --report, --fidelity: their tables", text(opt.csv));
+    cl.value("--precompute-csv", "<FILE>", "--cpu: safety-radius precompute times", text(opt.precomputeCsv));
+    cl.value("--markdown", "<FILE>", "also write the printed report to FILE", text(opt.markdown));
+    cl.value("--plot", "<FILE.png>", "--report: its figures plotted (gnuplot)", text(opt.plot));
+    cl.value("--stride", "<N>", "--cpu: cast one ray per N x N pixels of the 800x600 image (default 4)", integer("--stride", 1, 1 << 20, opt.stride));
+    cl.value("--threads", "<N>", "threads for the precompute (default: all)", integer("--threads", 1, 1 << 20, opt.threads));
+    cl.value("--resolutions", "<LIST>", "e.g. 64,256 (default 32,64,128,256,512,1024,4096; 4096 only for robust, maxmip and analytic)",
+             list("--resolutions", 1, 8192, opt.resolutions));
+    cl.value("--angles", "<LIST>", "view angles from the vertical in degrees (default 0,45,80)", list("--angles", 0, 89, opt.angles));
+    // Fidelity
+    cl.value("--corpus", "<DIR>", "--fidelity: the models of DIR/manifest.tsv (./run.sh corpus), else every model file in DIR", text(opt.fid.corpus));
+    cl.value("--archetypes", "<N>", "--fidelity: also the city's first N archetypes", integer("--archetypes", 1, 1 << 20, opt.fid.archetypes));
+    cl.flag("--objects", "--fidelity: also the car and the statue", [&] { opt.fid.objects = true; });
+    cl.value("--limit", "<N>", "--fidelity: N models spread evenly over the corpus and the files", integer("--limit", 1, 1 << 20, opt.fid.limit));
+    cl.value("--sizes", "<LIST>", "--fidelity: bounding-sphere diameters in pixels (default 200; e.g. 100,200,400)", list("--sizes", 8, 4096, opt.fid.sizes));
+    cl.value("--supersample", "<S>", "--fidelity: S x S samples per pixel, both images (default 4)", integer("--supersample", 1, 8, opt.fid.supersample));
+    cl.value("--lights", "<L>", "--fidelity: headlight (osgviewer's default) or sun (a fixed sun and a fill light)", [&](const std::string& v) {
+        if (!parseFidelityLights(v, opt.fid.lights)) throw std::runtime_error("--lights expects headlight or sun, got '" + v + "'");
+    });
+    cl.value("--layout", "<L>", "--fidelity: bake with this layout instead of the default", [&](const std::string& v) {
+        if (!parseBakeLayout(v, opt.fid.bake.layout)) throw std::runtime_error("--layout: unknown layout '" + v + "'");
+    });
+    cl.value("--hull-views", "<N>", "--fidelity: 6, 10 or 18 hull views instead of the default", integer("--hull-views", 6, 18, opt.fid.bake.hullViews));
+    cl.value("--depth-res", "<N>", "--fidelity: height texels per side instead of the default", integer("--depth-res", 1, 8192, opt.fid.bake.depthResolution));
+    cl.value("--color-res", "<N>", "--fidelity: colour texels per side instead of the default", integer("--color-res", 1, 8192, opt.fid.bake.colorResolution));
+    cl.value("--method", "<M>", "--fidelity: the imposter's method instead of the default", text(opt.fid.method));
+    cl.value("--pictures", "<DIR>", "--fidelity: per model, its worst direction: mesh | imposter | difference x4", text(opt.fid.pictures));
+    cl.flag("--all-pictures", "--fidelity, with --pictures: every direction", [&] { opt.fid.allPictures = true; });
+    cl.flag("--debug-views", "--fidelity: the imposter shows which of its views colours each pixel", [&] { opt.fid.debugViews = true; });
+    cl.flag("--off-grid", "--fidelity: the 14 directions turned off the axes (23 degrees about z, 17 about x)", [&] { opt.fid.offGrid = true; });
+}
+
 int main(int argc, char** argv)
 {
     Options opt;
-    for (int i = 1; i < argc; ++i)
+    osgReliefExamples::CommandLine cl("osgreliefbench", "osgreliefbench --cpu|--gpu|--report|--layouts|--bake|--fidelity [MODEL...] [options]",
+                                      "osgRelief's benchmarks: the intersection methods on the CPU and in the shader, the layouts, the bake, "
+                                      "and the imposters' fidelity to their meshes.");
+    declareOptions(cl, opt);
     {
-        const std::string a = argv[i];
-        auto value = [&](const char* what) -> const char* {
-            if (i + 1 >= argc) { std::cerr << "osgreliefbench: " << a << " needs " << what << "\n"; std::exit(2); }
-            return argv[++i];
-        };
-        if (a == "--cpu") opt.cpu = true;
-        else if (a == "--quick") opt.quick = true;
-        else if (a == "--check") opt.check = true;
-        else if (a == "--bake") opt.bake = true;
-        else if (a == "--gpu") opt.gpu = true;
-        else if (a == "--report") opt.report = true;
-        else if (a == "--layouts") opt.layouts = true;
-        else if (a == "--fidelity") opt.fidelity = true;
-        else if (a == "--corpus") opt.fid.corpus = value("a folder");
-        else if (a == "--objects") opt.fid.objects = true;
-        else if (a == "--pictures") opt.fid.pictures = value("a folder");
-        else if (a == "--all-pictures") opt.fid.allPictures = true;
-        else if (a == "--debug-views") opt.fid.debugViews = true;
-        else if (a == "--off-grid") opt.fid.offGrid = true;
-        else if (a == "--method") opt.fid.method = value("a method name");
-        else if (a == "--lights")
+        std::string error;
+        if (!cl.parse(argc, argv, opt.fid.models, error))
         {
-            const char* v = value("headlight or sun");
-            if (!parseFidelityLights(v, opt.fid.lights)) { std::cerr << "osgreliefbench: --lights expects headlight or sun, got '" << v << "'\n"; return 2; }
-        }
-        else if (a == "--layout")
-        {
-            const char* v = value("a layout");
-            if (!parseBakeLayout(v, opt.fid.bake.layout)) { std::cerr << "osgreliefbench: --layout: unknown layout '" << v << "'\n"; return 2; }
-        }
-        else if (a == "--hull-views") opt.fid.bake.hullViews = std::atoi(value("6, 10, 14 or 18"));
-        else if (a == "--archetypes" || a == "--limit" || a == "--supersample" || a == "--depth-res" || a == "--color-res")
-        {
-            const char* v = value("a positive integer");
-            int x = 0;
-            if (!parseInt(v, x) || (a == "--supersample" && x > 8) || ((a == "--depth-res" || a == "--color-res") && x > 8192))
-            {
-                std::cerr << "osgreliefbench: " << a << " expects a positive integer in range, got '" << v << "'\n";
-                return 2;
-            }
-            if (a == "--archetypes") opt.fid.archetypes = x;
-            else if (a == "--limit") opt.fid.limit = x;
-            else if (a == "--supersample") opt.fid.supersample = x;
-            else if (a == "--depth-res") opt.fid.bake.depthResolution = x;
-            else opt.fid.bake.colorResolution = x;
-        }
-        else if (a == "--sizes")
-        {
-            const char* v = value("a comma-separated list");
-            if (!parseList(v, opt.fid.sizes, 8, 4096)) { std::cerr << "osgreliefbench: --sizes expects diameters in [8, 4096], got '" << v << "'\n"; return 2; }
-        }
-        else if (!a.empty() && a[0] != '-') opt.fid.models.push_back(a);
-        else if (a == "--plot") opt.plot = value("a PNG file name");
-        else if (a == "--picture") opt.picture = value("a file name");
-        else if (a == "--csv") opt.csv = value("a file name");
-        else if (a == "--precompute-csv") opt.precomputeCsv = value("a file name");
-        else if (a == "--markdown") opt.markdown = value("a file name");
-        else if (a == "--radius-png") opt.radiusPng = value("a file name");
-        else if (a == "--stride" || a == "--threads")
-        {
-            const char* v = value("a positive integer");
-            if (!parseInt(v, a == "--stride" ? opt.stride : opt.threads))
-            {
-                std::cerr << "osgreliefbench: " << a << " expects a positive integer, got '" << v << "'\n";
-                return 2;
-            }
-        }
-        else if (a == "--resolutions" || a == "--angles")
-        {
-            const char* v = value("a comma-separated list");
-            const bool ok = a == "--resolutions" ? parseList(v, opt.resolutions, 1, 8192) : parseList(v, opt.angles, 0, 89);
-            if (!ok)
-            {
-                std::cerr << "osgreliefbench: " << a << " expects a comma-separated list of integers in range, got '" << v << "'\n";
-                return 2;
-            }
-        }
-        else if (a == "--help" || a == "-h") { usage(std::cout); return 0; }
-        else
-        {
-            std::cerr << "osgreliefbench: unknown argument '" << a << "'\n";
-            usage(std::cerr);
+            std::cerr << "osgreliefbench: " << error << "\n";
             return 2;
         }
+    }
+    if (cl.helpAsked())
+    {
+        cl.writeHelp(std::cout);
+        return 0;
     }
     if (!opt.fid.models.empty() && !opt.fidelity)
     {
@@ -1030,8 +980,7 @@ int main(int argc, char** argv)
     }
     if (!opt.cpu)
     {
-        std::cerr << "osgreliefbench: choose a report: --cpu, --report, --layouts, --gpu or --bake\n";
-        usage(std::cerr);
+        std::cerr << "osgreliefbench: choose a report: --cpu, --report, --layouts, --gpu, --bake or --fidelity (--help lists the options)\n";
         return 2;
     }
     try
