@@ -352,399 +352,465 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
 
 namespace {
 
-// headerOnly: stop at the asset header, skipping (but bounding) the chunks before it, and check
-// neither the views nor the checksum.
-bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& result, std::string& error,
-           bool headerOnly)
+// The reader of one .relief file's bytes: the file header, then chunk by chunk (each kind its
+// own step), then the checks that need the whole file. Every failure names the file, the chunk
+// (and view) and the field. headerOnly: stop at the asset header, skipping (but bounding) the
+// chunks before it, and check neither the views nor the checksum.
+struct AssetParser
 {
-    auto fail = [&](const std::string& what) {
+    const std::uint8_t* data;
+    std::size_t size;
+    const std::string& name;
+    bool headerOnly;
+    std::string& error;
+
+    std::uint32_t version = 0;
+    ReliefAsset asset;
+    bool quantized = false, heights16 = false, normals8 = false, haveAsset = false, haveEnd = false, haveMaterials = false;
+    struct Parts { bool view = false, heights = false, normals = false, radius = false, color = false, surface = false, vertexColor = false, materialIndex = false; std::uint32_t flags = 0; };
+    std::vector<Parts> seen;
+
+    AssetParser(const std::uint8_t* d, std::size_t n, const std::string& fileName, bool onlyHeader, std::string& err)
+        : data(d), size(n), name(fileName), headerOnly(onlyHeader), error(err)
+    {}
+
+    bool fail(const std::string& what)
+    {
         error = name + ": " + what;
         return false;
-    };
-    if (size < 12)
-        return fail("header: the file is " + std::to_string(size) + " bytes, too short for a .relief header (12 bytes)");
-    if (std::memcmp(data, kMagic, 8) != 0) return fail("header: not a .relief file (its first 8 bytes are not \"OSGRLF\\r\\n\")");
-    const std::uint32_t version = std::uint32_t(data[8]) | std::uint32_t(data[9]) << 8 | std::uint32_t(data[10]) << 16 |
-                                  std::uint32_t(data[11]) << 24;
-    if (version != 1 && version != kReliefAssetVersion)
-        return fail("header: version " + std::to_string(version) + " is not supported (this library reads versions 1 to " +
-                    std::to_string(kReliefAssetVersion) + ")");
+    }
 
-    ReliefAsset asset;
-    bool quantized = false, heights16 = false, normals8 = false, haveAsset = false, haveEnd = false;
-    struct Parts { bool view = false, heights = false, normals = false, radius = false, color = false, surface = false, vertexColor = false, materialIndex = false; std::uint32_t flags = 0; };
-    bool haveMaterials = false;
-    std::vector<Parts> seen;
-    std::size_t at = 12;
-    while (at < size)
+    bool run(ReliefAsset& result)
     {
-        if (size - at < 8)
-            return fail("chunk at offset " + std::to_string(at) + ": truncated chunk header (" + std::to_string(size - at) + " bytes)");
-        char tagc[5] = {char(data[at]), char(data[at + 1]), char(data[at + 2]), char(data[at + 3]), 0};
-        std::string tag = tagc;
-        for (char& ch : tag)
-            if (ch < 32 || ch > 126) ch = '?';
-        const std::uint32_t len = std::uint32_t(data[at + 4]) | std::uint32_t(data[at + 5]) << 8 |
-                                  std::uint32_t(data[at + 6]) << 16 | std::uint32_t(data[at + 7]) << 24;
-        if (len > size - at - 8)
-            return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": length " + std::to_string(len) +
-                        " runs past the end of the file (" + std::to_string(size) + " bytes): the file is truncated");
-        if (headerOnly && tag != "ASET")
+        if (!fileHeader()) return false;
+        std::size_t at = 12;
+        while (at < size)
         {
-            at += 8 + len;
-            continue;
-        }
-        Reader r{data + at + 8, len, 0, std::string(), std::string()};
-        if (tag == "END ")
-        {
-            r.field = "checksum (END)";
-            const std::uint32_t stored = r.u32("CRC-32");
-            r.done();
-            if (!r.error.empty()) return fail(r.error);
-            const std::uint32_t actual = crc32(data, at);
-            if (stored != actual)
+            if (size - at < 8)
+                return fail("chunk at offset " + std::to_string(at) + ": truncated chunk header (" + std::to_string(size - at) + " bytes)");
+            char tagc[5] = {char(data[at]), char(data[at + 1]), char(data[at + 2]), char(data[at + 3]), 0};
+            std::string tag = tagc;
+            for (char& ch : tag)
+                if (ch < 32 || ch > 126) ch = '?';
+            const std::uint32_t len = std::uint32_t(data[at + 4]) | std::uint32_t(data[at + 5]) << 8 |
+                                      std::uint32_t(data[at + 6]) << 16 | std::uint32_t(data[at + 7]) << 24;
+            if (len > size - at - 8)
+                return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": length " + std::to_string(len) +
+                            " runs past the end of the file (" + std::to_string(size) + " bytes): the file is truncated");
+            if (headerOnly && tag != "ASET")
             {
-                std::ostringstream s;
-                s << "checksum (END): stored 0x" << std::hex << stored << " but the content gives 0x" << actual << ": the file is corrupt";
-                return fail(s.str());
-            }
-            if (at + 8 + len != size) return fail("checksum (END): " + std::to_string(size - at - 8 - len) + " bytes after the end chunk");
-            haveEnd = true;
-            break;
-        }
-        if (tag == "ASET")
-        {
-            r.field = "asset header (ASET)";
-            if (haveAsset) return fail("asset header (ASET): appears twice");
-            haveAsset = true;
-            const std::uint32_t flags = r.u32("flags");
-            if (flags & ~(version == 1 ? kQuantized : kQuantized | kIntersection | kHeights16 | kNormals8)) r.fail("unknown flags 0x" + std::to_string(flags));
-            else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8))) r.fail("flags 0x" + std::to_string(flags) + " ask for 8-bit and 16-bit heights at once");
-            quantized = flags & kQuantized;
-            heights16 = flags & kHeights16;
-            normals8 = quantized || (flags & kNormals8);
-            asset.combine = flags & kIntersection ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
-            const std::uint32_t n = r.u32("source length");
-            if (n > kMaxSource) r.fail("source path is " + std::to_string(n) + " bytes, more than " + std::to_string(kMaxSource));
-            if (r.need(n, "source path"))
-            {
-                asset.source.assign(reinterpret_cast<const char*>(r.p + r.at), n);
-                r.at += n;
-                if (asset.source.find('\0') != std::string::npos) r.fail("source path contains a NUL byte");
-            }
-            for (int k = 0; k < 3; ++k) asset.boundsMin[k] = r.f64("bounds min");
-            for (int k = 0; k < 3; ++k) asset.boundsMax[k] = r.f64("bounds max");
-            for (int k = 0; k < 3 && r.error.empty(); ++k)
-                if (!std::isfinite(asset.boundsMin[k]) || !std::isfinite(asset.boundsMax[k]) || asset.boundsMin[k] > asset.boundsMax[k])
-                    r.fail("bounds axis " + std::to_string(k) + " is [" + num(asset.boundsMin[k]) + ", " + num(asset.boundsMax[k]) +
-                           "], expected finite min <= max");
-            const std::uint32_t m = r.u32("method count");
-            if (m > 5) r.fail("method count " + std::to_string(m) + " is more than the 5 methods there are");
-            for (std::uint32_t k = 0; k < m && r.error.empty(); ++k)
-            {
-                const std::uint8_t v = r.u8("method");
-                if (v > std::uint8_t(Method::MaxMip)) r.fail("method " + std::to_string(k) + " has unknown code " + std::to_string(v));
-                else asset.methods.push_back(Method(v));
-            }
-            r.done();
-            if (!r.error.empty()) return fail(r.error);
-            if (headerOnly)
-            {
-                result = std::move(asset);
-                error.clear();
-                return true;
-            }
-        }
-        else if (tag == "MATL" && version >= 2)
-        {
-            r.field = "materials (MATL)";
-            if (haveMaterials) return fail("materials (MATL): appears twice");
-            haveMaterials = true;
-            const std::uint32_t n = r.u32("count");
-            if (n < 1 || n > kMaxMaterials) r.fail("count " + std::to_string(n) + " is out of range [1, " + std::to_string(kMaxMaterials) + "]");
-            for (std::uint32_t k = 0; k < n && r.error.empty(); ++k)
-            {
-                ReliefMaterial m;
-                const std::uint8_t inherit = r.u8("inherit"), mode = r.u8("colour mode"), lighting = r.u8("lighting"), texture = r.u8("texture");
-                const std::uint8_t flags = r.u8("flags");
-                const std::string which = "material " + std::to_string(k) + " ";
-                if (inherit > 1) r.fail(which + "inherit is " + std::to_string(inherit) + ", expected 0 or 1");
-                else if (mode > std::uint8_t(ReliefMaterial::ColorMode::AmbientAndDiffuse)) r.fail(which + "colour mode " + std::to_string(mode) + " is unknown (0 to 5)");
-                else if (lighting > std::uint8_t(ReliefMaterial::Lighting::Off)) r.fail(which + "lighting " + std::to_string(lighting) + " is unknown (0 to 2)");
-                else if (texture > std::uint8_t(ReliefMaterial::Texture::Add)) r.fail(which + "texture " + std::to_string(texture) + " is unknown (0 to 5)");
-                else if (flags > 1) r.fail(which + "flags 0x" + std::to_string(flags) + " are unknown (bit 0 only)");
-                m.blend = flags & 1;
-                m.inherit = inherit == 1;
-                m.colorMode = ReliefMaterial::ColorMode(mode);
-                m.lighting = ReliefMaterial::Lighting(lighting);
-                m.texture = ReliefMaterial::Texture(texture);
-                for (int f = 0; f < 2 && r.error.empty(); ++f)
-                {
-                    const char* names[4] = {"emission", "ambient", "diffuse", "specular"};
-                    glm::vec4* terms[4] = {&m.emission[f], &m.ambient[f], &m.diffuse[f], &m.specular[f]};
-                    for (int t = 0; t < 4; ++t)
-                        for (int c = 0; c < 4; ++c)
-                        {
-                            const float x = r.f32(names[t]);
-                            if (r.error.empty() && !(x >= -16.0f && x <= 16.0f))
-                                r.fail(which + (f ? "back " : "front ") + names[t] + " component " + std::to_string(c) + " is " + num(x) + ", expected a finite value in [-16, 16]");
-                            (*terms[t])[c] = x;
-                        }
-                    m.shininess[f] = r.f32("shininess");
-                    if (r.error.empty() && !(m.shininess[f] >= 0.0f && m.shininess[f] <= 128.0f))
-                        r.fail(which + "shininess " + num(m.shininess[f]) + " is out of range [0, 128]");
-                }
-                for (int c = 0; c < 4 && r.error.empty(); ++c)
-                {
-                    m.vertexColor[c] = r.f32("vertex colour");
-                    if (r.error.empty() && !(m.vertexColor[c] >= -16.0f && m.vertexColor[c] <= 16.0f))
-                        r.fail(which + "vertex colour component " + std::to_string(c) + " is " + num(m.vertexColor[c]) + ", expected a finite value in [-16, 16]");
-                }
-                asset.materials.push_back(m);
-            }
-            r.done();
-            if (!r.error.empty()) return fail(r.error);
-        }
-        else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR" ||
-                 (version >= 2 && (tag == "SURF" || tag == "VCOL" || tag == "MIDX")))
-        {
-            r.field = "chunk '" + tag + "'";
-            const std::uint32_t index = r.u32("view index");
-            if (!r.error.empty()) return fail(r.error);
-            if (tag == "VIEW")
-            {
-                r.field = viewField(index, "header (VIEW)");
-                if (index != asset.views.size()) return fail(r.field + ": views must come in order, expected index " + std::to_string(asset.views.size()));
-                ReliefView v;
-                const std::uint32_t kind = r.u32("kind");
-                if (kind > 1) r.fail("kind " + std::to_string(kind) + " is neither 0 (orthographic) nor 1 (perspective)");
-                v.kind = kind == 0 ? ReliefProjection::Kind::Orthographic : ReliefProjection::Kind::Perspective;
-                for (int col = 0; col < 4; ++col)
-                    for (int row = 0; row < 4; ++row) v.worldToNormalized[col][row] = r.f64("matrix");
-                const std::uint32_t w = r.u32("width"), h = r.u32("height");
-                v.texelSize = r.f64("texel size");
-                v.maxDiscrepancy = r.f64("max discrepancy");
-                v.radiusEpsilon = r.f64("radius epsilon");
-                v.inset = r.f64("inset");
-                const std::uint32_t parts = r.u32("parts");
-                const std::uint32_t cw = r.u32("colour width"), ch = r.u32("colour height");
-                const std::uint32_t nw = version >= 2 ? r.u32("normal width") : 0u, nh = version >= 2 ? r.u32("normal height") : 0u;
-                r.done();
-                if (r.error.empty())
-                {
-                    bool finiteMatrix = true;
-                    for (int col = 0; col < 4; ++col)
-                        for (int row = 0; row < 4; ++row) finiteMatrix = finiteMatrix && std::isfinite(v.worldToNormalized[col][row]);
-                    const double det = finiteMatrix ? glm::determinant(v.worldToNormalized) : 0.0;
-                    if (!finiteMatrix || !(std::fabs(det) > 1e-300) || !std::isfinite(det)) r.fail("world-to-normalized matrix is not finite and invertible");
-                    else if (w < 1 || h < 1 || w > kMaxSize || h > kMaxSize)
-                        r.fail("size " + std::to_string(w) + "x" + std::to_string(h) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
-                    else if (parts & ~(version == 1 ? kHasNormals | kHasRadius | kHasColor
-                                                    : kHasNormals | kHasRadius | kHasColor | kHasSurface | kHasVertexColor | kHasMaterialIndex))
-                        r.fail("unknown parts 0x" + std::to_string(parts));
-                    else if ((parts & (kHasVertexColor | kHasMaterialIndex)) && !(parts & kHasColor)) r.fail("vertex colour or material index without the colour part");
-                    else if ((parts & kHasVertexColor) && (parts & kHasMaterialIndex)) r.fail("both vertex colour and material index (at most one)");
-                    else if ((parts & kHasColor) && (cw < 1 || ch < 1 || cw > kMaxSize || ch > kMaxSize))
-                        r.fail("colour size " + std::to_string(cw) + "x" + std::to_string(ch) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
-                    else if (!(parts & kHasColor) && (cw || ch)) r.fail("colour size given but no colour part");
-                    else if ((nw == 0) != (nh == 0) || nw > kMaxSize || nh > kMaxSize)
-                        r.fail("normal size " + std::to_string(nw) + "x" + std::to_string(nh) + " is neither 0x0 (the height size) nor in [1, " + std::to_string(kMaxSize) + "]");
-                    else if (!std::isfinite(v.texelSize) || v.texelSize < 0.0) r.fail("texel size " + num(v.texelSize) + " is not a finite value >= 0");
-                    else if (!std::isfinite(v.maxDiscrepancy) || v.maxDiscrepancy < 0.0) r.fail("max discrepancy " + num(v.maxDiscrepancy) + " is not a finite value >= 0");
-                    else if (!(v.radiusEpsilon >= 0.0 && v.radiusEpsilon <= 1.0)) r.fail("radius epsilon " + num(v.radiusEpsilon) + " is out of range [0, 1]");
-                    else if (!(v.inset >= 0.0 && v.inset < 0.5)) r.fail("inset " + num(v.inset) + " is out of range [0, 0.5)");
-                }
-                if (!r.error.empty()) return fail(r.error);
-                v.heights = Heightfield(int(w), int(h));
-                v.colorWidth = int(cw);
-                v.colorHeight = int(ch);
-                v.normalWidth = int(nw);
-                v.normalHeight = int(nh);
-                asset.views.push_back(std::move(v));
-                Parts ps;
-                ps.view = true;
-                ps.flags = parts;
-                seen.push_back(ps);
                 at += 8 + len;
                 continue;
             }
-            if (index >= asset.views.size())
-                return fail("chunk '" + tag + "': view index " + std::to_string(index) + " has no VIEW chunk before it");
-            ReliefView& v = asset.views[index];
-            Parts& ps = seen[index];
-            const std::size_t texels = v.heights.size();
-            const int nw = v.normalWidth ? v.normalWidth : v.heights.width(), nh = v.normalHeight ? v.normalHeight : v.heights.height();
-            const std::size_t normalTexels = std::size_t(nw) * nh;
-            const std::size_t depthSize = quantized ? 1 : heights16 ? 2 : 4;
-            const char* depthName = quantized ? "unorm8" : heights16 ? "unorm16" : "float32";
-            auto readDepth = [&](const char* what) {
-                return quantized ? r.u8(what) / 255.0f : heights16 ? float(r.u16(what) / 65535.0) : r.f32(what);
-            };
-            auto expectSized = [&](std::size_t bytes, int ww, int hh, const char* what) {
-                if (r.n - r.at != bytes)
-                {
-                    std::ostringstream s;
-                    s << (r.n - r.at) << " bytes, expected " << bytes << " for " << ww << "x" << hh << " " << what;
-                    r.fail(s.str());
-                    return false;
-                }
-                return true;
-            };
-            auto expect = [&](std::size_t bytes, const char* what) { return expectSized(bytes, v.heights.width(), v.heights.height(), what); };
-            if (tag == "HGHT")
+            Reader r{data + at + 8, len, 0, std::string(), std::string()};
+            if (tag == "END ")
             {
-                r.field = viewField(index, "heights (HGHT)");
-                if (ps.heights) return fail(r.field + ": appears twice");
-                ps.heights = true;
-                if (expect(texels * depthSize, depthName))
-                    for (int j = 0; j < v.heights.height() && r.error.empty(); ++j)
-                        for (int i = 0; i < v.heights.width() && r.error.empty(); ++i)
-                        {
-                            const float h = readDepth("height");
-                            if (!std::isfinite(h) || h < 0.0f || h > 1.0f)
-                                r.fail("texel (" + std::to_string(i) + ", " + std::to_string(j) + ") is " + num(h) + ", expected a finite value in [0, 1]");
-                            v.heights.at(i, j) = h;
-                        }
+                if (!endChunk(r, at, len)) return false;
+                break;
             }
-            else if (tag == "NORM")
+            if (tag == "ASET")
             {
-                r.field = viewField(index, "normals (NORM)");
-                if (!(ps.flags & kHasNormals)) return fail(r.field + ": present but the view header lists no normals");
-                if (ps.normals) return fail(r.field + ": appears twice");
-                ps.normals = true;
-                if (expectSized(normalTexels * 3 * (normals8 ? 1 : 4), nw, nh, normals8 ? "snorm8 x3" : "float32 x3"))
+                if (!assetHeader(r)) return false;
+                if (headerOnly)
                 {
-                    v.normals.resize(normalTexels);
-                    for (std::size_t t = 0; t < normalTexels && r.error.empty(); ++t)
-                    {
-                        for (int k = 0; k < 3; ++k)
-                            v.normals[t][k] = normals8 ? std::max(-1.0f, float(std::int8_t(r.u8("normal"))) / 127.0f) : r.f32("normal");
-                        const float len2 = v.normals[t].x * v.normals[t].x + v.normals[t].y * v.normals[t].y + v.normals[t].z * v.normals[t].z;
-                        if (!std::isfinite(len2) || len2 > 16.0f)
-                            r.fail("texel " + std::to_string(t) + " has a normal of squared length " + num(len2) + ", expected at most 16");
-                    }
+                    result = std::move(asset);
+                    error.clear();
+                    return true;
                 }
             }
-            else if (tag == "RADI")
+            else if (tag == "MATL" && version >= 2)
             {
-                r.field = viewField(index, "safety radius (RADI)");
-                if (!(ps.flags & kHasRadius)) return fail(r.field + ": present but the view header lists no safety radius");
-                if (ps.radius) return fail(r.field + ": appears twice");
-                ps.radius = true;
-                if (expect(texels, "u8"))
-                {
-                    v.radius.assign(r.p + r.at, r.p + r.n);
-                    r.at = r.n;
-                }
+                if (!materials(r)) return false;
             }
-            else if (tag == "SURF")
+            else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR" ||
+                     (version >= 2 && (tag == "SURF" || tag == "VCOL" || tag == "MIDX")))
             {
-                r.field = viewField(index, "surface (SURF)");
-                if (!(ps.flags & kHasSurface)) return fail(r.field + ": present but the view header lists no surface");
-                if (ps.surface) return fail(r.field + ": appears twice");
-                ps.surface = true;
-                if (expectSized(normalTexels * depthSize, nw, nh, depthName))
-                {
-                    v.surface.resize(normalTexels);
-                    for (std::size_t t = 0; t < normalTexels && r.error.empty(); ++t)
-                    {
-                        const float h = readDepth("surface");
-                        if (!std::isfinite(h) || h < 0.0f || h > 1.0f)
-                            r.fail("texel " + std::to_string(t) + " is " + num(h) + ", expected a finite value in [0, 1]");
-                        v.surface[t] = h;
-                    }
-                }
-            }
-            else if (tag == "MIDX")
-            {
-                r.field = viewField(index, "material index (MIDX)");
-                if (!(ps.flags & kHasMaterialIndex)) return fail(r.field + ": present but the view header lists no material index");
-                if (ps.materialIndex) return fail(r.field + ": appears twice");
-                ps.materialIndex = true;
-                const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight;
-                if (r.n - r.at != bytes)
-                    r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
-                           std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " u8");
-                else
-                {
-                    v.materialIndex.assign(r.p + r.at, r.p + r.n);
-                    r.at = r.n;
-                }
-            }
-            else if (tag == "VCOL")
-            {
-                r.field = viewField(index, "vertex colour (VCOL)");
-                if (!(ps.flags & kHasVertexColor)) return fail(r.field + ": present but the view header lists no vertex colour");
-                if (ps.vertexColor) return fail(r.field + ": appears twice");
-                ps.vertexColor = true;
-                const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
-                if (r.n - r.at != bytes)
-                    r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
-                           std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA8");
-                else
-                {
-                    v.vertexColorIndex.assign(r.p + r.at, r.p + r.n);
-                    r.at = r.n;
-                }
+                r.field = "chunk '" + tag + "'";
+                const std::uint32_t index = r.u32("view index");
+                if (!r.error.empty()) return fail(r.error);
+                if (!(tag == "VIEW" ? viewHeader(r, index) : viewPart(r, tag, index))) return false;
             }
             else
+                return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": unknown in version " + std::to_string(version));
+            at += 8 + len;
+        }
+        if (!complete()) return false;
+        result = std::move(asset);
+        error.clear();
+        return true;
+    }
+
+    // The magic and the version.
+    bool fileHeader()
+    {
+        if (size < 12)
+            return fail("header: the file is " + std::to_string(size) + " bytes, too short for a .relief header (12 bytes)");
+        if (std::memcmp(data, kMagic, 8) != 0) return fail("header: not a .relief file (its first 8 bytes are not \"OSGRLF\\r\\n\")");
+        version = std::uint32_t(data[8]) | std::uint32_t(data[9]) << 8 | std::uint32_t(data[10]) << 16 |
+                                      std::uint32_t(data[11]) << 24;
+        if (version != 1 && version != kReliefAssetVersion)
+            return fail("header: version " + std::to_string(version) + " is not supported (this library reads versions 1 to " +
+                        std::to_string(kReliefAssetVersion) + ")");
+
+        return true;
+    }
+
+    // END: the checksum of everything before it, and nothing after it.
+    bool endChunk(Reader& r, std::size_t at, std::uint32_t len)
+    {
+        r.field = "checksum (END)";
+        const std::uint32_t stored = r.u32("CRC-32");
+        r.done();
+        if (!r.error.empty()) return fail(r.error);
+        const std::uint32_t actual = crc32(data, at);
+        if (stored != actual)
+        {
+            std::ostringstream s;
+            s << "checksum (END): stored 0x" << std::hex << stored << " but the content gives 0x" << actual << ": the file is corrupt";
+            return fail(s.str());
+        }
+        if (at + 8 + len != size) return fail("checksum (END): " + std::to_string(size - at - 8 - len) + " bytes after the end chunk");
+        haveEnd = true;
+        return true;
+    }
+
+    // ASET: flags, source path, bounds, methods.
+    bool assetHeader(Reader& r)
+    {
+        r.field = "asset header (ASET)";
+        if (haveAsset) return fail("asset header (ASET): appears twice");
+        haveAsset = true;
+        const std::uint32_t flags = r.u32("flags");
+        if (flags & ~(version == 1 ? kQuantized : kQuantized | kIntersection | kHeights16 | kNormals8)) r.fail("unknown flags 0x" + std::to_string(flags));
+        else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8))) r.fail("flags 0x" + std::to_string(flags) + " ask for 8-bit and 16-bit heights at once");
+        quantized = flags & kQuantized;
+        heights16 = flags & kHeights16;
+        normals8 = quantized || (flags & kNormals8);
+        asset.combine = flags & kIntersection ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
+        const std::uint32_t n = r.u32("source length");
+        if (n > kMaxSource) r.fail("source path is " + std::to_string(n) + " bytes, more than " + std::to_string(kMaxSource));
+        if (r.need(n, "source path"))
+        {
+            asset.source.assign(reinterpret_cast<const char*>(r.p + r.at), n);
+            r.at += n;
+            if (asset.source.find('\0') != std::string::npos) r.fail("source path contains a NUL byte");
+        }
+        for (int k = 0; k < 3; ++k) asset.boundsMin[k] = r.f64("bounds min");
+        for (int k = 0; k < 3; ++k) asset.boundsMax[k] = r.f64("bounds max");
+        for (int k = 0; k < 3 && r.error.empty(); ++k)
+            if (!std::isfinite(asset.boundsMin[k]) || !std::isfinite(asset.boundsMax[k]) || asset.boundsMin[k] > asset.boundsMax[k])
+                r.fail("bounds axis " + std::to_string(k) + " is [" + num(asset.boundsMin[k]) + ", " + num(asset.boundsMax[k]) +
+                       "], expected finite min <= max");
+        const std::uint32_t m = r.u32("method count");
+        if (m > 5) r.fail("method count " + std::to_string(m) + " is more than the 5 methods there are");
+        for (std::uint32_t k = 0; k < m && r.error.empty(); ++k)
+        {
+            const std::uint8_t v = r.u8("method");
+            if (v > std::uint8_t(Method::MaxMip)) r.fail("method " + std::to_string(k) + " has unknown code " + std::to_string(v));
+            else asset.methods.push_back(Method(v));
+        }
+        r.done();
+        return r.error.empty() || fail(r.error);
+    }
+
+    // MATL (version 2): the materials the views' texels name.
+    bool materials(Reader& r)
+    {
+        r.field = "materials (MATL)";
+        if (haveMaterials) return fail("materials (MATL): appears twice");
+        haveMaterials = true;
+        const std::uint32_t n = r.u32("count");
+        if (n < 1 || n > kMaxMaterials) r.fail("count " + std::to_string(n) + " is out of range [1, " + std::to_string(kMaxMaterials) + "]");
+        for (std::uint32_t k = 0; k < n && r.error.empty(); ++k)
+        {
+            ReliefMaterial m;
+            const std::uint8_t inherit = r.u8("inherit"), mode = r.u8("colour mode"), lighting = r.u8("lighting"), texture = r.u8("texture");
+            const std::uint8_t flags = r.u8("flags");
+            const std::string which = "material " + std::to_string(k) + " ";
+            if (inherit > 1) r.fail(which + "inherit is " + std::to_string(inherit) + ", expected 0 or 1");
+            else if (mode > std::uint8_t(ReliefMaterial::ColorMode::AmbientAndDiffuse)) r.fail(which + "colour mode " + std::to_string(mode) + " is unknown (0 to 5)");
+            else if (lighting > std::uint8_t(ReliefMaterial::Lighting::Off)) r.fail(which + "lighting " + std::to_string(lighting) + " is unknown (0 to 2)");
+            else if (texture > std::uint8_t(ReliefMaterial::Texture::Add)) r.fail(which + "texture " + std::to_string(texture) + " is unknown (0 to 5)");
+            else if (flags > 1) r.fail(which + "flags 0x" + std::to_string(flags) + " are unknown (bit 0 only)");
+            m.blend = flags & 1;
+            m.inherit = inherit == 1;
+            m.colorMode = ReliefMaterial::ColorMode(mode);
+            m.lighting = ReliefMaterial::Lighting(lighting);
+            m.texture = ReliefMaterial::Texture(texture);
+            for (int f = 0; f < 2 && r.error.empty(); ++f)
             {
-                r.field = viewField(index, "colour (COLR)");
-                if (!(ps.flags & kHasColor)) return fail(r.field + ": present but the view header lists no colour");
-                if (ps.color) return fail(r.field + ": appears twice");
-                ps.color = true;
-                const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
-                if (r.n - r.at != bytes)
-                    r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
-                           std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA8");
-                else
+                const char* names[4] = {"emission", "ambient", "diffuse", "specular"};
+                glm::vec4* terms[4] = {&m.emission[f], &m.ambient[f], &m.diffuse[f], &m.specular[f]};
+                for (int t = 0; t < 4; ++t)
+                    for (int c = 0; c < 4; ++c)
+                    {
+                        const float x = r.f32(names[t]);
+                        if (r.error.empty() && !(x >= -16.0f && x <= 16.0f))
+                            r.fail(which + (f ? "back " : "front ") + names[t] + " component " + std::to_string(c) + " is " + num(x) + ", expected a finite value in [-16, 16]");
+                        (*terms[t])[c] = x;
+                    }
+                m.shininess[f] = r.f32("shininess");
+                if (r.error.empty() && !(m.shininess[f] >= 0.0f && m.shininess[f] <= 128.0f))
+                    r.fail(which + "shininess " + num(m.shininess[f]) + " is out of range [0, 128]");
+            }
+            for (int c = 0; c < 4 && r.error.empty(); ++c)
+            {
+                m.vertexColor[c] = r.f32("vertex colour");
+                if (r.error.empty() && !(m.vertexColor[c] >= -16.0f && m.vertexColor[c] <= 16.0f))
+                    r.fail(which + "vertex colour component " + std::to_string(c) + " is " + num(m.vertexColor[c]) + ", expected a finite value in [-16, 16]");
+            }
+            asset.materials.push_back(m);
+        }
+        r.done();
+        if (!r.error.empty()) return fail(r.error);
+        return true;
+    }
+
+    // VIEW: a view's projection, sizes and the parts that follow it.
+    bool viewHeader(Reader& r, std::uint32_t index)
+    {
+        r.field = viewField(index, "header (VIEW)");
+        if (index != asset.views.size()) return fail(r.field + ": views must come in order, expected index " + std::to_string(asset.views.size()));
+        ReliefView v;
+        const std::uint32_t kind = r.u32("kind");
+        if (kind > 1) r.fail("kind " + std::to_string(kind) + " is neither 0 (orthographic) nor 1 (perspective)");
+        v.kind = kind == 0 ? ReliefProjection::Kind::Orthographic : ReliefProjection::Kind::Perspective;
+        for (int col = 0; col < 4; ++col)
+            for (int row = 0; row < 4; ++row) v.worldToNormalized[col][row] = r.f64("matrix");
+        const std::uint32_t w = r.u32("width"), h = r.u32("height");
+        v.texelSize = r.f64("texel size");
+        v.maxDiscrepancy = r.f64("max discrepancy");
+        v.radiusEpsilon = r.f64("radius epsilon");
+        v.inset = r.f64("inset");
+        const std::uint32_t parts = r.u32("parts");
+        const std::uint32_t cw = r.u32("colour width"), ch = r.u32("colour height");
+        const std::uint32_t nw = version >= 2 ? r.u32("normal width") : 0u, nh = version >= 2 ? r.u32("normal height") : 0u;
+        r.done();
+        if (r.error.empty())
+        {
+            bool finiteMatrix = true;
+            for (int col = 0; col < 4; ++col)
+                for (int row = 0; row < 4; ++row) finiteMatrix = finiteMatrix && std::isfinite(v.worldToNormalized[col][row]);
+            const double det = finiteMatrix ? glm::determinant(v.worldToNormalized) : 0.0;
+            if (!finiteMatrix || !(std::fabs(det) > 1e-300) || !std::isfinite(det)) r.fail("world-to-normalized matrix is not finite and invertible");
+            else if (w < 1 || h < 1 || w > kMaxSize || h > kMaxSize)
+                r.fail("size " + std::to_string(w) + "x" + std::to_string(h) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
+            else if (parts & ~(version == 1 ? kHasNormals | kHasRadius | kHasColor
+                                            : kHasNormals | kHasRadius | kHasColor | kHasSurface | kHasVertexColor | kHasMaterialIndex))
+                r.fail("unknown parts 0x" + std::to_string(parts));
+            else if ((parts & (kHasVertexColor | kHasMaterialIndex)) && !(parts & kHasColor)) r.fail("vertex colour or material index without the colour part");
+            else if ((parts & kHasVertexColor) && (parts & kHasMaterialIndex)) r.fail("both vertex colour and material index (at most one)");
+            else if ((parts & kHasColor) && (cw < 1 || ch < 1 || cw > kMaxSize || ch > kMaxSize))
+                r.fail("colour size " + std::to_string(cw) + "x" + std::to_string(ch) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
+            else if (!(parts & kHasColor) && (cw || ch)) r.fail("colour size given but no colour part");
+            else if ((nw == 0) != (nh == 0) || nw > kMaxSize || nh > kMaxSize)
+                r.fail("normal size " + std::to_string(nw) + "x" + std::to_string(nh) + " is neither 0x0 (the height size) nor in [1, " + std::to_string(kMaxSize) + "]");
+            else if (!std::isfinite(v.texelSize) || v.texelSize < 0.0) r.fail("texel size " + num(v.texelSize) + " is not a finite value >= 0");
+            else if (!std::isfinite(v.maxDiscrepancy) || v.maxDiscrepancy < 0.0) r.fail("max discrepancy " + num(v.maxDiscrepancy) + " is not a finite value >= 0");
+            else if (!(v.radiusEpsilon >= 0.0 && v.radiusEpsilon <= 1.0)) r.fail("radius epsilon " + num(v.radiusEpsilon) + " is out of range [0, 1]");
+            else if (!(v.inset >= 0.0 && v.inset < 0.5)) r.fail("inset " + num(v.inset) + " is out of range [0, 0.5)");
+        }
+        if (!r.error.empty()) return fail(r.error);
+        v.heights = Heightfield(int(w), int(h));
+        v.colorWidth = int(cw);
+        v.colorHeight = int(ch);
+        v.normalWidth = int(nw);
+        v.normalHeight = int(nh);
+        asset.views.push_back(std::move(v));
+        Parts ps;
+        ps.view = true;
+        ps.flags = parts;
+        seen.push_back(ps);
+        return true;
+    }
+
+    // HGHT, NORM, RADI, SURF, MIDX, VCOL, COLR: one part of a view declared before it.
+    bool viewPart(Reader& r, const std::string& tag, std::uint32_t index)
+    {
+        if (index >= asset.views.size())
+            return fail("chunk '" + tag + "': view index " + std::to_string(index) + " has no VIEW chunk before it");
+        ReliefView& v = asset.views[index];
+        Parts& ps = seen[index];
+        const std::size_t texels = v.heights.size();
+        const int nw = v.normalWidth ? v.normalWidth : v.heights.width(), nh = v.normalHeight ? v.normalHeight : v.heights.height();
+        const std::size_t normalTexels = std::size_t(nw) * nh;
+        const std::size_t depthSize = quantized ? 1 : heights16 ? 2 : 4;
+        const char* depthName = quantized ? "unorm8" : heights16 ? "unorm16" : "float32";
+        auto readDepth = [&](const char* what) {
+            return quantized ? r.u8(what) / 255.0f : heights16 ? float(r.u16(what) / 65535.0) : r.f32(what);
+        };
+        auto expectSized = [&](std::size_t bytes, int ww, int hh, const char* what) {
+            if (r.n - r.at != bytes)
+            {
+                std::ostringstream s;
+                s << (r.n - r.at) << " bytes, expected " << bytes << " for " << ww << "x" << hh << " " << what;
+                r.fail(s.str());
+                return false;
+            }
+            return true;
+        };
+        auto expect = [&](std::size_t bytes, const char* what) { return expectSized(bytes, v.heights.width(), v.heights.height(), what); };
+        if (tag == "HGHT")
+        {
+            r.field = viewField(index, "heights (HGHT)");
+            if (ps.heights) return fail(r.field + ": appears twice");
+            ps.heights = true;
+            if (expect(texels * depthSize, depthName))
+                for (int j = 0; j < v.heights.height() && r.error.empty(); ++j)
+                    for (int i = 0; i < v.heights.width() && r.error.empty(); ++i)
+                    {
+                        const float h = readDepth("height");
+                        if (!std::isfinite(h) || h < 0.0f || h > 1.0f)
+                            r.fail("texel (" + std::to_string(i) + ", " + std::to_string(j) + ") is " + num(h) + ", expected a finite value in [0, 1]");
+                        v.heights.at(i, j) = h;
+                    }
+        }
+        else if (tag == "NORM")
+        {
+            r.field = viewField(index, "normals (NORM)");
+            if (!(ps.flags & kHasNormals)) return fail(r.field + ": present but the view header lists no normals");
+            if (ps.normals) return fail(r.field + ": appears twice");
+            ps.normals = true;
+            if (expectSized(normalTexels * 3 * (normals8 ? 1 : 4), nw, nh, normals8 ? "snorm8 x3" : "float32 x3"))
+            {
+                v.normals.resize(normalTexels);
+                for (std::size_t t = 0; t < normalTexels && r.error.empty(); ++t)
                 {
-                    v.colorRGBA.assign(r.p + r.at, r.p + r.n);
-                    r.at = r.n;
+                    for (int k = 0; k < 3; ++k)
+                        v.normals[t][k] = normals8 ? std::max(-1.0f, float(std::int8_t(r.u8("normal"))) / 127.0f) : r.f32("normal");
+                    const float len2 = v.normals[t].x * v.normals[t].x + v.normals[t].y * v.normals[t].y + v.normals[t].z * v.normals[t].z;
+                    if (!std::isfinite(len2) || len2 > 16.0f)
+                        r.fail("texel " + std::to_string(t) + " has a normal of squared length " + num(len2) + ", expected at most 16");
                 }
             }
-            r.done();
-            if (!r.error.empty()) return fail(r.error);
+        }
+        else if (tag == "RADI")
+        {
+            r.field = viewField(index, "safety radius (RADI)");
+            if (!(ps.flags & kHasRadius)) return fail(r.field + ": present but the view header lists no safety radius");
+            if (ps.radius) return fail(r.field + ": appears twice");
+            ps.radius = true;
+            if (expect(texels, "u8"))
+            {
+                v.radius.assign(r.p + r.at, r.p + r.n);
+                r.at = r.n;
+            }
+        }
+        else if (tag == "SURF")
+        {
+            r.field = viewField(index, "surface (SURF)");
+            if (!(ps.flags & kHasSurface)) return fail(r.field + ": present but the view header lists no surface");
+            if (ps.surface) return fail(r.field + ": appears twice");
+            ps.surface = true;
+            if (expectSized(normalTexels * depthSize, nw, nh, depthName))
+            {
+                v.surface.resize(normalTexels);
+                for (std::size_t t = 0; t < normalTexels && r.error.empty(); ++t)
+                {
+                    const float h = readDepth("surface");
+                    if (!std::isfinite(h) || h < 0.0f || h > 1.0f)
+                        r.fail("texel " + std::to_string(t) + " is " + num(h) + ", expected a finite value in [0, 1]");
+                    v.surface[t] = h;
+                }
+            }
+        }
+        else if (tag == "MIDX")
+        {
+            r.field = viewField(index, "material index (MIDX)");
+            if (!(ps.flags & kHasMaterialIndex)) return fail(r.field + ": present but the view header lists no material index");
+            if (ps.materialIndex) return fail(r.field + ": appears twice");
+            ps.materialIndex = true;
+            const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight;
+            if (r.n - r.at != bytes)
+                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
+                       std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " u8");
+            else
+            {
+                v.materialIndex.assign(r.p + r.at, r.p + r.n);
+                r.at = r.n;
+            }
+        }
+        else if (tag == "VCOL")
+        {
+            r.field = viewField(index, "vertex colour (VCOL)");
+            if (!(ps.flags & kHasVertexColor)) return fail(r.field + ": present but the view header lists no vertex colour");
+            if (ps.vertexColor) return fail(r.field + ": appears twice");
+            ps.vertexColor = true;
+            const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
+            if (r.n - r.at != bytes)
+                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
+                       std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA8");
+            else
+            {
+                v.vertexColorIndex.assign(r.p + r.at, r.p + r.n);
+                r.at = r.n;
+            }
         }
         else
-            return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": unknown in version " + std::to_string(version));
-        at += 8 + len;
-    }
-    if (!haveEnd) return fail("end (END): missing: the file is truncated");
-    if (!haveAsset) return fail("asset header (ASET): missing");
-    bool robust = std::find(asset.methods.begin(), asset.methods.end(), Method::Robust) != asset.methods.end();
-    for (std::size_t i = 0; i < seen.size(); ++i)
-    {
-        const Parts& ps = seen[i];
-        const std::uint32_t index = std::uint32_t(i);
-        if (!ps.heights) return fail(viewField(index, "heights (HGHT)") + ": missing");
-        if ((ps.flags & kHasNormals) && !ps.normals) return fail(viewField(index, "normals (NORM)") + ": missing");
-        if ((ps.flags & kHasRadius) && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing");
-        if ((ps.flags & kHasColor) && !ps.color) return fail(viewField(index, "colour (COLR)") + ": missing");
-        if (robust && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing, but the asset lists the robust method");
-        if ((ps.flags & kHasSurface) && !ps.surface) return fail(viewField(index, "surface (SURF)") + ": missing");
-        if ((ps.flags & kHasVertexColor) && !ps.vertexColor) return fail(viewField(index, "vertex colour (VCOL)") + ": missing");
-        if ((ps.flags & kHasMaterialIndex) && !ps.materialIndex) return fail(viewField(index, "material index (MIDX)") + ": missing");
-        for (std::uint8_t m : asset.views[i].materialIndex)
-            if (m >= std::max<std::size_t>(1, asset.materials.size()))
-                return fail(viewField(index, "material index (MIDX)") + ": names material " + std::to_string(m) + ", but the asset has " +
-                            std::to_string(asset.materials.size()) + " materials");
-        if (ps.vertexColor)
         {
-            const std::vector<std::uint8_t>& vc = asset.views[i].vertexColorIndex;
-            for (std::size_t t = 3; t < vc.size(); t += 4)
-                if (vc[t] >= std::max<std::size_t>(1, asset.materials.size()))
-                    return fail(viewField(index, "vertex colour (VCOL)") + ": texel " + std::to_string(t / 4) + " names material " +
-                                std::to_string(vc[t]) + ", but the asset has " + std::to_string(asset.materials.size()) + " materials");
+            r.field = viewField(index, "colour (COLR)");
+            if (!(ps.flags & kHasColor)) return fail(r.field + ": present but the view header lists no colour");
+            if (ps.color) return fail(r.field + ": appears twice");
+            ps.color = true;
+            const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
+            if (r.n - r.at != bytes)
+                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
+                       std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA8");
+            else
+            {
+                v.colorRGBA.assign(r.p + r.at, r.p + r.n);
+                r.at = r.n;
+            }
         }
+        r.done();
+        if (!r.error.empty()) return fail(r.error);
+        return true;
     }
-    if (asset.combine == ReliefAsset::Combine::Intersection)
-        for (std::size_t i = 0; i < asset.views.size(); ++i)
-            if (asset.views[i].kind != ReliefProjection::Kind::Orthographic)
-                return fail(viewField(std::uint32_t(i), "header (VIEW)") + ": a depth hull's views must be orthographic");
-    result = std::move(asset);
-    error.clear();
-    return true;
+
+    // After the last chunk: what the header promised is all there, and the views fit together.
+    bool complete()
+    {
+        if (!haveEnd) return fail("end (END): missing: the file is truncated");
+        if (!haveAsset) return fail("asset header (ASET): missing");
+        bool robust = std::find(asset.methods.begin(), asset.methods.end(), Method::Robust) != asset.methods.end();
+        for (std::size_t i = 0; i < seen.size(); ++i)
+        {
+            const Parts& ps = seen[i];
+            const std::uint32_t index = std::uint32_t(i);
+            if (!ps.heights) return fail(viewField(index, "heights (HGHT)") + ": missing");
+            if ((ps.flags & kHasNormals) && !ps.normals) return fail(viewField(index, "normals (NORM)") + ": missing");
+            if ((ps.flags & kHasRadius) && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing");
+            if ((ps.flags & kHasColor) && !ps.color) return fail(viewField(index, "colour (COLR)") + ": missing");
+            if (robust && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing, but the asset lists the robust method");
+            if ((ps.flags & kHasSurface) && !ps.surface) return fail(viewField(index, "surface (SURF)") + ": missing");
+            if ((ps.flags & kHasVertexColor) && !ps.vertexColor) return fail(viewField(index, "vertex colour (VCOL)") + ": missing");
+            if ((ps.flags & kHasMaterialIndex) && !ps.materialIndex) return fail(viewField(index, "material index (MIDX)") + ": missing");
+            for (std::uint8_t m : asset.views[i].materialIndex)
+                if (m >= std::max<std::size_t>(1, asset.materials.size()))
+                    return fail(viewField(index, "material index (MIDX)") + ": names material " + std::to_string(m) + ", but the asset has " +
+                                std::to_string(asset.materials.size()) + " materials");
+            if (ps.vertexColor)
+            {
+                const std::vector<std::uint8_t>& vc = asset.views[i].vertexColorIndex;
+                for (std::size_t t = 3; t < vc.size(); t += 4)
+                    if (vc[t] >= std::max<std::size_t>(1, asset.materials.size()))
+                        return fail(viewField(index, "vertex colour (VCOL)") + ": texel " + std::to_string(t / 4) + " names material " +
+                                    std::to_string(vc[t]) + ", but the asset has " + std::to_string(asset.materials.size()) + " materials");
+            }
+        }
+        if (asset.combine == ReliefAsset::Combine::Intersection)
+            for (std::size_t i = 0; i < asset.views.size(); ++i)
+                if (asset.views[i].kind != ReliefProjection::Kind::Orthographic)
+                    return fail(viewField(std::uint32_t(i), "header (VIEW)") + ": a depth hull's views must be orthographic");
+        return true;
+    }
+};
+
+bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& result, std::string& error,
+           bool headerOnly)
+{
+    AssetParser parser(data, size, name, headerOnly, error);
+    return parser.run(result);
 }
 
 bool readFile(const std::string& path, std::vector<std::uint8_t>& bytes, std::string& error)
