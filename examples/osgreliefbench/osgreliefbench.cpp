@@ -591,18 +591,36 @@ int runBake(const Options& opt)
     return 0;
 }
 
-int runCpu(const Options& opt)
+// What --cpu measures: the sizes, angles and rays, and the method variants.
+struct CpuPlan
 {
-    std::vector<int> resolutions = opt.quick ? std::vector<int>{32, 64} : std::vector<int>{32, 64, 128, 256, 512, 1024, 4096};
-    if (!opt.resolutions.empty()) resolutions = opt.resolutions;
-    const int hugeResolution = 4096;
-    std::vector<int> angles = opt.quick ? std::vector<int>{45} : std::vector<int>{0, 45, 80};
-    if (!opt.angles.empty()) angles = opt.angles;
-    const int stride = opt.quick ? 16 : opt.stride;
-    const int threads = std::max(1, opt.threads > 0 ? opt.threads : int(std::thread::hardware_concurrency()));
-    const double looseEps = 0.02;
+    std::vector<int> resolutions, angles;
+    int hugeResolution = 4096, stride = 4, threads = 1;
+    double looseEps = 0.02;
+    std::vector<Variant> variants;
+    std::vector<std::vector<Ray>> raysByAngle;
+};
 
-    const std::vector<Variant> variants = {
+// What it measured.
+struct CpuResults
+{
+    std::vector<Row> rows;
+    std::vector<PrecomputeRow> precompute;
+    double totalSeconds = 0.0;
+};
+
+CpuPlan planCpu(const Options& opt)
+{
+    CpuPlan plan;
+    plan.resolutions = opt.quick ? std::vector<int>{32, 64} : std::vector<int>{32, 64, 128, 256, 512, 1024, 4096};
+    if (!opt.resolutions.empty()) plan.resolutions = opt.resolutions;
+    plan.angles = opt.quick ? std::vector<int>{45} : std::vector<int>{0, 45, 80};
+    if (!opt.angles.empty()) plan.angles = opt.angles;
+    plan.stride = opt.quick ? 16 : opt.stride;
+    plan.threads = std::max(1, opt.threads > 0 ? opt.threads : int(std::thread::hardware_concurrency()));
+    const double looseEps = plan.looseEps;
+
+    plan.variants = {
         {"binary", Method::Binary},
         {"exact", Method::Exact},
         {"robust", Method::Robust, 0.0, ZeroRadius::StepExact, true},
@@ -612,11 +630,23 @@ int runCpu(const Options& opt)
         {"analytic", Method::Analytic, 0.0, ZeroRadius::StepExact, true},
     };
 
-    std::vector<std::vector<Ray>> raysByAngle;
-    for (int a : angles) raysByAngle.push_back(cameraRays(a, stride));
+    for (int a : plan.angles) plan.raysByAngle.push_back(cameraRays(a, plan.stride));
 
-    std::vector<Row> rows;
-    std::vector<PrecomputeRow> precompute;
+    return plan;
+}
+
+// Every heightfield at every size: the safety radius precompute, then each variant's rays.
+CpuResults measureCpu(const CpuPlan& plan)
+{
+    const std::vector<int>& resolutions = plan.resolutions;
+    const std::vector<int>& angles = plan.angles;
+    const int hugeResolution = plan.hugeResolution, threads = plan.threads;
+    const double looseEps = plan.looseEps;
+    const std::vector<Variant>& variants = plan.variants;
+    const std::vector<std::vector<Ray>>& raysByAngle = plan.raysByAngle;
+    CpuResults out;
+    std::vector<Row>& rows = out.rows;
+    std::vector<PrecomputeRow>& precompute = out.precompute;
     const auto runStart = Clock::now();
     int step = 0;
     const int steps = int(osgReliefScenes::referenceNames().size() * resolutions.size());
@@ -663,9 +693,16 @@ int runCpu(const Options& opt)
             }
             std::cerr << "(" << fmt(std::chrono::duration<double>(Clock::now() - runStart).count()) << " s so far)\n";
         }
-    const double totalSeconds = std::chrono::duration<double>(Clock::now() - runStart).count();
+    out.totalSeconds = std::chrono::duration<double>(Clock::now() - runStart).count();
 
-    // CSV files: the required columns first, in the required order; extra columns after them.
+    return out;
+}
+
+// The CSV files: the required columns first, in the required order; extra columns after them.
+bool writeCpuCsv(const Options& opt, const CpuResults& res)
+{
+    const std::vector<Row>& rows = res.rows;
+    const std::vector<PrecomputeRow>& precompute = res.precompute;
     std::ostringstream csv;
     csv << "heightfield,resolution,angle_deg,method,epsilon,rays,fetches_mean,fetches_p99,miss_rate,false_hit_rate,"
            "depth_rmse_texels,ns_per_ray,depth_max_texels,iterations_mean,exhausted\n";
@@ -679,10 +716,24 @@ int runCpu(const Options& opt)
     for (const PrecomputeRow& p : precompute)
         pcsv << p.resolution << "," << p.epsilon << "," << fmt(p.seconds, 6) << "," << p.threads << "," << p.heightfield
              << "," << fmt(p.meanRadius, 6) << "\n";
-    if (!opt.csv.empty() && !writeAtomically(opt.csv, csv.str())) return 1;
-    if (!opt.precomputeCsv.empty() && !writeAtomically(opt.precomputeCsv, pcsv.str())) return 1;
+    if (!opt.csv.empty() && !writeAtomically(opt.csv, csv.str())) return false;
+    if (!opt.precomputeCsv.empty() && !writeAtomically(opt.precomputeCsv, pcsv.str())) return false;
 
-    // The Markdown report.
+    return true;
+}
+
+// The Markdown report: mean fetches, the targets, the precompute.
+std::string cpuMarkdown(const Options& opt, const CpuPlan& plan, const CpuResults& res)
+{
+    const std::vector<int>& resolutions = plan.resolutions;
+    const std::vector<int>& angles = plan.angles;
+    const int stride = plan.stride, threads = plan.threads;
+    const double looseEps = plan.looseEps;
+    const std::vector<Variant>& variants = plan.variants;
+    const std::vector<std::vector<Ray>>& raysByAngle = plan.raysByAngle;
+    const std::vector<Row>& rows = res.rows;
+    const std::vector<PrecomputeRow>& precompute = res.precompute;
+    const double totalSeconds = res.totalSeconds;
     std::ostringstream md;
     const std::time_t now = std::time(nullptr);
     char date[32];
@@ -764,32 +815,43 @@ int runCpu(const Options& opt)
                 md << "| " << name << " | " << res << " | " << fmt(a->seconds) << " | " << (b ? fmt(b->seconds) : "-")
                    << " | " << fmt(a->meanRadius) << " | " << (b ? fmt(b->meanRadius) : "-") << " |\n";
         }
-    std::cout << md.str() << std::flush;
-    if (!opt.markdown.empty() && !writeAtomically(opt.markdown, md.str())) return 1;
+    return md.str();
+}
 
-    if (opt.check)
+// --check: every figure finite and in range, the exact methods exact.
+int checkCpuRows(const std::vector<Row>& rows)
+{
+    int bad = 0;
+    for (const Row& r : rows)
     {
-        int bad = 0;
-        for (const Row& r : rows)
+        const double figures[] = {r.fetchesMean, r.fetchesP99, r.missRate, r.falseHitRate, r.depthRmse, r.nsPerRay, r.depthMax, r.iterationsMean};
+        bool ok = r.rays > 0 && r.exhausted == 0;
+        for (double f : figures) ok = ok && std::isfinite(f) && f >= 0.0;
+        ok = ok && r.missRate <= 1.0 && r.falseHitRate <= 1.0;
+        // The exact methods must be exact.
+        if ((r.method == "maxmip" || r.method == "analytic" || (r.method == "robust" && r.epsilon == 0.0)) && r.missRate > 0.0) ok = false;
+        if (!ok)
         {
-            const double figures[] = {r.fetchesMean, r.fetchesP99, r.missRate, r.falseHitRate, r.depthRmse, r.nsPerRay, r.depthMax, r.iterationsMean};
-            bool ok = r.rays > 0 && r.exhausted == 0;
-            for (double f : figures) ok = ok && std::isfinite(f) && f >= 0.0;
-            ok = ok && r.missRate <= 1.0 && r.falseHitRate <= 1.0;
-            // The exact methods must be exact.
-            if ((r.method == "maxmip" || r.method == "analytic" || (r.method == "robust" && r.epsilon == 0.0)) && r.missRate > 0.0) ok = false;
-            if (!ok)
-            {
-                ++bad;
-                std::cerr << "osgreliefbench: --check: bad row " << r.heightfield << " " << r.resolution << " " << r.angle
-                          << " " << r.method << " e=" << r.epsilon << "\n";
-            }
+            ++bad;
+            std::cerr << "osgreliefbench: --check: bad row " << r.heightfield << " " << r.resolution << " " << r.angle
+                      << " " << r.method << " e=" << r.epsilon << "\n";
         }
-        if (rows.empty()) { std::cerr << "osgreliefbench: --check: no rows\n"; return 1; }
-        if (bad) return 1;
-        std::cerr << "osgreliefbench: --check: " << rows.size() << " rows, all figures finite and in range\n";
     }
+    if (rows.empty()) { std::cerr << "osgreliefbench: --check: no rows\n"; return 1; }
+    if (bad) return 1;
+    std::cerr << "osgreliefbench: --check: " << rows.size() << " rows, all figures finite and in range\n";
     return 0;
+}
+
+int runCpu(const Options& opt)
+{
+    const CpuPlan plan = planCpu(opt);
+    const CpuResults res = measureCpu(plan);
+    if (!writeCpuCsv(opt, res)) return 1;
+    const std::string md = cpuMarkdown(opt, plan, res);
+    std::cout << md << std::flush;
+    if (!opt.markdown.empty() && !writeAtomically(opt.markdown, md)) return 1;
+    return opt.check ? checkCpuRows(res.rows) : 0;
 }
 
 }
