@@ -116,26 +116,58 @@ osg::ref_ptr<HeadlessContext> context()
 
 }
 
-int runReport(const ReportOptions& opt)
+// What --report measures: the scenes, sizes, angles, robust's epsilons, the renderer.
+struct ReportPlan
 {
-    std::string error;
-    osg::ref_ptr<HeadlessContext> ctx = context();
-    if (!ctx) return 1;
-    const auto start = std::chrono::steady_clock::now();
-    const std::vector<std::string> names = opt.quick ? std::vector<std::string>{"terrain", "car"}
-                                                     : std::vector<std::string>{"terrain", "grid", "car", "statue", "building"};
-    const std::vector<int> resolutions = !opt.resolutions.empty() ? opt.resolutions
-                                         : opt.quick             ? std::vector<int>{32, 64}
-                                                                 : std::vector<int>{32, 64, 128, 256, 512, 1024};
-    const std::vector<int> angles = opt.quick ? std::vector<int>{45} : std::vector<int>{0, 45, 80};
-    const std::vector<double> epsilons = opt.quick ? std::vector<double>{0.0, 0.05} : std::vector<double>{0.0, 0.01, 0.02, 0.05, 0.1, 0.2};
-    const int figureRes = opt.quick ? 64 : 256, frames = opt.quick ? 1 : 3;
-    const Method methods[] = {Method::Binary, Method::Exact, Method::Robust, Method::Analytic, Method::MaxMip};
-    const std::string renderer = ctx->description(), shortName = shortRenderer(renderer);
+    std::vector<std::string> names;
+    std::vector<int> resolutions, angles;
+    std::vector<double> epsilons;
+    int figureRes = 256, frames = 3;
+    std::string renderer, shortName;
+};
+const Method kReportMethods[] = {Method::Binary, Method::Exact, Method::Robust, Method::Analytic, Method::MaxMip};
 
-    ErrorCamera cam(ctx.get(), 800, 600);
+// What it measured: every method's cell, Fig. 12's cells, the meshes' frame times.
+struct ReportResults
+{
     std::vector<Cell> cells, figure;
     std::vector<std::pair<std::string, double>> meshMs; // "scene res angle" -> ms
+};
+
+ReportPlan planReport(const ReportOptions& opt, const HeadlessContext& ctx)
+{
+    ReportPlan p;
+    p.names = opt.quick ? std::vector<std::string>{"terrain", "car"}
+                                                     : std::vector<std::string>{"terrain", "grid", "car", "statue", "building"};
+    p.resolutions = !opt.resolutions.empty() ? opt.resolutions
+                                         : opt.quick             ? std::vector<int>{32, 64}
+                                                                 : std::vector<int>{32, 64, 128, 256, 512, 1024};
+    p.angles = opt.quick ? std::vector<int>{45} : std::vector<int>{0, 45, 80};
+    p.epsilons = opt.quick ? std::vector<double>{0.0, 0.05} : std::vector<double>{0.0, 0.01, 0.02, 0.05, 0.1, 0.2};
+    p.figureRes = opt.quick ? 64 : 256;
+    p.frames = opt.quick ? 1 : 3;
+    p.renderer = ctx.description();
+    p.shortName = shortRenderer(p.renderer);
+
+    return p;
+}
+
+// Every scene at every size and angle: the mesh, then each method's imposter against it.
+bool measureReport(const ReportOptions& opt, const ReportPlan& p, HeadlessContext* context, std::chrono::steady_clock::time_point start,
+                   ReportResults& out)
+{
+    std::string error;
+    const std::vector<std::string>& names = p.names;
+    const std::vector<int>& resolutions = p.resolutions;
+    const std::vector<int>& angles = p.angles;
+    const int figureRes = p.figureRes;
+    const std::vector<double>& epsilons = p.epsilons;
+    const int frames = p.frames;
+    const auto& methods = kReportMethods;
+    std::vector<Cell>& cells = out.cells;
+    std::vector<Cell>& figure = out.figure;
+    std::vector<std::pair<std::string, double>>& meshMs = out.meshMs;
+    ErrorCamera cam(context, 800, 600);
     for (const std::string& name : names)
     {
         Subject s;
@@ -149,16 +181,16 @@ int runReport(const ReportOptions& opt)
         for (int res : resolutions)
         {
             ReliefAsset asset;
-            if (!assetOf(s, res, ctx.get(), asset, error))
+            if (!assetOf(s, res, context, asset, error))
             {
                 std::cerr << "osgreliefbench: " << name << " at " << res << ": " << error << "\n";
-                return 1;
+                return false;
             }
             osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
             if (!imposter->setAsset(asset, error))
             {
                 std::cerr << "osgreliefbench: " << name << " at " << res << ": " << error << "\n";
-                return 1;
+                return false;
             }
             imposter->setExactDepth(true);
             const osg::BoundingSphere bs = raw->getBound();
@@ -202,7 +234,7 @@ int runReport(const ReportOptions& opt)
                     if (!robust->setAsset(withEpsilon(asset, e), error))
                     {
                         std::cerr << "osgreliefbench: " << error << "\n";
-                        return 1;
+                        return false;
                     }
                     robust->setExactDepth(true);
                     robust->setMethod(Method::Robust);
@@ -211,9 +243,24 @@ int runReport(const ReportOptions& opt)
             }
         }
     }
+    return true;
+}
 
-    // Tables: one per angle; each cell "ms / coverage % / depth % / PSNR / miss %".
-    std::ostringstream md, csv;
+// The tables, one per angle (each cell "ms / coverage % / depth % / PSNR / miss %") and Fig. 12
+// as numbers, into `md` and `csv`; false where a figure is not finite.
+bool reportTables(const ReportOptions& opt, const ReportPlan& p, const ReportResults& res, std::ostringstream& md, std::ostringstream& csv)
+{
+    const std::vector<std::string>& names = p.names;
+    const std::vector<int>& resolutions = p.resolutions;
+    const std::vector<int>& angles = p.angles;
+    const int figureRes = p.figureRes;
+    const int frames = p.frames;
+    const std::string& renderer = p.renderer;
+    const std::string& shortName = p.shortName;
+    const auto& methods = kReportMethods;
+    const std::vector<Cell>& cells = res.cells;
+    const std::vector<Cell>& figure = res.figure;
+    const std::vector<std::pair<std::string, double>>& meshMs = res.meshMs;
     csv << "renderer,scene,res,angle,method,epsilon,ms,mesh_ms,coverage_mismatch,depth_mean,depth_max,psnr_db,miss_rate\n";
     md << "Renderer: " << renderer << ". Machine: " << osgReliefExamples::machineDescription() << ". 800x600, the object's bounding "
        << "sphere seen from 3 radii with a 40-degree field of view (it fills about 550 pixels of the height), polar angle 0 (from "
@@ -262,50 +309,69 @@ int runReport(const ReportOptions& opt)
                 << c.m.coverageMismatch << "," << c.m.depthMean << "," << c.m.depthMax << "," << c.m.psnr << "," << c.m.missRate << "\n";
         finite = finite && std::isfinite(c.ms) && !std::isnan(c.m.psnr) && std::isfinite(c.m.missRate);
     }
+    return finite;
+}
+
+// The plot: one panel per scene, miss rate against frame time; robust's epsilon as a line.
+bool reportPlot(const ReportOptions& opt, const ReportPlan& p, const ReportResults& res)
+{
+    const std::vector<std::string>& names = p.names;
+    const int figureRes = p.figureRes;
+    const std::string& shortName = p.shortName;
+    const std::vector<Cell>& figure = res.figure;
+    const std::string data = opt.plot + ".dat", script = opt.plot + ".gp";
+    std::ostringstream d, g;
+    for (const std::string& name : names)
+    {
+        for (const Cell& c : figure)
+            if (c.scene == name && c.method == "robust") d << c.ms << " " << 100 * c.m.missRate << " " << num(c.epsilon, 2) << "\n";
+        d << "\n\n";
+        for (const Cell& c : figure)
+            if (c.scene == name && c.method != "robust") d << c.ms << " " << 100 * c.m.missRate << " " << c.method << "\n";
+        d << "\n\n";
+    }
+    const int n = int(names.size()), cols = std::min(n, 3), rows = (n + cols - 1) / cols;
+    g << "set terminal pngcairo size " << 420 * cols << "," << 340 * rows << " font 'sans,9'\n"
+      << "set output '" << opt.plot << ".tmp.png'\n"
+      << "set multiplot layout " << rows << "," << cols << " title 'Error against frame time, " << figureRes
+      << "^2 at 45 degrees, " << shortName << " (robust: epsilon on the line)'\n"
+      << "set xlabel 'frame ms (wall)'\nset ylabel 'pixels analytic hits that the method misses, %'\nset key off\nset grid\n";
+    for (int k = 0; k < n; ++k)
+        g << "set title '" << names[std::size_t(k)] << "'\nplot '" << data << "' index " << 2 * k << " using 1:2 with linespoints pt 7 lc rgb '#c03020', "
+          << "'' index " << 2 * k << " using 1:2:3 with labels offset 0,0.8 tc rgb '#c03020', "
+          << "'' index " << 2 * k + 1 << " using 1:2 with points pt 5 ps 1.2 lc rgb '#2050a0', "
+          << "'' index " << 2 * k + 1 << " using 1:2:3 with labels offset 0,-0.9 tc rgb '#2050a0'\n";
+    g << "unset multiplot\n";
+    if (!osgReliefExamples::writeAtomically("osgreliefbench", data, d.str()) ||
+        !osgReliefExamples::writeAtomically("osgreliefbench", script, g.str()))
+        return false;
+    const std::string command = "gnuplot '" + script + "'";
+    if (std::system(command.c_str()) != 0 || std::rename((opt.plot + ".tmp.png").c_str(), opt.plot.c_str()) != 0)
+    {
+        std::remove((opt.plot + ".tmp.png").c_str());
+        std::cerr << "osgreliefbench: the plot needs gnuplot (Debian package gnuplot-nox); the data and script are in " << data
+                  << " and " << script << "\n";
+        return false;
+    }
+    std::cerr << "plot: " << opt.plot << "\n";
+    return true;
+}
+
+int runReport(const ReportOptions& opt)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    if (!ctx) return 1;
+    const auto start = std::chrono::steady_clock::now();
+    const ReportPlan plan = planReport(opt, *ctx);
+    ReportResults res;
+    if (!measureReport(opt, plan, ctx.get(), start, res)) return 1;
+    std::ostringstream md, csv;
+    const bool finite = reportTables(opt, plan, res, md, csv);
     md << "\nWhole report: " << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s.\n";
     std::cout << md.str();
     if (!opt.markdown.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.markdown, md.str())) return 1;
     if (!opt.csv.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.csv, csv.str())) return 1;
-
-    // The plot: one panel per scene, miss rate against frame time; robust's epsilon as a line.
-    if (!opt.plot.empty())
-    {
-        const std::string data = opt.plot + ".dat", script = opt.plot + ".gp";
-        std::ostringstream d, g;
-        for (const std::string& name : names)
-        {
-            for (const Cell& c : figure)
-                if (c.scene == name && c.method == "robust") d << c.ms << " " << 100 * c.m.missRate << " " << num(c.epsilon, 2) << "\n";
-            d << "\n\n";
-            for (const Cell& c : figure)
-                if (c.scene == name && c.method != "robust") d << c.ms << " " << 100 * c.m.missRate << " " << c.method << "\n";
-            d << "\n\n";
-        }
-        const int n = int(names.size()), cols = std::min(n, 3), rows = (n + cols - 1) / cols;
-        g << "set terminal pngcairo size " << 420 * cols << "," << 340 * rows << " font 'sans,9'\n"
-          << "set output '" << opt.plot << ".tmp.png'\n"
-          << "set multiplot layout " << rows << "," << cols << " title 'Error against frame time, " << figureRes
-          << "^2 at 45 degrees, " << shortName << " (robust: epsilon on the line)'\n"
-          << "set xlabel 'frame ms (wall)'\nset ylabel 'pixels analytic hits that the method misses, %'\nset key off\nset grid\n";
-        for (int k = 0; k < n; ++k)
-            g << "set title '" << names[std::size_t(k)] << "'\nplot '" << data << "' index " << 2 * k << " using 1:2 with linespoints pt 7 lc rgb '#c03020', "
-              << "'' index " << 2 * k << " using 1:2:3 with labels offset 0,0.8 tc rgb '#c03020', "
-              << "'' index " << 2 * k + 1 << " using 1:2 with points pt 5 ps 1.2 lc rgb '#2050a0', "
-              << "'' index " << 2 * k + 1 << " using 1:2:3 with labels offset 0,-0.9 tc rgb '#2050a0'\n";
-        g << "unset multiplot\n";
-        if (!osgReliefExamples::writeAtomically("osgreliefbench", data, d.str()) ||
-            !osgReliefExamples::writeAtomically("osgreliefbench", script, g.str()))
-            return 1;
-        const std::string command = "gnuplot '" + script + "'";
-        if (std::system(command.c_str()) != 0 || std::rename((opt.plot + ".tmp.png").c_str(), opt.plot.c_str()) != 0)
-        {
-            std::remove((opt.plot + ".tmp.png").c_str());
-            std::cerr << "osgreliefbench: the plot needs gnuplot (Debian package gnuplot-nox); the data and script are in " << data
-                      << " and " << script << "\n";
-            return 1;
-        }
-        std::cerr << "plot: " << opt.plot << "\n";
-    }
+    if (!opt.plot.empty() && !reportPlot(opt, plan, res)) return 1;
     if (!finite)
     {
         std::cerr << "osgreliefbench: a figure of the report is not finite\n";
