@@ -49,7 +49,11 @@ void buildSection(MeshBuilder& m, const ArchetypeParams& p, const Section& s, st
     const osg::Vec3 up(0, 0, 1);
     const float fh = float(p.floorHeight), r = float(p.recess);
     const float hw = float(s.w / 2), hd = float(s.d / 2);
-    struct Side { osg::Vec3 origin, t, out; float length; };
+    struct Side
+    {
+        osg::Vec3 origin, t, out;
+        float length;
+    };
     const Side sides[4] = {{osg::Vec3(-hw, -hd, 0), osg::Vec3(1, 0, 0), osg::Vec3(0, -1, 0), float(s.w)},
                            {osg::Vec3(hw, -hd, 0), osg::Vec3(0, 1, 0), osg::Vec3(1, 0, 0), float(s.d)},
                            {osg::Vec3(hw, hd, 0), osg::Vec3(-1, 0, 0), osg::Vec3(0, 1, 0), float(s.w)},
@@ -84,8 +88,7 @@ void buildSection(MeshBuilder& m, const ArchetypeParams& p, const Section& s, st
                 // A mullion, and a sill standing out of the wall.
                 const float mu = 0.5f * (ou0 + ou1);
                 m.box(P(mu, 0.5f * (oz0 + oz1), r - 0.05f), sd.t * 0.05f, sd.out * 0.05f, up * (0.5f * (oz1 - oz0)), trim);
-                if (!shop)
-                    m.box(P(mu, oz0 - 0.06f, -0.08f), sd.t * (0.5f * (ou1 - ou0) + 0.12f), sd.out * 0.1f, up * 0.06f, trim);
+                if (!shop) m.box(P(mu, oz0 - 0.06f, -0.08f), sd.t * (0.5f * (ou1 - ou0) + 0.12f), sd.out * 0.1f, up * 0.06f, trim);
                 // Balconies on the front.
                 if (side == 0 && p.balconyEvery > 0 && f > 0 && f % p.balconyEvery == 0 && c % 2 == 0)
                 {
@@ -98,8 +101,7 @@ void buildSection(MeshBuilder& m, const ArchetypeParams& p, const Section& s, st
                 }
             }
             // A ledge at every floor line.
-            if (p.ledges && f > 0)
-                m.box(P(0.5f * sd.length, z0, -0.1f), sd.t * (0.5f * sd.length + 0.1f), sd.out * 0.1f, up * 0.1f, trim);
+            if (p.ledges && f > 0) m.box(P(0.5f * sd.length, z0, -0.1f), sd.t * (0.5f * sd.length + 0.1f), sd.out * 0.1f, up * 0.1f, trim);
         }
         // Cornice (two steps) on the top section, a parapet on every roof.
         if (s.top && p.cornice)
@@ -142,7 +144,8 @@ class CountDraws : public osg::NodeCallback
 {
 public:
     CountDraws(std::shared_ptr<CityCounters> counters, bool mesh, long triangles)
-        : _counters(std::move(counters)), _mesh(mesh), _triangles(triangles) {}
+        : _counters(std::move(counters)), _mesh(mesh), _triangles(triangles)
+    {}
     void operator()(osg::Node* node, osg::NodeVisitor* nv) override
     {
         (_mesh ? _counters->meshes : _counters->imposters) += 1;
@@ -159,9 +162,9 @@ private:
 osg::ref_ptr<osg::Node> placeBuilding(const Placement& pl, const Archetype& a, const CityOptions& o,
                                       osg::ref_ptr<osgRelief::ReliefLOD>* lodOut)
 {
-    osg::ref_ptr<osg::MatrixTransform> xf = new osg::MatrixTransform(
-        osg::Matrix::scale(pl.scale, pl.scale, pl.scale) * osg::Matrix::rotate(pl.heading, osg::Vec3d(0, 0, 1)) *
-        osg::Matrix::translate(pl.position));
+    osg::ref_ptr<osg::MatrixTransform> xf =
+        new osg::MatrixTransform(osg::Matrix::scale(pl.scale, pl.scale, pl.scale) * osg::Matrix::rotate(pl.heading, osg::Vec3d(0, 0, 1)) *
+                                 osg::Matrix::translate(pl.position));
     xf->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_tint", pl.tint), osg::StateAttribute::OVERRIDE);
     osg::ref_ptr<osgRelief::ReliefLOD> lod = new osgRelief::ReliefLOD;
     lod->addChild(a.mesh.get());
@@ -237,9 +240,9 @@ double ArchetypeParams::height() const { return floorHeight * floors; }
 std::string ArchetypeParams::key() const
 {
     std::ostringstream k;
-    k << std::setprecision(9) << "v" << kGeneratorVersion << " i" << index << " w" << width << " d" << depth << " f" << floors
-      << " h" << floorHeight << " b" << bayWidth << " r" << recess << " bal" << balconyEvery << " l" << ledges << " c" << cornice
-      << " u" << roofUnits << " t" << waterTank << " s" << setbackFloors;
+    k << std::setprecision(9) << "v" << kGeneratorVersion << " i" << index << " w" << width << " d" << depth << " f" << floors << " h"
+      << floorHeight << " b" << bayWidth << " r" << recess << " bal" << balconyEvery << " l" << ledges << " c" << cornice << " u"
+      << roofUnits << " t" << waterTank << " s" << setbackFloors;
     for (const float* col : {wall, trim, glass, roof}) k << " " << col[0] << "," << col[1] << "," << col[2];
     return k.str();
 }
@@ -274,7 +277,11 @@ ArchetypeParams archetypeParams(int index, unsigned seed)
     {
         const unsigned n = countTriangles(*buildArchetypeMesh(p));
         if (n > 48000 && p.floors > 3) --p.floors;
-        else if (n < 5500) { p.bayWidth = std::max(1.8, p.bayWidth * 0.9); ++p.floors; }
+        else if (n < 5500)
+        {
+            p.bayWidth = std::max(1.8, p.bayWidth * 0.9);
+            ++p.floors;
+        }
         else break;
         if (p.setbackFloors >= p.floors) p.setbackFloors = std::max(0, p.floors - 3);
     }
@@ -290,8 +297,7 @@ osg::ref_ptr<osg::Geode> buildArchetypeMesh(const ArchetypeParams& p)
         buildSection(m, p, Section{p.width, p.depth, 0.0, p.setbackFloors, false}, rng);
         buildSection(m, p, Section{p.width * 0.7, p.depth * 0.7, p.floorHeight * p.setbackFloors, p.floors - p.setbackFloors, true}, rng);
     }
-    else
-        buildSection(m, p, Section{p.width, p.depth, 0.0, p.floors, true}, rng);
+    else buildSection(m, p, Section{p.width, p.depth, 0.0, p.floors, true}, rng);
     return toGeode(m, "archetype " + std::to_string(p.index));
 }
 
@@ -373,7 +379,8 @@ osg::ref_ptr<osg::Node> buildGround(const CityLayout& c)
         for (int by = 0; by < c.blocksY; ++by)
         {
             const osg::Vec3 centre(float((bx * pitchX) + 0.5 * c.blockSizeX), float((by * pitchY) + 0.5 * c.blockSizeY), 0.075f);
-            m.box(centre, osg::Vec3(float(0.5 * c.blockSizeX), 0, 0), osg::Vec3(0, float(0.5 * c.blockSizeY), 0), osg::Vec3(0, 0, 0.075f), paving);
+            m.box(centre, osg::Vec3(float(0.5 * c.blockSizeX), 0, 0), osg::Vec3(0, float(0.5 * c.blockSizeY), 0), osg::Vec3(0, 0, 0.075f),
+                  paving);
         }
     return toGeode(m, "ground");
 }
@@ -412,7 +419,7 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
     if (o.buildings < 1 || o.archetypes < 1 || o.archetypes > 1000)
     {
         error = "city: buildings " + std::to_string(o.buildings) + " and archetypes " + std::to_string(o.archetypes) +
-                " must be >= 1 (archetypes at most 1000)";
+            " must be >= 1 (archetypes at most 1000)";
         return false;
     }
     city.archetypes.clear();
@@ -446,11 +453,11 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
     bake.threads = 1;
     auto cachePath = [&](const Archetype& a) {
         std::ostringstream key;
-        key << a.params.key() << " " << osgRelief::bakeLayoutName(bake.layout) << " depth" << bake.depthResolution << " colour" << bake.colorResolution << " osgRelief "
-            << osgReliefGetVersion() << " asset " << osgRelief::kReliefAssetVersion;
+        key << a.params.key() << " " << osgRelief::bakeLayoutName(bake.layout) << " depth" << bake.depthResolution << " colour"
+            << bake.colorResolution << " osgRelief " << osgReliefGetVersion() << " asset " << osgRelief::kReliefAssetVersion;
         std::ostringstream name;
-        name << "archetype" << std::setw(3) << std::setfill('0') << a.params.index << "-" << std::hex << std::setw(16)
-             << fnv1a(key.str()) << ".relief";
+        name << "archetype" << std::setw(3) << std::setfill('0') << a.params.index << "-" << std::hex << std::setw(16) << fnv1a(key.str())
+             << ".relief";
         return (std::filesystem::path(o.cacheDir) / name.str()).string();
     };
     std::atomic<int> next{0}, done{0}, cached{0};
@@ -566,7 +573,8 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
     city.tileData = data;
     const int id = TileReader::add(data);
     const double pitchX = city.layout.blockSizeX + city.layout.street, pitchY = city.layout.blockSizeY + city.layout.street;
-    const int tilesX = (city.layout.blocksX + o.tileBlocks - 1) / o.tileBlocks, tilesY = (city.layout.blocksY + o.tileBlocks - 1) / o.tileBlocks;
+    const int tilesX = (city.layout.blocksX + o.tileBlocks - 1) / o.tileBlocks,
+              tilesY = (city.layout.blocksY + o.tileBlocks - 1) / o.tileBlocks;
     for (int ty = 0; ty < tilesY; ++ty)
         for (int tx = 0; tx < tilesX; ++tx)
         {

@@ -33,7 +33,8 @@ void ErrorCamera::aim(const osg::BoundingSphere& bs, double angleDeg, double dis
     const osg::Vec3d dir(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
     _view = osg::Matrixd::lookAt(osg::Vec3d(bs.center()) + dir * (distance * bs.radius()), osg::Vec3d(bs.center()),
                                  angleDeg < 1 ? osg::Vec3d(0, 1, 0) : osg::Vec3d(0, 0, 1));
-    _projection = osg::Matrixd::perspective(fovDeg, double(_w) / _h, std::max(0.05, 0.5 * (distance - 2.0)) * bs.radius(), (distance + 5.0) * bs.radius());
+    _projection = osg::Matrixd::perspective(fovDeg, double(_w) / _h, std::max(0.05, 0.5 * (distance - 2.0)) * bs.radius(),
+                                            (distance + 5.0) * bs.radius());
     _viewer.getCamera()->setViewMatrix(_view);
     _viewer.getCamera()->setProjectionMatrix(_projection);
 }
@@ -107,7 +108,8 @@ ImageMetrics ErrorCamera::compare(const Shot& ref, const Shot& other, double dia
             missed += a && !b;
             if (!(a && b)) continue;
             ++both;
-            const double e = std::fabs(distance(toWorld, eye, x, y, ref.depth[i]) - distance(toWorld, eye, x, y, other.depth[i])) / diagonal;
+            const double e =
+                std::fabs(distance(toWorld, eye, x, y, ref.depth[i]) - distance(toWorld, eye, x, y, other.depth[i])) / diagonal;
             sum += e;
             m.depthMax = std::max(m.depthMax, e);
         }

@@ -16,7 +16,7 @@ namespace osgReliefScenes {
 
 struct Shot
 {
-    std::vector<float> rgb;   ///< linear RGB, 0 where uncovered, rows from the bottom
+    std::vector<float> rgb; ///< linear RGB, 0 where uncovered, rows from the bottom
     std::vector<float> depth; ///< window depth, 1 where uncovered
     int width = 0, height = 0;
     bool covered(std::size_t i) const { return depth[i] < 1.0f; }
@@ -26,8 +26,8 @@ struct ImageMetrics
 {
     double coverageMismatch = 0; ///< pixels covered by exactly one, over pixels covered by either
     double depthMean = 0, depthMax = 0; ///< |distance difference| where both cover, over the diagonal
-    double psnr = 0;             ///< dB, RGB over every pixel, peak 1 (infinite when identical)
-    double missRate = 0;         ///< reference-covered pixels the other leaves uncovered, over the former
+    double psnr = 0; ///< dB, RGB over every pixel, peak 1 (infinite when identical)
+    double missRate = 0; ///< reference-covered pixels the other leaves uncovered, over the former
 };
 
 /** An FBO camera (float colour and depth) on its own headless window, looking at a bounding

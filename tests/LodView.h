@@ -67,7 +67,6 @@ struct View
     }
 };
 
-
 /** Collects OSG's notify messages at `level` or more severe while it lives. */
 struct NotifyCapture
 {
@@ -83,7 +82,10 @@ struct NotifyCapture
     };
     osg::ref_ptr<Handler> handler;
     osg::ref_ptr<osg::NotifyHandler> previous = osg::getNotifyHandler();
-    explicit NotifyCapture(osg::NotifySeverity level = osg::DEBUG_FP) : handler(new Handler(level)) { osg::setNotifyHandler(handler.get()); }
+    explicit NotifyCapture(osg::NotifySeverity level = osg::DEBUG_FP) : handler(new Handler(level))
+    {
+        osg::setNotifyHandler(handler.get());
+    }
     ~NotifyCapture() { osg::setNotifyHandler(previous.get()); }
     const std::string& text() const { return handler->text; }
 };

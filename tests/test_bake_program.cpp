@@ -48,7 +48,8 @@ void writeObj(const fs::path& p)
         for (double z : {z0, z1})
             for (auto xy : {std::pair{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}) o << "v " << xy.first << " " << xy.second << " " << z << "\n";
         const int f[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
-        for (const auto& q : f) o << "f " << base + q[0] + 1 << " " << base + q[1] + 1 << " " << base + q[2] + 1 << " " << base + q[3] + 1 << "\n";
+        for (const auto& q : f)
+            o << "f " << base + q[0] + 1 << " " << base + q[1] + 1 << " " << base + q[2] + 1 << " " << base + q[3] + 1 << "\n";
         base += 8;
     };
     box(0, 0, 0, 4, 1, 3);
@@ -62,7 +63,9 @@ TEST(BakeProgram, BakesAnObjIntoAnAssetThatRecordsItsSource)
     Dir d;
     writeObj(d.path / "lshape.obj");
     const fs::path out = d.path / "out" / "lshape.relief";
-    ASSERT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --depth-res 64 --color-res 64 --methods robust,maxmip --epsilon 0.02"), 0);
+    ASSERT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() +
+                  " --depth-res 64 --color-res 64 --methods robust,maxmip --epsilon 0.02"),
+              0);
     osgRelief::ReliefAsset asset;
     std::string error;
     ASSERT_TRUE(osgRelief::readReliefAsset(out.string(), asset, error)) << error;
@@ -74,7 +77,9 @@ TEST(BakeProgram, BakesAnObjIntoAnAssetThatRecordsItsSource)
     EXPECT_EQ(asset.views[0].radiusEpsilon, 0.02);
     EXPECT_FALSE(asset.views[0].radius.empty());
     // cube6 on request, 8-bit, binary and exact only: no radius.
-    ASSERT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --layout cube6 --depth-res 32 --color-res 0 --methods binary,exact --quantize8 --quiet"), 0);
+    ASSERT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() +
+                  " --layout cube6 --depth-res 32 --color-res 0 --methods binary,exact --quantize8 --quiet"),
+              0);
     ASSERT_TRUE(osgRelief::readReliefAsset(out.string(), asset, error)) << error;
     EXPECT_EQ(asset.views.size(), 6u);
     EXPECT_TRUE(asset.views[0].radius.empty());
@@ -110,7 +115,8 @@ TEST(BakeProgram, FailsCleanlyAndLeavesNothing)
     EXPECT_EQ(fs::file_size(d.path / "out" / "ro.relief"), 4u);
     fs::remove(d.path / "out" / "ro.relief");
     // A frustum that misses the object bakes nothing and says so.
-    EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --layout frustum --frustum 100,100,100,1,0,0,0,1,0,0,0,1,1,1"), 1);
+    EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --layout frustum --frustum 100,100,100,1,0,0,0,1,0,0,0,1,1,1"),
+              1);
     EXPECT_TRUE(fs::is_empty(d.path / "out"));
 }
 

@@ -26,9 +26,17 @@ struct Mesh
     {
         osg::Vec3 nn = (b - a) ^ (c - a);
         nn.normalize();
-        for (const osg::Vec3& p : {a, b, c}) { v->push_back(p); n->push_back(nn); }
+        for (const osg::Vec3& p : {a, b, c})
+        {
+            v->push_back(p);
+            n->push_back(nn);
+        }
     }
-    void quad(const osg::Vec3& a, const osg::Vec3& b, const osg::Vec3& c, const osg::Vec3& d) { tri(a, b, c); tri(a, c, d); }
+    void quad(const osg::Vec3& a, const osg::Vec3& b, const osg::Vec3& c, const osg::Vec3& d)
+    {
+        tri(a, b, c);
+        tri(a, c, d);
+    }
     void box(const osg::Vec3& lo, const osg::Vec3& hi)
     {
         const osg::Vec3 p[8] = {{lo.x(), lo.y(), lo.z()}, {hi.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), lo.z()}, {lo.x(), hi.y(), lo.z()},
@@ -87,9 +95,9 @@ Mesh tube()
         if (out) into.quad({-L, y0, z0}, {L, y0, z0}, {L, y1, z1}, {-L, y1, z1});
         else into.quad({-L, y0, z0}, {-L, y1, z1}, {L, y1, z1}, {L, y0, z0});
     };
-    wall(m, -a, a, a, a, false);   // top
+    wall(m, -a, a, a, a, false); // top
     wall(m, a, -a, -a, -a, false); // bottom
-    wall(m, a, a, a, -a, false);   // +y side
+    wall(m, a, a, a, -a, false); // +y side
     wall(m, -a, -a, -a, a, false); // -y side
     // inner faces and end rings
     wall(m, -b, b, b, b, true);
@@ -143,7 +151,17 @@ void expectHeightsMatchCast(osg::Node* node, const ReliefView& view, const char*
             double lo = cast, hi = cast;
             for (int k = 0; k < 4; ++k)
             {
-                const double c = castHeight(node, view, u + (k == 0 ? 0.5 : k == 1 ? -0.5 : 0.0) / W, v + (k == 2 ? 0.5 : k == 3 ? -0.5 : 0.0) / H);
+                const double c = castHeight(node, view,
+                                            u +
+                                                (k == 0       ? 0.5
+                                                     : k == 1 ? -0.5
+                                                              : 0.0) /
+                                                    W,
+                                            v +
+                                                (k == 2       ? 0.5
+                                                     : k == 3 ? -0.5
+                                                              : 0.0) /
+                                                    H);
                 lo = std::min(lo, c);
                 hi = std::max(hi, c);
             }
@@ -250,8 +268,10 @@ TEST(Baker, Cube6CoversAHollowTubeThatOneBoxCannot)
                 for (int k = 0; k < 10; ++k)
                 {
                     const double x = -1.45 + 2.9 * i / 29.0, t = -0.45 + 0.9 * k / 9.0;
-                    const glm::dvec3 q = face == 0 ? glm::dvec3(x, t, 0.5) : face == 1 ? glm::dvec3(x, t, -0.5)
-                                       : face == 2 ? glm::dvec3(x, 0.5, t) : glm::dvec3(x, -0.5, t);
+                    const glm::dvec3 q = face == 0 ? glm::dvec3(x, t, 0.5)
+                        : face == 1                ? glm::dvec3(x, t, -0.5)
+                        : face == 2                ? glm::dvec3(x, 0.5, t)
+                                                   : glm::dvec3(x, -0.5, t);
                     ++total;
                     for (const ReliefView& v : asset.views)
                     {
@@ -259,7 +279,11 @@ TEST(Baker, Cube6CoversAHollowTubeThatOneBoxCannot)
                         const glm::dvec3 nq = pr.toNormalized(q);
                         if (nq.x < 0 || nq.x > 1 || nq.y < 0 || nq.y > 1) continue;
                         const glm::dvec3 s = pr.toWorld({nq.x, nq.y, v.heights.sampleUV(nq.x, nq.y)});
-                        if (glm::length(s - q) <= 1.5 * v.texelSize) { ++near; break; }
+                        if (glm::length(s - q) <= 1.5 * v.texelSize)
+                        {
+                            ++near;
+                            break;
+                        }
                     }
                 }
         return double(near) / total;

@@ -51,7 +51,7 @@ osg::ref_ptr<osg::Geometry> boxGeometry(const osg::Vec3& lo, const osg::Vec3& hi
                             {lo.x(), lo.y(), hi.z()}, {hi.x(), lo.y(), hi.z()}, {hi.x(), hi.y(), hi.z()}, {lo.x(), hi.y(), hi.z()}};
     const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
     const osg::Vec4 colors[6] = {{0.9f, 0.2f, 0.2f, 1}, {0.2f, 0.9f, 0.2f, 1}, {0.2f, 0.2f, 0.9f, 1},
-                                  {0.9f, 0.9f, 0.2f, 1}, {0.2f, 0.9f, 0.9f, 1}, {0.9f, 0.2f, 0.9f, 1}};
+                                 {0.9f, 0.9f, 0.2f, 1}, {0.2f, 0.9f, 0.9f, 1}, {0.9f, 0.2f, 0.9f, 1}};
     const osg::Vec2 uv[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
     for (int f = 0; f < 6; ++f)
     {
@@ -291,11 +291,13 @@ TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
         {"material: emission, ambient, diffuse, specular, shininess",
          [&] { return withState(false, [](osg::StateSet* s) { s->setAttribute(material().get()); }); }},
         {"colour mode diffuse, per-vertex colours",
-         [&] { return withState(true, [](osg::StateSet* s) {
-               osg::ref_ptr<osg::Material> m = material();
-               m->setColorMode(osg::Material::DIFFUSE);
-               s->setAttribute(m.get());
-           }); }},
+         [&] {
+             return withState(true, [](osg::StateSet* s) {
+                 osg::ref_ptr<osg::Material> m = material();
+                 m->setColorMode(osg::Material::DIFFUSE);
+                 s->setAttribute(m.get());
+             });
+         }},
         {"colour mode ambient and diffuse, one colour (as the AC3D reader sets it)",
          [&] {
              osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {2, 1, 0.6f}, false);
@@ -307,19 +309,24 @@ TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
              g->getOrCreateStateSet()->setAttribute(m.get());
              return osg::ref_ptr<osg::Node>(geode(g.get()));
          }},
-        {"no material: OSG's default, ambient and diffuse from the vertex colours",
-         [&] { return withState(true, [](osg::StateSet*) {}); }},
-        {"lighting off: the vertex colours as they are", [&] { return withState(true, [](osg::StateSet* s) { s->setMode(GL_LIGHTING, osg::StateAttribute::OFF); }); }},
+        {"no material: OSG's default, ambient and diffuse from the vertex colours", [&] { return withState(true, [](osg::StateSet*) {}); }},
+        {"lighting off: the vertex colours as they are",
+         [&] { return withState(true, [](osg::StateSet* s) { s->setMode(GL_LIGHTING, osg::StateAttribute::OFF); }); }},
         {"texture 0 modulating a material",
-         [&] { return withState(false, [](osg::StateSet* s) {
-               s->setAttribute(material().get());
-               s->setTextureAttributeAndModes(0, rampTexture(false).get());
-           }); }},
-        {"texture 0 replacing", [&] { return withState(false, [](osg::StateSet* s) {
-               s->setAttribute(material().get());
-               s->setTextureAttributeAndModes(0, rampTexture(false).get());
-               s->setTextureAttribute(0, new osg::TexEnv(osg::TexEnv::REPLACE));
-           }); }},
+         [&] {
+             return withState(false, [](osg::StateSet* s) {
+                 s->setAttribute(material().get());
+                 s->setTextureAttributeAndModes(0, rampTexture(false).get());
+             });
+         }},
+        {"texture 0 replacing",
+         [&] {
+             return withState(false, [](osg::StateSet* s) {
+                 s->setAttribute(material().get());
+                 s->setTextureAttributeAndModes(0, rampTexture(false).get());
+                 s->setTextureAttribute(0, new osg::TexEnv(osg::TexEnv::REPLACE));
+             });
+         }},
         // A panel (a railing, a leaf) with a hole: what the test cuts out stays out. (A closed
         // box with holes would show its inside through them, which views from outside see
         // only in part: a hull's limit, not the shading's.)

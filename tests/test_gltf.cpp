@@ -25,8 +25,8 @@ std::string base64(const std::vector<std::uint8_t>& d)
     std::string out;
     for (std::size_t i = 0; i < d.size(); i += 3)
     {
-        const std::uint32_t v = std::uint32_t(d[i]) << 16 | (i + 1 < d.size() ? std::uint32_t(d[i + 1]) << 8 : 0) |
-                                (i + 2 < d.size() ? d[i + 2] : 0);
+        const std::uint32_t v =
+            std::uint32_t(d[i]) << 16 | (i + 1 < d.size() ? std::uint32_t(d[i + 1]) << 8 : 0) | (i + 2 < d.size() ? d[i + 2] : 0);
         out += t[v >> 18 & 63];
         out += t[v >> 12 & 63];
         out += i + 1 < d.size() ? t[v >> 6 & 63] : '=';
@@ -64,14 +64,22 @@ struct Quad
         else j << "\"scenes\":[],";
         j << "\"nodes\":[{\"matrix\":[1,0,0,0, 0,1,0,0, 0,0,1,0, 10,0,0,1],\"children\":[1]},"
              "{\"translation\":[1,2,3],\"mesh\":0}],"
-             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1,\"mode\":" << mode << ",\"material\":0}]}],"
+             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1,\"mode\":"
+          << mode
+          << ",\"material\":0}]}],"
              "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.5,0.25,1.0,1.0]}}],"
-             "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":" << (positionType == "VEC3" ? 4 : 6) << ",\"type\":\"" << positionType
+             "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":"
+          << (positionType == "VEC3" ? 4 : 6) << ",\"type\":\"" << positionType
           << "\",\"min\":[0,0,0],\"max\":[1,1,0]},"
-             "{\"bufferView\":1,\"componentType\":" << indexType << ",\"count\":" << index.size() << ",\"type\":\"SCALAR\"}],"
+             "{\"bufferView\":1,\"componentType\":"
+          << indexType << ",\"count\":" << index.size()
+          << ",\"type\":\"SCALAR\"}],"
              "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48},"
-             "{\"buffer\":0,\"byteOffset\":48,\"byteLength\":" << index.size() * size << "}],"
-             "\"buffers\":[" << bufferEntry << "]}";
+             "{\"buffer\":0,\"byteOffset\":48,\"byteLength\":"
+          << index.size() * size
+          << "}],"
+             "\"buffers\":["
+          << bufferEntry << "]}";
         return j.str();
     }
     std::string embedded() const
@@ -85,7 +93,9 @@ struct Quad
         std::string js = json("{\"byteLength\":" + std::to_string(bin.size()) + "}");
         while (js.size() % 4) js += ' ';
         std::vector<std::uint8_t> out;
-        auto u32 = [&](std::uint32_t v) { for (int k = 0; k < 4; ++k) out.push_back(std::uint8_t(v >> (8 * k))); };
+        auto u32 = [&](std::uint32_t v) {
+            for (int k = 0; k < 4; ++k) out.push_back(std::uint8_t(v >> (8 * k)));
+        };
         u32(0x46546C67);
         u32(2);
         u32(std::uint32_t(12 + 8 + js.size() + 8 + bin.size()));
@@ -116,10 +126,7 @@ struct Files
     }
 };
 
-osgDB::ReaderWriter::ReadResult read(const std::string& path)
-{
-    return osgDB::Registry::instance()->readNode(path, nullptr);
-}
+osgDB::ReaderWriter::ReadResult read(const std::string& path) { return osgDB::Registry::instance()->readNode(path, nullptr); }
 
 const osg::Geometry* firstGeometry(osg::Node* n, osg::Matrixd& world)
 {
@@ -148,9 +155,10 @@ TEST(Gltf, EmbeddedExternalAndBinaryLoadTheSameQuad)
     Quad q;
     const std::vector<std::uint8_t> bin = q.buffer();
     f.write("quad.bin", bin);
-    const std::string paths[] = {f.write("embedded.gltf", q.embedded()),
-                                 f.write("external.gltf", q.json("{\"byteLength\":" + std::to_string(bin.size()) + ",\"uri\":\"quad.bin\"}")),
-                                 f.write("quad.glb", q.glb())};
+    const std::string paths[] = {
+        f.write("embedded.gltf", q.embedded()),
+        f.write("external.gltf", q.json("{\"byteLength\":" + std::to_string(bin.size()) + ",\"uri\":\"quad.bin\"}")),
+        f.write("quad.glb", q.glb())};
     for (const std::string& p : paths)
     {
         osg::ref_ptr<osg::Node> node = osgDB::readRefNodeFile(p);
@@ -259,10 +267,27 @@ TEST(Gltf, BaseColorTextureAndTexcoords)
 {
     // A 2x2 24-bit BMP (stb decodes it), red green / blue white, embedded as a data URI.
     std::vector<std::uint8_t> bmp = {'B', 'M'};
-    auto u32 = [&](std::uint32_t v) { for (int k = 0; k < 4; ++k) bmp.push_back(std::uint8_t(v >> (8 * k))); };
-    auto u16 = [&](std::uint16_t v) { bmp.push_back(std::uint8_t(v)); bmp.push_back(std::uint8_t(v >> 8)); };
-    u32(54 + 16); u32(0); u32(54);
-    u32(40); u32(2); u32(2); u16(1); u16(24); u32(0); u32(16); u32(2835); u32(2835); u32(0); u32(0);
+    auto u32 = [&](std::uint32_t v) {
+        for (int k = 0; k < 4; ++k) bmp.push_back(std::uint8_t(v >> (8 * k)));
+    };
+    auto u16 = [&](std::uint16_t v) {
+        bmp.push_back(std::uint8_t(v));
+        bmp.push_back(std::uint8_t(v >> 8));
+    };
+    u32(54 + 16);
+    u32(0);
+    u32(54);
+    u32(40);
+    u32(2);
+    u32(2);
+    u16(1);
+    u16(24);
+    u32(0);
+    u32(16);
+    u32(2835);
+    u32(2835);
+    u32(0);
+    u32(0);
     // Rows bottom-up, BGR, each padded to 4 bytes: bottom row blue, white; top row red, green.
     for (std::uint8_t b : {255, 0, 0, 255, 255, 255, 0, 0, 0, 0, 255, 0, 255, 0, 0, 0}) bmp.push_back(b);
 
@@ -276,13 +301,16 @@ TEST(Gltf, BaseColorTextureAndTexcoords)
     j << "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
          "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1},\"indices\":2,\"material\":0}]}],"
          "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}],"
-         "\"textures\":[{\"source\":0}],\"images\":[{\"uri\":\"data:image/bmp;base64," << base64(bmp) << "\"}],"
+         "\"textures\":[{\"source\":0}],\"images\":[{\"uri\":\"data:image/bmp;base64,"
+      << base64(bmp)
+      << "\"}],"
          "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,1,0]},"
          "{\"bufferView\":1,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
          "{\"bufferView\":2,\"componentType\":5123,\"count\":6,\"type\":\"SCALAR\"}],"
          "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":32},"
          "{\"buffer\":0,\"byteOffset\":80,\"byteLength\":12}],"
-         "\"buffers\":[{\"byteLength\":92,\"uri\":\"data:application/octet-stream;base64," << base64(buf) << "\"}]}";
+         "\"buffers\":[{\"byteLength\":92,\"uri\":\"data:application/octet-stream;base64,"
+      << base64(buf) << "\"}]}";
     Files f;
     osg::ref_ptr<osg::Node> n = osgDB::readRefNodeFile(f.write("textured.gltf", j.str()));
     ASSERT_TRUE(n.valid());
@@ -345,7 +373,8 @@ TEST(Gltf, FuzzRegressionsGiveErrorsNotCrashes)
         ++n;
     }
     EXPECT_GE(n, 1);
-    osgDB::ReaderWriter::ReadResult r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/four-triangle-indices.gltf").string());
+    osgDB::ReaderWriter::ReadResult r =
+        read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/four-triangle-indices.gltf").string());
     EXPECT_NE(r.message().find("do not make whole primitives"), std::string::npos) << r.message();
     // A BIN chunk whose length runs 4 bytes past the end: tinygltf read past the buffer.
     r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/bin-chunk-past-the-end.glb").string());

@@ -93,10 +93,8 @@ TEST(HeadlessContext, ForcedPlatformIsHonouredOrExplained)
     std::string error;
     osg::ref_ptr<osgRelief::HeadlessContext> ctx = osgRelief::HeadlessContext::create(error);
     ::unsetenv("OSGRELIEF_EGL_PLATFORM");
-    if (ctx.valid())
-        EXPECT_EQ(ctx->platform(), "device");   // a machine with a GPU driver
-    else
-        EXPECT_NE(error.find("no headless OpenGL context"), std::string::npos) << error;
+    if (ctx.valid()) EXPECT_EQ(ctx->platform(), "device"); // a machine with a GPU driver
+    else EXPECT_NE(error.find("no headless OpenGL context"), std::string::npos) << error;
     // An impossible minimum version is refused with the version in the message.
     osgRelief::HeadlessContext::Options tooNew;
     tooNew.minMajor = 9;

@@ -50,7 +50,11 @@ void addBox(osg::Vec3Array* v, osg::Vec3Array* n, const osg::Vec3& lo, const osg
     {
         osg::Vec3 nn = (p[f[1]] - p[f[0]]) ^ (p[f[2]] - p[f[0]]);
         nn.normalize();
-        for (int k : {0, 1, 2, 0, 2, 3}) { v->push_back(p[f[k]]); n->push_back(nn); }
+        for (int k : {0, 1, 2, 0, 2, 3})
+        {
+            v->push_back(p[f[k]]);
+            n->push_back(nn);
+        }
     }
 }
 
@@ -76,7 +80,11 @@ osg::ref_ptr<osg::Node> sphereMesh(float bump)
         {
             osg::Vec3 na, nb, nc, nd;
             const osg::Vec3 a = p(i, j, na), b = p(i, j + 1, nb), c = p(i + 1, j + 1, nc), d = p(i + 1, j, nd);
-            for (auto pr : {std::pair{a, na}, {b, nb}, {c, nc}, {a, na}, {c, nc}, {d, nd}}) { v->push_back(pr.first); n->push_back(pr.second); }
+            for (auto pr : {std::pair{a, na}, {b, nb}, {c, nc}, {a, na}, {c, nc}, {d, nd}})
+            {
+                v->push_back(pr.first);
+                n->push_back(pr.second);
+            }
         }
     return triangles(v.get(), n.get(), {0.5f, 0.7f, 0.9f, 1});
 }
@@ -118,7 +126,14 @@ TEST(ImageError, ImpostersMatchTheirMeshes)
     std::string error;
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
     ASSERT_TRUE(ctx.valid()) << error;
-    struct Case { const char* name; osg::ref_ptr<osg::Node> mesh; BakeLayout layout; double coverage, depth, psnr; bool userFrustum = false; };
+    struct Case
+    {
+        const char* name;
+        osg::ref_ptr<osg::Node> mesh;
+        BakeLayout layout;
+        double coverage, depth, psnr;
+        bool userFrustum = false;
+    };
     const Case cases[] = {{"box", boxMesh(), BakeLayout::Box, 0.02, 0.002, 30.0},
                           {"sphere", sphereMesh(0.0f), BakeLayout::Cube6, 0.02, 0.002, 28.0},
                           {"building", buildingMesh(), BakeLayout::Auto, 0.04, 0.004, 24.0},

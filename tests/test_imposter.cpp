@@ -117,16 +117,20 @@ Comparison compare(const Heightfield& field, const Frame& f, Method method, int 
             Hit cpu;
             switch (method)
             {
-                case Method::Binary: cpu = intersectBinary(field, r); break;
-                case Method::Exact: cpu = intersectExact(field, r); break;
-                case Method::Robust: cpu = intersectRobust(field, radius, r); break;
-                case Method::Analytic: cpu = intersectAnalytic(field, r); break;
-                case Method::MaxMip: cpu = intersectMaxMip(field, pyramid, r); break;
+            case Method::Binary: cpu = intersectBinary(field, r); break;
+            case Method::Exact: cpu = intersectExact(field, r); break;
+            case Method::Robust: cpu = intersectRobust(field, radius, r); break;
+            case Method::Analytic: cpu = intersectAnalytic(field, r); break;
+            case Method::MaxMip: cpu = intersectMaxMip(field, pyramid, r); break;
             }
             const float* rgba = reinterpret_cast<const float*>(f.color->data(px, py));
             const bool gpu = rgba[3] > 0.5f;
             if (gpu || cpu.hit) ++c.covered;
-            if (gpu != cpu.hit) { ++c.mismatched; continue; }
+            if (gpu != cpu.hit)
+            {
+                ++c.mismatched;
+                continue;
+            }
             if (!gpu) continue;
             ++c.bothHit;
             const glm::dvec3 g(rgba[0], rgba[1], rgba[2]);
@@ -212,8 +216,8 @@ TEST(ReliefImposter, ConservativeDepthNeverInFrontOfTheHitAndEyeInsideStillDraws
     {
         const Frame& g = renderer.look(setup.first, setup.second, 0.1);
         const Comparison ci = compare(field, g, Method::Analytic, w, h);
-        std::cout << "eye (" << setup.first.x() << ", " << setup.first.y() << ", " << setup.first.z() << "): " << ci.covered
-                  << " covered, " << ci.mismatched << " differ, " << ci.far << " far\n";
+        std::cout << "eye (" << setup.first.x() << ", " << setup.first.y() << ", " << setup.first.z() << "): " << ci.covered << " covered, "
+                  << ci.mismatched << " differ, " << ci.far << " far\n";
         EXPECT_GT(ci.bothHit, 1000);
         EXPECT_LE(ci.mismatched + ci.far, ci.covered / 200 + 2);
     }
@@ -234,17 +238,17 @@ TEST(ReliefImposter, EveryShaderVariantLinksAndABrokenOneDrawsNothing)
             for (bool hit : {false, true})
                 for (bool clamp : {false, true})
                     for (bool shadow : {false, true})
-                {
-                    imposter->setSelfShadow(shadow);
-                    imposter->setCrossFade(shadow && clamp ? 0.5f : 1.0f);
-                    imposter->setMethod(m);
-                    imposter->setExactDepth(exact);
-                    imposter->setOutputHit(hit);
-                    imposter->setClampZeroRadius(clamp);
-                    renderer.render(45.0);
-                    renderer.look(osg::Vec3d(0.5, 0.3, 0.7), osg::Vec3d(0.5, 0.9, 0.1), 0.1); // eye inside: the back-face variant
-                    ++variants;
-                }
+                    {
+                        imposter->setSelfShadow(shadow);
+                        imposter->setCrossFade(shadow && clamp ? 0.5f : 1.0f);
+                        imposter->setMethod(m);
+                        imposter->setExactDepth(exact);
+                        imposter->setOutputHit(hit);
+                        imposter->setClampZeroRadius(clamp);
+                        renderer.render(45.0);
+                        renderer.look(osg::Vec3d(0.5, 0.3, 0.7), osg::Vec3d(0.5, 0.9, 0.1), 0.1); // eye inside: the back-face variant
+                        ++variants;
+                    }
     EXPECT_EQ(variants, 80);
     EXPECT_EQ(imposter->getShaderFailures(), 0u);
 
@@ -358,8 +362,9 @@ TEST(ReliefImposter, OrthographicCameraMatchesTheCpuReference)
                 const double nx = (px + 0.5) / w * 2 - 1, ny = (py + 0.5) / h * 2 - 1;
                 const osg::Vec3d a = osg::Vec3d(nx, ny, -1.0) * inv, b = osg::Vec3d(nx, ny, 1.0) * inv;
                 const Ray r{{a.x(), a.y(), a.z()}, {b.x() - a.x(), b.y() - a.y(), b.z() - a.z()}};
-                const Hit cpu = m == Method::Analytic ? intersectAnalytic(field, r) : m == Method::Exact ? intersectExact(field, r)
-                                                                                               : intersectMaxMip(field, pyramid, r);
+                const Hit cpu = m == Method::Analytic ? intersectAnalytic(field, r)
+                    : m == Method::Exact              ? intersectExact(field, r)
+                                                      : intersectMaxMip(field, pyramid, r);
                 const float* rgba = reinterpret_cast<const float*>(renderer.f.color->data(px, py));
                 const bool gpu = rgba[3] > 0.5f;
                 if (gpu || cpu.hit) ++covered;

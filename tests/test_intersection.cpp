@@ -53,19 +53,19 @@ std::vector<Ray> stiffRays()
     std::vector<Ray> rays;
     for (double a : {0.13, 0.5, 0.77})
     {
-        rays.push_back({{a, -0.5, 0.6}, {0.0, 1.0, -0.2}});     // dx = +0
-        rays.push_back({{a, 1.5, 0.6}, {-0.0, -1.0, -0.3}});    // dx = -0
-        rays.push_back({{-0.5, a, 0.5}, {1.0, 0.0, -0.1}});     // dy = +0
-        rays.push_back({{1.5, a, 0.5}, {-1.0, -0.0, -0.1}});    // dy = -0
-        rays.push_back({{a, 1.0 - a, 2.0}, {0.0, 0.0, -1.0}});  // vertical
+        rays.push_back({{a, -0.5, 0.6}, {0.0, 1.0, -0.2}}); // dx = +0
+        rays.push_back({{a, 1.5, 0.6}, {-0.0, -1.0, -0.3}}); // dx = -0
+        rays.push_back({{-0.5, a, 0.5}, {1.0, 0.0, -0.1}}); // dy = +0
+        rays.push_back({{1.5, a, 0.5}, {-1.0, -0.0, -0.1}}); // dy = -0
+        rays.push_back({{a, 1.0 - a, 2.0}, {0.0, 0.0, -1.0}}); // vertical
         rays.push_back({{a, 1.0 - a, 2.0}, {-0.0, -0.0, -1.0}});
-        rays.push_back({{a, 1.0 - a, -1.0}, {0.0, 0.0, 1.0}});  // vertical, from below
-        const double g = std::tan(0.1 * M_PI / 180.0);         // 0.1 degree over the base
+        rays.push_back({{a, 1.0 - a, -1.0}, {0.0, 0.0, 1.0}}); // vertical, from below
+        const double g = std::tan(0.1 * M_PI / 180.0); // 0.1 degree over the base
         rays.push_back({{-0.5, a, 0.01 + 1.7 * g}, {1.0, 0.3, -g}});
         rays.push_back({{1.5, a, 0.3}, {-1.0, 0.2, -0.5 * g}});
-        rays.push_back({{a, a, 0.5}, {0.7, -0.2, 0.0}});        // horizontal, eye inside
-        rays.push_back({{a, 0.5, 0.9}, {0.3, 0.4, -0.5}});      // eye inside, downward
-        rays.push_back({{a, 0.5, 0.2}, {0.0, 0.0, 0.0}});       // zero direction
+        rays.push_back({{a, a, 0.5}, {0.7, -0.2, 0.0}}); // horizontal, eye inside
+        rays.push_back({{a, 0.5, 0.9}, {0.3, 0.4, -0.5}}); // eye inside, downward
+        rays.push_back({{a, 0.5, 0.2}, {0.0, 0.0, 0.0}}); // zero direction
     }
     rays.push_back({{0.5, 0.5, 3.0}, {0.0, 0.0, 0.0}});
     return rays;
@@ -76,8 +76,7 @@ struct Methods
     const Heightfield& f;
     MinMaxPyramid pyramid;
     SafetyRadius radius;
-    explicit Methods(const Heightfield& field)
-        : f(field), pyramid(field), radius(SafetyRadius::compute(field)) {}
+    explicit Methods(const Heightfield& field) : f(field), pyramid(field), radius(SafetyRadius::compute(field)) {}
 };
 
 void expectSane(const Hit& h, const std::string& what)
@@ -155,7 +154,10 @@ TEST(Methods, StiffSuiteTerminatesAndExactMethodsMissNothing)
             }
             // maxmip and analytic evaluate the same roots.
             ASSERT_EQ(a.hit, x.hit) << what;
-            if (a.hit) { ASSERT_NEAR(a.t, x.t, 1e-9 * (1.0 + std::fabs(a.t))) << what; }
+            if (a.hit)
+            {
+                ASSERT_NEAR(a.t, x.t, 1e-9 * (1.0 + std::fabs(a.t))) << what;
+            }
         }
     }
 }
@@ -178,7 +180,10 @@ TEST(Methods, HugeFieldTerminates)
         expectSane(intersectBinary(f, r), "binary " + std::to_string(k));
         ASSERT_EQ(a.hit, x.hit) << k;
         const double tb = bruteforce::firstHit(f, r, 16);
-        if (tb < bruteforce::kInf) { ASSERT_TRUE(a.hit) << k; }
+        if (tb < bruteforce::kInf)
+        {
+            ASSERT_TRUE(a.hit) << k;
+        }
     }
 }
 
@@ -270,8 +275,8 @@ TEST(ShaderConstants, TheShaderGetsTheLibrarysValues)
 {
     const std::string frag = osgRelief::shaderSource("relief.frag");
     ASSERT_EQ(frag.rfind("#version 330 compatibility\n", 0), 0u) << "the #version line stays first";
-    for (osgRelief::Method m : {osgRelief::Method::Binary, osgRelief::Method::Exact, osgRelief::Method::Robust,
-                                osgRelief::Method::Analytic, osgRelief::Method::MaxMip})
+    for (osgRelief::Method m : {osgRelief::Method::Binary, osgRelief::Method::Exact, osgRelief::Method::Robust, osgRelief::Method::Analytic,
+                                osgRelief::Method::MaxMip})
     {
         std::string upper = osgRelief::methodName(m);
         for (char& c : upper) c = char(std::toupper(static_cast<unsigned char>(c)));

@@ -64,7 +64,12 @@ struct TempDir
 };
 
 // The chunks of an encoded file, to build broken ones: (offset, tag, length).
-struct Chunk { std::size_t at; std::string tag; std::uint32_t len; };
+struct Chunk
+{
+    std::size_t at;
+    std::string tag;
+    std::uint32_t len;
+};
 std::vector<Chunk> chunks(const std::vector<std::uint8_t>& b)
 {
     std::vector<Chunk> out;
@@ -156,8 +161,7 @@ ReliefAsset hullAsset()
                 for (int c = 0; c < 3; ++c) v.vertexColorIndex.push_back(std::uint8_t(rng()));
                 v.vertexColorIndex.push_back(std::uint8_t(t % 2));
             }
-            else
-                v.materialIndex.push_back(std::uint8_t(t % 2));
+            else v.materialIndex.push_back(std::uint8_t(t % 2));
         }
         v.texelSize = 0.1;
         a.views.push_back(std::move(v));
@@ -291,7 +295,8 @@ TEST(ReliefAsset, Version2PartsRoundTrip)
     EXPECT_FALSE(writeReliefAsset(bad, (dir.path / "bad.relief").string(), error));
     EXPECT_NE(error.find("names material 2"), std::string::npos) << error;
     const std::vector<std::uint8_t> badBytes = encodeReliefAsset(bad, exact());
-    EXPECT_NE(parseError(badBytes).find("view 1 material index (MIDX): names material 2, but the asset has 2 materials"), std::string::npos);
+    EXPECT_NE(parseError(badBytes).find("view 1 material index (MIDX): names material 2, but the asset has 2 materials"),
+              std::string::npos);
     // A depth hull of perspective views is refused.
     bad = a;
     bad.views[0].kind = ReliefProjection::Kind::Perspective;
@@ -604,7 +609,10 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
     {
         ReliefAsset a;
         std::string error;
-        if (!readReliefAsset(e.path().string(), a, error)) { EXPECT_FALSE(error.empty()) << e.path(); }
+        if (!readReliefAsset(e.path().string(), a, error))
+        {
+            EXPECT_FALSE(error.empty()) << e.path();
+        }
         ++files;
     }
     EXPECT_GE(files, 6);

@@ -324,8 +324,8 @@ TEST(ReliefLOD, GeometricErrorThresholdSwitchesWhereTheErrorProjectsToTheTarget)
                             const unsigned char* p = v.image->data(x, y);
                             drawn = p[0] > 40 && p[1] < p[0] / 2 ? 'm' : p[1] > 40 && p[0] < p[1] / 2 ? 'i' : '-';
                         }
-                    EXPECT_EQ(drawn, q < target ? 'i' : 'm') << "e " << e << " target " << target << " px, fov " << fov
-                                                             << ", error projects to " << q << " px";
+                    EXPECT_EQ(drawn, q < target ? 'i' : 'm')
+                        << "e " << e << " target " << target << " px, fov " << fov << ", error projects to " << q << " px";
                 }
             }
     // No error known: the pixel threshold, with a warning.

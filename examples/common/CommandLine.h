@@ -106,7 +106,8 @@ public:
         char* end = nullptr;
         const long x = std::strtol(v.c_str(), &end, 10);
         if (v.empty() || *end || x < lo || x > hi)
-            throw std::runtime_error(name + " expects an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + v + "'");
+            throw std::runtime_error(name + " expects an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + v +
+                                     "'");
         return int(x);
     }
     /** A number in [lo, hi], or std::runtime_error naming the option. */

@@ -80,7 +80,8 @@ int main(int argc, char** argv)
     });
     cl.value("--epsilon", "<E>", "safety-radius error allowance in [0, 1] (default 0)",
              [&](const std::string& v) { options.epsilon = CommandLine::number("--epsilon", v, 0.0, 1.0); });
-    cl.value("--frustum", "<F>", "for --layout frustum: base centre, u edge, v edge, normal, apex distance, height: 14 comma-separated numbers",
+    cl.value("--frustum", "<F>",
+             "for --layout frustum: base centre, u edge, v edge, normal, apex distance, height: 14 comma-separated numbers",
              [&](const std::string& v) {
                  std::vector<double> n;
                  if (!parseNumbers(v, n) || n.size() != 14)

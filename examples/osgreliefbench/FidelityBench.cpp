@@ -93,7 +93,8 @@ bool corpusModels(const std::string& dir, std::vector<Model>& out, std::string& 
             for (std::string x; std::getline(s, x, '\t');) f.push_back(x);
             if (f.size() < 3)
             {
-                error = manifest.string() + ": line " + std::to_string(line) + ": expected path, catalogue, category, ... separated by tabs";
+                error =
+                    manifest.string() + ": line " + std::to_string(line) + ": expected path, catalogue, category, ... separated by tabs";
                 return false;
             }
             Model m;
@@ -150,7 +151,12 @@ bool writeWorstPicture(const std::string& path, const FidelityImage& a, const Fi
                 y1 = std::max(y1, y);
             }
         }
-    if (x1 < 0) { x0 = y0 = 0; x1 = a.width - 1; y1 = a.height - 1; }
+    if (x1 < 0)
+    {
+        x0 = y0 = 0;
+        x1 = a.width - 1;
+        y1 = a.height - 1;
+    }
     x0 = std::max(0, x0 - 4);
     y0 = std::max(0, y0 - 4);
     x1 = std::min(a.width - 1, x1 + 4);
@@ -166,10 +172,8 @@ bool writeWorstPicture(const std::string& path, const FidelityImage& a, const Fi
             const std::size_t row = std::size_t(h - 1 - y) * W;
             float depth[3] = {0.0f, 0.0f, 0.0f};
             const bool da = i < a.distance.size() && a.distance[i] >= 0.0f, db = i < b.distance.size() && b.distance[i] >= 0.0f;
-            if (da && db)
-                std::fill(depth, depth + 3, float(std::fabs(a.distance[i] - b.distance[i]) / (0.05 * diameter)));
-            else if (da != db)
-                depth[0] = 1.0f;
+            if (da && db) std::fill(depth, depth + 3, float(std::fabs(a.distance[i] - b.distance[i]) / (0.05 * diameter)));
+            else if (da != db) depth[0] = 1.0f;
             for (int k = 0; k < 3; ++k)
             {
                 const float d = 4.0f * std::fabs(a.rgb[3 * i + k] - b.rgb[3 * i + k]);
@@ -250,7 +254,8 @@ int runFidelity(const FidelityBenchOptions& opt)
         std::cerr << "osgreliefbench: --corpus: " << error << " (./run.sh corpus fetches the corpus)\n";
         return 1;
     }
-    for (const std::string& p : opt.models) models.push_back({fs::path(p).stem().string(), fs::path(p).parent_path().filename().string(), p, nullptr});
+    for (const std::string& p : opt.models)
+        models.push_back({fs::path(p).stem().string(), fs::path(p).parent_path().filename().string(), p, nullptr});
     // --limit N: N models spread evenly over the list (the corpus is sorted by catalogue and
     // category, so the first N would all be of one kind).
     if (opt.limit > 0 && int(models.size()) > opt.limit)
@@ -260,8 +265,8 @@ int runFidelity(const FidelityBenchOptions& opt)
         models = std::move(spread);
     }
     for (int a = 0; a < opt.archetypes; ++a)
-        models.push_back({"archetype-" + std::to_string(a), "city",
-                          "", vertexColored(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(a)).get())});
+        models.push_back({"archetype-" + std::to_string(a), "city", "",
+                          vertexColored(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(a)).get())});
     if (opt.objects)
         for (const char* name : {"car", "statue"}) models.push_back({name, "own", "", osgReliefScenes::object(name).get()});
     if (models.empty())
@@ -305,8 +310,8 @@ int runFidelity(const FidelityBenchOptions& opt)
     {
         Result r;
         r.model = models[k];
-        std::cerr << "osgreliefbench: fidelity " << k + 1 << "/" << models.size() << ": " << r.model.name << " ("
-                  << r.model.category << ")\n";
+        std::cerr << "osgreliefbench: fidelity " << k + 1 << "/" << models.size() << ": " << r.model.name << " (" << r.model.category
+                  << ")\n";
         osg::ref_ptr<osg::Node> mesh = r.model.generated.valid() ? r.model.generated : osgDB::readRefNodeFile(r.model.path);
         if (!mesh)
         {
@@ -348,7 +353,7 @@ int runFidelity(const FidelityBenchOptions& opt)
             const FidelitySummary self = meters[mainSize]->measure(mesh.get(), mesh.get());
             selfCheck = self.worstCoverageMismatch == 0.0 && std::isinf(self.worstPsnr);
             selfCheckText = "self-check (" + r.model.name + " against itself, 14 directions): coverage mismatch " +
-                            num(100.0 * self.worstCoverageMismatch, 4) + "% worst, PSNR " + num(self.worstPsnr, 1) + " dB worst";
+                num(100.0 * self.worstCoverageMismatch, 4) + "% worst, PSNR " + num(self.worstPsnr, 1) + " dB worst";
         }
         for (int size : opt.sizes)
         {
@@ -356,20 +361,24 @@ int runFidelity(const FidelityBenchOptions& opt)
             const FidelitySummary s = meters[size]->measure(mesh.get(), imposter.get(), &images);
             for (const FidelityFigures& f : s.directions)
                 finite = finite && (std::isfinite(f.psnr) || f.psnr > 0) && std::isfinite(f.coverageMismatch) && std::isfinite(f.p99) &&
-                         std::isfinite(f.depthError);
+                    std::isfinite(f.depthError);
             r.bySize[size] = s;
             if (!opt.pictures.empty() && size == mainSize && !images.empty())
             {
                 const std::string png = (fs::path(opt.pictures) / (safeName(r.model.name) + ".png")).string();
-                writeWorstPicture(png, images[s.worstDirection].first, images[s.worstDirection].second, 2.0 * FidelityMeter::frame(mesh.get()).radius());
+                writeWorstPicture(png, images[s.worstDirection].first, images[s.worstDirection].second,
+                                  2.0 * FidelityMeter::frame(mesh.get()).radius());
                 if (opt.allPictures)
                     for (std::size_t d = 0; d < images.size(); ++d)
-                        writeWorstPicture((fs::path(opt.pictures) / (safeName(r.model.name) + "_" + safeName(directionName(s.directions[d].direction)) + ".png")).string(),
+                        writeWorstPicture((fs::path(opt.pictures) /
+                                           (safeName(r.model.name) + "_" + safeName(directionName(s.directions[d].direction)) + ".png"))
+                                              .string(),
                                           images[d].first, images[d].second, 2.0 * FidelityMeter::frame(mesh.get()).radius());
             }
         }
         const FidelitySummary& m = r.bySize[mainSize];
-        std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.layout << ", " << m.text() << ", bake " << num(r.bakeSeconds, 1) << " s\n";
+        std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.layout << ", " << m.text() << ", bake " << num(r.bakeSeconds, 1)
+                  << " s\n";
         results.push_back(std::move(r));
     }
 
@@ -399,12 +408,12 @@ int runFidelity(const FidelityBenchOptions& opt)
         measured = std::max(measured, n);
         const double mp = median(psnr), mc = median(cov), share = n ? double(over25) / n : 0.0;
         md << "D = " << size << " px, " << n << " models (" << (results.size() - std::size_t(n)) << " failed):\n"
-           << "- median over models of the per-model median PSNR: " << num(mp, 1) << " dB (target at least 30: "
-           << (mp >= 30.0 ? "met" : "NOT met") << ")\n"
+           << "- median over models of the per-model median PSNR: " << num(mp, 1)
+           << " dB (target at least 30: " << (mp >= 30.0 ? "met" : "NOT met") << ")\n"
            << "- models whose median PSNR is at least 25 dB: " << over25 << " of " << n << ", " << num(100.0 * share, 0)
            << "% (target at least 90%: " << (share >= 0.9 ? "met" : "NOT met") << ")\n"
-           << "- median over models of the per-model median coverage mismatch: " << num(100.0 * mc, 2) << "% (target at most 1%: "
-           << (mc <= 0.01 ? "met" : "NOT met") << ")\n"
+           << "- median over models of the per-model median coverage mismatch: " << num(100.0 * mc, 2)
+           << "% (target at most 1%: " << (mc <= 0.01 ? "met" : "NOT met") << ")\n"
            << "- models with a direction above 5% coverage mismatch: " << over5 << " (target 0: " << (over5 == 0 ? "met" : "NOT met")
            << ")\n\n";
     }
@@ -426,9 +435,10 @@ int runFidelity(const FidelityBenchOptions& opt)
         }
         const FidelitySummary& s = it->second;
         md << r.triangles << " | " << r.layout << " (" << r.views << ") | " << num(r.bakeSeconds, 1) << " | " << num(r.bytes / 1e6, 2)
-           << " | " << num(s.medianPsnr, 1) << " / " << num(s.worstPsnr, 1) << " | " << num(100.0 * s.medianCoverageMismatch, 2)
-           << " / " << num(100.0 * s.worstCoverageMismatch, 2) << " | " << num(s.medianP99, 0) << " | " << num(100.0 * s.medianDepthError, 2)
-           << " | " << num(s.medianInteriorPsnr, 1) << " | " << num(100.0 * s.medianEdgeShare, 0) << " | " << directionName(s.directions[s.worstDirection].direction) << " |\n";
+           << " | " << num(s.medianPsnr, 1) << " / " << num(s.worstPsnr, 1) << " | " << num(100.0 * s.medianCoverageMismatch, 2) << " / "
+           << num(100.0 * s.worstCoverageMismatch, 2) << " | " << num(s.medianP99, 0) << " | " << num(100.0 * s.medianDepthError, 2)
+           << " | " << num(s.medianInteriorPsnr, 1) << " | " << num(100.0 * s.medianEdgeShare, 0) << " | "
+           << directionName(s.directions[s.worstDirection].direction) << " |\n";
     }
     md << "\nWhole run: " << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s.\n";
     std::cout << md.str() << std::flush;
@@ -449,9 +459,21 @@ int runFidelity(const FidelityBenchOptions& opt)
     }
     if (opt.check)
     {
-        if (measured == 0) { std::cerr << "osgreliefbench: --check: no model was measured\n"; return 1; }
-        if (!finite) { std::cerr << "osgreliefbench: --check: a figure is not finite\n"; return 1; }
-        if (!selfCheck) { std::cerr << "osgreliefbench: --check: " << selfCheckText << "\n"; return 1; }
+        if (measured == 0)
+        {
+            std::cerr << "osgreliefbench: --check: no model was measured\n";
+            return 1;
+        }
+        if (!finite)
+        {
+            std::cerr << "osgreliefbench: --check: a figure is not finite\n";
+            return 1;
+        }
+        if (!selfCheck)
+        {
+            std::cerr << "osgreliefbench: --check: " << selfCheckText << "\n";
+            return 1;
+        }
         std::cerr << "osgreliefbench: --check: " << measured << " models measured, every figure finite, the self-check exact\n";
     }
     return measured > 0 ? 0 : 1;

@@ -102,7 +102,9 @@ ReliefAsset withEpsilon(ReliefAsset asset, double epsilon)
 
 const char* shortRenderer(const std::string& description)
 {
-    return description.find("llvmpipe") != std::string::npos ? "llvmpipe" : description.find("NVIDIA") != std::string::npos ? "NVIDIA" : "GPU";
+    return description.find("llvmpipe") != std::string::npos ? "llvmpipe"
+        : description.find("NVIDIA") != std::string::npos    ? "NVIDIA"
+                                                             : "GPU";
 }
 
 // The headless context, or nullptr having said why.
@@ -137,11 +139,11 @@ struct ReportResults
 ReportPlan planReport(const ReportOptions& opt, const HeadlessContext& ctx)
 {
     ReportPlan p;
-    p.names = opt.quick ? std::vector<std::string>{"terrain", "car"}
-                                                     : std::vector<std::string>{"terrain", "grid", "car", "statue", "building"};
+    p.names =
+        opt.quick ? std::vector<std::string>{"terrain", "car"} : std::vector<std::string>{"terrain", "grid", "car", "statue", "building"};
     p.resolutions = !opt.resolutions.empty() ? opt.resolutions
-                                         : opt.quick             ? std::vector<int>{32, 64}
-                                                                 : std::vector<int>{32, 64, 128, 256, 512, 1024};
+        : opt.quick                          ? std::vector<int>{32, 64}
+                                             : std::vector<int>{32, 64, 128, 256, 512, 1024};
     p.angles = opt.quick ? std::vector<int>{45} : std::vector<int>{0, 45, 80};
     p.epsilons = opt.quick ? std::vector<double>{0.0, 0.05} : std::vector<double>{0.0, 0.01, 0.02, 0.05, 0.1, 0.2};
     p.figureRes = opt.quick ? 64 : 256;
@@ -286,12 +288,13 @@ bool reportTables(const ReportOptions& opt, const ReportPlan& p, const ReportRes
                 for (const Cell& c : cells)
                     if (c.scene == name && c.res == res && c.angle == angle)
                     {
-                        md << " " << num(c.ms, 1) << " / " << num(100 * c.m.coverageMismatch, 2) << " / " << num(100 * c.m.depthMean, 3) << " / "
-                           << num(c.m.psnr, 1) << " / " << num(100 * c.m.missRate, 2) << " |";
-                        csv << '"' << renderer << "\"," << c.scene << "," << c.res << "," << c.angle << "," << c.method << ",0," << c.ms << "," << mMs
-                            << "," << c.m.coverageMismatch << "," << c.m.depthMean << "," << c.m.depthMax << "," << c.m.psnr << "," << c.m.missRate << "\n";
+                        md << " " << num(c.ms, 1) << " / " << num(100 * c.m.coverageMismatch, 2) << " / " << num(100 * c.m.depthMean, 3)
+                           << " / " << num(c.m.psnr, 1) << " / " << num(100 * c.m.missRate, 2) << " |";
+                        csv << '"' << renderer << "\"," << c.scene << "," << c.res << "," << c.angle << "," << c.method << ",0," << c.ms
+                            << "," << mMs << "," << c.m.coverageMismatch << "," << c.m.depthMean << "," << c.m.depthMax << "," << c.m.psnr
+                            << "," << c.m.missRate << "\n";
                         finite = finite && std::isfinite(c.ms) && std::isfinite(c.m.coverageMismatch) && std::isfinite(c.m.depthMean) &&
-                                 !std::isnan(c.m.psnr) && std::isfinite(c.m.missRate);
+                            !std::isnan(c.m.psnr) && std::isfinite(c.m.missRate);
                     }
                 md << "\n";
             }
@@ -301,9 +304,9 @@ bool reportTables(const ReportOptions& opt, const ReportPlan& p, const ReportRes
        << "PSNR dB | miss rate % | coverage mismatch % |\n|---|---|---|---|---|---|---|---|\n";
     for (const Cell& c : figure)
     {
-        md << "| " << shortName << " | " << c.scene << " | " << c.method << " | " << (c.method == "robust" ? num(c.epsilon, 2) : std::string("-"))
-           << " | " << num(c.ms, 1) << " | " << num(c.m.psnr, 1) << " | " << num(100 * c.m.missRate, 2) << " | "
-           << num(100 * c.m.coverageMismatch, 2) << " |\n";
+        md << "| " << shortName << " | " << c.scene << " | " << c.method << " | "
+           << (c.method == "robust" ? num(c.epsilon, 2) : std::string("-")) << " | " << num(c.ms, 1) << " | " << num(c.m.psnr, 1) << " | "
+           << num(100 * c.m.missRate, 2) << " | " << num(100 * c.m.coverageMismatch, 2) << " |\n";
         if (c.method == "robust")
             csv << '"' << renderer << "\"," << c.scene << "," << c.res << "," << c.angle << ",robust," << c.epsilon << "," << c.ms << ",,"
                 << c.m.coverageMismatch << "," << c.m.depthMean << "," << c.m.depthMax << "," << c.m.psnr << "," << c.m.missRate << "\n";
@@ -333,11 +336,12 @@ bool reportPlot(const ReportOptions& opt, const ReportPlan& p, const ReportResul
     const int n = int(names.size()), cols = std::min(n, 3), rows = (n + cols - 1) / cols;
     g << "set terminal pngcairo size " << 420 * cols << "," << 340 * rows << " font 'sans,9'\n"
       << "set output '" << opt.plot << ".tmp.png'\n"
-      << "set multiplot layout " << rows << "," << cols << " title 'Error against frame time, " << figureRes
-      << "^2 at 45 degrees, " << shortName << " (robust: epsilon on the line)'\n"
+      << "set multiplot layout " << rows << "," << cols << " title 'Error against frame time, " << figureRes << "^2 at 45 degrees, "
+      << shortName << " (robust: epsilon on the line)'\n"
       << "set xlabel 'frame ms (wall)'\nset ylabel 'pixels analytic hits that the method misses, %'\nset key off\nset grid\n";
     for (int k = 0; k < n; ++k)
-        g << "set title '" << names[std::size_t(k)] << "'\nplot '" << data << "' index " << 2 * k << " using 1:2 with linespoints pt 7 lc rgb '#c03020', "
+        g << "set title '" << names[std::size_t(k)] << "'\nplot '" << data << "' index " << 2 * k
+          << " using 1:2 with linespoints pt 7 lc rgb '#c03020', "
           << "'' index " << 2 * k << " using 1:2:3 with labels offset 0,0.8 tc rgb '#c03020', "
           << "'' index " << 2 * k + 1 << " using 1:2 with points pt 5 ps 1.2 lc rgb '#2050a0', "
           << "'' index " << 2 * k + 1 << " using 1:2:3 with labels offset 0,-0.9 tc rgb '#2050a0'\n";
@@ -349,8 +353,8 @@ bool reportPlot(const ReportOptions& opt, const ReportPlan& p, const ReportResul
     if (std::system(command.c_str()) != 0 || std::rename((opt.plot + ".tmp.png").c_str(), opt.plot.c_str()) != 0)
     {
         std::remove((opt.plot + ".tmp.png").c_str());
-        std::cerr << "osgreliefbench: the plot needs gnuplot (Debian package gnuplot-nox); the data and script are in " << data
-                  << " and " << script << "\n";
+        std::cerr << "osgreliefbench: the plot needs gnuplot (Debian package gnuplot-nox); the data and script are in " << data << " and "
+                  << script << "\n";
         return false;
     }
     std::cerr << "plot: " << opt.plot << "\n";
@@ -396,7 +400,10 @@ int runLayouts(const ReportOptions& opt)
        << "(maxmip, exact depth) against its mesh, " << size << "x" << size << ", the bounding sphere from 2.5 radii at polar "
        << "angles 45 and 80 degrees (azimuth 35), the mean of the two. Cells: PSNR dB / coverage mismatch % / bake s.\n\n"
        << "| archetype | box (m) | cube6 | box6 | auto | auto keeps |\n|---|---|---|---|---|---|\n";
-    struct Sum { double psnr = 0, coverage = 0, seconds = 0; } sums[3];
+    struct Sum
+    {
+        double psnr = 0, coverage = 0, seconds = 0;
+    } sums[3];
     int cube6Sharper = 0, box6Sharper = 0, box6Tighter = 0;
     bool finite = true;
     for (int a = 0; a < count; ++a)
@@ -453,10 +460,11 @@ int runLayouts(const ReportOptions& opt)
         md << " " << kept << " |\n";
     }
     md << "| mean | |";
-    for (const Sum& s : sums) md << " " << num(s.psnr, 2) << " / " << num(100 * s.coverage, 2) << " / " << num(s.seconds / count, 1) << " |";
+    for (const Sum& s : sums)
+        md << " " << num(s.psnr, 2) << " / " << num(100 * s.coverage, 2) << " / " << num(s.seconds / count, 1) << " |";
     md << " |\n\nPSNR higher with cube6 for " << cube6Sharper << " of " << count << " archetypes, with box6 for " << box6Sharper
-       << "; coverage mismatch lower with box6 for " << box6Tighter << ". Whole run: "
-       << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s.\n";
+       << "; coverage mismatch lower with box6 for " << box6Tighter
+       << ". Whole run: " << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s.\n";
     std::cout << md.str() << std::flush;
     if (!opt.markdown.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.markdown, md.str())) return 1;
     if (!finite)

@@ -25,7 +25,6 @@
 
 #include "ReferenceHeightfields.h"
 
-
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/Material>
@@ -85,7 +84,7 @@ std::string machineDescription() { return osgReliefExamples::machineDescription(
 // One variant of a method as the report names it.
 struct Variant
 {
-    std::string name;   // CSV `method`
+    std::string name; // CSV `method`
     Method method;
     double epsilon = 0.0;
     ZeroRadius zero = ZeroRadius::StepExact;
@@ -148,16 +147,15 @@ Hit cast(const Variant& v, const Prepared& p, const Ray& r)
 {
     switch (v.method)
     {
-        case Method::Binary: return intersectBinary(*p.field, r);
-        case Method::Exact: return intersectExact(*p.field, r);
-        case Method::Analytic: return intersectAnalytic(*p.field, r);
-        case Method::MaxMip: return intersectMaxMip(*p.field, *p.pyramid, r);
-        case Method::Robust:
-        {
-            RobustParams params;
-            params.zeroRadius = v.zero;
-            return intersectRobust(*p.field, p.radii->at(v.epsilon), r, params);
-        }
+    case Method::Binary: return intersectBinary(*p.field, r);
+    case Method::Exact: return intersectExact(*p.field, r);
+    case Method::Analytic: return intersectAnalytic(*p.field, r);
+    case Method::MaxMip: return intersectMaxMip(*p.field, *p.pyramid, r);
+    case Method::Robust: {
+        RobustParams params;
+        params.zeroRadius = v.zero;
+        return intersectRobust(*p.field, p.radii->at(v.epsilon), r, params);
+    }
     }
     return Hit();
 }
@@ -337,13 +335,21 @@ osg::ref_ptr<osg::Node> tower()
     auto quad = [&](osg::Vec3 a, osg::Vec3 b, osg::Vec3 c, osg::Vec3 d) {
         osg::Vec3 nn = (b - a) ^ (c - a);
         nn.normalize();
-        for (const osg::Vec3& p : {a, b, c, a, c, d}) { v->push_back(p); n->push_back(nn); }
+        for (const osg::Vec3& p : {a, b, c, a, c, d})
+        {
+            v->push_back(p);
+            n->push_back(nn);
+        }
     };
     auto box = [&](osg::Vec3 lo, osg::Vec3 hi) {
         const osg::Vec3 p[8] = {{lo.x(), lo.y(), lo.z()}, {hi.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), lo.z()}, {lo.x(), hi.y(), lo.z()},
                                 {lo.x(), lo.y(), hi.z()}, {hi.x(), lo.y(), hi.z()}, {hi.x(), hi.y(), hi.z()}, {lo.x(), hi.y(), hi.z()}};
-        quad(p[0], p[3], p[2], p[1]); quad(p[4], p[5], p[6], p[7]); quad(p[0], p[1], p[5], p[4]);
-        quad(p[1], p[2], p[6], p[5]); quad(p[2], p[3], p[7], p[6]); quad(p[3], p[0], p[4], p[7]);
+        quad(p[0], p[3], p[2], p[1]);
+        quad(p[4], p[5], p[6], p[7]);
+        quad(p[0], p[1], p[5], p[4]);
+        quad(p[1], p[2], p[6], p[5]);
+        quad(p[2], p[3], p[7], p[6]);
+        quad(p[3], p[0], p[4], p[7]);
     };
     box({-1, -1, 0}, {1, 1, 1.2f});
     box({-0.7f, -0.7f, 1.2f}, {0.7f, 0.7f, 2.2f});
@@ -358,7 +364,11 @@ int writePicture(const std::string& path)
 {
     std::string error;
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
-    if (!ctx) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+    if (!ctx)
+    {
+        std::cerr << "osgreliefbench: " << error << "\n";
+        return 1;
+    }
     const int w = 320, h = 240;
     std::vector<osg::ref_ptr<osg::Node>> meshes = {bumpySphere(120, 80), tower()};
     std::vector<unsigned char> pixels(std::size_t(2 * w) * h * meshes.size() * 4, 255);
@@ -382,9 +392,17 @@ int writePicture(const std::string& path)
         o.colorResolution = 256;
         ReliefAsset asset;
         BakeReport report;
-        if (!baker.bake(meshes[row].get(), o, asset, report, error)) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+        if (!baker.bake(meshes[row].get(), o, asset, report, error))
+        {
+            std::cerr << "osgreliefbench: " << error << "\n";
+            return 1;
+        }
         osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
-        if (!imposter->setAsset(asset, error)) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+        if (!imposter->setAsset(asset, error))
+        {
+            std::cerr << "osgreliefbench: " << error << "\n";
+            return 1;
+        }
         const osg::BoundingSphere bs = meshes[row]->getBound();
         const osg::Vec3d eye = bs.center() + osg::Vec3d(2.2, -2.6, 1.9) * (bs.radius() * 0.95);
         cam->setViewMatrix(osg::Matrixd::lookAt(eye, osg::Vec3d(bs.center()), osg::Vec3d(0, 0, 1)));
@@ -395,7 +413,8 @@ int writePicture(const std::string& path)
             root->addChild(col == 0 ? meshes[row].get() : static_cast<osg::Node*>(imposter.get()));
             viewer.frame();
             for (int y = 0; y < h; ++y)
-                std::memcpy(&pixels[((std::size_t(row) * h + (h - 1 - y)) * 2 * w + std::size_t(col) * w) * 4], image->data(0, y), std::size_t(w) * 4);
+                std::memcpy(&pixels[((std::size_t(row) * h + (h - 1 - y)) * 2 * w + std::size_t(col) * w) * 4], image->data(0, y),
+                            std::size_t(w) * 4);
         }
         std::cerr << "picture: " << (row == 0 ? "bumpy sphere" : "tower") << ": " << asset.views.size() << " views\n";
         root->removeChildren(0, root->getNumChildren());
@@ -448,7 +467,8 @@ osg::ref_ptr<osg::Node> heightfieldMesh(const Heightfield& f)
         for (int i = 0; i < W; ++i)
         {
             v->push_back(osg::Vec3((i + 0.5f) / W, (j + 0.5f) / H, f.at(i, j)));
-            const float dx = (f.clampedAt(i + 1, j) - f.clampedAt(i - 1, j)) * 0.5f * W, dy = (f.clampedAt(i, j + 1) - f.clampedAt(i, j - 1)) * 0.5f * H;
+            const float dx = (f.clampedAt(i + 1, j) - f.clampedAt(i - 1, j)) * 0.5f * W,
+                        dy = (f.clampedAt(i, j + 1) - f.clampedAt(i, j - 1)) * 0.5f * H;
             osg::Vec3 nn(-dx, -dy, 1.0f);
             nn.normalize();
             n->push_back(nn);
@@ -467,7 +487,11 @@ int runGpu(const Options& opt)
 {
     std::string error;
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
-    if (!ctx) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+    if (!ctx)
+    {
+        std::cerr << "osgreliefbench: " << error << "\n";
+        return 1;
+    }
     const int w = 800, h = 600, frames = opt.quick ? 2 : 5;
     osgViewer::Viewer viewer;
     ctx->setUpViewer(viewer, w, h);
@@ -510,8 +534,9 @@ int runGpu(const Options& opt)
     const Method methods[] = {Method::Binary, Method::Exact, Method::Robust, Method::Analytic, Method::MaxMip};
     std::ostringstream md;
     md << "### GPU frame time\n\nMedian of " << frames << " frames, GL timer queries, 800x600, 45 degrees, the unit box filling the "
-       << "view. Renderer: " << ctx->description() << " (on a CPU rasterizer only ratios within one run mean anything). Machine: "
-       << machineDescription() << ". Each cell: GPU ms (timer query) / wall ms per frame (800x600 RGBA float read-back "
+       << "view. Renderer: " << ctx->description()
+       << " (on a CPU rasterizer only ratios within one run mean anything). Machine: " << machineDescription()
+       << ". Each cell: GPU ms (timer query) / wall ms per frame (800x600 RGBA float read-back "
        << "included) / mean loop iterations per covered pixel; the mesh cell has no iterations.\n\n"
        << "| heightfield | res | mesh (2N^2 triangles) ms |";
     for (Method m : methods) md << " " << methodName(m) << " |";
@@ -530,7 +555,11 @@ int runGpu(const Options& opt)
             v.radius = SafetyRadius::compute(field).data();
             asset.views.push_back(v);
             osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
-            if (!imposter->setAsset(asset, error)) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+            if (!imposter->setAsset(asset, error))
+            {
+                std::cerr << "osgreliefbench: " << error << "\n";
+                return 1;
+            }
             imposter->setExactDepth(true);
             root->removeChildren(0, root->getNumChildren());
             root->addChild(heightfieldMesh(field).get());
@@ -551,7 +580,11 @@ int runGpu(const Options& opt)
                     for (int x = 0; x < w; ++x)
                     {
                         const float* p = reinterpret_cast<const float*>(color->data(x, y));
-                        if (p[3] > 0.5f) { sum += p[0]; ++covered; }
+                        if (p[3] > 0.5f)
+                        {
+                            sum += p[0];
+                            ++covered;
+                        }
                     }
                 md << " " << fmt(ms.first) << " / " << fmt(ms.second) << " / " << fmt(covered ? sum / covered : 0.0) << " |";
                 std::cerr << "gpu: " << name << " " << res << " " << methodName(m) << " " << fmt(ms.second) << " ms wall\n";
@@ -559,7 +592,11 @@ int runGpu(const Options& opt)
             md << "\n";
         }
     std::cout << md.str();
-    if (timer.lastMs < 0) { std::cerr << "osgreliefbench: this context has no timer queries (GL_ARB_timer_query)\n"; return 1; }
+    if (timer.lastMs < 0)
+    {
+        std::cerr << "osgreliefbench: this context has no timer queries (GL_ARB_timer_query)\n";
+        return 1;
+    }
     return 0;
 }
 
@@ -569,7 +606,11 @@ int runBake(const Options& opt)
     osg::ref_ptr<osg::Node> mesh = bumpySphere(slices, stacks);
     std::string error;
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
-    if (!ctx) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
+    if (!ctx)
+    {
+        std::cerr << "osgreliefbench: " << error << "\n";
+        return 1;
+    }
     ReliefBaker baker(ctx.get());
     BakeOptions o;
     o.layout = BakeLayout::Cube6;
@@ -581,8 +622,13 @@ int runBake(const Options& opt)
     BakeReport report;
     // Twice: the first run pays for shader compilation and driver start-up.
     for (int run = 0; run < 2; ++run)
-        if (!baker.bake(mesh.get(), o, asset, report, error)) { std::cerr << "osgreliefbench: " << error << "\n"; return 1; }
-    std::cout << "### Bake benchmark\n\n" << 2 * slices * stacks << " triangles, cube6, 256^2 depth, 512^2 colour, robust (e=0) and maxmip; "
+        if (!baker.bake(mesh.get(), o, asset, report, error))
+        {
+            std::cerr << "osgreliefbench: " << error << "\n";
+            return 1;
+        }
+    std::cout << "### Bake benchmark\n\n"
+              << 2 * slices * stacks << " triangles, cube6, 256^2 depth, 512^2 colour, robust (e=0) and maxmip; "
               << "second of two runs. Machine: " << machineDescription() << ". Renderer: " << ctx->description() << ".\n\n"
               << "| GPU render (s) | CPU precompute (s) | measuring (s) | views | asset bytes |\n|---|---|---|---|---|\n| "
               << fmt(report.gpuSeconds) << " | " << fmt(report.cpuSeconds) << " | " << fmt(report.measureSeconds) << " | "
@@ -707,15 +753,15 @@ bool writeCpuCsv(const Options& opt, const CpuResults& res)
     csv << "heightfield,resolution,angle_deg,method,epsilon,rays,fetches_mean,fetches_p99,miss_rate,false_hit_rate,"
            "depth_rmse_texels,ns_per_ray,depth_max_texels,iterations_mean,exhausted\n";
     for (const Row& r : rows)
-        csv << r.heightfield << "," << r.resolution << "," << r.angle << "," << r.method << "," << r.epsilon << ","
-            << r.rays << "," << fmt(r.fetchesMean, 6) << "," << r.fetchesP99 << "," << fmt(r.missRate, 6) << ","
-            << fmt(r.falseHitRate, 6) << "," << fmt(r.depthRmse, 6) << "," << fmt(r.nsPerRay, 6) << ","
-            << fmt(r.depthMax, 6) << "," << fmt(r.iterationsMean, 6) << "," << r.exhausted << "\n";
+        csv << r.heightfield << "," << r.resolution << "," << r.angle << "," << r.method << "," << r.epsilon << "," << r.rays << ","
+            << fmt(r.fetchesMean, 6) << "," << r.fetchesP99 << "," << fmt(r.missRate, 6) << "," << fmt(r.falseHitRate, 6) << ","
+            << fmt(r.depthRmse, 6) << "," << fmt(r.nsPerRay, 6) << "," << fmt(r.depthMax, 6) << "," << fmt(r.iterationsMean, 6) << ","
+            << r.exhausted << "\n";
     std::ostringstream pcsv;
     pcsv << "resolution,epsilon,seconds,threads,heightfield,mean_radius\n";
     for (const PrecomputeRow& p : precompute)
-        pcsv << p.resolution << "," << p.epsilon << "," << fmt(p.seconds, 6) << "," << p.threads << "," << p.heightfield
-             << "," << fmt(p.meanRadius, 6) << "\n";
+        pcsv << p.resolution << "," << p.epsilon << "," << fmt(p.seconds, 6) << "," << p.threads << "," << p.heightfield << ","
+             << fmt(p.meanRadius, 6) << "\n";
     if (!opt.csv.empty() && !writeAtomically(opt.csv, csv.str())) return false;
     if (!opt.precomputeCsv.empty() && !writeAtomically(opt.precomputeCsv, pcsv.str())) return false;
 
@@ -738,7 +784,8 @@ std::string cpuMarkdown(const Options& opt, const CpuPlan& plan, const CpuResult
     const std::time_t now = std::time(nullptr);
     char date[32];
     std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
-    md << "### CPU reference, " << (opt.quick ? "quick run" : "full run") << " (osgRelief " << osgReliefGetVersion() << ", " << date << ")\n\n"
+    md << "### CPU reference, " << (opt.quick ? "quick run" : "full run") << " (osgRelief " << osgReliefGetVersion() << ", " << date
+       << ")\n\n"
        << "Machine: " << machineDescription() << ". Renderer: none (CPU reference of each method, "
        << "one thread; the precompute on " << threads << "). View: 800x600, one ray per " << stride << "x" << stride
        << " pixels that see the unit box (";
@@ -758,7 +805,11 @@ std::string cpuMarkdown(const Options& opt, const CpuPlan& plan, const CpuResult
             for (const Variant& v : variants)
             {
                 const Row* r = find(rows, name, res, mainAngle, v.name, v.method == Method::Robust ? v.epsilon : 0.0);
-                if (!r) { md << " - |"; continue; }
+                if (!r)
+                {
+                    md << " - |";
+                    continue;
+                }
                 md << " " << fmt(r->fetchesMean, 3);
                 if (r->missRate > 0) md << " (" << fmt(100.0 * r->missRate, 2) << "%)";
                 md << " |";
@@ -781,16 +832,17 @@ std::string cpuMarkdown(const Options& opt, const CpuPlan& plan, const CpuResult
             if (!r || !r0) continue;
             const double ratio = r->fetchesMean / bin->fetchesMean, flat = r->fetchesMean / r0->fetchesMean;
             md << "- " << name << ", " << variantLabel(v) << ": " << fmt(ratio, 3) << "x binary's fetches at " << big
-               << "^2 (target <= 1.3: " << (ratio <= 1.3 ? "met" : "not met") << "); " << big << "^2 / " << small
-               << "^2 = " << fmt(flat, 3) << " (target <= 1.3: " << (flat <= 1.3 ? "met" : "not met") << ")\n";
+               << "^2 (target <= 1.3: " << (ratio <= 1.3 ? "met" : "not met") << "); " << big << "^2 / " << small << "^2 = " << fmt(flat, 3)
+               << " (target <= 1.3: " << (flat <= 1.3 ? "met" : "not met") << ")\n";
         }
         for (const char* exactName : {"maxmip", "robust"})
         {
             const Row* r = find(rows, name, big, mainAngle, exactName, 0.0);
             if (!r) continue;
             const double ratio = r->fetchesMean / bin->fetchesMean;
-            md << "- " << name << ", exact method " << exactName << (std::strcmp(exactName, "robust") == 0 ? " e=0 (exact zero-radius steps)" : "")
-               << ": miss rate " << fmt(r->missRate, 3) << ", " << fmt(ratio, 3) << "x binary's fetches at " << big
+            md << "- " << name << ", exact method " << exactName
+               << (std::strcmp(exactName, "robust") == 0 ? " e=0 (exact zero-radius steps)" : "") << ": miss rate " << fmt(r->missRate, 3)
+               << ", " << fmt(ratio, 3) << "x binary's fetches at " << big
                << "^2 (target miss 0 and <= 2x: " << (r->missRate == 0 && ratio <= 2.0 ? "met" : "not met") << ")\n";
         }
     }
@@ -799,8 +851,8 @@ std::string cpuMarkdown(const Options& opt, const CpuPlan& plan, const CpuResult
             if (p.resolution == res && p.epsilon == 0.0)
             {
                 const double limit = res == 256 ? 2.0 : 30.0;
-                md << "- safety radius " << p.heightfield << " " << res << "^2, e=0: " << fmt(p.seconds, 3) << " s on "
-                   << p.threads << " threads (target < " << limit << " s: " << (p.seconds < limit ? "met" : "not met") << ")\n";
+                md << "- safety radius " << p.heightfield << " " << res << "^2, e=0: " << fmt(p.seconds, 3) << " s on " << p.threads
+                   << " threads (target < " << limit << " s: " << (p.seconds < limit ? "met" : "not met") << ")\n";
             }
 
     md << "\nSafety-radius precompute (seconds, " << threads << " threads):\n\n| heightfield | res | e=0 | e=" << looseEps
@@ -812,8 +864,8 @@ std::string cpuMarkdown(const Options& opt, const CpuPlan& plan, const CpuResult
             for (const PrecomputeRow& p : precompute)
                 if (p.heightfield == name && p.resolution == res) (p.epsilon == 0.0 ? a : b) = &p;
             if (a)
-                md << "| " << name << " | " << res << " | " << fmt(a->seconds) << " | " << (b ? fmt(b->seconds) : "-")
-                   << " | " << fmt(a->meanRadius) << " | " << (b ? fmt(b->meanRadius) : "-") << " |\n";
+                md << "| " << name << " | " << res << " | " << fmt(a->seconds) << " | " << (b ? fmt(b->seconds) : "-") << " | "
+                   << fmt(a->meanRadius) << " | " << (b ? fmt(b->meanRadius) : "-") << " |\n";
         }
     return md.str();
 }
@@ -824,7 +876,8 @@ int checkCpuRows(const std::vector<Row>& rows)
     int bad = 0;
     for (const Row& r : rows)
     {
-        const double figures[] = {r.fetchesMean, r.fetchesP99, r.missRate, r.falseHitRate, r.depthRmse, r.nsPerRay, r.depthMax, r.iterationsMean};
+        const double figures[] = {r.fetchesMean, r.fetchesP99, r.missRate, r.falseHitRate,
+                                  r.depthRmse,   r.nsPerRay,   r.depthMax, r.iterationsMean};
         bool ok = r.rays > 0 && r.exhausted == 0;
         for (double f : figures) ok = ok && std::isfinite(f) && f >= 0.0;
         ok = ok && r.missRate <= 1.0 && r.falseHitRate <= 1.0;
@@ -833,11 +886,15 @@ int checkCpuRows(const std::vector<Row>& rows)
         if (!ok)
         {
             ++bad;
-            std::cerr << "osgreliefbench: --check: bad row " << r.heightfield << " " << r.resolution << " " << r.angle
-                      << " " << r.method << " e=" << r.epsilon << "\n";
+            std::cerr << "osgreliefbench: --check: bad row " << r.heightfield << " " << r.resolution << " " << r.angle << " " << r.method
+                      << " e=" << r.epsilon << "\n";
         }
     }
-    if (rows.empty()) { std::cerr << "osgreliefbench: --check: no rows\n"; return 1; }
+    if (rows.empty())
+    {
+        std::cerr << "osgreliefbench: --check: no rows\n";
+        return 1;
+    }
     if (bad) return 1;
     std::cerr << "osgreliefbench: --check: " << rows.size() << " rows, all figures finite and in range\n";
     return 0;
@@ -867,14 +924,16 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
     auto list = [](const char* name, int lo, int hi, std::vector<int>& out) {
         return [=, &out](const std::string& v) {
             if (!parseList(v.c_str(), out, lo, hi))
-                throw std::runtime_error(std::string(name) + " expects a comma-separated list of integers in [" + std::to_string(lo) + ", " +
-                                         std::to_string(hi) + "], got '" + v + "'");
+                throw std::runtime_error(std::string(name) + " expects a comma-separated list of integers in [" + std::to_string(lo) +
+                                         ", " + std::to_string(hi) + "], got '" + v + "'");
         };
     };
     // Reports
     cl.flag("--cpu", "CPU reference of every method against analytic (no GL)", [&] { opt.cpu = true; });
-    cl.flag("--gpu", "GPU time per frame (timer queries) and iterations per covered pixel of each method's shader, 800x600, 45 degrees, beside the mesh",
-            [&] { opt.gpu = true; });
+    cl.flag(
+        "--gpu",
+        "GPU time per frame (timer queries) and iterations per covered pixel of each method's shader, 800x600, 45 degrees, beside the mesh",
+        [&] { opt.gpu = true; });
     cl.flag("--report",
             "every method's shader against the mesh: terrain, grid, car, statue, building at 32^2..1024^2 (--resolutions), 0/45/80 "
             "degrees: frame time, coverage mismatch, depth error, PSNR, miss rate against analytic; robust over epsilon (Fig. 12); "
@@ -896,47 +955,63 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
              text(opt.radiusPng));
     cl.value("--picture", "<FILE>", "PNG: meshes (left) beside their baked imposters (right)", text(opt.picture));
     // Common
-    cl.flag("--quick", "--cpu: 32^2 and 64^2 at 45 degrees, every 16th pixel; --fidelity: three corpus models (if there) and one archetype, 2x2 samples",
-            [&] { opt.quick = true; });
+    cl.flag(
+        "--quick",
+        "--cpu: 32^2 and 64^2 at 45 degrees, every 16th pixel; --fidelity: three corpus models (if there) and one archetype, 2x2 samples",
+        [&] { opt.quick = true; });
     cl.flag("--check", "exit 1 unless every figure is finite and in range", [&] { opt.check = true; });
-    cl.value("--csv", "<FILE>", "--cpu: one row per heightfield, resolution, angle, method, epsilon; --report, --fidelity: their tables", text(opt.csv));
+    cl.value("--csv", "<FILE>", "--cpu: one row per heightfield, resolution, angle, method, epsilon; --report, --fidelity: their tables",
+             text(opt.csv));
     cl.value("--precompute-csv", "<FILE>", "--cpu: safety-radius precompute times", text(opt.precomputeCsv));
     cl.value("--markdown", "<FILE>", "also write the printed report to FILE", text(opt.markdown));
     cl.value("--plot", "<FILE.png>", "--report: its figures plotted (gnuplot)", text(opt.plot));
-    cl.value("--stride", "<N>", "--cpu: cast one ray per N x N pixels of the 800x600 image (default 4)", integer("--stride", 1, 1 << 20, opt.stride));
+    cl.value("--stride", "<N>", "--cpu: cast one ray per N x N pixels of the 800x600 image (default 4)",
+             integer("--stride", 1, 1 << 20, opt.stride));
     cl.value("--threads", "<N>", "threads for the precompute (default: all)", integer("--threads", 1, 1 << 20, opt.threads));
     cl.value("--resolutions", "<LIST>", "e.g. 64,256 (default 32,64,128,256,512,1024,4096; 4096 only for robust, maxmip and analytic)",
              list("--resolutions", 1, 8192, opt.resolutions));
     cl.value("--angles", "<LIST>", "view angles from the vertical in degrees (default 0,45,80)", list("--angles", 0, 89, opt.angles));
     // Fidelity
-    cl.value("--corpus", "<DIR>", "--fidelity: the models of DIR/manifest.tsv (./run.sh corpus), else every model file in DIR", text(opt.fid.corpus));
-    cl.value("--archetypes", "<N>", "--fidelity: also the city's first N archetypes", integer("--archetypes", 1, 1 << 20, opt.fid.archetypes));
+    cl.value("--corpus", "<DIR>", "--fidelity: the models of DIR/manifest.tsv (./run.sh corpus), else every model file in DIR",
+             text(opt.fid.corpus));
+    cl.value("--archetypes", "<N>", "--fidelity: also the city's first N archetypes",
+             integer("--archetypes", 1, 1 << 20, opt.fid.archetypes));
     cl.flag("--objects", "--fidelity: also the car and the statue", [&] { opt.fid.objects = true; });
-    cl.value("--limit", "<N>", "--fidelity: N models spread evenly over the corpus and the files", integer("--limit", 1, 1 << 20, opt.fid.limit));
-    cl.value("--sizes", "<LIST>", "--fidelity: bounding-sphere diameters in pixels (default 200; e.g. 100,200,400)", list("--sizes", 8, 4096, opt.fid.sizes));
-    cl.value("--supersample", "<S>", "--fidelity: S x S samples per pixel, both images (default 4)", integer("--supersample", 1, 8, opt.fid.supersample));
-    cl.value("--lights", "<L>", "--fidelity: headlight (osgviewer's default) or sun (a fixed sun and a fill light)", [&](const std::string& v) {
-        if (!parseFidelityLights(v, opt.fid.lights)) throw std::runtime_error("--lights expects headlight or sun, got '" + v + "'");
-    });
+    cl.value("--limit", "<N>", "--fidelity: N models spread evenly over the corpus and the files",
+             integer("--limit", 1, 1 << 20, opt.fid.limit));
+    cl.value("--sizes", "<LIST>", "--fidelity: bounding-sphere diameters in pixels (default 200; e.g. 100,200,400)",
+             list("--sizes", 8, 4096, opt.fid.sizes));
+    cl.value("--supersample", "<S>", "--fidelity: S x S samples per pixel, both images (default 4)",
+             integer("--supersample", 1, 8, opt.fid.supersample));
+    cl.value("--lights", "<L>", "--fidelity: headlight (osgviewer's default) or sun (a fixed sun and a fill light)",
+             [&](const std::string& v) {
+                 if (!parseFidelityLights(v, opt.fid.lights))
+                     throw std::runtime_error("--lights expects headlight or sun, got '" + v + "'");
+             });
     cl.value("--layout", "<L>", "--fidelity: bake with this layout instead of the default", [&](const std::string& v) {
         if (!parseBakeLayout(v, opt.fid.bake.layout)) throw std::runtime_error("--layout: unknown layout '" + v + "'");
     });
-    cl.value("--hull-views", "<N>", "--fidelity: 6, 10 or 18 hull views instead of the default", integer("--hull-views", 6, 18, opt.fid.bake.hullViews));
-    cl.value("--depth-res", "<N>", "--fidelity: height texels per side instead of the default", integer("--depth-res", 1, 8192, opt.fid.bake.depthResolution));
-    cl.value("--color-res", "<N>", "--fidelity: colour texels per side instead of the default", integer("--color-res", 1, 8192, opt.fid.bake.colorResolution));
+    cl.value("--hull-views", "<N>", "--fidelity: 6, 10 or 18 hull views instead of the default",
+             integer("--hull-views", 6, 18, opt.fid.bake.hullViews));
+    cl.value("--depth-res", "<N>", "--fidelity: height texels per side instead of the default",
+             integer("--depth-res", 1, 8192, opt.fid.bake.depthResolution));
+    cl.value("--color-res", "<N>", "--fidelity: colour texels per side instead of the default",
+             integer("--color-res", 1, 8192, opt.fid.bake.colorResolution));
     cl.value("--method", "<M>", "--fidelity: the imposter's method instead of the default", text(opt.fid.method));
     cl.value("--pictures", "<DIR>", "--fidelity: per model, its worst direction: mesh | imposter | difference x4", text(opt.fid.pictures));
     cl.flag("--all-pictures", "--fidelity, with --pictures: every direction", [&] { opt.fid.allPictures = true; });
     cl.flag("--debug-views", "--fidelity: the imposter shows which of its views colours each pixel", [&] { opt.fid.debugViews = true; });
-    cl.flag("--off-grid", "--fidelity: the 14 directions turned off the axes (23 degrees about z, 17 about x)", [&] { opt.fid.offGrid = true; });
+    cl.flag("--off-grid", "--fidelity: the 14 directions turned off the axes (23 degrees about z, 17 about x)",
+            [&] { opt.fid.offGrid = true; });
 }
 
 int main(int argc, char** argv)
 {
     Options opt;
-    osgReliefExamples::CommandLine cl("osgreliefbench", "osgreliefbench --cpu|--gpu|--report|--layouts|--bake|--fidelity [MODEL...] [options]",
-                                      "osgRelief's benchmarks: the intersection methods on the CPU and in the shader, the layouts, the bake, "
-                                      "and the imposters' fidelity to their meshes.");
+    osgReliefExamples::CommandLine cl(
+        "osgreliefbench", "osgreliefbench --cpu|--gpu|--report|--layouts|--bake|--fidelity [MODEL...] [options]",
+        "osgRelief's benchmarks: the intersection methods on the CPU and in the shader, the layouts, the bake, "
+        "and the imposters' fidelity to their meshes.");
     declareOptions(cl, opt);
     {
         std::string error;
@@ -1042,7 +1117,8 @@ int main(int argc, char** argv)
     }
     if (!opt.cpu)
     {
-        std::cerr << "osgreliefbench: choose a report: --cpu, --report, --layouts, --gpu, --bake or --fidelity (--help lists the options)\n";
+        std::cerr
+            << "osgreliefbench: choose a report: --cpu, --report, --layouts, --gpu, --bake or --fidelity (--help lists the options)\n";
         return 2;
     }
     try

@@ -96,30 +96,38 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
     cl.flag("--no-cache", "bake everything, keep nothing (wins over --cache)", [&] { s.city.cacheDir.clear(); });
     cl.value("--jobs", "<N>", "bake threads, each with its own GL context (default: cores)", integer("--jobs", 1, 256, s.city.jobs));
     cl.value("--layout", "<L>", "how the archetypes are baked: box6 (default), hull, cube6, box", [&](const std::string& v) {
-        if (!osgRelief::parseBakeLayout(v, s.city.layout) || s.city.layout == osgRelief::BakeLayout::Auto || s.city.layout == osgRelief::BakeLayout::Frustum)
+        if (!osgRelief::parseBakeLayout(v, s.city.layout) || s.city.layout == osgRelief::BakeLayout::Auto ||
+            s.city.layout == osgRelief::BakeLayout::Frustum)
             throw std::runtime_error("--layout expects hull, box6, cube6 or box, got '" + v + "'");
     });
     cl.value("--depth-res", "<N>", "height texels per view side (default 128)", integer("--depth-res", 2, 8192, s.city.depthResolution));
     cl.value("--color-res", "<N>", "colour texels per view side (default 256)", integer("--color-res", 0, 8192, s.city.colorResolution));
     cl.value("--threshold", "<PX>", "ReliefLOD switch diameter in pixels (default 200)", number("--threshold", 0.0, 1e6, s.city.threshold));
-    cl.value("--cross-fade", "<B>", "dithered cross-fade band, 0..0.95 (default 0)", number("--cross-fade", 0.0, 0.95, s.city.crossFadeBand));
+    cl.value("--cross-fade", "<B>", "dithered cross-fade band, 0..0.95 (default 0)",
+             number("--cross-fade", 0.0, 0.95, s.city.crossFadeBand));
     cl.value("--method", "<M>", "binary, exact, robust, analytic, maxmip (default maxmip)", [&](const std::string& v) {
-        if (!osgRelief::parseMethod(v, s.method)) throw std::runtime_error("--method expects binary, exact, robust, analytic or maxmip, got '" + v + "'");
+        if (!osgRelief::parseMethod(v, s.method))
+            throw std::runtime_error("--method expects binary, exact, robust, analytic or maxmip, got '" + v + "'");
     });
     cl.flag("--exact-depth", "imposters write the hit's depth", [&] { s.exactDepth = true; });
     cl.flag("--paged", "tiles through osg::PagedLOD and the DatabasePager", [&] { s.city.tileBlocks = std::max(s.city.tileBlocks, 4); });
-    cl.value("--tile-blocks", "<N>", "blocks per tile side (default 4; wins over --paged's)", integer("--tile-blocks", 1, 1000, s.city.tileBlocks));
-    cl.value("--page-range", "<M>", "tiles load within this distance in metres (default 1500)", number("--page-range", 1.0, 1e7, s.city.pageRange));
-    cl.value("--max-tiles", "<N>", "the pager's target of tiles kept in memory (default: its own)", integer("--max-tiles", 1, 1000000, s.maxTiles));
+    cl.value("--tile-blocks", "<N>", "blocks per tile side (default 4; wins over --paged's)",
+             integer("--tile-blocks", 1, 1000, s.city.tileBlocks));
+    cl.value("--page-range", "<M>", "tiles load within this distance in metres (default 1500)",
+             number("--page-range", 1.0, 1e7, s.city.pageRange));
+    cl.value("--max-tiles", "<N>", "the pager's target of tiles kept in memory (default: its own)",
+             integer("--max-tiles", 1, 1000000, s.maxTiles));
     // Headless (no display needed; EGL)
-    cl.flag("--headless", "render --frames frames along the path with no display (EGL), print per-frame statistics", [&] { s.headless = true; });
+    cl.flag("--headless", "render --frames frames along the path with no display (EGL), print per-frame statistics",
+            [&] { s.headless = true; });
     cl.value("--frames", "<N>", "frames (default 60)", integer("--frames", 1, 100000, s.frames));
     cl.value("--out", "<FILE.png>", "the last frame (default city.png)", text(s.out));
     cl.value("--path", "<FILE>", "an osg::AnimationPath (osgviewer's 'z' recording) to follow", text(s.pathFile));
     cl.value("--width", "<W>", "headless width (default 1280)", integer("--width", 16, 16384, s.width));
     cl.value("--height", "<H>", "headless height (default 720)", integer("--height", 16, 16384, s.height));
     cl.value("--mode", "<auto|mesh|imposter>", "the ReliefLOD global override", [&](const std::string& v) {
-        if (v != "auto" && v != "mesh" && v != "imposter") throw std::runtime_error("--mode expects auto, mesh or imposter, got '" + v + "'");
+        if (v != "auto" && v != "mesh" && v != "imposter")
+            throw std::runtime_error("--mode expects auto, mesh or imposter, got '" + v + "'");
         s.mode = v;
     });
     cl.flag("--show-choice", "tint buildings: mesh red, imposter green", [&] { s.showChoice = true; });
@@ -131,10 +139,12 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
              "fly the path out and back N times (paged cities load and expire tiles) and print the resident memory after each cycle "
              "and the peak",
              integer("--memory-cycles", 1, 100000, s.memoryCycles));
-    cl.value("--max-growth", "<PCT>", "with --memory-cycles: fail if the last cycle ends more than PCT% above the second (the first fills caches)",
+    cl.value("--max-growth", "<PCT>",
+             "with --memory-cycles: fail if the last cycle ends more than PCT% above the second (the first fills caches)",
              number("--max-growth", 0.0, 1000.0, s.maxGrowth));
     // Benchmark
-    cl.flag("--bench", "the path for auto, always-mesh and always-imposter: frame times, triangles, and auto's image error against always-mesh",
+    cl.flag("--bench",
+            "the path for auto, always-mesh and always-imposter: frame times, triangles, and auto's image error against always-mesh",
             [&] { s.bench = s.headless = true; });
     cl.value("--markdown", "<FILE>", "the benchmark table as markdown", text(s.markdown));
     cl.value("--csv", "<FILE>", "the benchmark table as CSV", text(s.csv));
@@ -167,8 +177,7 @@ void progress(int done, int total, int cached)
         std::cerr << "\r  baking archetypes [" << std::string(std::size_t(filled), '#') << std::string(std::size_t(width - filled), '.')
                   << "] " << done << "/" << total << " (" << cached << " from cache)" << (done == total ? "\n" : "") << std::flush;
     }
-    else
-        std::cerr << "  baking archetypes: " << done << "/" << total << " (" << cached << " from cache)\n";
+    else std::cerr << "  baking archetypes: " << done << "/" << total << " (" << cached << " from cache)\n";
 }
 
 void applyImposterSettings(City& city, const Settings& s)
@@ -182,7 +191,9 @@ void applyImposterSettings(City& city, const Settings& s)
 
 ReliefLOD::Override overrideOf(const std::string& mode)
 {
-    return mode == "mesh" ? ReliefLOD::Override::AlwaysMesh : mode == "imposter" ? ReliefLOD::Override::AlwaysImposter : ReliefLOD::Override::Automatic;
+    return mode == "mesh"    ? ReliefLOD::Override::AlwaysMesh
+        : mode == "imposter" ? ReliefLOD::Override::AlwaysImposter
+                             : ReliefLOD::Override::Automatic;
 }
 
 // The scene: the city under a sun (light 0, directional) and a sky-coloured clear.
@@ -322,7 +333,8 @@ double percentile(std::vector<double> v, double q)
 // one shows the sky and the other does not.
 void compare(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b, double& mse, double& mismatch)
 {
-    const unsigned char sky[3] = {static_cast<unsigned char>(std::lround(kSky.r() * 255)), static_cast<unsigned char>(std::lround(kSky.g() * 255)),
+    const unsigned char sky[3] = {static_cast<unsigned char>(std::lround(kSky.r() * 255)),
+                                  static_cast<unsigned char>(std::lround(kSky.g() * 255)),
                                   static_cast<unsigned char>(std::lround(kSky.b() * 255))};
     double se = 0.0;
     std::size_t differ = 0;
@@ -395,7 +407,8 @@ int runMemoryCycles(City& city, osg::Node* scene, const Settings& s, osgRelief::
     }
     const auto m = residentMiB();
     std::cout << "city: " << city.layout.placements.size() << " buildings, " << s.memoryCycles << " cycles of " << 2 * path.size()
-              << " frames: resident " << std::fixed << std::setprecision(1) << after.back() << " MiB at the end, peak " << m.second << " MiB\n";
+              << " frames: resident " << std::fixed << std::setprecision(1) << after.back() << " MiB at the end, peak " << m.second
+              << " MiB\n";
     if (s.maxGrowth >= 0.0 && after.size() >= 3 && after.back() > after[1] * (1.0 + s.maxGrowth / 100.0))
         return fail("resident memory grew from " + std::to_string(after[1]) + " MiB after cycle 2 to " + std::to_string(after.back()) +
                     " MiB after cycle " + std::to_string(after.size()) + ", over the " + std::to_string(s.maxGrowth) + "% allowed");
@@ -437,7 +450,7 @@ int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     std::cout << "renderer: " << ctx->description() << "\n";
     const auto start = std::chrono::steady_clock::now();
     long meshes = 0, imposters = 0; // culled in every view, all frames; the cull threads of a frame
-                                    // are done with the counters once the next frame() begins
+        // are done with the counters once the next frame() begins
     for (int f = 0; f < s.frames; ++f)
     {
         for (int k = 0; k < s.views; ++k)
@@ -459,7 +472,8 @@ int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     std::vector<unsigned char> pixels(std::size_t(s.width) * s.height * 3);
     for (int y = 0; y < s.height; ++y)
         for (int x = 0; x < s.width; ++x)
-            std::copy(images[0]->data(x, s.height - 1 - y), images[0]->data(x, s.height - 1 - y) + 3, &pixels[(std::size_t(y) * s.width + x) * 3]);
+            std::copy(images[0]->data(x, s.height - 1 - y), images[0]->data(x, s.height - 1 - y) + 3,
+                      &pixels[(std::size_t(y) * s.width + x) * 3]);
     return osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, pixels) ? 0 : 1;
 }
 
@@ -484,10 +498,10 @@ int runHeadless(City& city, osg::Node* scene, const Settings& s, osgRelief::Head
     }
     if (!osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, h.pixels())) return 1;
     const double mean = std::accumulate(times.begin(), times.end(), 0.0) / double(times.size());
-    std::cout << "city: " << city.layout.placements.size() << " buildings (" << city.archetypes.size() << " archetypes, "
-              << city.baked << " baked, " << city.cached << " from cache), " << s.width << "x" << s.height << ", mode " << s.mode
-              << ": frame " << std::setprecision(1) << mean << " ms mean (p95 " << percentile(times, 0.95) << "), last frame "
-              << last.meshes << " mesh / " << last.imposters << " imposter, " << last.triangles << " triangles; wrote " << s.out << "\n";
+    std::cout << "city: " << city.layout.placements.size() << " buildings (" << city.archetypes.size() << " archetypes, " << city.baked
+              << " baked, " << city.cached << " from cache), " << s.width << "x" << s.height << ", mode " << s.mode << ": frame "
+              << std::setprecision(1) << mean << " ms mean (p95 " << percentile(times, 0.95) << "), last frame " << last.meshes
+              << " mesh / " << last.imposters << " imposter, " << last.triangles << " triangles; wrote " << s.out << "\n";
     ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
     return 0;
 }
@@ -574,7 +588,8 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     md << "City benchmark: " << city.layout.placements.size() << " buildings of " << city.archetypes.size() << " archetypes, "
        << path.size() << " frames along the fixed path at " << s.width << "x" << s.height << ", threshold " << s.city.threshold
        << " px, imposters " << osgRelief::methodName(s.method) << " at " << s.city.depthResolution << "^2 (colour "
-       << s.city.colorResolution << "^2, " << osgRelief::bakeLayoutName(s.city.layout) << "). Renderer: " << ctx->description() << ". Machine: " << machine()
+       << s.city.colorResolution << "^2, " << osgRelief::bakeLayoutName(s.city.layout) << "). Renderer: " << ctx->description()
+       << ". Machine: " << machine()
        << ". Frame time: the wall time of one viewer frame, the read-back included; with n x n samples the frame is rendered at "
        << "n times the size and box-filtered (filter not timed). Image error: each mode's frame against always-mesh's frame at "
        << "the same sampling.\n\n";
@@ -595,15 +610,18 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
            << percentile(r.ms, 0.95) << " | " << std::setprecision(2) << r.mean() / mesh.mean() << " | " << std::setprecision(0) << r.meshes
            << " | " << r.imposters << " | " << r.triangles << " | ";
         if (ref) md << "(reference) | (reference) |\n";
-        else md << std::setprecision(1) << psnr(r.mse) << " / " << r.worstPsnr << " dB | " << std::setprecision(2) << 100.0 * r.mismatch << "% |\n";
+        else
+            md << std::setprecision(1) << psnr(r.mse) << " / " << r.worstPsnr << " dB | " << std::setprecision(2) << 100.0 * r.mismatch
+               << "% |\n";
         csv << r.samples << "," << r.mode << "," << r.mean() << "," << percentile(r.ms, 0.95) << "," << r.mean() / mesh.mean() << ","
-                << r.meshes << "," << r.imposters << "," << r.triangles << "," << (ref ? 0.0 : psnr(r.mse)) << "," << (ref ? 0.0 : r.worstPsnr)
-                << "," << r.mismatch << ",\"" << ctx->description() << "\"\n";
+            << r.meshes << "," << r.imposters << "," << r.triangles << "," << (ref ? 0.0 : psnr(r.mse)) << "," << (ref ? 0.0 : r.worstPsnr)
+            << "," << r.mismatch << ",\"" << ctx->description() << "\"\n";
         finite = finite && std::isfinite(r.mean()) && (ref || (std::isfinite(r.mismatch) && r.mse >= 0.0));
         if (r.mode == "auto")
             targets << std::setprecision(2) << "- " << r.samples << "x" << r.samples << " samples: frame time " << r.mean() / mesh.mean()
                     << "x always-mesh (target at most 0.5: " << (r.mean() <= 0.5 * mesh.mean() ? "met" : "NOT met") << "); colour PSNR "
-                    << std::setprecision(1) << psnr(r.mse) << " dB (target at least 30: " << (psnr(r.mse) >= 30.0 ? "met" : "NOT met") << ")\n";
+                    << std::setprecision(1) << psnr(r.mse) << " dB (target at least 30: " << (psnr(r.mse) >= 30.0 ? "met" : "NOT met")
+                    << ")\n";
     }
     md << "\nAutomatic ReliefLOD against always-mesh:\n" << targets.str();
     std::cout << md.str();
@@ -618,7 +636,10 @@ class Controls : public osgGA::GUIEventHandler
 {
 public:
     Controls(City& city, Settings& s, osgText::Text* legend, osgViewer::Viewer& viewer)
-        : _city(city), _s(s), _legend(legend), _viewer(viewer) { update(); }
+        : _city(city), _s(s), _legend(legend), _viewer(viewer)
+    {
+        update();
+    }
 
     bool handle(const osgGA::GUIEventAdapter& ea, osgGA::GUIActionAdapter&) override
     {
@@ -631,15 +652,25 @@ public:
         if (ea.getEventType() != osgGA::GUIEventAdapter::KEYDOWN) return false;
         switch (ea.getKey())
         {
-        case 'm': _s.method = osgRelief::Method((int(_s.method) + 1) % 5); applyImposterSettings(_city, _s); break;
+        case 'm':
+            _s.method = osgRelief::Method((int(_s.method) + 1) % 5);
+            applyImposterSettings(_city, _s);
+            break;
         case 'o':
             _s.mode = _s.mode == "auto" ? "mesh" : _s.mode == "mesh" ? "imposter" : "auto";
             ReliefLOD::setGlobalOverride(overrideOf(_s.mode));
             break;
-        case 't': _s.showChoice = !_s.showChoice; _city.setShowChoice(_s.showChoice); break;
-        case '+': case '=': setThreshold(_s.city.threshold * 1.25); break;
+        case 't':
+            _s.showChoice = !_s.showChoice;
+            _city.setShowChoice(_s.showChoice);
+            break;
+        case '+':
+        case '=': setThreshold(_s.city.threshold * 1.25); break;
         case '-': setThreshold(_s.city.threshold / 1.25); break;
-        case 'e': _s.exactDepth = !_s.exactDepth; applyImposterSettings(_city, _s); break;
+        case 'e':
+            _s.exactDepth = !_s.exactDepth;
+            applyImposterSettings(_city, _s);
+            break;
         case 'c':
             _s.city.crossFadeBand = _s.city.crossFadeBand > 0.0 ? 0.0 : 0.2;
             for (auto& l : _city.lods) l->setCrossFadeBand(_s.city.crossFadeBand);
@@ -673,8 +704,10 @@ private:
     {
         std::ostringstream t;
         t << "osgRelief city: " << _city.layout.placements.size() << " buildings\n"
-          << "mesh " << _city.counters->meshes << "   imposter " << _city.counters->imposters << "   triangles " << _city.counters->triangles << "\n"
-          << "[o] mode " << _s.mode << "   [m] method " << osgRelief::methodName(_s.method) << "   [+/-] threshold " << int(_s.city.threshold) << " px\n"
+          << "mesh " << _city.counters->meshes << "   imposter " << _city.counters->imposters << "   triangles "
+          << _city.counters->triangles << "\n"
+          << "[o] mode " << _s.mode << "   [m] method " << osgRelief::methodName(_s.method) << "   [+/-] threshold "
+          << int(_s.city.threshold) << " px\n"
           << "[t] tint by choice " << (_s.showChoice ? "on" : "off") << "   [e] exact depth " << (_s.exactDepth ? "on" : "off")
           << "   [c] cross-fade " << (_s.city.crossFadeBand > 0 ? "on" : "off") << "\n"
           << "[p] screenshot   [s] stats   [f] full screen   [1-4] manipulators   [h] help";
@@ -705,7 +738,8 @@ public:
         const fs::path tmp = name.string() + ".tmp.png";
         std::error_code ec;
         if (osgDB::writeImageFile(image, tmp.string()) && (fs::rename(tmp, name, ec), !ec))
-            std::cout << "osgreliefcity: wrote " << name.string() << " (" << image.s() << "x" << image.t() << ", what was on screen)" << std::endl;
+            std::cout << "osgreliefcity: wrote " << name.string() << " (" << image.s() << "x" << image.t() << ", what was on screen)"
+                      << std::endl;
         else
         {
             fs::remove(tmp, ec);

@@ -48,7 +48,10 @@ public:
         bool bad = false;
         for (const osg::Vec3& p : *v)
         {
-            if (CollectFiniteTriangles::finite(p)) { if (!good) good = &p; }
+            if (CollectFiniteTriangles::finite(p))
+            {
+                if (!good) good = &p;
+            }
             else bad = true;
         }
         if (!bad) return;
@@ -101,18 +104,22 @@ public:
         return found;
     }
     /** 1 on, 0 off, -1 not set by the mesh. */
-    int mode(osg::StateAttribute::GLMode mode) const { return resolve([&](const osg::StateSet* s) { return s->getModeList(); }, mode); }
+    int mode(osg::StateAttribute::GLMode mode) const
+    {
+        return resolve([&](const osg::StateSet* s) { return s->getModeList(); }, mode);
+    }
     int textureMode(unsigned unit, osg::StateAttribute::GLMode mode) const
     {
-        return resolve([&](const osg::StateSet* s) {
-            const osg::StateSet::TextureModeList& l = s->getTextureModeList();
-            return unit < l.size() ? l[unit] : osg::StateSet::ModeList();
-        }, mode);
+        return resolve(
+            [&](const osg::StateSet* s) {
+                const osg::StateSet::TextureModeList& l = s->getTextureModeList();
+                return unit < l.size() ? l[unit] : osg::StateSet::ModeList();
+            },
+            mode);
     }
 
 private:
-    template <class F>
-    int resolve(F modes, osg::StateAttribute::GLMode mode) const
+    template <class F> int resolve(F modes, osg::StateAttribute::GLMode mode) const
     {
         int on = -1;
         unsigned value = 0;
@@ -167,16 +174,18 @@ public:
             }
             switch (mat->getColorMode())
             {
-                case osg::Material::AMBIENT: m.colorMode = ReliefMaterial::ColorMode::Ambient; break;
-                case osg::Material::DIFFUSE: m.colorMode = ReliefMaterial::ColorMode::Diffuse; break;
-                case osg::Material::SPECULAR: m.colorMode = ReliefMaterial::ColorMode::Specular; break;
-                case osg::Material::EMISSION: m.colorMode = ReliefMaterial::ColorMode::Emission; break;
-                case osg::Material::AMBIENT_AND_DIFFUSE: m.colorMode = ReliefMaterial::ColorMode::AmbientAndDiffuse; break;
-                default: m.colorMode = ReliefMaterial::ColorMode::Off; break;
+            case osg::Material::AMBIENT: m.colorMode = ReliefMaterial::ColorMode::Ambient; break;
+            case osg::Material::DIFFUSE: m.colorMode = ReliefMaterial::ColorMode::Diffuse; break;
+            case osg::Material::SPECULAR: m.colorMode = ReliefMaterial::ColorMode::Specular; break;
+            case osg::Material::EMISSION: m.colorMode = ReliefMaterial::ColorMode::Emission; break;
+            case osg::Material::AMBIENT_AND_DIFFUSE: m.colorMode = ReliefMaterial::ColorMode::AmbientAndDiffuse; break;
+            default: m.colorMode = ReliefMaterial::ColorMode::Off; break;
             }
         }
         const int lighting = state.mode(GL_LIGHTING);
-        m.lighting = lighting < 0 ? ReliefMaterial::Lighting::Inherit : lighting ? ReliefMaterial::Lighting::On : ReliefMaterial::Lighting::Off;
+        m.lighting = lighting < 0 ? ReliefMaterial::Lighting::Inherit
+            : lighting            ? ReliefMaterial::Lighting::On
+                                  : ReliefMaterial::Lighting::Off;
         const auto* texture = dynamic_cast<const osg::Texture*>(state.textureAttribute(0, osg::StateAttribute::TEXTURE));
         // Fixed function samples a texture only where its target's mode is on.
         const bool textured = texture && state.textureMode(0, texture->getTextureTarget()) == 1;
@@ -186,11 +195,11 @@ public:
             if (const auto* env = dynamic_cast<const osg::TexEnv*>(state.textureAttribute(0, osg::StateAttribute::TEXENV)))
                 switch (env->getMode())
                 {
-                    case osg::TexEnv::REPLACE: m.texture = ReliefMaterial::Texture::Replace; break;
-                    case osg::TexEnv::DECAL: m.texture = ReliefMaterial::Texture::Decal; break;
-                    case osg::TexEnv::BLEND: m.texture = ReliefMaterial::Texture::Blend; break;
-                    case osg::TexEnv::ADD: m.texture = ReliefMaterial::Texture::Add; break;
-                    default: break;
+                case osg::TexEnv::REPLACE: m.texture = ReliefMaterial::Texture::Replace; break;
+                case osg::TexEnv::DECAL: m.texture = ReliefMaterial::Texture::Decal; break;
+                case osg::TexEnv::BLEND: m.texture = ReliefMaterial::Texture::Blend; break;
+                case osg::TexEnv::ADD: m.texture = ReliefMaterial::Texture::Add; break;
+                default: break;
                 }
         }
         // Units 1 to 3 under the default texture environment (MODULATE) multiply the colour and
@@ -257,7 +266,8 @@ public:
         // Alpha as fixed function computes it: the lit colour's alpha is the diffuse one (the
         // vertex colour's where the colour mode takes the diffuse), the unlit one the vertex
         // colour's; the texture multiplies it except in DECAL.
-        const bool diffuseFromVertex = m.colorMode == ReliefMaterial::ColorMode::Diffuse || m.colorMode == ReliefMaterial::ColorMode::AmbientAndDiffuse;
+        const bool diffuseFromVertex =
+            m.colorMode == ReliefMaterial::ColorMode::Diffuse || m.colorMode == ReliefMaterial::ColorMode::AmbientAndDiffuse;
         const int alphaSource = m.lighting == ReliefMaterial::Lighting::Off || diffuseFromVertex ? 1 : 0;
 
         std::size_t index = 0;
@@ -275,7 +285,8 @@ public:
         osg::StateSet* ss = d.getOrCreateStateSet();
         ss->addUniform(new osg::Uniform("osgRelief_materialIndex", float(index)));
         ss->addUniform(new osg::Uniform("osgRelief_useVertexColor", vertexColor));
-        ss->addUniform(new osg::Uniform("osgRelief_vertexColor", osg::Vec4(m.vertexColor.r, m.vertexColor.g, m.vertexColor.b, m.vertexColor.a)));
+        ss->addUniform(
+            new osg::Uniform("osgRelief_vertexColor", osg::Vec4(m.vertexColor.r, m.vertexColor.g, m.vertexColor.b, m.vertexColor.a)));
         ss->addUniform(new osg::Uniform("osgRelief_useTexture", textured));
         ss->addUniform(new osg::Uniform("osgRelief_textureMode", int(m.texture)));
         ss->addUniform(new osg::Uniform("osgRelief_texture", 0));
@@ -299,17 +310,23 @@ private:
     std::vector<const osg::StateSet*> _stack;
     bool _tooMany = false;
     bool _otherModes = false;
-    void push(const osg::StateSet* s) { if (s) _stack.push_back(s); }
-    void pop(const osg::StateSet* s) { if (s) _stack.pop_back(); }
+    void push(const osg::StateSet* s)
+    {
+        if (s) _stack.push_back(s);
+    }
+    void pop(const osg::StateSet* s)
+    {
+        if (s) _stack.pop_back();
+    }
 };
-
 
 }
 
 BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite)
 {
     BakeScene s;
-    s.graph = static_cast<osg::Node*>(node->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES | osg::CopyOp::DEEP_COPY_STATESETS));
+    s.graph = static_cast<osg::Node*>(
+        node->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES | osg::CopyOp::DEEP_COPY_STATESETS));
     if (dropNonFinite)
     {
         DropNonFiniteTriangles clean;

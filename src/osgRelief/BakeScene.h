@@ -18,11 +18,11 @@ namespace detail {
 
 struct BakeScene
 {
-    osg::ref_ptr<osg::Node> graph;        ///< a deep copy of the node, tagged
+    osg::ref_ptr<osg::Node> graph; ///< a deep copy of the node, tagged
     std::vector<ReliefMaterial> materials; ///< what the drawables' material indices name
-    bool vertexColors = false;           ///< some drawable has a colour array the pipeline uses
-    bool allBlended = true;               ///< every drawable is blended (a glass): keep faint parts too
-    std::vector<std::string> notes;       ///< what the copy drops or approximates, for the report
+    bool vertexColors = false; ///< some drawable has a colour array the pipeline uses
+    bool allBlended = true; ///< every drawable is blended (a glass): keep faint parts too
+    std::vector<std::string> notes; ///< what the copy drops or approximates, for the report
 };
 
 /** Copies `node` (the original is left as it was), drops non-finite triangles when

@@ -19,8 +19,8 @@ const char* fidelityLightsName(FidelityLights lights)
 {
     switch (lights)
     {
-        case FidelityLights::Headlight: return "headlight";
-        case FidelityLights::Sun: return "sun";
+    case FidelityLights::Headlight: return "headlight";
+    case FidelityLights::Sun: return "sun";
     }
     return "unknown";
 }
@@ -28,7 +28,11 @@ const char* fidelityLightsName(FidelityLights lights)
 bool parseFidelityLights(const std::string& name, FidelityLights& lights)
 {
     for (FidelityLights l : {FidelityLights::Headlight, FidelityLights::Sun})
-        if (name == fidelityLightsName(l)) { lights = l; return true; }
+        if (name == fidelityLightsName(l))
+        {
+            lights = l;
+            return true;
+        }
     return false;
 }
 
@@ -47,7 +51,7 @@ std::vector<osg::Vec3d> fidelityDirections()
 std::vector<osg::Vec3d> fidelityDirectionsOffGrid()
 {
     const osg::Matrixd turn = osg::Matrixd::rotate(osg::DegreesToRadians(23.0), osg::Vec3d(0, 0, 1)) *
-                              osg::Matrixd::rotate(osg::DegreesToRadians(17.0), osg::Vec3d(1, 0, 0));
+        osg::Matrixd::rotate(osg::DegreesToRadians(17.0), osg::Vec3d(1, 0, 0));
     std::vector<osg::Vec3d> d = fidelityDirections();
     for (osg::Vec3d& v : d) v = osg::Matrixd::transform3x3(v, turn);
     return d;
@@ -72,7 +76,14 @@ public:
     {
         if (auto* r = dynamic_cast<ReliefImposter*>(&g))
         {
-            if (_on) { if (!r->getExactDepth()) { r->setExactDepth(true); _switched.push_back(r); } }
+            if (_on)
+            {
+                if (!r->getExactDepth())
+                {
+                    r->setExactDepth(true);
+                    _switched.push_back(r);
+                }
+            }
         }
         traverse(g);
     }
@@ -140,7 +151,8 @@ struct FidelityMeter::Pass
         if (coverage)
         {
             osg::StateSet* ss = content->getOrCreateStateSet();
-            ss->setAttributeAndModes(new osg::AlphaFunc(osg::AlphaFunc::GREATER, 0.5f), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+            ss->setAttributeAndModes(new osg::AlphaFunc(osg::AlphaFunc::GREATER, 0.5f),
+                                     osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
             ss->setMode(GL_BLEND, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
         }
         root->addChild(content.get());
@@ -233,8 +245,7 @@ FidelityImage FidelityMeter::shoot(osg::Node* node, const osg::BoundingSphere& s
         c.draw(node);
         exact.restore();
     }
-    else
-        c.draw(node);
+    else c.draw(node);
     FidelityImage im;
     im.width = p.width / s;
     im.height = p.height / s;
@@ -358,7 +369,11 @@ void FidelitySummary::summarise()
         depth.push_back(f.depthError);
         interior.push_back(f.interiorPsnr);
         edge.push_back(f.edgeShare);
-        if (f.psnr < worstPsnr) { worstPsnr = f.psnr; worstDirection = k; }
+        if (f.psnr < worstPsnr)
+        {
+            worstPsnr = f.psnr;
+            worstDirection = k;
+        }
         worstCoverageMismatch = std::max(worstCoverageMismatch, f.coverageMismatch);
     }
     medianPsnr = median(psnr);

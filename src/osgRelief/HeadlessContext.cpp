@@ -30,22 +30,21 @@ std::string eglErrorName(EGLint e)
 {
     switch (e)
     {
-        case EGL_SUCCESS: return "EGL_SUCCESS";
-        case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-        case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
-        case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-        case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-        case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-        case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-        case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-        case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-        case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-        default:
-        {
-            std::ostringstream s;
-            s << "EGL error 0x" << std::hex << e;
-            return s.str();
-        }
+    case EGL_SUCCESS: return "EGL_SUCCESS";
+    case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
+    case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
+    case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
+    case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
+    case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
+    case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
+    case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
+    case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
+    case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
+    default: {
+        std::ostringstream s;
+        s << "EGL error 0x" << std::hex << e;
+        return s.str();
+    }
     }
 }
 
@@ -180,18 +179,26 @@ osg::ref_ptr<HeadlessContext> HeadlessContext::create(const Options& options, st
         {
             if (v[0] < options.minMajor || (v[0] == options.minMajor && v[1] < options.minMinor)) continue;
             lastError = EGL_BAD_MATCH;
-            const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, v[0], EGL_CONTEXT_MINOR_VERSION, v[1],
-                                      EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
+            const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                      v[0],
+                                      EGL_CONTEXT_MINOR_VERSION,
+                                      v[1],
+                                      EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                      EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
                                       EGL_NONE};
             ctx = eglCreateContext(c.display, config, EGL_NO_CONTEXT, attribs);
-            if (ctx != EGL_NO_CONTEXT) { chosen[0] = v[0]; chosen[1] = v[1]; break; }
+            if (ctx != EGL_NO_CONTEXT)
+            {
+                chosen[0] = v[0];
+                chosen[1] = v[1];
+                break;
+            }
             lastError = eglGetError();
         }
         if (ctx == EGL_NO_CONTEXT)
         {
             std::ostringstream s;
-            s << c.platform << ": no OpenGL " << options.minMajor << "." << options.minMinor
-              << "+ compatibility context ("
+            s << c.platform << ": no OpenGL " << options.minMajor << "." << options.minMinor << "+ compatibility context ("
               << (lastError == EGL_SUCCESS ? std::string("newer than any this library asks for, 4.6") : eglErrorName(lastError)) << "); ";
             notes += s.str();
             eglTerminate(c.display);
@@ -211,7 +218,10 @@ osg::ref_ptr<HeadlessContext> HeadlessContext::create(const Options& options, st
         hc->_config = config;
         hc->_requestedMajor = chosen[0];
         hc->_requestedMinor = chosen[1];
-        auto str = [](GLenum e) { const GLubyte* s = glGetString(e); return s ? std::string(reinterpret_cast<const char*>(s)) : std::string(); };
+        auto str = [](GLenum e) {
+            const GLubyte* s = glGetString(e);
+            return s ? std::string(reinterpret_cast<const char*>(s)) : std::string();
+        };
         hc->_vendor = str(GL_VENDOR);
         hc->_renderer = str(GL_RENDERER);
         hc->_version = str(GL_VERSION);
@@ -227,7 +237,8 @@ osg::ref_ptr<HeadlessContext> HeadlessContext::create(const Options& options, st
         error.clear();
         return hc;
     }
-    error = "osgRelief::HeadlessContext: no headless OpenGL context: " + (notes.empty() ? std::string("EGL found nothing") : notes.substr(0, notes.size() - 2));
+    error = "osgRelief::HeadlessContext: no headless OpenGL context: " +
+        (notes.empty() ? std::string("EGL found nothing") : notes.substr(0, notes.size() - 2));
     OSG_WARN << error << std::endl;
     return nullptr;
 }
@@ -245,8 +256,7 @@ HeadlessContext::~HeadlessContext()
 
 bool HeadlessContext::makeCurrent() const
 {
-    return eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE,
-                          static_cast<EGLContext>(_context)) == EGL_TRUE;
+    return eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE, static_cast<EGLContext>(_context)) == EGL_TRUE;
 }
 
 bool HeadlessContext::release() const
@@ -256,8 +266,13 @@ bool HeadlessContext::release() const
 
 void* HeadlessContext::createSiblingContext() const
 {
-    const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, _requestedMajor, EGL_CONTEXT_MINOR_VERSION, _requestedMinor,
-                              EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT, EGL_NONE};
+    const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                              _requestedMajor,
+                              EGL_CONTEXT_MINOR_VERSION,
+                              _requestedMinor,
+                              EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                              EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
+                              EGL_NONE};
     eglBindAPI(EGL_OPENGL_API);
     EGLContext ctx = eglCreateContext(static_cast<EGLDisplay>(_display), static_cast<EGLConfig>(_config), EGL_NO_CONTEXT, attribs);
     if (ctx == EGL_NO_CONTEXT)
@@ -280,10 +295,7 @@ void HeadlessContext::destroyContext(void* context) const
     eglDestroyContext(static_cast<EGLDisplay>(_display), static_cast<EGLContext>(context));
 }
 
-std::string HeadlessContext::description() const
-{
-    return _renderer + ", OpenGL " + _version + " (EGL " + _platform + ")";
-}
+std::string HeadlessContext::description() const { return _renderer + ", OpenGL " + _version + " (EGL " + _platform + ")"; }
 
 osg::ref_ptr<osgViewer::GraphicsWindow> HeadlessContext::createWindow(int width, int height)
 {

@@ -70,12 +70,34 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t n)
 struct Writer
 {
     std::vector<std::uint8_t> out;
-    void bytes(const void* p, std::size_t n) { const auto* b = static_cast<const std::uint8_t*>(p); out.insert(out.end(), b, b + n); }
+    void bytes(const void* p, std::size_t n)
+    {
+        const auto* b = static_cast<const std::uint8_t*>(p);
+        out.insert(out.end(), b, b + n);
+    }
     void u8(std::uint8_t v) { out.push_back(v); }
-    void u32(std::uint32_t v) { for (int k = 0; k < 4; ++k) out.push_back(std::uint8_t(v >> (8 * k))); }
-    void f32(float v) { std::uint32_t u; std::memcpy(&u, &v, 4); u32(u); }
-    void f64(double v) { std::uint64_t u; std::memcpy(&u, &v, 8); for (int k = 0; k < 8; ++k) out.push_back(std::uint8_t(u >> (8 * k))); }
-    std::size_t begin(const char tag[4]) { bytes(tag, 4); u32(0); return out.size(); }
+    void u32(std::uint32_t v)
+    {
+        for (int k = 0; k < 4; ++k) out.push_back(std::uint8_t(v >> (8 * k)));
+    }
+    void f32(float v)
+    {
+        std::uint32_t u;
+        std::memcpy(&u, &v, 4);
+        u32(u);
+    }
+    void f64(double v)
+    {
+        std::uint64_t u;
+        std::memcpy(&u, &v, 8);
+        for (int k = 0; k < 8; ++k) out.push_back(std::uint8_t(u >> (8 * k)));
+    }
+    std::size_t begin(const char tag[4])
+    {
+        bytes(tag, 4);
+        u32(0);
+        return out.size();
+    }
     void end(std::size_t start)
     {
         const std::uint32_t n = std::uint32_t(out.size() - start);
@@ -202,7 +224,7 @@ bool ReliefMaterial::operator==(const ReliefMaterial& o) const
             shininess[f] != o.shininess[f])
             return false;
     return inherit == o.inherit && colorMode == o.colorMode && lighting == o.lighting && texture == o.texture && blend == o.blend &&
-           vertexColor == o.vertexColor;
+        vertexColor == o.vertexColor;
 }
 
 ReliefProjection ReliefView::projection() const
@@ -269,9 +291,9 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
     {
         const ReliefView& v = asset.views[i];
         const std::uint32_t parts = (v.normals.empty() ? 0u : kHasNormals) | (v.radius.empty() ? 0u : kHasRadius) |
-                                    (v.colorRGBA.empty() ? 0u : kHasColor) | (v.surface.empty() ? 0u : kHasSurface) |
-                                    (v.colorRGBA.empty() || v.vertexColorIndex.empty() ? 0u : kHasVertexColor) |
-                                    (v.colorRGBA.empty() || v.materialIndex.empty() ? 0u : kHasMaterialIndex);
+            (v.colorRGBA.empty() ? 0u : kHasColor) | (v.surface.empty() ? 0u : kHasSurface) |
+            (v.colorRGBA.empty() || v.vertexColorIndex.empty() ? 0u : kHasVertexColor) |
+            (v.colorRGBA.empty() || v.materialIndex.empty() ? 0u : kHasMaterialIndex);
         std::size_t c = w.begin("VIEW");
         w.u32(i);
         w.u32(v.kind == ReliefProjection::Kind::Orthographic ? 0u : 1u);
@@ -302,7 +324,8 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
             for (const glm::vec3& n : v.normals)
                 for (int k = 0; k < 3; ++k)
                 {
-                    if (storage & (kQuantized | kNormals8)) w.u8(std::uint8_t(std::int8_t(std::lround(std::clamp(n[k], -1.0f, 1.0f) * 127.0f))));
+                    if (storage & (kQuantized | kNormals8))
+                        w.u8(std::uint8_t(std::int8_t(std::lround(std::clamp(n[k], -1.0f, 1.0f) * 127.0f))));
                     else w.f32(n[k]);
                 }
             w.end(c);
@@ -367,7 +390,12 @@ struct AssetParser
     std::uint32_t version = 0;
     ReliefAsset asset;
     bool quantized = false, heights16 = false, normals8 = false, haveAsset = false, haveEnd = false, haveMaterials = false;
-    struct Parts { bool view = false, heights = false, normals = false, radius = false, color = false, surface = false, vertexColor = false, materialIndex = false; std::uint32_t flags = 0; };
+    struct Parts
+    {
+        bool view = false, heights = false, normals = false, radius = false, color = false, surface = false, vertexColor = false,
+             materialIndex = false;
+        std::uint32_t flags = 0;
+    };
     std::vector<Parts> seen;
 
     AssetParser(const std::uint8_t* d, std::size_t n, const std::string& fileName, bool onlyHeader, std::string& err)
@@ -392,8 +420,8 @@ struct AssetParser
             std::string tag = tagc;
             for (char& ch : tag)
                 if (ch < 32 || ch > 126) ch = '?';
-            const std::uint32_t len = std::uint32_t(data[at + 4]) | std::uint32_t(data[at + 5]) << 8 |
-                                      std::uint32_t(data[at + 6]) << 16 | std::uint32_t(data[at + 7]) << 24;
+            const std::uint32_t len = std::uint32_t(data[at + 4]) | std::uint32_t(data[at + 5]) << 8 | std::uint32_t(data[at + 6]) << 16 |
+                std::uint32_t(data[at + 7]) << 24;
             if (len > size - at - 8)
                 return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": length " + std::to_string(len) +
                             " runs past the end of the file (" + std::to_string(size) + " bytes): the file is truncated");
@@ -430,8 +458,7 @@ struct AssetParser
                 if (!r.error.empty()) return fail(r.error);
                 if (!(tag == "VIEW" ? viewHeader(r, index) : viewPart(r, tag, index))) return false;
             }
-            else
-                return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": unknown in version " + std::to_string(version));
+            else return fail("chunk '" + tag + "' at offset " + std::to_string(at) + ": unknown in version " + std::to_string(version));
             at += 8 + len;
         }
         if (!complete()) return false;
@@ -443,11 +470,9 @@ struct AssetParser
     // The magic and the version.
     bool fileHeader()
     {
-        if (size < 12)
-            return fail("header: the file is " + std::to_string(size) + " bytes, too short for a .relief header (12 bytes)");
+        if (size < 12) return fail("header: the file is " + std::to_string(size) + " bytes, too short for a .relief header (12 bytes)");
         if (std::memcmp(data, kMagic, 8) != 0) return fail("header: not a .relief file (its first 8 bytes are not \"OSGRLF\\r\\n\")");
-        version = std::uint32_t(data[8]) | std::uint32_t(data[9]) << 8 | std::uint32_t(data[10]) << 16 |
-                                      std::uint32_t(data[11]) << 24;
+        version = std::uint32_t(data[8]) | std::uint32_t(data[9]) << 8 | std::uint32_t(data[10]) << 16 | std::uint32_t(data[11]) << 24;
         if (version != 1 && version != kReliefAssetVersion)
             return fail("header: version " + std::to_string(version) + " is not supported (this library reads versions 1 to " +
                         std::to_string(kReliefAssetVersion) + ")");
@@ -481,8 +506,10 @@ struct AssetParser
         if (haveAsset) return fail("asset header (ASET): appears twice");
         haveAsset = true;
         const std::uint32_t flags = r.u32("flags");
-        if (flags & ~(version == 1 ? kQuantized : kQuantized | kIntersection | kHeights16 | kNormals8)) r.fail("unknown flags 0x" + std::to_string(flags));
-        else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8))) r.fail("flags 0x" + std::to_string(flags) + " ask for 8-bit and 16-bit heights at once");
+        if (flags & ~(version == 1 ? kQuantized : kQuantized | kIntersection | kHeights16 | kNormals8))
+            r.fail("unknown flags 0x" + std::to_string(flags));
+        else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8)))
+            r.fail("flags 0x" + std::to_string(flags) + " ask for 8-bit and 16-bit heights at once");
         quantized = flags & kQuantized;
         heights16 = flags & kHeights16;
         normals8 = quantized || (flags & kNormals8);
@@ -520,17 +547,22 @@ struct AssetParser
         if (haveMaterials) return fail("materials (MATL): appears twice");
         haveMaterials = true;
         const std::uint32_t n = r.u32("count");
-        if (n < 1 || n > kMaxMaterials) r.fail("count " + std::to_string(n) + " is out of range [1, " + std::to_string(kMaxMaterials) + "]");
+        if (n < 1 || n > kMaxMaterials)
+            r.fail("count " + std::to_string(n) + " is out of range [1, " + std::to_string(kMaxMaterials) + "]");
         for (std::uint32_t k = 0; k < n && r.error.empty(); ++k)
         {
             ReliefMaterial m;
-            const std::uint8_t inherit = r.u8("inherit"), mode = r.u8("colour mode"), lighting = r.u8("lighting"), texture = r.u8("texture");
+            const std::uint8_t inherit = r.u8("inherit"), mode = r.u8("colour mode"), lighting = r.u8("lighting"),
+                               texture = r.u8("texture");
             const std::uint8_t flags = r.u8("flags");
             const std::string which = "material " + std::to_string(k) + " ";
             if (inherit > 1) r.fail(which + "inherit is " + std::to_string(inherit) + ", expected 0 or 1");
-            else if (mode > std::uint8_t(ReliefMaterial::ColorMode::AmbientAndDiffuse)) r.fail(which + "colour mode " + std::to_string(mode) + " is unknown (0 to 5)");
-            else if (lighting > std::uint8_t(ReliefMaterial::Lighting::Off)) r.fail(which + "lighting " + std::to_string(lighting) + " is unknown (0 to 2)");
-            else if (texture > std::uint8_t(ReliefMaterial::Texture::Add)) r.fail(which + "texture " + std::to_string(texture) + " is unknown (0 to 5)");
+            else if (mode > std::uint8_t(ReliefMaterial::ColorMode::AmbientAndDiffuse))
+                r.fail(which + "colour mode " + std::to_string(mode) + " is unknown (0 to 5)");
+            else if (lighting > std::uint8_t(ReliefMaterial::Lighting::Off))
+                r.fail(which + "lighting " + std::to_string(lighting) + " is unknown (0 to 2)");
+            else if (texture > std::uint8_t(ReliefMaterial::Texture::Add))
+                r.fail(which + "texture " + std::to_string(texture) + " is unknown (0 to 5)");
             else if (flags > 1) r.fail(which + "flags 0x" + std::to_string(flags) + " are unknown (bit 0 only)");
             m.blend = flags & 1;
             m.inherit = inherit == 1;
@@ -546,7 +578,8 @@ struct AssetParser
                     {
                         const float x = r.f32(names[t]);
                         if (r.error.empty() && !(x >= -16.0f && x <= 16.0f))
-                            r.fail(which + (f ? "back " : "front ") + names[t] + " component " + std::to_string(c) + " is " + num(x) + ", expected a finite value in [-16, 16]");
+                            r.fail(which + (f ? "back " : "front ") + names[t] + " component " + std::to_string(c) + " is " + num(x) +
+                                   ", expected a finite value in [-16, 16]");
                         (*terms[t])[c] = x;
                     }
                 m.shininess[f] = r.f32("shininess");
@@ -557,7 +590,8 @@ struct AssetParser
             {
                 m.vertexColor[c] = r.f32("vertex colour");
                 if (r.error.empty() && !(m.vertexColor[c] >= -16.0f && m.vertexColor[c] <= 16.0f))
-                    r.fail(which + "vertex colour component " + std::to_string(c) + " is " + num(m.vertexColor[c]) + ", expected a finite value in [-16, 16]");
+                    r.fail(which + "vertex colour component " + std::to_string(c) + " is " + num(m.vertexColor[c]) +
+                           ", expected a finite value in [-16, 16]");
             }
             asset.materials.push_back(m);
         }
@@ -570,7 +604,8 @@ struct AssetParser
     bool viewHeader(Reader& r, std::uint32_t index)
     {
         r.field = viewField(index, "header (VIEW)");
-        if (index != asset.views.size()) return fail(r.field + ": views must come in order, expected index " + std::to_string(asset.views.size()));
+        if (index != asset.views.size())
+            return fail(r.field + ": views must come in order, expected index " + std::to_string(asset.views.size()));
         ReliefView v;
         const std::uint32_t kind = r.u32("kind");
         if (kind > 1) r.fail("kind " + std::to_string(kind) + " is neither 0 (orthographic) nor 1 (perspective)");
@@ -592,22 +627,31 @@ struct AssetParser
             for (int col = 0; col < 4; ++col)
                 for (int row = 0; row < 4; ++row) finiteMatrix = finiteMatrix && std::isfinite(v.worldToNormalized[col][row]);
             const double det = finiteMatrix ? glm::determinant(v.worldToNormalized) : 0.0;
-            if (!finiteMatrix || !(std::fabs(det) > 1e-300) || !std::isfinite(det)) r.fail("world-to-normalized matrix is not finite and invertible");
+            if (!finiteMatrix || !(std::fabs(det) > 1e-300) || !std::isfinite(det))
+                r.fail("world-to-normalized matrix is not finite and invertible");
             else if (w < 1 || h < 1 || w > kMaxSize || h > kMaxSize)
                 r.fail("size " + std::to_string(w) + "x" + std::to_string(h) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
-            else if (parts & ~(version == 1 ? kHasNormals | kHasRadius | kHasColor
-                                            : kHasNormals | kHasRadius | kHasColor | kHasSurface | kHasVertexColor | kHasMaterialIndex))
+            else if (parts &
+                     ~(version == 1 ? kHasNormals | kHasRadius | kHasColor
+                                    : kHasNormals | kHasRadius | kHasColor | kHasSurface | kHasVertexColor | kHasMaterialIndex))
                 r.fail("unknown parts 0x" + std::to_string(parts));
-            else if ((parts & (kHasVertexColor | kHasMaterialIndex)) && !(parts & kHasColor)) r.fail("vertex colour or material index without the colour part");
-            else if ((parts & kHasVertexColor) && (parts & kHasMaterialIndex)) r.fail("both vertex colour and material index (at most one)");
+            else if ((parts & (kHasVertexColor | kHasMaterialIndex)) && !(parts & kHasColor))
+                r.fail("vertex colour or material index without the colour part");
+            else if ((parts & kHasVertexColor) && (parts & kHasMaterialIndex))
+                r.fail("both vertex colour and material index (at most one)");
             else if ((parts & kHasColor) && (cw < 1 || ch < 1 || cw > kMaxSize || ch > kMaxSize))
-                r.fail("colour size " + std::to_string(cw) + "x" + std::to_string(ch) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
+                r.fail("colour size " + std::to_string(cw) + "x" + std::to_string(ch) + " is out of range [1, " + std::to_string(kMaxSize) +
+                       "]");
             else if (!(parts & kHasColor) && (cw || ch)) r.fail("colour size given but no colour part");
             else if ((nw == 0) != (nh == 0) || nw > kMaxSize || nh > kMaxSize)
-                r.fail("normal size " + std::to_string(nw) + "x" + std::to_string(nh) + " is neither 0x0 (the height size) nor in [1, " + std::to_string(kMaxSize) + "]");
-            else if (!std::isfinite(v.texelSize) || v.texelSize < 0.0) r.fail("texel size " + num(v.texelSize) + " is not a finite value >= 0");
-            else if (!std::isfinite(v.maxDiscrepancy) || v.maxDiscrepancy < 0.0) r.fail("max discrepancy " + num(v.maxDiscrepancy) + " is not a finite value >= 0");
-            else if (!(v.radiusEpsilon >= 0.0 && v.radiusEpsilon <= 1.0)) r.fail("radius epsilon " + num(v.radiusEpsilon) + " is out of range [0, 1]");
+                r.fail("normal size " + std::to_string(nw) + "x" + std::to_string(nh) + " is neither 0x0 (the height size) nor in [1, " +
+                       std::to_string(kMaxSize) + "]");
+            else if (!std::isfinite(v.texelSize) || v.texelSize < 0.0)
+                r.fail("texel size " + num(v.texelSize) + " is not a finite value >= 0");
+            else if (!std::isfinite(v.maxDiscrepancy) || v.maxDiscrepancy < 0.0)
+                r.fail("max discrepancy " + num(v.maxDiscrepancy) + " is not a finite value >= 0");
+            else if (!(v.radiusEpsilon >= 0.0 && v.radiusEpsilon <= 1.0))
+                r.fail("radius epsilon " + num(v.radiusEpsilon) + " is out of range [0, 1]");
             else if (!(v.inset >= 0.0 && v.inset < 0.5)) r.fail("inset " + num(v.inset) + " is out of range [0, 0.5)");
         }
         if (!r.error.empty()) return fail(r.error);
@@ -661,7 +705,8 @@ struct AssetParser
                     {
                         const float h = readDepth("height");
                         if (!std::isfinite(h) || h < 0.0f || h > 1.0f)
-                            r.fail("texel (" + std::to_string(i) + ", " + std::to_string(j) + ") is " + num(h) + ", expected a finite value in [0, 1]");
+                            r.fail("texel (" + std::to_string(i) + ", " + std::to_string(j) + ") is " + num(h) +
+                                   ", expected a finite value in [0, 1]");
                         v.heights.at(i, j) = h;
                     }
         }
@@ -722,8 +767,8 @@ struct AssetParser
             ps.materialIndex = true;
             const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight;
             if (r.n - r.at != bytes)
-                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
-                       std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " u8");
+                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " + std::to_string(v.colorWidth) +
+                       "x" + std::to_string(v.colorHeight) + " u8");
             else
             {
                 v.materialIndex.assign(r.p + r.at, r.p + r.n);
@@ -738,8 +783,8 @@ struct AssetParser
             ps.vertexColor = true;
             const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
             if (r.n - r.at != bytes)
-                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
-                       std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA8");
+                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " + std::to_string(v.colorWidth) +
+                       "x" + std::to_string(v.colorHeight) + " RGBA8");
             else
             {
                 v.vertexColorIndex.assign(r.p + r.at, r.p + r.n);
@@ -754,8 +799,8 @@ struct AssetParser
             ps.color = true;
             const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
             if (r.n - r.at != bytes)
-                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " +
-                       std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA8");
+                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " + std::to_string(v.colorWidth) +
+                       "x" + std::to_string(v.colorHeight) + " RGBA8");
             else
             {
                 v.colorRGBA.assign(r.p + r.at, r.p + r.n);
@@ -781,14 +826,15 @@ struct AssetParser
             if ((ps.flags & kHasNormals) && !ps.normals) return fail(viewField(index, "normals (NORM)") + ": missing");
             if ((ps.flags & kHasRadius) && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing");
             if ((ps.flags & kHasColor) && !ps.color) return fail(viewField(index, "colour (COLR)") + ": missing");
-            if (robust && !ps.radius) return fail(viewField(index, "safety radius (RADI)") + ": missing, but the asset lists the robust method");
+            if (robust && !ps.radius)
+                return fail(viewField(index, "safety radius (RADI)") + ": missing, but the asset lists the robust method");
             if ((ps.flags & kHasSurface) && !ps.surface) return fail(viewField(index, "surface (SURF)") + ": missing");
             if ((ps.flags & kHasVertexColor) && !ps.vertexColor) return fail(viewField(index, "vertex colour (VCOL)") + ": missing");
             if ((ps.flags & kHasMaterialIndex) && !ps.materialIndex) return fail(viewField(index, "material index (MIDX)") + ": missing");
             for (std::uint8_t m : asset.views[i].materialIndex)
                 if (m >= std::max<std::size_t>(1, asset.materials.size()))
-                    return fail(viewField(index, "material index (MIDX)") + ": names material " + std::to_string(m) + ", but the asset has " +
-                                std::to_string(asset.materials.size()) + " materials");
+                    return fail(viewField(index, "material index (MIDX)") + ": names material " + std::to_string(m) +
+                                ", but the asset has " + std::to_string(asset.materials.size()) + " materials");
             if (ps.vertexColor)
             {
                 const std::vector<std::uint8_t>& vc = asset.views[i].vertexColorIndex;
@@ -806,8 +852,7 @@ struct AssetParser
     }
 };
 
-bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& result, std::string& error,
-           bool headerOnly)
+bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& result, std::string& error, bool headerOnly)
 {
     AssetParser parser(data, size, name, headerOnly, error);
     return parser.run(result);
@@ -832,14 +877,12 @@ bool readFile(const std::string& path, std::vector<std::uint8_t>& bytes, std::st
 
 }
 
-bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& asset,
-                      std::string& error)
+bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& asset, std::string& error)
 {
     return parse(data, size, name, asset, error, false);
 }
 
-bool parseReliefAssetHeader(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& asset,
-                            std::string& error)
+bool parseReliefAssetHeader(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& asset, std::string& error)
 {
     return parse(data, size, name, asset, error, true);
 }
@@ -864,8 +907,9 @@ bool checkReliefAssetTarget(const std::string& path, std::string& error)
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     if (ext != ".relief")
     {
-        error = path + ": not a .relief name (a relief asset is written in its own format; convert it afterwards, "
-                       "e.g. osgconv x.relief x.osgt); nothing written";
+        error = path +
+            ": not a .relief name (a relief asset is written in its own format; convert it afterwards, "
+            "e.g. osgconv x.relief x.osgt); nothing written";
         return false;
     }
     std::error_code ec;
@@ -905,7 +949,8 @@ bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, const R
     if (!checkReliefAssetTarget(path, error)) return false;
     if (asset.materials.size() > kMaxMaterials)
     {
-        error = path + ": " + std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials) + "; nothing written";
+        error = path + ": " + std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials) +
+            "; nothing written";
         return false;
     }
     for (std::size_t i = 0; i < asset.views.size(); ++i)
@@ -918,22 +963,36 @@ bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, const R
             return false;
         };
         if (!bad.empty()) return refuse("heights: " + bad);
-        const std::size_t normalTexels = v.normalWidth ? std::size_t(v.normalWidth) * std::size_t(std::max(0, v.normalHeight)) : v.heights.size();
+        const std::size_t normalTexels =
+            v.normalWidth ? std::size_t(v.normalWidth) * std::size_t(std::max(0, v.normalHeight)) : v.heights.size();
         if ((v.normalWidth == 0) != (v.normalHeight == 0) || v.normalWidth < 0 || v.normalHeight < 0)
-            return refuse("normal size " + std::to_string(v.normalWidth) + "x" + std::to_string(v.normalHeight) + " is neither 0x0 nor positive");
-        if (!v.normals.empty() && v.normals.size() != normalTexels) return refuse("normals: count " + std::to_string(v.normals.size()) + " differs from the normal texel count " + std::to_string(normalTexels));
-        if (!v.radius.empty() && v.radius.size() != v.heights.size()) return refuse("safety radius: count " + std::to_string(v.radius.size()) + " differs from the texel count " + std::to_string(v.heights.size()));
-        if (!v.surface.empty() && v.surface.size() != normalTexels) return refuse("surface: count " + std::to_string(v.surface.size()) + " differs from the normal texel count " + std::to_string(normalTexels));
+            return refuse("normal size " + std::to_string(v.normalWidth) + "x" + std::to_string(v.normalHeight) +
+                          " is neither 0x0 nor positive");
+        if (!v.normals.empty() && v.normals.size() != normalTexels)
+            return refuse("normals: count " + std::to_string(v.normals.size()) + " differs from the normal texel count " +
+                          std::to_string(normalTexels));
+        if (!v.radius.empty() && v.radius.size() != v.heights.size())
+            return refuse("safety radius: count " + std::to_string(v.radius.size()) + " differs from the texel count " +
+                          std::to_string(v.heights.size()));
+        if (!v.surface.empty() && v.surface.size() != normalTexels)
+            return refuse("surface: count " + std::to_string(v.surface.size()) + " differs from the normal texel count " +
+                          std::to_string(normalTexels));
         for (std::size_t t = 3; t < v.vertexColorIndex.size(); t += 4)
             if (v.vertexColorIndex[t] >= std::max<std::size_t>(1, asset.materials.size()))
-                return refuse("vertex colour: texel " + std::to_string(t / 4) + " names material " + std::to_string(v.vertexColorIndex[t]) + " of " + std::to_string(asset.materials.size()));
+                return refuse("vertex colour: texel " + std::to_string(t / 4) + " names material " + std::to_string(v.vertexColorIndex[t]) +
+                              " of " + std::to_string(asset.materials.size()));
         for (std::uint8_t m : v.materialIndex)
-            if (m >= std::max<std::size_t>(1, asset.materials.size())) return refuse("material index: names material " + std::to_string(m) + " of " + std::to_string(asset.materials.size()));
-        if (!v.materialIndex.empty() && v.materialIndex.size() * 4 != v.colorRGBA.size()) return refuse("material index: " + std::to_string(v.materialIndex.size()) + " bytes, not one per colour texel");
+            if (m >= std::max<std::size_t>(1, asset.materials.size()))
+                return refuse("material index: names material " + std::to_string(m) + " of " + std::to_string(asset.materials.size()));
+        if (!v.materialIndex.empty() && v.materialIndex.size() * 4 != v.colorRGBA.size())
+            return refuse("material index: " + std::to_string(v.materialIndex.size()) + " bytes, not one per colour texel");
         if (!v.materialIndex.empty() && !v.vertexColorIndex.empty()) return refuse("both vertex colour and material index (at most one)");
-        if (!v.vertexColorIndex.empty() && v.vertexColorIndex.size() != v.colorRGBA.size()) return refuse("vertex colour: " + std::to_string(v.vertexColorIndex.size()) + " bytes, not the colour's " + std::to_string(v.colorRGBA.size()));
+        if (!v.vertexColorIndex.empty() && v.vertexColorIndex.size() != v.colorRGBA.size())
+            return refuse("vertex colour: " + std::to_string(v.vertexColorIndex.size()) + " bytes, not the colour's " +
+                          std::to_string(v.colorRGBA.size()));
         if (!v.colorRGBA.empty() && v.colorRGBA.size() != std::size_t(v.colorWidth) * v.colorHeight * 4)
-            return refuse("colour: " + std::to_string(v.colorRGBA.size()) + " bytes for " + std::to_string(v.colorWidth) + "x" + std::to_string(v.colorHeight) + " RGBA");
+            return refuse("colour: " + std::to_string(v.colorRGBA.size()) + " bytes for " + std::to_string(v.colorWidth) + "x" +
+                          std::to_string(v.colorHeight) + " RGBA");
     }
     const std::vector<std::uint8_t> bytes = encodeReliefAsset(asset, options);
     const std::string tmp = path + ".tmp." + std::to_string(::getpid());

@@ -38,12 +38,12 @@ const char* bakeLayoutName(BakeLayout layout)
 {
     switch (layout)
     {
-        case BakeLayout::Box: return "box";
-        case BakeLayout::Frustum: return "frustum";
-        case BakeLayout::Cube6: return "cube6";
-        case BakeLayout::Box6: return "box6";
-        case BakeLayout::Auto: return "auto";
-        case BakeLayout::Hull: return "hull";
+    case BakeLayout::Box: return "box";
+    case BakeLayout::Frustum: return "frustum";
+    case BakeLayout::Cube6: return "cube6";
+    case BakeLayout::Box6: return "box6";
+    case BakeLayout::Auto: return "auto";
+    case BakeLayout::Hull: return "hull";
     }
     return "unknown";
 }
@@ -51,7 +51,11 @@ const char* bakeLayoutName(BakeLayout layout)
 bool parseBakeLayout(const std::string& name, BakeLayout& layout)
 {
     for (BakeLayout l : {BakeLayout::Box, BakeLayout::Frustum, BakeLayout::Cube6, BakeLayout::Box6, BakeLayout::Auto, BakeLayout::Hull})
-        if (name == bakeLayoutName(l)) { layout = l; return true; }
+        if (name == bakeLayoutName(l))
+        {
+            layout = l;
+            return true;
+        }
     return false;
 }
 
@@ -61,9 +65,8 @@ std::string BakeReport::text() const
     s << "renderer: " << renderer << "\n";
     if (!layout.empty()) s << "layout: " << layout << "\n";
     for (const View& v : views)
-        s << "view " << v.name << ": " << v.resolution << "^2 heights, " << v.colorResolution << "^2 colour, texel "
-          << v.texelSize << ", max discrepancy " << v.maxDiscrepancy << ", coverage " << 100.0 * v.coverage << "%, "
-          << v.bytes << " bytes\n";
+        s << "view " << v.name << ": " << v.resolution << "^2 heights, " << v.colorResolution << "^2 colour, texel " << v.texelSize
+          << ", max discrepancy " << v.maxDiscrepancy << ", coverage " << 100.0 * v.coverage << "%, " << v.bytes << " bytes\n";
     for (const std::string& c : candidates) s << "candidate " << c << "\n";
     for (const std::string& l : leftOut) s << "left out: " << l << "\n";
     s << "time: " << gpuSeconds << " s GPU render, " << cpuSeconds << " s CPU precompute, " << measureSeconds
@@ -105,7 +108,6 @@ public:
     }
 };
 
-
 // A pre-render FBO camera whose depth buffer receives w = h(u, v): the projection is the view's
 // world-to-normalized map followed by [0,1]^3 -> [-1,1]^3, the test keeps the greatest depth.
 osg::ref_ptr<osg::Camera> passCamera(const glm::dmat4& worldToNormalized, int w, int h)
@@ -131,7 +133,6 @@ osg::ref_ptr<osg::Camera> passCamera(const glm::dmat4& worldToNormalized, int w,
     ss->setMode(GL_ALPHA_TEST, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
     return cam;
 }
-
 
 struct PlannedView
 {
@@ -215,8 +216,12 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
                 mx = glm::max(mx, q);
             }
             // The same margin of texels as the axis views, across the view.
-            const double mu = (mx.x - mn.x) * 2.5 / std::max(1.0, o.depthResolution - 5.0), mv = (mx.y - mn.y) * 2.5 / std::max(1.0, o.depthResolution - 5.0);
-            mn.x -= mu; mx.x += mu; mn.y -= mv; mx.y += mv;
+            const double mu = (mx.x - mn.x) * 2.5 / std::max(1.0, o.depthResolution - 5.0),
+                         mv = (mx.y - mn.y) * 2.5 / std::max(1.0, o.depthResolution - 5.0);
+            mn.x -= mu;
+            mx.x += mu;
+            mn.y -= mv;
+            mx.y += mv;
             const glm::dvec3 origin = mn.x * du + mn.y * dv + mn.z * d;
             std::ostringstream name;
             for (int a = 0; a < 3; ++a)
@@ -238,7 +243,8 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
     else if (layout == BakeLayout::Frustum)
     {
         const FrustumSpec& f = o.frustum;
-        views.push_back({"frustum", ReliefProjection::reverseFrustum(f.baseCentre, f.uEdge * pad, f.vEdge * pad, f.normal, f.apexDistance, f.height)});
+        views.push_back(
+            {"frustum", ReliefProjection::reverseFrustum(f.baseCentre, f.uEdge * pad, f.vEdge * pad, f.normal, f.apexDistance, f.height)});
     }
     else
     {
@@ -270,19 +276,19 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
             const double s = half[axis], su = half[(axis + 1) % 3], sv = half[(axis + 2) % 3];
             const double d0 = s / 8.0;
             // The base is the far face scaled down to the base's distance from the apex.
-            views.push_back({names[k],
-                             ReliefProjection::reverseFrustum(c + d0 * n, u * (2.0 * su * d0 / s) * pad, v * (2.0 * sv * d0 / s) * pad, n, d0, s - d0),
-                             true});
+            views.push_back(
+                {names[k],
+                 ReliefProjection::reverseFrustum(c + d0 * n, u * (2.0 * su * d0 / s) * pad, v * (2.0 * sv * d0 / s) * pad, n, d0, s - d0),
+                 true});
         }
     }
     return views;
 }
 
-
 struct Rendered
 {
     Heightfield heights{1, 1};
-    std::vector<float> surface;         ///< hull views: the visible depth per texel
+    std::vector<float> surface; ///< hull views: the visible depth per texel
     std::vector<glm::vec3> normals;
     std::vector<std::uint8_t> rgba, vci;
     int colorRes = 0;
@@ -301,8 +307,8 @@ int colorSupersample(int n) { return std::clamp(1024 / std::max(1, n), 1, 4); }
 // covered share; the vertex colour likewise, the material index of the most samples; the normal
 // the mean over the covered samples, the surface their largest depth.
 void boxFilterColor(const std::uint8_t* color, const std::uint8_t* vci, const float* normals, const float* depth, int n, int s,
-                     std::vector<std::uint8_t>& rgba, std::vector<std::uint8_t>& outVci, std::vector<glm::vec3>* outNormals,
-                     std::vector<float>* outSurface)
+                    std::vector<std::uint8_t>& rgba, std::vector<std::uint8_t>& outVci, std::vector<glm::vec3>* outNormals,
+                    std::vector<float>* outSurface)
 {
     const int S = n * s;
     rgba.assign(std::size_t(n) * n * 4, 0);
@@ -375,7 +381,11 @@ void conservativeHeights(const float* depth, const float* normals, int n, int s,
             int at = b0;
             for (int a = a0; a <= a1; ++a) m = std::max(m, depth[std::size_t(y) * S + a]);
             for (int a = b0; a <= b1; ++a)
-                if (depth[std::size_t(y) * S + a] > o) { o = depth[std::size_t(y) * S + a]; at = a; }
+                if (depth[std::size_t(y) * S + a] > o)
+                {
+                    o = depth[std::size_t(y) * S + a];
+                    at = a;
+                }
             rowSupport[std::size_t(y) * n + i] = m;
             rowOwn[std::size_t(y) * n + i] = o;
             rowOwnAt[std::size_t(y) * n + i] = at;
@@ -452,8 +462,8 @@ std::vector<glm::dvec3> meshSamples(const std::vector<glm::dvec3>& corners)
     return s;
 }
 
-
-bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out, std::string& error);
+bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out,
+                  std::string& error);
 double score(const FidelitySummary& s);
 
 // Stage 1 of a bake: renders views of the prepared scene, heights (depth) and normals in one
@@ -463,7 +473,8 @@ double score(const FidelitySummary& s);
 class ViewRenderer
 {
 public:
-    ViewRenderer(HeadlessContext* context, const BakeOptions& o, const detail::BakeScene& scene) : _context(context), _o(o), _graph(scene.graph)
+    ViewRenderer(HeadlessContext* context, const BakeOptions& o, const detail::BakeScene& scene)
+        : _context(context), _o(o), _graph(scene.graph)
     {
         _program = detail::bakeProgram();
         // Blended parts below half opacity are seen through; an object all of glass keeps them.
@@ -474,8 +485,9 @@ public:
         _points = new osg::Group;
         _lines->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::LINE),
                                                             osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-        _points->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::POINT),
-                                                             osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        _points->getOrCreateStateSet()->setAttributeAndModes(
+            new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::POINT),
+            osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
         _points->getOrCreateStateSet()->setAttributeAndModes(new osg::Point(1.0f), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
         _lines->addChild(_graph.get());
         _points->addChild(_graph.get());
@@ -522,7 +534,8 @@ public:
                     const std::size_t t = std::size_t(j) * n + i;
                     const float h = std::clamp(d[t], 0.0f, 1.0f);
                     r.heights.at(i, j) = std::isfinite(h) ? h : 0.0f;
-                    if (heightNormals) r.normals[t] = nm[4 * t + 3] > 0.0f ? glm::vec3(nm[4 * t], nm[4 * t + 1], nm[4 * t + 2]) : glm::vec3(0.0f);
+                    if (heightNormals)
+                        r.normals[t] = nm[4 * t + 3] > 0.0f ? glm::vec3(nm[4 * t], nm[4 * t + 1], nm[4 * t + 2]) : glm::vec3(0.0f);
                     const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
                     if (border && r.heights.at(i, j) > 0.0f) ++r.borderTexels;
                 }
@@ -535,8 +548,8 @@ public:
             // Normals (and a hull view's surface) are shading data: at the colour resolution.
             r.colorRes = _o.colorResolution;
             boxFilterColor(color->data(), vci->data(), reinterpret_cast<const float*>(colorNormals->data()),
-                            reinterpret_cast<const float*>(colorDepth->data()), r.colorRes, cs, r.rgba, r.vci,
-                            _o.normals ? &r.normals : nullptr, view.hull ? &r.surface : nullptr);
+                           reinterpret_cast<const float*>(colorDepth->data()), r.colorRes, cs, r.rgba, r.vci,
+                           _o.normals ? &r.normals : nullptr, view.hull ? &r.surface : nullptr);
             r.normalRes = r.colorRes;
         }
         return true;
@@ -579,8 +592,7 @@ private:
             p.normals->setInternalTextureFormat(GL_RGBA32F_ARB);
             p.heightCam->attach(osg::Camera::COLOR_BUFFER, p.normals.get());
         }
-        else
-            p.heightCam->attach(osg::Camera::COLOR_BUFFER, GL_RGBA8);
+        else p.heightCam->attach(osg::Camera::COLOR_BUFFER, GL_RGBA8);
         p.heightCam->getOrCreateStateSet()->setAttributeAndModes(_program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
         p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 0));
         p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", _blendThreshold));
@@ -608,7 +620,8 @@ private:
             p.colorCam->attach(osg::Camera::COLOR_BUFFER1, p.vci.get());
             p.colorCam->attach(osg::Camera::COLOR_BUFFER2, p.colorNormals.get());
             p.colorCam->attach(osg::Camera::DEPTH_BUFFER, p.colorDepth.get());
-            p.colorCam->getOrCreateStateSet()->setAttributeAndModes(_program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+            p.colorCam->getOrCreateStateSet()->setAttributeAndModes(_program.get(),
+                                                                    osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
             p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 1));
             p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", _blendThreshold));
             p.colorCam->addChild(_graph.get());
@@ -643,7 +656,10 @@ struct BakeJob
     osg::BoundingBox bb;
     std::size_t dropped;
 
-    void progress(const std::string& stage, double f) const { if (o.progress) o.progress(stage, f); }
+    void progress(const std::string& stage, double f) const
+    {
+        if (o.progress) o.progress(stage, f);
+    }
     bool run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std::string& error) const;
 
     // Stage 2: each view's largest distance from the mesh samples it holds (a hull: how far
@@ -717,7 +733,11 @@ std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<P
             double score = std::max({-nq.x, nq.x - 1.0, -nq.y, nq.y - 1.0});
             if (nq.z < 0.0) score = std::max(score, -nq.z);
             if (nq.z > 1.0) score = std::max(score, nq.z - 1.0);
-            if (std::isfinite(score) && score < best) { best = score; owner = int(k); }
+            if (std::isfinite(score) && score < best)
+            {
+                best = score;
+                owner = int(k);
+            }
         }
         return owner;
     };
@@ -758,7 +778,11 @@ std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<P
                 const glm::dvec3 nq = plan[k].projection.toNormalized(samples[q]);
                 const Rendered& r = rendered[k];
                 const double gap = (r.heights.sampleUV(nq.x, nq.y) - nq.z) * depthScale(k);
-                if (gap < inside) { inside = gap; tightest = int(k); }
+                if (gap < inside)
+                {
+                    inside = gap;
+                    tightest = int(k);
+                }
                 const int sres = r.normalRes ? r.normalRes : o.depthResolution;
                 const int i = std::clamp(int(nq.x * sres), 0, sres - 1);
                 const int j = std::clamp(int(nq.y * sres), 0, sres - 1);
@@ -770,14 +794,19 @@ std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<P
         }
     });
     for (std::size_t q = 0; q < samples.size(); ++q)
-        if (sampleOwner[q] >= 0) discrepancy[std::size_t(sampleOwner[q])] = std::max(discrepancy[std::size_t(sampleOwner[q])], sampleGap[q]);
+        if (sampleOwner[q] >= 0)
+            discrepancy[std::size_t(sampleOwner[q])] = std::max(discrepancy[std::size_t(sampleOwner[q])], sampleGap[q]);
     if (hull)
     {
         // The hull is conservative by construction; say so if it is not.
         std::vector<std::size_t> cuts(plan.size(), 0);
         std::size_t cut = 0;
         for (int k : sampleCut)
-            if (k >= 0) { ++cuts[std::size_t(k)]; ++cut; }
+            if (k >= 0)
+            {
+                ++cuts[std::size_t(k)];
+                ++cut;
+            }
         if (cut)
         {
             std::ostringstream t;
@@ -874,7 +903,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         rv.maxDiscrepancy = v.maxDiscrepancy;
         rv.coverage = coverage;
         rv.bytes = v.heights.size() * 4 + v.surface.size() * 4 + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size() +
-                   v.vertexColorIndex.size() + v.materialIndex.size();
+            v.vertexColorIndex.size() + v.materialIndex.size();
         report.views.push_back(rv);
         asset.views.push_back(std::move(v));
     }
@@ -928,11 +957,13 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
             report = std::move(candidateReport);
         }
     }
-    report.leftOut.push_back(std::string("diagonal views but those about ") + about[best] + ": the hull with them renders closest to the mesh (mean PSNR over the 14 directions: " + scores + ")");
+    report.leftOut.push_back(std::string("diagonal views but those about ") + about[best] +
+                             ": the hull with them renders closest to the mesh (mean PSNR over the 14 directions: " + scores + ")");
     return true;
 }
 
-bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out, std::string& error)
+bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out,
+                  std::string& error)
 {
     osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
     if (!imposter->setAsset(asset, error)) return false;
@@ -975,11 +1006,15 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     };
     if (!_context.valid()) return fail("no GL context");
     if (!node) return fail("no node to bake");
-    if (o.depthResolution < 2 || o.depthResolution > 8192) return fail("depthResolution " + std::to_string(o.depthResolution) + " is out of range [2, 8192]");
-    if (o.colorResolution < 0 || o.colorResolution > 8192) return fail("colorResolution " + std::to_string(o.colorResolution) + " is out of range [0, 8192]");
+    if (o.depthResolution < 2 || o.depthResolution > 8192)
+        return fail("depthResolution " + std::to_string(o.depthResolution) + " is out of range [2, 8192]");
+    if (o.colorResolution < 0 || o.colorResolution > 8192)
+        return fail("colorResolution " + std::to_string(o.colorResolution) + " is out of range [0, 8192]");
     if (!(o.epsilon >= 0.0 && o.epsilon <= 1.0)) return fail("epsilon " + std::to_string(o.epsilon) + " is out of range [0, 1]");
-    if (o.measureDiameter < 8 || o.measureDiameter > 4096) return fail("measureDiameter " + std::to_string(o.measureDiameter) + " is out of range [8, 4096]");
-    if (o.measureSupersample < 1 || o.measureSupersample > 8) return fail("measureSupersample " + std::to_string(o.measureSupersample) + " is out of range [1, 8]");
+    if (o.measureDiameter < 8 || o.measureDiameter > 4096)
+        return fail("measureDiameter " + std::to_string(o.measureDiameter) + " is out of range [8, 4096]");
+    if (o.measureSupersample < 1 || o.measureSupersample > 8)
+        return fail("measureSupersample " + std::to_string(o.measureSupersample) + " is out of range [1, 8]");
 
     // Bounds from the finite vertices only: NaN or infinite ones are reported, not baked.
     CollectTriangles collect;
@@ -991,7 +1026,11 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
         bool ok = true;
         for (int k = 0; k < 3; ++k)
             for (int a = 0; a < 3; ++a) ok = ok && std::isfinite(collect.corners[t + k][a]);
-        if (!ok) { ++dropped; continue; }
+        if (!ok)
+        {
+            ++dropped;
+            continue;
+        }
         corners.insert(corners.end(), collect.corners.begin() + t, collect.corners.begin() + t + 3);
     }
     if (corners.empty())
@@ -1021,7 +1060,14 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     else
     {
         // Bake each candidate, render it against the mesh, keep the best within the budget.
-        struct Candidate { BakeLayout layout; ReliefAsset asset; BakeReport report; std::size_t bytes = 0; double score = 0.0; };
+        struct Candidate
+        {
+            BakeLayout layout;
+            ReliefAsset asset;
+            BakeReport report;
+            std::size_t bytes = 0;
+            double score = 0.0;
+        };
         std::vector<Candidate> done;
         std::string firstError;
         for (BakeLayout l : {BakeLayout::Hull, BakeLayout::Box})
@@ -1083,8 +1129,9 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
         const FidelitySummary& f = report.fidelity;
         report.poor = f.worstCoverageMismatch > 0.02 || f.worstPsnr < 25.0;
         report.verdict = (report.poor ? "POOR: " : "good: ") + figures(f, o) +
-                         (report.poor ? "; the imposter will not look like its mesh from every side (limits: 2% coverage mismatch, 25 dB, worst direction)"
-                                      : "");
+            (report.poor
+                 ? "; the imposter will not look like its mesh from every side (limits: 2% coverage mismatch, 25 dB, worst direction)"
+                 : "");
         if (report.poor) OSG_WARN << "osgRelief::ReliefBaker: " << report.verdict << std::endl;
         if (report.poor && o.strict) return fail("the bake is poor (strict): " + report.verdict);
     }

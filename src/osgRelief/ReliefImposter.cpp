@@ -178,8 +178,7 @@ osg::ref_ptr<osg::Texture2D> materialTexture(const std::vector<ReliefMaterial>& 
                 q[12 + k] = k < 3 ? x.specular[f][k] : x.shininess[f];
             }
         }
-        const float tail[8] = {x.blend ? 1.0f : 0.0f, 0.0f, 0.0f, 0.0f, x.vertexColor.r, x.vertexColor.g, x.vertexColor.b,
-                               x.vertexColor.a};
+        const float tail[8] = {x.blend ? 1.0f : 0.0f, 0.0f, 0.0f, 0.0f, x.vertexColor.r, x.vertexColor.g, x.vertexColor.b, x.vertexColor.a};
         std::copy(tail, tail + 8, d + 36);
     }
     osg::ref_ptr<osg::Texture2D> t = new osg::Texture2D(image.get());
