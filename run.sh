@@ -19,7 +19,8 @@ BUILD_TYPE=${BUILD_TYPE:-RelWithDebInfo}
 
 # Debian bookworm packages only (doc/design.md, Product and dependencies). openimageio-tools is there because
 # OpenImageIO's CMake package refers to its programs; gnuplot-nox draws the report's plot;
-# unzip opens the fidelity corpus's catalogues.
+# unzip opens the fidelity corpus's catalogues; GNU parallel runs osgreliefize's shards side by side
+# in the builder's test (the way a user spreads a bake over a batch system).
 PACKAGES=(
   build-essential cmake pkg-config
   libopenscenegraph-dev openscenegraph
@@ -28,7 +29,7 @@ PACKAGES=(
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev
   libgtest-dev libbenchmark-dev
   gnuplot-nox
-  unzip
+  unzip parallel
 )
 
 log() { printf '==> %s\n' "$*"; }

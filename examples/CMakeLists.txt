@@ -17,3 +17,8 @@ target_link_libraries(osgreliefcity PRIVATE osgRelief::osgRelief osgReliefScenes
                       -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
 target_compile_options(osgreliefcity PRIVATE ${OSGRELIEF_WARNINGS})
 install(TARGETS osgreliefcity RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(osgreliefize osgreliefize/osgreliefize.cpp)
+target_link_libraries(osgreliefize PRIVATE osgRelief::osgRelief -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
+target_compile_options(osgreliefize PRIVATE ${OSGRELIEF_WARNINGS})
+install(TARGETS osgreliefize RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -9,7 +9,7 @@ add_custom_command(OUTPUT ${OSGRELIEF_EMBEDDED}
     COMMENT "Embedding shaders")
 
 set(OSGRELIEF_PUBLIC_HEADERS
-    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext ReliefAsset ReliefBaker ShaderSource ReliefImposter ReliefLOD FidelityMeter)
+    Export Version Heightfield Intersection MinMaxPyramid SafetyRadius ReliefProjection HeadlessContext ReliefAsset ReliefBaker ShaderSource ReliefImposter ReliefLOD ReliefLODBuilder FidelityMeter)
 
 add_library(osgRelief SHARED
     Version.cpp
@@ -29,6 +29,7 @@ add_library(osgRelief SHARED
     ReliefImposterSerializer.cpp
     ReliefLOD.cpp
     ReliefLODSerializer.cpp
+    ReliefLODBuilder.cpp
     FidelityMeter.cpp
     BakeScene.cpp
     ${OSGRELIEF_EMBEDDED}

@@ -15,7 +15,7 @@ run(${CMAKE_COMMAND} -E env LD_LIBRARY_PATH=${prefix}/lib ${WORK_DIR}/build/cons
 
 # The installed programs and plugins run with no LD_LIBRARY_PATH: their RUNPATH finds
 # libosgRelief in the prefix.
-foreach(program osgreliefbake osgreliefbench osgreliefcity)
+foreach(program osgreliefbake osgreliefbench osgreliefcity osgreliefize)
   execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=LD_LIBRARY_PATH ${prefix}/bin/${program} --help
                   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc MATCHES "^[0-9]+$" OR rc GREATER 2 OR "${err}" MATCHES "error while loading shared libraries")
