@@ -234,6 +234,21 @@ TEST(ReliefLODBuilder, BadScenesAreReportedAndTheRestGoesOn)
     ASSERT_EQ(root->getChild(0)->asGroup()->getNumChildren(), 1u);
     EXPECT_NE(dynamic_cast<ReliefLOD*>(root->getChild(0)->asGroup()->getChild(0)), nullptr);
 
+    // A cycle in a scene without transforms (whose root would be the one object): no bound of it
+    // is taken, nothing hangs, the cycle is said.
+    {
+        osg::ref_ptr<osg::Group> top = new osg::Group, c = new osg::Group;
+        top->addChild(archetype(3).get());
+        top->addChild(c.get());
+        c->addChild(top.get());
+        ReliefLODBuilderReport r;
+        osg::ref_ptr<osg::Node> o2 = ReliefLODBuilder(quick(cache.path.string())).build(top.get(), r, error);
+        c->removeChildren(0, 1);
+        ASSERT_TRUE(o2.valid()) << error;
+        EXPECT_NE(r.text().find("cycle"), std::string::npos) << r.text();
+        EXPECT_EQ(r.baked + r.cached, 1) << "the archetype beside the cycle is still an object: " << r.text();
+    }
+
     // An unusable cache: refused before anything is baked, and the scene is untouched.
     const fs::path file = cache.path / "not-a-folder";
     fs::create_directories(cache.path);

@@ -195,6 +195,26 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
     auto leave = [&](osg::Node* n, osg::Node* parent, const std::string& why) {
         if (said.insert({n, why}).second) report.leftAsMesh.push_back(nodeLabel(n, parent) + ": " + why);
     };
+    // Nodes whose subgraph holds a cycle: never measured (a bound or a visitor would not end),
+    // only searched, and the cycle itself is reported where the walk meets it again.
+    std::set<osg::Node*> cyclic;
+    {
+        std::map<osg::Node*, int> state; // 1: on the path, 2: done
+        std::function<bool(osg::Node*, int)> scan = [&](osg::Node* n, int depth) -> bool {
+            const auto it = state.find(n);
+            if (it != state.end()) return it->second == 1 || cyclic.count(n) > 0;
+            if (depth > 4096) return false;
+            state[n] = 1;
+            bool c = false;
+            if (osg::Group* g = n->asGroup())
+                for (unsigned k = 0; k < g->getNumChildren(); ++k)
+                    if (g->getChild(k)) c = scan(g->getChild(k), depth + 1) || c;
+            state[n] = 2;
+            if (c) cyclic.insert(n);
+            return c;
+        };
+        scan(scene, 0);
+    }
     // Does the scene place anything with transforms? Without any, the whole scene is one object.
     bool anyTransform = false;
     {
@@ -266,6 +286,11 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
             for (unsigned k = 0; k < g->getNumChildren(); ++k) visit(g->getChild(k), g, depth + 1);
             onPath.erase(n);
         };
+        if (cyclic.count(n))
+        {
+            descend();
+            return;
+        }
         if (osg::Transform* t = n->asTransform())
         {
             // A placement: what the transform holds is the object, in its own coordinates, so
