@@ -668,6 +668,17 @@ struct AssetParser
         return true;
     }
 
+    // Claims one part of a view: names the field for the messages, and fails where the view's
+    // header does not list the part (`listed` 0: always there) or it came before.
+    bool claim(Reader& r, std::uint32_t index, Parts& ps, bool Parts::*part, std::uint32_t listed, const char* field, const char* what)
+    {
+        r.field = viewField(index, field);
+        if (listed && !(ps.flags & listed)) return fail(r.field + ": present but the view header lists no " + what);
+        if (ps.*part) return fail(r.field + ": appears twice");
+        ps.*part = true;
+        return true;
+    }
+
     // HGHT, NORM, RADI, SURF, MIDX, VCOL, COLR: one part of a view declared before it.
     bool viewPart(Reader& r, const std::string& tag, std::uint32_t index)
     {
@@ -696,9 +707,7 @@ struct AssetParser
         auto expect = [&](std::size_t bytes, const char* what) { return expectSized(bytes, v.heights.width(), v.heights.height(), what); };
         if (tag == "HGHT")
         {
-            r.field = viewField(index, "heights (HGHT)");
-            if (ps.heights) return fail(r.field + ": appears twice");
-            ps.heights = true;
+            if (!claim(r, index, ps, &Parts::heights, 0, "heights (HGHT)", "")) return false;
             if (expect(texels * depthSize, depthName))
                 for (int j = 0; j < v.heights.height() && r.error.empty(); ++j)
                     for (int i = 0; i < v.heights.width() && r.error.empty(); ++i)
@@ -712,10 +721,7 @@ struct AssetParser
         }
         else if (tag == "NORM")
         {
-            r.field = viewField(index, "normals (NORM)");
-            if (!(ps.flags & kHasNormals)) return fail(r.field + ": present but the view header lists no normals");
-            if (ps.normals) return fail(r.field + ": appears twice");
-            ps.normals = true;
+            if (!claim(r, index, ps, &Parts::normals, kHasNormals, "normals (NORM)", "normals")) return false;
             if (expectSized(normalTexels * 3 * (normals8 ? 1 : 4), nw, nh, normals8 ? "snorm8 x3" : "float32 x3"))
             {
                 v.normals.resize(normalTexels);
@@ -731,10 +737,7 @@ struct AssetParser
         }
         else if (tag == "RADI")
         {
-            r.field = viewField(index, "safety radius (RADI)");
-            if (!(ps.flags & kHasRadius)) return fail(r.field + ": present but the view header lists no safety radius");
-            if (ps.radius) return fail(r.field + ": appears twice");
-            ps.radius = true;
+            if (!claim(r, index, ps, &Parts::radius, kHasRadius, "safety radius (RADI)", "safety radius")) return false;
             if (expect(texels, "u8"))
             {
                 v.radius.assign(r.p + r.at, r.p + r.n);
@@ -743,10 +746,7 @@ struct AssetParser
         }
         else if (tag == "SURF")
         {
-            r.field = viewField(index, "surface (SURF)");
-            if (!(ps.flags & kHasSurface)) return fail(r.field + ": present but the view header lists no surface");
-            if (ps.surface) return fail(r.field + ": appears twice");
-            ps.surface = true;
+            if (!claim(r, index, ps, &Parts::surface, kHasSurface, "surface (SURF)", "surface")) return false;
             if (expectSized(normalTexels * depthSize, nw, nh, depthName))
             {
                 v.surface.resize(normalTexels);
@@ -761,15 +761,8 @@ struct AssetParser
         }
         else if (tag == "MIDX")
         {
-            r.field = viewField(index, "material index (MIDX)");
-            if (!(ps.flags & kHasMaterialIndex)) return fail(r.field + ": present but the view header lists no material index");
-            if (ps.materialIndex) return fail(r.field + ": appears twice");
-            ps.materialIndex = true;
-            const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight;
-            if (r.n - r.at != bytes)
-                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " + std::to_string(v.colorWidth) +
-                       "x" + std::to_string(v.colorHeight) + " u8");
-            else
+            if (!claim(r, index, ps, &Parts::materialIndex, kHasMaterialIndex, "material index (MIDX)", "material index")) return false;
+            if (expectSized(std::size_t(v.colorWidth) * v.colorHeight, v.colorWidth, v.colorHeight, "u8"))
             {
                 v.materialIndex.assign(r.p + r.at, r.p + r.n);
                 r.at = r.n;
@@ -777,15 +770,8 @@ struct AssetParser
         }
         else if (tag == "VCOL")
         {
-            r.field = viewField(index, "vertex colour (VCOL)");
-            if (!(ps.flags & kHasVertexColor)) return fail(r.field + ": present but the view header lists no vertex colour");
-            if (ps.vertexColor) return fail(r.field + ": appears twice");
-            ps.vertexColor = true;
-            const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
-            if (r.n - r.at != bytes)
-                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " + std::to_string(v.colorWidth) +
-                       "x" + std::to_string(v.colorHeight) + " RGBA8");
-            else
+            if (!claim(r, index, ps, &Parts::vertexColor, kHasVertexColor, "vertex colour (VCOL)", "vertex colour")) return false;
+            if (expectSized(std::size_t(v.colorWidth) * v.colorHeight * 4, v.colorWidth, v.colorHeight, "RGBA8"))
             {
                 v.vertexColorIndex.assign(r.p + r.at, r.p + r.n);
                 r.at = r.n;
@@ -793,15 +779,8 @@ struct AssetParser
         }
         else
         {
-            r.field = viewField(index, "colour (COLR)");
-            if (!(ps.flags & kHasColor)) return fail(r.field + ": present but the view header lists no colour");
-            if (ps.color) return fail(r.field + ": appears twice");
-            ps.color = true;
-            const std::size_t bytes = std::size_t(v.colorWidth) * v.colorHeight * 4;
-            if (r.n - r.at != bytes)
-                r.fail(std::to_string(r.n - r.at) + " bytes, expected " + std::to_string(bytes) + " for " + std::to_string(v.colorWidth) +
-                       "x" + std::to_string(v.colorHeight) + " RGBA8");
-            else
+            if (!claim(r, index, ps, &Parts::color, kHasColor, "colour (COLR)", "colour")) return false;
+            if (expectSized(std::size_t(v.colorWidth) * v.colorHeight * 4, v.colorWidth, v.colorHeight, "RGBA8"))
             {
                 v.colorRGBA.assign(r.p + r.at, r.p + r.n);
                 r.at = r.n;
