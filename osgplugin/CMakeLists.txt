@@ -27,3 +27,7 @@ target_link_libraries(osgdb_relief PRIVATE osgRelief::osgRelief -Wl,--no-as-need
 # Loaded by osgDB for the osgRelief:: classes of .osgt/.osgb files.
 osgrelief_plugin(serializers_osgrelief serializers/SerializersOsgRelief.cpp)
 target_link_libraries(osgdb_serializers_osgrelief PRIVATE osgRelief::osgRelief)
+
+# The pseudo-loader <scene>.reliefize: the scene with one ReliefLOD per object (ReliefLODBuilder).
+osgrelief_plugin(reliefize reliefize/ReaderWriterReliefize.cpp)
+target_link_libraries(osgdb_reliefize PRIVATE osgRelief::osgRelief -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)

@@ -12,6 +12,7 @@
 #include <osg/MatrixTransform>
 #include <osg/ShapeDrawable>
 #include <osgDB/ReadFile>
+#include <osgDB/Registry>
 #include <osgDB/WriteFile>
 
 #include <gtest/gtest.h>
@@ -333,4 +334,28 @@ TEST(ReliefizeProgram, ShardsInParallelThenAssembleAndTheSceneReadsBack)
     const std::string refused = prog + " " + in + " " + (dir.path / "no" / "such" / "x.osgb").string() + common + " > /dev/null 2>&1";
     const int status = std::system(refused.c_str());
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2);
+}
+
+// Stock tools: the pseudo-loader "<scene>.reliefize" reads the scene with its objects wrapped,
+// taking the builder's options from -O, and a bad option value is an error naming it.
+TEST(ReliefizeLoader, ReadsASceneWithItsObjectsWrapped)
+{
+    TempDir dir("osgrelief_reliefize_loader");
+    fs::create_directories(dir.path);
+    osg::ref_ptr<osg::Node> shared;
+    osg::ref_ptr<osg::Group> root = scene(shared);
+    const std::string in = (dir.path / "room.osgb").string();
+    ASSERT_TRUE(osgDB::writeNodeFile(*root, in));
+    osg::ref_ptr<osgDB::Options> o = new osgDB::Options("minTriangles=100 layout=box6 depthRes=32 colorRes=32 noMeasure jobs=1");
+    osg::ref_ptr<osg::Node> back = osgDB::readRefNodeFile(in + ".reliefize", o.get());
+    ASSERT_TRUE(back.valid()) << "osgdb_reliefize (OSG_LIBRARY_PATH) did not read it";
+    EXPECT_EQ(lodsUnder(back->asGroup()).size(), 11u);
+    EXPECT_TRUE(fs::is_directory(dir.path / "room-relief")) << "the cache beside the scene";
+    osgDB::ReaderWriter* rw = osgDB::Registry::instance()->getReaderWriterForExtension("reliefize");
+    ASSERT_NE(rw, nullptr);
+    EXPECT_TRUE(rw->readObject(in + ".reliefize", o.get()).validNode()) << "osgconv reads objects (all from the cache now)";
+    osg::ref_ptr<osgDB::Options> bad = new osgDB::Options("depthRes=abc");
+    const osgDB::ReaderWriter::ReadResult r = rw->readNode(in + ".reliefize", bad.get());
+    EXPECT_FALSE(r.success());
+    EXPECT_NE(r.message().find("depthRes=abc"), std::string::npos) << r.message();
 }

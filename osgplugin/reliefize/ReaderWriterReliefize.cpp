@@ -1,0 +1,143 @@
+// osgdb_reliefize: the pseudo-loader "<scene file>.reliefize". Reads the scene (any format osgDB
+// reads) and returns it with one ReliefLOD per object (osgRelief::ReliefLODBuilder), so that stock
+// tools do what osgreliefize does:
+//
+//   osgconv -O "minTriangles=500 depthRes=256" town.glb.reliefize town-relief.osgb
+//   osgviewer town.osgb.reliefize
+//
+// Bakes are cached by content beside the scene (<scene>-relief/) unless cache=DIR says where.
+#include <osgRelief/ReliefBaker>
+#include <osgRelief/ReliefLODBuilder>
+
+#include <osg/Notify>
+#include <osgDB/FileNameUtils>
+#include <osgDB/FileUtils>
+#include <osgDB/ReadFile>
+#include <osgDB/Registry>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+namespace {
+
+// "minTriangles=500 cache=/x" -> the value of one key ("" when absent, "1" for a bare flag).
+std::string option(const osgDB::Options* options, const std::string& key)
+{
+    if (!options) return std::string();
+    std::istringstream in(options->getOptionString());
+    for (std::string token; in >> token;)
+    {
+        const std::size_t eq = token.find('=');
+        if (token.substr(0, eq) == key) return eq == std::string::npos ? std::string("1") : token.substr(eq + 1);
+    }
+    return std::string();
+}
+
+// A number option in [lo, hi]: true when absent (value untouched) or valid; else `error` names it.
+bool number(const osgDB::Options* options, const std::string& key, double lo, double hi, double& value, std::string& error)
+{
+    const std::string text = option(options, key);
+    if (text.empty()) return true;
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (*end || !(v >= lo && v <= hi))
+    {
+        error = "option " + key + "=" + text + " is not a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+        return false;
+    }
+    value = v;
+    return true;
+}
+
+class ReaderWriterReliefize : public osgDB::ReaderWriter
+{
+public:
+    ReaderWriterReliefize()
+    {
+        supportsExtension("reliefize", "osgRelief pseudo-loader: <scene>.reliefize reads the scene with one ReliefLOD per object");
+        supportsOption("minTriangles=<N>", "objects with fewer triangles stay meshes (default 200)");
+        supportsOption("minRadius=<R>", "smaller objects stay meshes (default 0)");
+        supportsOption("maxRadius=<R>", "larger subgraphs are searched for objects inside them (default: no limit)");
+        supportsOption("name=<regex>", "only objects whose node or transform name matches");
+        supportsOption("cache=<dir>", "the bakes, by content (default: <scene>-relief/ beside the scene)");
+        supportsOption("jobs=<N>", "bake threads, each with its own headless context (default: cores)");
+        supportsOption("threshold=<pixels>", "each ReliefLOD's switch diameter (default 200)");
+        supportsOption("layout=<auto|hull|box|cube6|box6>", "bake layout (default auto)");
+        supportsOption("depthRes=<N>", "height texels per side (default 512)");
+        supportsOption("colorRes=<N>", "colour texels per side (default 256)");
+        supportsOption("noMeasure", "no rendered fidelity verdict per object");
+    }
+
+    const char* className() const override { return "osgRelief reliefize pseudo-loader"; }
+
+    ReadResult readObject(const std::string& file, const Options* options) const override { return readNode(file, options); }
+
+    ReadResult readNode(const std::string& file, const Options* options) const override
+    {
+        if (osgDB::getLowerCaseFileExtension(file) != "reliefize") return ReadResult::FILE_NOT_HANDLED;
+        warnUnknown(options);
+        const std::string sceneName = osgDB::getNameLessExtension(file);
+        const std::string scenePath = osgDB::findDataFile(sceneName, options);
+        if (scenePath.empty()) return ReadResult(file + ": the scene " + sceneName + " is not found");
+        osgRelief::ReliefLODBuilderOptions o;
+        std::string error;
+        double minTriangles = o.minTriangles, jobs = 0, depth = o.bake.depthResolution, colour = o.bake.colorResolution;
+        if (!number(options, "minTriangles", 0, 1e9, minTriangles, error) || !number(options, "minRadius", 0, 1e30, o.minRadius, error) ||
+            !number(options, "maxRadius", 0, 1e30, o.maxRadius, error) || !number(options, "jobs", 1, 256, jobs, error) ||
+            !number(options, "threshold", 0, 1e6, o.threshold, error) || !number(options, "depthRes", 2, 8192, depth, error) ||
+            !number(options, "colorRes", 0, 8192, colour, error))
+            return ReadResult(file + ": " + error);
+        const std::string layout = option(options, "layout");
+        if (!layout.empty() && (!osgRelief::parseBakeLayout(layout, o.bake.layout) || o.bake.layout == osgRelief::BakeLayout::Frustum))
+            return ReadResult(file + ": option layout=" + layout + " is not one of auto, hull, box, cube6, box6");
+        o.minTriangles = unsigned(minTriangles);
+        o.jobs = int(jobs);
+        o.bake.depthResolution = int(depth);
+        o.bake.colorResolution = int(colour);
+        o.bake.measure = option(options, "noMeasure").empty();
+        o.namePattern = option(options, "name");
+        const std::string cache = option(options, "cache");
+        o.cacheDir = cache.empty() ? osgDB::getNameLessExtension(scenePath) + "-relief" : cache;
+        o.progress = [file](int done, int total, int cached) {
+            OSG_NOTICE << "osgdb_reliefize: " << file << ": object " << done << " of " << total << " (" << cached << " from the cache)" << std::endl;
+        };
+        // The scene itself, read with the caller's options less ours (its reader has its own).
+        osg::ref_ptr<osg::Node> scene = osgDB::readRefNodeFile(scenePath, options);
+        if (!scene) return ReadResult(file + ": cannot read the scene " + scenePath);
+        osgRelief::ReliefLODBuilderReport report;
+        osg::ref_ptr<osg::Node> out = osgRelief::ReliefLODBuilder(o).build(scene.get(), report, error);
+        if (!out) return ReadResult(file + ": " + error);
+        OSG_NOTICE << "osgdb_reliefize: " << file << ":\n" << report.text() << "cache: " << o.cacheDir << std::endl;
+        return out;
+    }
+
+private:
+    // One warning per option string for what neither this loader nor a scene reader is likely to
+    // mean (a misspelt "mintriangles=" would otherwise be ignored).
+    void warnUnknown(const Options* options) const
+    {
+        if (!options || options->getOptionString().empty()) return;
+        static std::mutex mutex;
+        static std::set<std::string> warned;
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!warned.insert(options->getOptionString()).second) return;
+        std::istringstream in(options->getOptionString());
+        for (std::string token; in >> token;)
+        {
+            const std::string key = token.substr(0, token.find('='));
+            bool known = false;
+            for (const auto& k : supportedOptions()) known = known || k.first.substr(0, k.first.find('=')) == key;
+            if (!known)
+                OSG_NOTICE << "osgdb_reliefize: option '" << token << "' is not one of osgdb_reliefize's (osgconv --formats lists them); "
+                           << "it is passed on to the scene's reader" << std::endl;
+        }
+    }
+};
+
+}
+
+REGISTER_OSGPLUGIN(reliefize, ReaderWriterReliefize)
