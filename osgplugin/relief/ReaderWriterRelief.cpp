@@ -229,14 +229,18 @@ public:
         bool stale = !modelPath.empty() && (path.empty() || fs::last_write_time(path, ec) < fs::last_write_time(modelPath, ec));
         const bool bakeOptionGiven = !option(options, "depthRes").empty() || !option(options, "colorRes").empty() ||
             !option(options, "epsilon").empty() || !option(options, "layout").empty();
+        bool haveAsset = false; // the cached asset, read once: to compare, then to draw
         if (!modelPath.empty() && !stale && bakeOptionGiven)
         {
-            osgRelief::ReliefAsset cached;
             std::string why, ignored;
-            if (osgRelief::readReliefAsset(path, cached, ignored) && !bakeMatches(cached, options, why))
+            if (osgRelief::readReliefAsset(path, asset, ignored))
             {
-                OSG_NOTICE << "osgdb_relief: " << path << " was baked with other options (" << why << "); baking again" << std::endl;
-                stale = true;
+                haveAsset = bakeMatches(asset, options, why);
+                if (!haveAsset)
+                {
+                    OSG_NOTICE << "osgdb_relief: " << path << " was baked with other options (" << why << "); baking again" << std::endl;
+                    stale = true;
+                }
             }
         }
         if (stale)
@@ -268,7 +272,8 @@ public:
         }
         if (path.empty()) return ReadResult::FILE_NOT_FOUND;
         osg::ref_ptr<osg::Node> node;
-        if (!osgRelief::readReliefAsset(path, asset, error))
+        if (haveAsset) node = makeNode(asset, path, options, error, nullptr);
+        else if (!osgRelief::readReliefAsset(path, asset, error))
         {
             // Damaged views (a truncated copy, a flipped bit): the header may still name the mesh.
             std::string ignored;
