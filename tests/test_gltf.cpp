@@ -229,6 +229,17 @@ TEST(Gltf, MalformedFilesGetClearErrors)
         EXPECT_NE(e.find("missing.bin"), std::string::npos) << e;
     }
     {
+        // A buffer or an image whose uri names a directory, a device or a fifo: ext4 gives a
+        // directory's size as 2^63 - 1, and tinygltf's own reader asked for that much memory.
+        for (const std::string uri : {".", "sub", "../../dev/null"})
+        {
+            Quad q;
+            fs::create_directories(f.dir / "sub");
+            const std::string e = error("dirbuffer.gltf", q.json("{\"byteLength\":64,\"uri\":\"" + uri + "\"}"));
+            EXPECT_NE(e.find("not found : " + uri), std::string::npos) << e;
+        }
+    }
+    {
         Quad q;
         q.positionType = "VEC2";
         const std::string e = error("type.gltf", q.embedded());

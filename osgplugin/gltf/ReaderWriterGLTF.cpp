@@ -26,7 +26,55 @@
 #include <sstream>
 #include <vector>
 
+#include <sys/stat.h>
+
 namespace {
+
+// The files a glTF names (external buffers, images) are read through these instead of
+// tinygltf's own: tinygltf takes a file's size from seeking to its end, and ext4 answers
+// 2^63 - 1 for a directory, so a buffer whose uri is "." asked for 8 EiB and aborted the
+// reader (fuzz/regressions/gltf/buffer-uri-is-a-directory.gltf). Only regular files of at
+// most 4 GiB (glTF's own limit on a buffer) are read; nothing is ever written.
+bool isRegularFile(const std::string& path, std::uint64_t* size = nullptr)
+{
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
+    if (size) *size = std::uint64_t(st.st_size);
+    return true;
+}
+
+bool readExternalFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*)
+{
+    auto refuse = [&](const std::string& why) {
+        if (err) *err += path + ": " + why + "\n";
+        return false;
+    };
+    std::uint64_t size = 0;
+    if (!isRegularFile(path, &size)) return refuse("not a regular file (a missing file, a directory or a device)");
+    if (size == 0) return refuse("the file is empty");
+    if (size > 0xffffffffull) return refuse("the file is " + std::to_string(size) + " bytes, more than glTF's 4 GiB");
+    std::ifstream in(path, std::ios::binary);
+    out->resize(std::size_t(size));
+    if (!in.read(reinterpret_cast<char*>(out->data()), std::streamsize(size)))
+        return refuse("cannot be read (" + std::to_string(in.gcount()) + " of " + std::to_string(size) + " bytes)");
+    return true;
+}
+
+tinygltf::TinyGLTF makeLoader()
+{
+    tinygltf::TinyGLTF loader;
+    tinygltf::FsCallbacks fs{};
+    fs.FileExists = [](const std::string& path, void*) { return isRegularFile(path); };
+    fs.ExpandFilePath = [](const std::string& path, void*) { return path; };
+    fs.ReadWholeFile = readExternalFile;
+    fs.WriteWholeFile = [](std::string* err, const std::string& path, const std::vector<unsigned char>&, void*) {
+        if (err) *err += path + ": osgdb_gltf does not write files\n";
+        return false;
+    };
+    fs.user_data = nullptr;
+    loader.SetFsCallbacks(fs);
+    return loader;
+}
 
 // The glb container (header, then 8-byte chunk headers and their payloads), checked before
 // tinygltf sees it: this tinygltf copies the BIN chunk without checking that it fits in the
@@ -81,7 +129,7 @@ bool loadModel(const unsigned char* data, std::size_t size, bool glb, const std:
         error = "larger than 4 GiB";
         return false;
     }
-    tinygltf::TinyGLTF loader;
+    tinygltf::TinyGLTF loader = makeLoader();
     return glb ? loader.LoadBinaryFromMemory(&model, &error, &warn, data, static_cast<unsigned int>(size), baseDir)
                : loader.LoadASCIIFromString(&model, &error, &warn, reinterpret_cast<const char*>(data), static_cast<unsigned int>(size),
                                             baseDir);
@@ -466,7 +514,7 @@ public:
             ok = loadModel(bytes.data(), bytes.size(), true, osgDB::getFilePath(path), model, err, warn);
         }
         else
-            ok = tinygltf::TinyGLTF().LoadASCIIFromFile(&model, &err, &warn, path);
+            ok = makeLoader().LoadASCIIFromFile(&model, &err, &warn, path);
         if (!warn.empty()) OSG_NOTICE << "osgdb_gltf: " << path << ": " << warn << std::endl;
         if (!ok) return ReadResult(path + ": " + (err.empty() ? std::string("tinygltf could not parse it") : err));
         try
