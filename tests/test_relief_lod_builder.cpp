@@ -291,6 +291,35 @@ TEST(ReliefLODBuilder, OptionsChooseTheObjects)
     EXPECT_EQ(static_cast<ReliefLOD*>(out.get())->getChild(0), model.get());
 }
 
+// Rooms: a transform holding placements spread out is a collection, not one object; each of
+// its things gets its own ReliefLOD (one bake for the shared one), through nested rooms too. A
+// transform whose parts overlap (a building with a statue beside it inside its bounds) stays one.
+TEST(ReliefLODBuilder, ARoomOfThingsIsSplitIntoItsThings)
+{
+    TempDir cache("osgrelief_builder_rooms");
+    osg::ref_ptr<osg::Node> building = archetype(0);
+    osg::ref_ptr<osg::Group> root = new osg::Group;
+    osg::ref_ptr<osg::MatrixTransform> block = place(new osg::Group, 0.0, 0.0, "block");
+    for (int r = 0; r < 2; ++r)
+    {
+        osg::ref_ptr<osg::MatrixTransform> room = place(new osg::Group, 0.0, 200.0 * r, "room " + std::to_string(r));
+        for (int k = 0; k < 3; ++k) room->addChild(place(building.get(), 60.0 * k, 0.0, "house " + std::to_string(k)).get());
+        block->addChild(room.get());
+    }
+    root->addChild(block.get());
+    osg::ref_ptr<osg::MatrixTransform> pair = place(archetype(2).get(), 0.0, -200.0, "pair");
+    pair->addChild(place(osgReliefScenes::object("statue").get(), 5.0, 0.0).get());
+    root->addChild(pair.get());
+    ReliefLODBuilderReport report;
+    std::string error;
+    ASSERT_TRUE(ReliefLODBuilder(quick(cache.path.string())).build(root.get(), report, error).valid()) << error;
+    EXPECT_EQ(report.placements, 7) << report.text();
+    ASSERT_EQ(report.objects.size(), 2u) << report.text();
+    EXPECT_EQ(report.objects[0].placements, 6) << report.text();
+    EXPECT_EQ(report.objects[1].placements, 1) << report.text();
+    EXPECT_EQ(report.objects[1].name, "pair") << report.text();
+}
+
 // The command: a scene file in, shards baked side by side by GNU parallel (where installed;
 // one after the other otherwise), a last run assembling, and the written scene read back with
 // its ReliefLODs and imposters.

@@ -97,11 +97,12 @@ std::string ReliefLODBuilderReport::text() const
         const char* what = o.wrapped ? "wrapped" : o.failed ? "FAILED " : o.baked ? "baked  " : o.cached ? "cached " : "skipped";
         s << "  " << what << " " << o.name << ": " << o.triangles << " triangles, radius " << std::setprecision(3) << o.radius
           << ", " << o.placements << (o.placements == 1 ? " placement" : " placements");
-        if (o.wrapped || o.baked) s << ", " << (o.cached ? "from the cache" : "baked in " + [&] {
-                                         std::ostringstream t;
-                                         t << std::setprecision(1) << o.bakeSeconds << " s";
-                                         return t.str();
-                                     }()) << (o.layout.empty() ? "" : ", " + o.layout);
+        if (o.wrapped || o.baked)
+        {
+            if (o.cached) s << ", from the cache";
+            else s << ", baked in " << std::setprecision(1) << o.bakeSeconds << " s";
+            if (!o.layout.empty()) s << ", " << o.layout;
+        }
         if (!o.note.empty()) s << " (" << o.note << ")";
         s << "\n";
     }
@@ -261,6 +262,39 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
         }
         return Verdict::Object;
     };
+    // A transform that places a collection rather than one thing: a room of furniture, a block of
+    // buildings. Its parts (its children, through plain groups) are spread out, the whole at least
+    // twice as wide as the widest part, and two or more of them would be objects on their own:
+    // each becomes its own ReliefLOD. A car's body and wheels, a building and its roof tanks,
+    // overlap and stay one object.
+    auto isCollection = [&](osg::Transform* t) {
+        std::vector<osg::Node*> parts;
+        std::function<void(osg::Group*, int)> collect = [&](osg::Group* g, int depth) {
+            for (unsigned k = 0; k < g->getNumChildren(); ++k)
+            {
+                osg::Node* c = g->getChild(k);
+                if (!c || cyclic.count(c)) continue;
+                osg::Group* cg = c->asGroup();
+                if (cg && !c->asTransform() && depth < 8 && !dynamic_cast<osg::LOD*>(c)) collect(cg, depth + 1);
+                else parts.push_back(c);
+            }
+        };
+        collect(t, 0);
+        if (parts.size() < 2) return false;
+        double widest = 0.0;
+        int worthOne = 0;
+        for (osg::Node* p : parts)
+        {
+            const osg::BoundingSphere b = p->getBound();
+            if (!b.valid() || !finiteSphere(b)) continue;
+            widest = std::max(widest, double(b.radius()));
+            if (trianglesOf(p) >= std::max(1u, o.minTriangles)) ++worthOne;
+        }
+        osg::BoundingSphere whole;
+        for (osg::Node* p : parts)
+            if (p->getBound().valid() && finiteSphere(p->getBound())) whole.expandBy(p->getBound());
+        return worthOne >= 2 && whole.valid() && whole.radius() > 2.0 * widest;
+    };
     std::function<void(osg::Node*, osg::Group*, int)> visit = [&](osg::Node* n, osg::Group* parent, int depth) {
         if (!n) return;
         if (onPath.count(n))
@@ -315,7 +349,8 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
             }
             bool cycle = false;
             for (unsigned k = 0; k < t->getNumChildren(); ++k) cycle = cycle || onPath.count(t->getChild(k)) || t->getChild(k) == n;
-            const Verdict v = cycle ? Verdict::Descend : judge(held.get(), t->getNumChildren() == 1 ? held.get() : n, t);
+            Verdict v = cycle ? Verdict::Descend : judge(held.get(), t->getNumChildren() == 1 ? held.get() : n, t);
+            if (v == Verdict::Object && isCollection(t)) v = Verdict::Descend;
             if (v == Verdict::Object) placements.push_back({t, held, t->getNumChildren() > 1});
             else if (v == Verdict::Descend) descend();
             return;
