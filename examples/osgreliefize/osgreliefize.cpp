@@ -5,6 +5,7 @@
 //                [--max-depth N] [--cache DIR] [--jobs N] [--shard K/N] [--threshold PX]
 //                [--layout L] [--depth-res N] [--color-res N] [--no-measure] [--quiet]
 #include "../common/CommandLine.h"
+#include "../common/SceneIO.h"
 
 #include <osgRelief/ReliefAsset>
 #include <osgRelief/ReliefLODBuilder>
@@ -31,34 +32,6 @@ int fail(const std::string& what, int code = 1)
 {
     std::cerr << "osgreliefize: " << what << "\n";
     return code;
-}
-
-// An output osgDB can write, in a folder that exists and can be written: checked before any bake.
-bool checkOutput(const std::string& out, std::string& error)
-{
-    const std::string ext = osgDB::getLowerCaseFileExtension(out);
-    if (ext.empty() || ext == "relief")
-    {
-        error = out + ": name the scene file to write with an extension osgDB writes (.osgb, .osgt, .ive)";
-        return false;
-    }
-    if (!osgDB::Registry::instance()->getReaderWriterForExtension(ext))
-    {
-        error = out + ": no osgDB plugin writes ." + ext + " files";
-        return false;
-    }
-    const fs::path dir = fs::absolute(fs::path(out)).parent_path();
-    if (!fs::is_directory(dir))
-    {
-        error = out + ": the folder " + dir.string() + " does not exist";
-        return false;
-    }
-    if (::access(dir.c_str(), W_OK) != 0)
-    {
-        error = out + ": the folder " + dir.string() + " cannot be written";
-        return false;
-    }
-    return true;
 }
 
 }
@@ -127,21 +100,12 @@ int main(int argc, char** argv)
     o.cacheDir = cache.empty() ? (fs::absolute(fs::path(out)).parent_path() / (fs::path(out).stem().string() + "-relief")).string() : cache;
     // Before any work: the output (unless a shard writes none).
     std::string error;
-    if (o.shardCount == 1 && !checkOutput(out, error)) return fail(error, 2);
+    if (o.shardCount == 1 && !osgReliefExamples::checkSceneOutput(out, error)) return fail(error, 2);
 
     if (!quiet) std::cerr << "osgreliefize " << osgReliefGetVersion() << ": reading " << in << "\n";
     osg::ref_ptr<osg::Node> scene = osgDB::readRefNodeFile(in);
     if (!scene) return fail(in + ": cannot read it (no osgDB plugin took it, or it is malformed; see the messages above)");
-    const bool tty = isatty(2);
-    if (!quiet)
-        o.progress = [tty](int done, int total, int cached) {
-            const int width = 30, filled = total > 0 ? done * width / total : width;
-            if (tty)
-                std::cerr << "\r  objects [" << std::string(std::size_t(filled), '#') << std::string(std::size_t(width - filled), '.') << "] " << done
-                          << "/" << total << " (" << cached << " from the cache)" << (done == total ? "\n" : "") << std::flush;
-            else
-                std::cerr << "  objects: " << done << "/" << total << " (" << cached << " from the cache)\n";
-        };
+    if (!quiet) o.progress = osgReliefExamples::progressBar("objects");
     ReliefLODBuilderReport report;
     osg::ref_ptr<osg::Node> result = ReliefLODBuilder(o).build(scene.get(), report, error);
     if (!result) return fail(error);
@@ -151,22 +115,8 @@ int main(int argc, char** argv)
         std::cout << "shard " << o.shardIndex + 1 << "/" << o.shardCount << ": baked into the cache; run without --shard to assemble\n";
         return report.failed ? 1 : 0;
     }
-    // Written beside the target under a temporary name with the same extension, then renamed.
-    const fs::path target = fs::absolute(fs::path(out));
-    const fs::path temp = target.parent_path() / ("." + target.stem().string() + ".tmp" + std::to_string(::getpid()) + target.extension().string());
-    if (!osgDB::writeNodeFile(*result, temp.string()))
-    {
-        std::error_code ec;
-        fs::remove(temp, ec);
-        return fail(out + ": osgDB could not write the scene (see the messages above)");
-    }
-    std::error_code ec;
-    fs::rename(temp, target, ec);
-    if (ec)
-    {
-        fs::remove(temp, ec);
-        return fail(out + ": " + ec.message());
-    }
-    std::cout << "wrote " << out << " (" << fs::file_size(target) << " bytes)\n";
+    const std::uintmax_t bytes = osgReliefExamples::writeSceneAtomically(*result, out, error);
+    if (bytes == 0) return fail(error);
+    std::cout << "wrote " << out << " (" << bytes << " bytes)\n";
     return report.failed ? 1 : 0;
 }
