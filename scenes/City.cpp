@@ -159,6 +159,15 @@ private:
     long _triangles;
 };
 
+}
+
+osg::ref_ptr<osg::Callback> makeDrawCounter(std::shared_ptr<CityCounters> counters, bool mesh, long triangles)
+{
+    return new CountDraws(std::move(counters), mesh, triangles);
+}
+
+namespace {
+
 osg::ref_ptr<osg::Node> placeBuilding(const Placement& pl, const Archetype& a, const CityOptions& o,
                                       osg::ref_ptr<osgRelief::ReliefLOD>* lodOut)
 {
@@ -531,8 +540,8 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
     // Shared per archetype: the mesh, the imposter and their draw counters.
     for (Archetype& a : city.archetypes)
     {
-        a.mesh->setCullCallback(new CountDraws(city.counters, true, long(a.triangles)));
-        a.imposter->setCullCallback(new CountDraws(city.counters, false, 0));
+        a.mesh->setCullCallback(makeDrawCounter(city.counters, true, long(a.triangles)));
+        a.imposter->setCullCallback(makeDrawCounter(city.counters, false, 0));
     }
 
     city.layout = layoutCity(o.buildings, o.archetypes, o.seed);

@@ -94,6 +94,10 @@ struct CityCounters
     void reset() { meshes = 0; imposters = 0; triangles = 0; }
 };
 
+/** A cull callback that counts one draw of what it sits on into `counters`: a mesh (with its
+  * `triangles`) or an imposter. It nests: an existing cull callback is kept. */
+osg::ref_ptr<osg::Callback> makeDrawCounter(std::shared_ptr<CityCounters> counters, bool mesh, long triangles);
+
 struct CityOptions
 {
     int buildings = 1000;

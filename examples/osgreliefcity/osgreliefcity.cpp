@@ -1,6 +1,7 @@
-// osgreliefcity: the procedural city, every building a ReliefLOD, interactive or headless.
+// osgreliefcity: the procedural city, every building a ReliefLOD, or any scene osgDB reads (its
+// objects wrapped by ReliefLODBuilder where it has no ReliefLODs of its own); interactive or headless.
 //
-//   osgreliefcity [--buildings N | --big] [--archetypes N] [--seed S] [--cache DIR | --no-cache]
+//   osgreliefcity [SCENE] [--buildings N | --big] [--archetypes N] [--seed S] [--cache DIR | --no-cache]
 //                 [--jobs N] [--layout L] [--depth-res N] [--color-res N] [--threshold PX] [--cross-fade B]
 //                 [--method M] [--paged [--tile-blocks N] [--page-range M] [--max-tiles N]]
 //   interactive (a display):   osgreliefcity [city options]
@@ -8,8 +9,10 @@
 //                                            [--path camera.path] [--width W --height H]
 //                                            [--mode auto|mesh|imposter] [--show-choice]
 //   benchmark:                 osgreliefcity --bench [--frames N] [--markdown FILE] [--csv FILE]
+//   the scene as a file:       osgreliefcity --export FILE.osgb; the path: --write-path FILE
 #include "../common/CommandLine.h"
 #include "../common/ReportIO.h"
+#include "../common/SceneIO.h"
 #include "../common/WritePng.h"
 
 #include "City.h"
@@ -17,13 +20,17 @@
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefImposter>
 #include <osgRelief/ReliefLOD>
+#include <osgRelief/ReliefLODBuilder>
 #include <osgRelief/Version>
 
 #include <osg/AnimationPath>
+#include <osg/ComputeBoundsVisitor>
+#include <osg/Material>
 #include <osg/Geode>
 #include <osg/LightSource>
 #include <osg/PagedLOD>
 #include <osgDB/DatabasePager>
+#include <osgDB/ReadFile>
 #include <osgDB/WriteFile>
 #include <osgGA/DriveManipulator>
 #include <osgGA/FlightManipulator>
@@ -44,6 +51,7 @@
 #include <iomanip>
 #include <iostream>
 #include <numeric>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <unistd.h>
@@ -65,8 +73,12 @@ struct Settings
     bool headless = false, bench = false, showChoice = false, exactDepth = false;
     int frames = 60, width = 1280, height = 720, maxTiles = 0, supersample = 2, memoryCycles = 0, views = 1;
     double maxGrowth = -1.0;
-    std::string out = "city.png", pathFile, mode = "auto", markdown, csv;
+    std::string out = "city.png", pathFile, mode = "auto", markdown, csv, exportFile, writePathFile;
     osgRelief::Method method = osgRelief::Method::MaxMip;
+    std::string sceneFile;               ///< a scene to open instead of the procedural city
+    bool wrap = true;                    ///< wrap a file scene's objects when it has no ReliefLODs
+    unsigned minTriangles = 200;
+    bool layoutGiven = false, depthResGiven = false, colorResGiven = false, thresholdGiven = false;
 };
 
 // The options, read by osg::ArgumentParser and listed by osg::ApplicationUsage (CommandLine.h).
@@ -75,8 +87,10 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
 {
     using osgReliefExamples::CommandLine;
     s.city.cacheDir = "osgrelief-city-cache";
-    CommandLine cl("osgreliefcity", "osgreliefcity [options]",
-                   "A procedural city of ReliefLODs over baked building archetypes: a window, or headless frames and a benchmark. "
+    CommandLine cl("osgreliefcity", "osgreliefcity [SCENE] [options]",
+                   "A procedural city of ReliefLODs over baked building archetypes, or SCENE (any file osgDB reads; its objects are wrapped "
+                   "in ReliefLODs by ReliefLODBuilder, baked into --cache, unless it has ReliefLODs of its own): a window, or headless "
+                   "frames and a benchmark. "
                    "Keys (interactive): m method, o mesh/imposter/auto, t tint by choice, +/- threshold, e exact depth, c cross-fade, "
                    "p screenshot, s stats, f full screen, 1-4 manipulators, h help.");
     auto integer = [](const char* name, int lo, int hi, int& out) {
@@ -95,14 +109,34 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
     cl.value("--cache", "<DIR>", "keep bakes here between runs (default ./osgrelief-city-cache)", text(s.city.cacheDir));
     cl.flag("--no-cache", "bake everything, keep nothing (wins over --cache)", [&] { s.city.cacheDir.clear(); });
     cl.value("--jobs", "<N>", "bake threads, each with its own GL context (default: cores)", integer("--jobs", 1, 256, s.city.jobs));
-    cl.value("--layout", "<L>", "how the archetypes are baked: box6 (default), hull, cube6, box", [&](const std::string& v) {
-        if (!osgRelief::parseBakeLayout(v, s.city.layout) || s.city.layout == osgRelief::BakeLayout::Auto ||
-            s.city.layout == osgRelief::BakeLayout::Frustum)
-            throw std::runtime_error("--layout expects hull, box6, cube6 or box, got '" + v + "'");
+    cl.value("--layout", "<L>",
+             "how the archetypes are baked: box6 (default), hull, cube6, box; a scene's objects also auto (their default)",
+             [&](const std::string& v) {
+                 if (!osgRelief::parseBakeLayout(v, s.city.layout) || s.city.layout == osgRelief::BakeLayout::Frustum)
+                     throw std::runtime_error("--layout expects auto, hull, box6, cube6 or box, got '" + v + "'");
+                 s.layoutGiven = true;
+             });
+    cl.value("--depth-res", "<N>", "height texels per view side (default 128; a scene's objects: the baker's 512)", [&](const std::string& v) {
+        s.city.depthResolution = CommandLine::integer("--depth-res", v, 2, 8192);
+        s.depthResGiven = true;
     });
-    cl.value("--depth-res", "<N>", "height texels per view side (default 128)", integer("--depth-res", 2, 8192, s.city.depthResolution));
-    cl.value("--color-res", "<N>", "colour texels per view side (default 256)", integer("--color-res", 0, 8192, s.city.colorResolution));
-    cl.value("--threshold", "<PX>", "ReliefLOD switch diameter in pixels (default 200)", number("--threshold", 0.0, 1e6, s.city.threshold));
+    cl.value("--color-res", "<N>", "colour texels per view side (default 256)", [&](const std::string& v) {
+        s.city.colorResolution = CommandLine::integer("--color-res", v, 0, 8192);
+        s.colorResGiven = true;
+    });
+    cl.value("--threshold", "<PX>", "ReliefLOD switch diameter in pixels (default 200; a scene's own ReliefLODs keep theirs unless given)",
+             [&](const std::string& v) {
+                 s.city.threshold = CommandLine::number("--threshold", v, 0.0, 1e6);
+                 s.thresholdGiven = true;
+             });
+    // A scene from a file
+    cl.value("--min-triangles", "<N>", "SCENE: objects with fewer triangles stay meshes (default 200)",
+             [&](const std::string& v) { s.minTriangles = unsigned(CommandLine::integer("--min-triangles", v, 0, 1 << 30)); });
+    cl.flag("--no-wrap", "SCENE: draw it as it is, even when it has no ReliefLODs", [&] { s.wrap = false; });
+    cl.value("--export", "<FILE>", "write the scene shown (the city, or SCENE wrapped) where osgDB writes it (.osgb, .osgt), then go on",
+             text(s.exportFile));
+    cl.value("--write-path", "<FILE>", "write the camera path followed as an osg::AnimationPath (for --path on another scene)",
+             text(s.writePathFile));
     cl.value("--cross-fade", "<B>", "dithered cross-fade band, 0..0.95 (default 0)",
              number("--cross-fade", 0.0, 0.95, s.city.crossFadeBand));
     cl.value("--method", "<M>", "binary, exact, robust, analytic, maxmip (default maxmip)", [&](const std::string& v) {
@@ -159,33 +193,111 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
         cl.writeHelp(std::cout);
         std::exit(0);
     }
-    if (!positional.empty())
+    if (positional.size() > 1)
     {
-        error = "unexpected argument '" + positional.front() + "' (--help lists the options)";
+        error = "unexpected argument '" + positional[1] + "': one scene at most (--help lists the options)";
+        return false;
+    }
+    if (!positional.empty()) s.sceneFile = positional.front();
+    if (s.sceneFile.empty() && s.city.layout == osgRelief::BakeLayout::Auto)
+    {
+        error = "--layout auto is for a scene's objects; the city's archetypes take hull, box6, cube6 or box";
+        return false;
+    }
+    if (!s.sceneFile.empty() && (s.city.tileBlocks > 0 || s.maxTiles > 0))
+    {
+        error = "--paged, --tile-blocks and --max-tiles page the procedural city's tiles; a scene from a file pages through its own "
+                "osg::PagedLODs, which the viewer's DatabasePager loads as they come into range";
         return false;
     }
     return true;
 }
 
-// A progress bar on a terminal, a line per step otherwise.
-void progress(int done, int total, int cached)
+// What is shown: the procedural city, or a scene read from a file. The runs below see only this.
+struct Shown
 {
-    static const bool tty = isatty(2);
-    const int width = 30, filled = total > 0 ? done * width / total : width;
-    if (tty)
-    {
-        std::cerr << "\r  baking archetypes [" << std::string(std::size_t(filled), '#') << std::string(std::size_t(width - filled), '.')
-                  << "] " << done << "/" << total << " (" << cached << " from cache)" << (done == total ? "\n" : "") << std::flush;
-    }
-    else std::cerr << "  baking archetypes: " << done << "/" << total << " (" << cached << " from cache)\n";
-}
+    City city;                    ///< the procedural city (unused for a file)
+    bool fromFile = false;
+    osg::ref_ptr<osg::Node> content; ///< what is drawn (the city's root, or the file's graph wrapped)
+    std::vector<osg::ref_ptr<ReliefLOD>> lods;                          ///< every ReliefLOD (a paged city's: none)
+    std::vector<osg::ref_ptr<osgRelief::ReliefImposter>> imposters;     ///< each once
+    std::vector<osg::ref_ptr<osg::Node>> meshes;                        ///< each ReliefLOD mesh once (a file)
+    std::vector<osg::ref_ptr<osg::PagedLOD>> pagedLODs;                 ///< a paged city's tiles, a file's PagedLODs
+    std::shared_ptr<CityCounters> counters;
+    long objects = 0;             ///< buildings, or the file's ReliefLODs
+    std::string summary;          ///< one line: what, how many, baked or cached
+    std::string imposterText;     ///< how the imposters were baked
+    double nearPlane = 2.0, farPlane = 6000.0;
+    osg::BoundingBoxd bounds;     ///< a file's
+    double objectRadius = 25.0;   ///< a file's: the median ReliefLOD's bounding radius
+    bool showChoice = false;
 
-void applyImposterSettings(City& city, const Settings& s)
-{
-    for (Archetype& a : city.archetypes)
+    bool paged() const { return !pagedLODs.empty(); }
+
+    /** The default path: the city's flight; over a file's scene, a descent from where all of it is
+      * in view (its objects small) to about two object radii above its ground, looking a few radii
+      * ahead (the nearest objects large), scaled by the scene's extent and its objects' median
+      * radius. The scene's up is +z. */
+    std::vector<CameraPose> path(int frames) const
     {
-        a.imposter->setMethod(s.method);
-        a.imposter->setExactDepth(s.exactDepth);
+        if (!fromFile) return cityPath(city.layout, frames);
+        const double r = objectRadius;
+        const osg::Vec3d c((bounds.xMin() + bounds.xMax()) / 2, (bounds.yMin() + bounds.yMax()) / 2, bounds.zMin());
+        const double half = 0.5 * osg::Vec2d(bounds.xMax() - bounds.xMin(), bounds.yMax() - bounds.yMin()).length();
+        osg::Vec3d u(bounds.xMax() - bounds.xMin(), bounds.yMax() - bounds.yMin(), 0.0);
+        if (u.normalize() == 0.0) u.set(1.0, 0.0, 0.0);
+        const osg::Vec3d up(0, 0, 1);
+        const osg::Vec3d eye0 = c - u * (half + 6.0 * r) + up * (0.5 * half + 3.0 * r), look0 = c;
+        const osg::Vec3d eye1 = c - u * (0.3 * half) + up * (2.2 * r), look1 = c - u * (0.3 * half) + u * (5.0 * r);
+        std::vector<CameraPose> out;
+        for (int k = 0; k < frames; ++k)
+        {
+            const double t = frames > 1 ? double(k) / (frames - 1) : 0.0;
+            CameraPose p;
+            p.eye = eye0 + (eye1 - eye0) * t;
+            p.centre = look0 + (look1 - look0) * t;
+            out.push_back(p);
+        }
+        return out;
+    }
+
+    /** Tint each object by what draws it: mesh red, imposter green. */
+    void setShowChoice(bool show)
+    {
+        showChoice = show;
+        if (!fromFile) return city.setShowChoice(show);
+        // A file's meshes draw through their own state: a material override tints them (their
+        // textures still modulate it), the uniform tints a mesh program that reads osgRelief_tint.
+        for (auto& m : meshes)
+        {
+            osg::StateSet* ss = m->getOrCreateStateSet();
+            if (show)
+            {
+                osg::ref_ptr<osg::Material> red = new osg::Material;
+                red->setColorMode(osg::Material::OFF);
+                red->setAmbient(osg::Material::FRONT_AND_BACK, osg::Vec4(0.5f, 0.12f, 0.1f, 1.0f));
+                red->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(1.0f, 0.25f, 0.2f, 1.0f));
+                ss->setAttributeAndModes(red.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE | osg::StateAttribute::PROTECTED);
+                ss->addUniform(new osg::Uniform("osgRelief_tint", osg::Vec4(1.0f, 0.35f, 0.3f, 1.0f)), osg::StateAttribute::PROTECTED);
+            }
+            else
+            {
+                ss->removeAttribute(osg::StateAttribute::MATERIAL);
+                ss->removeUniform("osgRelief_tint");
+            }
+        }
+        for (auto& i : imposters)
+            i->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_tint", show ? osg::Vec4(0.35f, 1.0f, 0.4f, 1.0f) : osg::Vec4(1, 1, 1, 1)),
+                                                 show ? osg::StateAttribute::PROTECTED : osg::StateAttribute::ON);
+    }
+};
+
+void applyImposterSettings(Shown& shown, const Settings& s)
+{
+    for (auto& i : shown.imposters)
+    {
+        i->setMethod(s.method);
+        i->setExactDepth(s.exactDepth);
     }
 }
 
@@ -227,7 +339,7 @@ struct FrameStats
 class Headless
 {
 public:
-    Headless(osgRelief::HeadlessContext* ctx, osg::Node* scene, int w, int h, const Settings& s) : _w(w), _h(h)
+    Headless(osgRelief::HeadlessContext* ctx, osg::Node* scene, int w, int h, const Settings& s, const Shown& shown) : _w(w), _h(h)
     {
         ctx->setUpViewer(_viewer, w, h);
         _image = new osg::Image;
@@ -238,33 +350,33 @@ public:
         cam->attach(osg::Camera::COLOR_BUFFER, _image.get());
         cam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
         cam->setClearColor(kSky);
-        cam->setProjectionMatrixAsPerspective(60.0, double(w) / h, 2.0, 6000.0);
+        cam->setProjectionMatrixAsPerspective(60.0, double(w) / h, shown.nearPlane, shown.farPlane);
         cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
         _viewer.setLightingMode(osg::View::NO_LIGHT);
         _viewer.setSceneData(scene);
         if (s.maxTiles > 0) _viewer.getDatabasePager()->setTargetMaximumNumberOfPageLOD(unsigned(s.maxTiles));
         _viewer.realize();
     }
-    FrameStats frame(const CameraPose& pose, City& city)
+    FrameStats frame(const CameraPose& pose, Shown& shown)
     {
         _viewer.getCamera()->setViewMatrixAsLookAt(pose.eye, pose.centre, pose.up);
-        city.counters->reset();
+        shown.counters->reset();
         const auto t0 = std::chrono::steady_clock::now();
         _viewer.frame();
         FrameStats f;
         f.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-        f.meshes = city.counters->meshes;
-        f.imposters = city.counters->imposters;
-        f.triangles = city.counters->triangles;
+        f.meshes = shown.counters->meshes;
+        f.imposters = shown.counters->imposters;
+        f.triangles = shown.counters->triangles;
         return f;
     }
     // Lets the pager finish loading what the current view asks for (paged cities).
-    void settle(const CameraPose& pose, City& city)
+    void settle(const CameraPose& pose, Shown& shown)
     {
         osgDB::DatabasePager* pager = _viewer.getDatabasePager();
         for (int k = 0; k < 400; ++k)
         {
-            frame(pose, city);
+            frame(pose, shown);
             if (pager->getFileRequestListSize() == 0 && pager->getDataToMergeListSize() == 0 && k > 2) break;
             std::this_thread::sleep_for(std::chrono::milliseconds(5));
         }
@@ -289,9 +401,9 @@ private:
     int _w, _h;
 };
 
-std::vector<CameraPose> loadPath(const Settings& s, const City& city, std::string& error)
+std::vector<CameraPose> loadPath(const Settings& s, const Shown& shown, std::string& error)
 {
-    if (s.pathFile.empty()) return cityPath(city.layout, s.frames);
+    if (s.pathFile.empty()) return shown.path(s.frames);
     std::ifstream in(s.pathFile);
     if (!in)
     {
@@ -300,6 +412,7 @@ std::vector<CameraPose> loadPath(const Settings& s, const City& city, std::strin
     }
     osg::ref_ptr<osg::AnimationPath> path = new osg::AnimationPath;
     path->read(in);
+    path->setLoopMode(osg::AnimationPath::NO_LOOPING); // the last frame at the last point, not back at the first
     if (path->empty())
     {
         error = s.pathFile + ": no control points (expected lines of 'time x y z qx qy qz qw')";
@@ -373,12 +486,12 @@ std::pair<double, double> residentMiB()
 }
 
 // Out and back along the path, again and again: tiles load, expire and load again.
-int runMemoryCycles(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
+int runMemoryCycles(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
 {
     std::string error;
-    const std::vector<CameraPose> path = loadPath(s, city, error);
+    const std::vector<CameraPose> path = loadPath(s, shown, error);
     if (path.empty()) return fail(error);
-    Headless h(ctx, scene, s.width, s.height, s);
+    Headless h(ctx, scene, s.width, s.height, s, shown);
     std::cout << "renderer: " << ctx->description() << "\n";
     std::vector<double> after;
     for (int c = 0; c < s.memoryCycles; ++c)
@@ -388,25 +501,24 @@ int runMemoryCycles(City& city, osg::Node* scene, const Settings& s, osgRelief::
             for (std::size_t k = 0; k < path.size(); ++k)
             {
                 const CameraPose& pose = path[dir == 0 ? k : path.size() - 1 - k];
-                if (s.city.tileBlocks > 0) h.settle(pose, city);
-                imposters += h.frame(pose, city).imposters;
+                if (shown.paged()) h.settle(pose, shown);
+                imposters += h.frame(pose, shown).imposters;
                 ++frames;
             }
         const auto m = residentMiB();
         after.push_back(m.first);
         int loaded = 0, tiles = 0;
-        for (unsigned k = 0; k < city.root->getNumChildren(); ++k)
-            if (const osg::PagedLOD* tile = dynamic_cast<const osg::PagedLOD*>(city.root->getChild(k)))
-            {
-                ++tiles;
-                loaded += tile->getNumChildren() > 0;
-            }
+        for (const auto& tile : shown.pagedLODs)
+        {
+            ++tiles;
+            loaded += tile->getNumChildren() > 0;
+        }
         std::cout << std::fixed << std::setprecision(1) << "cycle " << c + 1 << ": resident " << m.first << " MiB, peak " << m.second
                   << " MiB, " << double(imposters) / double(frames) << " imposter buildings a frame, " << loaded << " of " << tiles
                   << " tiles in memory\n";
     }
     const auto m = residentMiB();
-    std::cout << "city: " << city.layout.placements.size() << " buildings, " << s.memoryCycles << " cycles of " << 2 * path.size()
+    std::cout << (shown.fromFile ? "scene: " : "city: ") << shown.summary << ", " << s.memoryCycles << " cycles of " << 2 * path.size()
               << " frames: resident " << std::fixed << std::setprecision(1) << after.back() << " MiB at the end, peak " << m.second
               << " MiB\n";
     if (s.maxGrowth >= 0.0 && after.size() >= 3 && after.back() > after[1] * (1.0 + s.maxGrowth / 100.0))
@@ -418,10 +530,10 @@ int runMemoryCycles(City& city, osg::Node* scene, const Settings& s, osgRelief::
 // Several views of one city, each its own window and context, culled and drawn on their own
 // threads (CullThreadPerCameraDrawThreadPerContext): the views sit at different points of the
 // path, so one ReliefLOD is seen at different sizes by different threads in the same frame.
-int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
+int runViews(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
 {
     std::string error;
-    const std::vector<CameraPose> path = loadPath(s, city, error);
+    const std::vector<CameraPose> path = loadPath(s, shown, error);
     if (path.empty()) return fail(error);
     osgViewer::CompositeViewer viewer;
     viewer.setThreadingModel(osgViewer::ViewerBase::CullThreadPerCameraDrawThreadPerContext);
@@ -438,7 +550,7 @@ int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
         cam->attach(osg::Camera::COLOR_BUFFER, image.get());
         cam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
         cam->setClearColor(kSky);
-        cam->setProjectionMatrixAsPerspective(60.0, double(s.width) / s.height, 2.0, 6000.0);
+        cam->setProjectionMatrixAsPerspective(60.0, double(s.width) / s.height, shown.nearPlane, shown.farPlane);
         cam->setComputeNearFarMode(osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
         view->setLightingMode(osg::View::NO_LIGHT);
         view->setSceneData(scene);
@@ -458,14 +570,14 @@ int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
             const CameraPose& p = path[(std::size_t(f) + std::size_t(k) * path.size() / std::size_t(s.views)) % path.size()];
             views[std::size_t(k)]->getCamera()->setViewMatrixAsLookAt(p.eye, p.centre, p.up);
         }
-        meshes += city.counters->meshes;
-        imposters += city.counters->imposters;
-        city.counters->reset();
+        meshes += shown.counters->meshes;
+        imposters += shown.counters->imposters;
+        shown.counters->reset();
         viewer.frame();
     }
     viewer.stopThreading();
-    meshes += city.counters->meshes;
-    imposters += city.counters->imposters;
+    meshes += shown.counters->meshes;
+    imposters += shown.counters->imposters;
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::cout << "city: " << s.views << " views, " << s.frames << " frames on CullThreadPerCameraDrawThreadPerContext in " << std::fixed
               << std::setprecision(1) << seconds << " s; " << meshes << " buildings drawn as meshes, " << imposters << " as imposters\n";
@@ -477,29 +589,28 @@ int runViews(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     return osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, pixels) ? 0 : 1;
 }
 
-int runHeadless(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
+int runHeadless(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
 {
     std::string error;
-    const std::vector<CameraPose> path = loadPath(s, city, error);
+    const std::vector<CameraPose> path = loadPath(s, shown, error);
     if (path.empty()) return fail(error);
-    Headless h(ctx, scene, s.width, s.height, s);
+    Headless h(ctx, scene, s.width, s.height, s, shown);
     ReliefLOD::setGlobalOverride(overrideOf(s.mode));
-    city.setShowChoice(s.showChoice);
+    shown.setShowChoice(s.showChoice);
     std::cout << "renderer: " << ctx->description() << "\n";
     std::vector<double> times;
     FrameStats last;
     for (std::size_t k = 0; k < path.size(); ++k)
     {
-        if (s.city.tileBlocks > 0) h.settle(path[k], city);
-        last = h.frame(path[k], city);
+        if (shown.paged()) h.settle(path[k], shown);
+        last = h.frame(path[k], shown);
         times.push_back(last.ms);
         std::cout << "frame " << std::setw(4) << k << ": " << std::fixed << std::setprecision(1) << std::setw(8) << last.ms << " ms, "
                   << last.meshes << " mesh, " << last.imposters << " imposter, " << last.triangles << " mesh triangles\n";
     }
     if (!osgReliefExamples::writePng("osgreliefcity", s.out, s.width, s.height, 3, h.pixels())) return 1;
     const double mean = std::accumulate(times.begin(), times.end(), 0.0) / double(times.size());
-    std::cout << "city: " << city.layout.placements.size() << " buildings (" << city.archetypes.size() << " archetypes, " << city.baked
-              << " baked, " << city.cached << " from cache), " << s.width << "x" << s.height << ", mode " << s.mode << ": frame "
+    std::cout << (shown.fromFile ? "scene: " : "city: ") << shown.summary << ", " << s.width << "x" << s.height << ", mode " << s.mode << ": frame "
               << std::setprecision(1) << mean << " ms mean (p95 " << percentile(times, 0.95) << "), last frame " << last.meshes
               << " mesh / " << last.imposters << " imposter, " << last.triangles << " triangles; wrote " << s.out << "\n";
     ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
@@ -523,10 +634,10 @@ std::vector<unsigned char> downsample(const std::vector<unsigned char>& p, int w
     return out;
 }
 
-int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
+int runBench(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::HeadlessContext* ctx)
 {
     std::string error;
-    const std::vector<CameraPose> path = loadPath(s, city, error);
+    const std::vector<CameraPose> path = loadPath(s, shown, error);
     if (path.empty()) return fail(error);
     struct Row
     {
@@ -546,7 +657,7 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     if (s.supersample > 1) levels.push_back(s.supersample);
     for (int n : levels)
     {
-        Headless h(ctx, scene, s.width * n, s.height * n, s);
+        Headless h(ctx, scene, s.width * n, s.height * n, s, shown);
         // Sizes in output pixels: ReliefLOD divides the projected size by the LOD scale.
         h.viewer().getCamera()->setLODScale(float(n));
         std::vector<std::vector<unsigned char>> meshImages;
@@ -557,11 +668,11 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
             r.samples = n;
             r.mode = mode;
             ReliefLOD::setGlobalOverride(overrideOf(mode));
-            for (int warm = 0; warm < 2; ++warm) h.frame(path.front(), city);
+            for (int warm = 0; warm < 2; ++warm) h.frame(path.front(), shown);
             for (std::size_t k = 0; k < path.size(); ++k)
             {
-                if (s.city.tileBlocks > 0) h.settle(path[k], city);
-                const FrameStats f = h.frame(path[k], city);
+                if (shown.paged()) h.settle(path[k], shown);
+                const FrameStats f = h.frame(path[k], shown);
                 r.ms.push_back(f.ms);
                 r.triangles += double(f.triangles) / double(path.size());
                 r.meshes += double(f.meshes) / double(path.size());
@@ -585,19 +696,19 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
     ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
 
     std::ostringstream md;
-    md << "City benchmark: " << city.layout.placements.size() << " buildings of " << city.archetypes.size() << " archetypes, "
-       << path.size() << " frames along the fixed path at " << s.width << "x" << s.height << ", threshold " << s.city.threshold
-       << " px, imposters " << osgRelief::methodName(s.method) << " at " << s.city.depthResolution << "^2 (colour "
-       << s.city.colorResolution << "^2, " << osgRelief::bakeLayoutName(s.city.layout) << "). Renderer: " << ctx->description()
+    md << (shown.fromFile ? "Scene benchmark: " : "City benchmark: ") << shown.summary << "; " << path.size() << " frames along "
+       << (s.pathFile.empty() ? "the fixed path" : s.pathFile) << " at " << s.width << "x" << s.height << ", threshold "
+       << (shown.fromFile && !s.thresholdGiven && shown.lods.size() ? shown.lods.front()->getThreshold() : s.city.threshold)
+       << " px, imposters " << osgRelief::methodName(s.method) << " " << shown.imposterText << ". Renderer: " << ctx->description()
        << ". Machine: " << machine()
        << ". Frame time: the wall time of one viewer frame, the read-back included; with n x n samples the frame is rendered at "
        << "n times the size and box-filtered (filter not timed). Image error: each mode's frame against always-mesh's frame at "
        << "the same sampling.\n\n";
-    md << "| samples | mode | mean ms | p95 ms | vs mesh | mesh buildings | imposter buildings | mesh triangles | PSNR vs mesh (mean / worst frame) | coverage mismatch |\n";
+    md << "| samples | mode | mean ms | p95 ms | vs mesh | mesh objects | imposter objects | mesh triangles | PSNR vs mesh (mean / worst frame) | coverage mismatch |\n";
     md << "|---|---|---|---|---|---|---|---|---|---|\n";
     std::ostringstream csv;
     {
-        csv << "samples,mode,mean_ms,p95_ms,ratio_to_mesh,mesh_buildings,imposter_buildings,triangles,psnr_mean_db,psnr_worst_db,coverage_mismatch,renderer\n";
+        csv << "samples,mode,mean_ms,p95_ms,ratio_to_mesh,mesh_objects,imposter_objects,triangles,psnr_mean_db,psnr_worst_db,coverage_mismatch,renderer\n";
     }
     bool finite = true;
     std::ostringstream targets;
@@ -619,7 +730,7 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
         finite = finite && std::isfinite(r.mean()) && (ref || (std::isfinite(r.mismatch) && r.mse >= 0.0));
         if (r.mode == "auto")
             targets << std::setprecision(2) << "- " << r.samples << "x" << r.samples << " samples: frame time " << r.mean() / mesh.mean()
-                    << "x always-mesh (target at most 0.5: " << (r.mean() <= 0.5 * mesh.mean() ? "met" : "NOT met") << "); colour PSNR "
+                    << "x always-mesh (target at most 0.4: " << (r.mean() <= 0.4 * mesh.mean() ? "met" : "NOT met") << "); colour PSNR "
                     << std::setprecision(1) << psnr(r.mse) << " dB (target at least 30: " << (psnr(r.mse) >= 30.0 ? "met" : "NOT met")
                     << ")\n";
     }
@@ -635,8 +746,8 @@ int runBench(City& city, osg::Node* scene, const Settings& s, osgRelief::Headles
 class Controls : public osgGA::GUIEventHandler
 {
 public:
-    Controls(City& city, Settings& s, osgText::Text* legend, osgViewer::Viewer& viewer)
-        : _city(city), _s(s), _legend(legend), _viewer(viewer)
+    Controls(Shown& shown, Settings& s, osgText::Text* legend, osgViewer::Viewer& viewer)
+        : _shown(shown), _s(s), _legend(legend), _viewer(viewer)
     {
         update();
     }
@@ -646,7 +757,7 @@ public:
         if (ea.getEventType() == osgGA::GUIEventAdapter::FRAME)
         {
             update(); // the counts of the frame just drawn (the text is only re-laid out when it changes)
-            _city.counters->reset();
+            _shown.counters->reset();
             return false;
         }
         if (ea.getEventType() != osgGA::GUIEventAdapter::KEYDOWN) return false;
@@ -654,7 +765,7 @@ public:
         {
         case 'm':
             _s.method = osgRelief::Method((int(_s.method) + 1) % 5);
-            applyImposterSettings(_city, _s);
+            applyImposterSettings(_shown, _s);
             break;
         case 'o':
             _s.mode = _s.mode == "auto" ? "mesh" : _s.mode == "mesh" ? "imposter" : "auto";
@@ -662,18 +773,18 @@ public:
             break;
         case 't':
             _s.showChoice = !_s.showChoice;
-            _city.setShowChoice(_s.showChoice);
+            _shown.setShowChoice(_s.showChoice);
             break;
         case '+':
         case '=': setThreshold(_s.city.threshold * 1.25); break;
         case '-': setThreshold(_s.city.threshold / 1.25); break;
         case 'e':
             _s.exactDepth = !_s.exactDepth;
-            applyImposterSettings(_city, _s);
+            applyImposterSettings(_shown, _s);
             break;
         case 'c':
             _s.city.crossFadeBand = _s.city.crossFadeBand > 0.0 ? 0.0 : 0.2;
-            for (auto& l : _city.lods) l->setCrossFadeBand(_s.city.crossFadeBand);
+            for (auto& l : _shown.lods) l->setCrossFadeBand(_s.city.crossFadeBand);
             break;
         default: return false;
         }
@@ -698,30 +809,30 @@ private:
     void setThreshold(double t)
     {
         _s.city.threshold = t;
-        for (auto& l : _city.lods) l->setThreshold(t);
+        for (auto& l : _shown.lods) l->setThreshold(t);
     }
     void update()
     {
         std::ostringstream t;
-        t << "osgRelief city: " << _city.layout.placements.size() << " buildings\n"
-          << "mesh " << _city.counters->meshes << "   imposter " << _city.counters->imposters << "   triangles "
-          << _city.counters->triangles << "\n"
+        t << "osgRelief " << (_shown.fromFile ? "scene: " : "city: ") << _shown.summary << "\n"
+          << "mesh " << _shown.counters->meshes << "   imposter " << _shown.counters->imposters << "   triangles "
+          << _shown.counters->triangles << "\n"
           << "[o] mode " << _s.mode << "   [m] method " << osgRelief::methodName(_s.method) << "   [+/-] threshold "
           << int(_s.city.threshold) << " px\n"
           << "[t] tint by choice " << (_s.showChoice ? "on" : "off") << "   [e] exact depth " << (_s.exactDepth ? "on" : "off")
           << "   [c] cross-fade " << (_s.city.crossFadeBand > 0 ? "on" : "off") << "\n"
           << "[p] screenshot   [s] stats   [f] full screen   [1-4] manipulators   [h] help";
-        if (t.str() != _shown)
+        if (t.str() != _legendText)
         {
-            _shown = t.str();
-            _legend->setText(_shown);
+            _legendText = t.str();
+            _legend->setText(_legendText);
         }
     }
-    City& _city;
+    Shown& _shown;
     Settings& _s;
     osg::ref_ptr<osgText::Text> _legend;
     osgViewer::Viewer& _viewer;
-    std::string _shown;
+    std::string _legendText;
 };
 
 // [p]: what was on screen, read back after the frame is drawn (ScreenCaptureHandler's final-draw
@@ -751,7 +862,7 @@ private:
     int _shots = 0;
 };
 
-int runInteractive(City& city, osg::Node* scene, Settings& s)
+int runInteractive(Shown& shown, osg::Node* scene, Settings& s)
 {
     osgViewer::Viewer viewer;
     osg::ref_ptr<osg::Group> root = new osg::Group;
@@ -791,15 +902,209 @@ int runInteractive(City& city, osg::Node* scene, Settings& s)
     capture->setKeyEventTakeScreenShot('p');
     capture->setKeyEventToggleContinuousCapture(0); // no key: a picture per frame is not what [p] promises
     viewer.addEventHandler(capture.get());
-    viewer.addEventHandler(new Controls(city, s, legend.get(), viewer));
+    viewer.addEventHandler(new Controls(shown, s, legend.get(), viewer));
     if (s.maxTiles > 0) viewer.getDatabasePager()->setTargetMaximumNumberOfPageLOD(unsigned(s.maxTiles));
     viewer.setUpViewInWindow(40, 40, s.width, s.height);
     viewer.realize();
     if (!viewer.isRealized()) return fail("no window could be opened (use --headless where there is no display)");
-    const CameraPose start = cityPath(city.layout, 2).front();
+    const CameraPose start = shown.path(2).front();
     manip->setHomePosition(start.eye, start.centre, start.up);
     viewer.home();
     return viewer.run();
+}
+
+// The procedural city.
+bool loadCity(const Settings& s, Shown& shown, std::string& error)
+{
+    CityOptions o = s.city;
+    o.progress = osgReliefExamples::progressBar("baking archetypes");
+    std::cerr << "osgreliefcity: " << o.buildings << " buildings from " << o.archetypes << " archetypes"
+              << (o.cacheDir.empty() ? std::string(", no cache") : ", cache " + o.cacheDir) << "\n";
+    City& city = shown.city;
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!buildCity(o, city, error)) return false;
+    long triangles = 0;
+    for (const Archetype& a : city.archetypes) triangles += a.triangles;
+    std::cerr << std::fixed << std::setprecision(1) << "osgreliefcity: archetypes " << triangles / long(city.archetypes.size())
+              << " triangles on average; " << city.baked << " baked, " << city.cached << " from cache in " << city.bakeSeconds
+              << " s; city ready in " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+    shown.content = city.root;
+    shown.lods = city.lods;
+    for (const Archetype& a : city.archetypes) shown.imposters.push_back(a.imposter);
+    for (unsigned k = 0; k < city.root->getNumChildren(); ++k)
+        if (osg::PagedLOD* tile = dynamic_cast<osg::PagedLOD*>(city.root->getChild(k))) shown.pagedLODs.push_back(tile);
+    shown.counters = city.counters;
+    shown.objects = long(city.layout.placements.size());
+    shown.summary = std::to_string(shown.objects) + " buildings (" + std::to_string(city.archetypes.size()) + " archetypes, " +
+                    std::to_string(city.baked) + " baked, " + std::to_string(city.cached) + " from cache)";
+    shown.imposterText = "at " + std::to_string(o.depthResolution) + "^2 (colour " + std::to_string(o.colorResolution) + "^2, " +
+                         osgRelief::bakeLayoutName(o.layout) + ")";
+    return true;
+}
+
+// The ReliefLODs of a graph (shared ones once per placement) and its PagedLODs.
+struct FindLODs : osg::NodeVisitor
+{
+    FindLODs() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+    std::vector<osg::ref_ptr<ReliefLOD>> lods;
+    std::vector<osg::ref_ptr<osg::PagedLOD>> paged;
+    void apply(osg::Group& g) override
+    {
+        if (ReliefLOD* l = dynamic_cast<ReliefLOD*>(&g)) lods.push_back(l);
+        traverse(g);
+    }
+    void apply(osg::PagedLOD& p) override
+    {
+        paged.push_back(&p);
+        traverse(p);
+    }
+};
+
+// A scene from a file: read, its objects wrapped (unless it has ReliefLODs or --no-wrap), and
+// what cull draws counted on each ReliefLOD's children.
+bool loadScene(const Settings& s, Shown& shown, std::string& error)
+{
+    shown.fromFile = true;
+    std::cerr << "osgreliefcity: reading " << s.sceneFile << "\n";
+    osgDB::ReaderWriter::ReadResult rr = osgDB::Registry::instance()->readNode(s.sceneFile, osgDB::Registry::instance()->getOptions());
+    if (!rr.validNode())
+    {
+        error = s.sceneFile + ": cannot read it" + (rr.message().empty() ? std::string(" (no osgDB plugin took it)") : ": " + rr.message());
+        return false;
+    }
+    osg::ref_ptr<osg::Node> scene = rr.getNode();
+    FindLODs found;
+    scene->accept(found);
+    std::string how;
+    if (found.lods.empty() && s.wrap)
+    {
+        osgRelief::ReliefLODBuilderOptions o;
+        if (s.layoutGiven) o.bake.layout = s.city.layout;
+        if (s.depthResGiven) o.bake.depthResolution = s.city.depthResolution;
+        if (s.colorResGiven) o.bake.colorResolution = s.city.colorResolution;
+        o.bake.progress = nullptr;
+        o.minTriangles = s.minTriangles;
+        o.cacheDir = s.city.cacheDir;
+        o.jobs = s.city.jobs;
+        o.threshold = s.city.threshold;
+        o.progress = osgReliefExamples::progressBar("objects");
+        osgRelief::ReliefLODBuilderReport report;
+        scene = osgRelief::ReliefLODBuilder(o).build(scene.get(), report, error);
+        if (!scene) return false;
+        std::cerr << report.text() << (o.cacheDir.empty() ? std::string("no cache") : "cache: " + o.cacheDir) << "\n";
+        found.lods.clear();
+        found.paged.clear();
+        scene->accept(found);
+        how = ", " + std::to_string(report.baked) + " baked, " + std::to_string(report.cached) + " from the cache, " +
+              std::to_string(report.failed) + " failed";
+        shown.imposterText = std::string("baked by ReliefLODBuilder (") + osgRelief::bakeLayoutName(o.bake.layout) + ", " +
+                             std::to_string(o.bake.depthResolution) + "^2, colour " + std::to_string(o.bake.colorResolution) + "^2)";
+    }
+    else
+    {
+        shown.imposterText = "as the file holds them";
+        if (s.thresholdGiven)
+            for (auto& l : found.lods) l->setThreshold(s.city.threshold);
+    }
+    shown.content = scene;
+    shown.lods = found.lods;
+    shown.pagedLODs = found.paged;
+    shown.objects = long(found.lods.size());
+    shown.counters = std::make_shared<CityCounters>();
+    std::set<osg::Node*> seen;
+    std::vector<double> radii;
+    for (auto& l : shown.lods)
+    {
+        const osg::MatrixList world = l->getWorldMatrices();
+        const double scale = world.empty() ? 1.0 : world.front().getScale().length() / std::sqrt(3.0);
+        radii.push_back(l->getBound().radius() * scale);
+        if (l->getNumChildren() < 2) continue;
+        osg::Node* mesh = l->getChild(0);
+        if (seen.insert(mesh).second)
+        {
+            mesh->addCullCallback(makeDrawCounter(shown.counters, true, long(countTriangles(*mesh))).get());
+            shown.meshes.push_back(mesh);
+        }
+        osg::Node* imposter = l->getChild(1);
+        if (seen.insert(imposter).second)
+        {
+            imposter->addCullCallback(makeDrawCounter(shown.counters, false, 0).get());
+            if (auto* i = dynamic_cast<osgRelief::ReliefImposter*>(imposter)) shown.imposters.push_back(i);
+        }
+    }
+    osg::ComputeBoundsVisitor cb;
+    scene->accept(cb);
+    if (!cb.getBoundingBox().valid())
+    {
+        error = s.sceneFile + ": the scene is empty (no bounds)";
+        return false;
+    }
+    shown.bounds = osg::BoundingBoxd(cb.getBoundingBox()._min, cb.getBoundingBox()._max);
+    const double diagonal = (shown.bounds._max - shown.bounds._min).length();
+    if (!radii.empty())
+    {
+        std::nth_element(radii.begin(), radii.begin() + long(radii.size() / 2), radii.end());
+        shown.objectRadius = radii[radii.size() / 2];
+    }
+    else shown.objectRadius = diagonal / 20.0;
+    shown.nearPlane = std::max(1e-4 * diagonal, 0.08 * shown.objectRadius);
+    shown.farPlane = 2.0 * diagonal + 40.0 * shown.objectRadius;
+    shown.summary = osgDB::getSimpleFileName(s.sceneFile) + ": " + std::to_string(shown.objects) + " ReliefLODs (" +
+                    std::to_string(shown.imposters.size()) + " imposters" + how + ")";
+    if (shown.lods.empty())
+        std::cerr << "osgreliefcity: " << s.sceneFile << " has no ReliefLODs" << (s.wrap ? " and no object worth one" : "")
+                  << "; it is drawn as it is\n";
+    return true;
+}
+
+// --export: the scene shown, without this program's draw counters, where osgDB writes it.
+bool exportScene(Shown& shown, const std::string& file, std::string& error)
+{
+    if (!shown.fromFile && shown.paged())
+    {
+        error = file + ": a paged city's tiles are made by this program when the pager asks; export the city without --paged";
+        return false;
+    }
+    if (!osgReliefExamples::checkSceneOutput(file, error)) return false;
+    // The counters are nested cull callbacks on the shared meshes and imposters: lifted off for
+    // the write (OSG has no serializer for them), put back after.
+    std::vector<std::pair<osg::Node*, osg::ref_ptr<osg::Callback>>> lifted;
+    auto lift = [&](osg::Node* n) {
+        if (n && n->getCullCallback())
+        {
+            lifted.emplace_back(n, n->getCullCallback());
+            n->setCullCallback(nullptr);
+        }
+    };
+    for (auto& m : shown.meshes) lift(m.get());
+    for (auto& i : shown.imposters) lift(i.get());
+    for (Archetype& a : shown.city.archetypes) lift(a.mesh.get());
+    std::cerr << "osgreliefcity: exporting to " << file << "\n";
+    const std::uintmax_t bytes = osgReliefExamples::writeSceneAtomically(*shown.content, file, error);
+    for (auto& l : lifted) l.first->setCullCallback(l.second.get());
+    if (bytes == 0) return false;
+    std::cout << "exported " << shown.summary << " to " << file << " (" << bytes << " bytes)\n";
+    return true;
+}
+
+// --write-path: the poses as an osg::AnimationPath, one control point a second.
+bool writePath(const std::vector<CameraPose>& path, const std::string& file, std::string& error)
+{
+    osg::ref_ptr<osg::AnimationPath> ap = new osg::AnimationPath;
+    for (std::size_t k = 0; k < path.size(); ++k)
+    {
+        const osg::Matrixd cameraToWorld = osg::Matrixd::inverse(osg::Matrixd::lookAt(path[k].eye, path[k].centre, path[k].up));
+        ap->insert(double(k), osg::AnimationPath::ControlPoint(path[k].eye, cameraToWorld.getRotate()));
+    }
+    std::ostringstream text;
+    text.precision(17);
+    ap->write(text);
+    if (!osgReliefExamples::writeAtomically("osgreliefcity", file, text.str()))
+    {
+        error = file + ": the path could not be written";
+        return false;
+    }
+    return true;
 }
 
 }
@@ -821,22 +1126,18 @@ int main(int argc, char** argv)
         ctx = osgRelief::HeadlessContext::create(error);
         if (!ctx) return fail("no headless GL context: " + error);
     }
-    s.city.progress = progress;
-    std::cerr << "osgreliefcity: " << s.city.buildings << " buildings from " << s.city.archetypes << " archetypes"
-              << (s.city.cacheDir.empty() ? std::string(", no cache") : ", cache " + s.city.cacheDir) << "\n";
-    City city;
-    const auto t0 = std::chrono::steady_clock::now();
-    if (!buildCity(s.city, city, error)) return fail(error);
-    long triangles = 0;
-    for (const Archetype& a : city.archetypes) triangles += a.triangles;
-    std::cerr << std::fixed << std::setprecision(1) << "osgreliefcity: archetypes " << triangles / long(city.archetypes.size())
-              << " triangles on average; " << city.baked << " baked, " << city.cached << " from cache in " << city.bakeSeconds
-              << " s; city ready in " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
-    applyImposterSettings(city, s);
-    osg::ref_ptr<osg::Group> scene = withSun(city.root.get());
-    if (s.bench) return runBench(city, scene.get(), s, ctx.get());
-    if (s.memoryCycles > 0 && s.headless) return runMemoryCycles(city, scene.get(), s, ctx.get());
-    if (s.views > 1 && s.headless) return runViews(city, scene.get(), s, ctx.get());
-    if (s.headless) return runHeadless(city, scene.get(), s, ctx.get());
-    return runInteractive(city, scene.get(), s);
+    if (!s.exportFile.empty() && !osgReliefExamples::checkSceneOutput(s.exportFile, error)) return fail(error, 2);
+    Shown shown;
+    if (!(s.sceneFile.empty() ? loadCity(s, shown, error) : loadScene(s, shown, error))) return fail(error);
+    applyImposterSettings(shown, s);
+    if (!s.exportFile.empty() && !exportScene(shown, s.exportFile, error)) return fail(error);
+    const std::vector<CameraPose> path = loadPath(s, shown, error);
+    if (path.empty()) return fail(error);
+    if (!s.writePathFile.empty() && !writePath(path, s.writePathFile, error)) return fail(error);
+    osg::ref_ptr<osg::Group> scene = withSun(shown.content.get());
+    if (s.bench) return runBench(shown, scene.get(), s, ctx.get());
+    if (s.memoryCycles > 0 && s.headless) return runMemoryCycles(shown, scene.get(), s, ctx.get());
+    if (s.views > 1 && s.headless) return runViews(shown, scene.get(), s, ctx.get());
+    if (s.headless) return runHeadless(shown, scene.get(), s, ctx.get());
+    return runInteractive(shown, scene.get(), s);
 }
