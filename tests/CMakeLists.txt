@@ -125,6 +125,14 @@ add_test(NAME bench_fidelity_quick
                  --pictures ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick)
 set_tests_properties(bench_fidelity_quick PROPERTIES LABELS bench TIMEOUT 600)
 
+# A scene of corpus furniture opened, wrapped and benchmarked by osgreliefcity (tests/town_bench.cmake).
+add_test(NAME bench_town_quick
+         COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:osgreliefbench> -DCITY=$<TARGET_FILE:osgreliefcity>
+                 -DCORPUS=${PROJECT_BINARY_DIR}/corpus -DDIR=${CMAKE_CURRENT_BINARY_DIR}/town
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/town_bench.cmake)
+set_tests_properties(bench_town_quick PROPERTIES LABELS bench TIMEOUT 600 SKIP_REGULAR_EXPRESSION "bench_town_quick: no corpus"
+                     ENVIRONMENT "OSG_LIBRARY_PATH=${PROJECT_BINARY_DIR}/lib")
+
 # The internal headers (not installed) that a test reads private state through.
 target_include_directories(test_relief_lod PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
 

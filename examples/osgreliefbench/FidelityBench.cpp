@@ -5,6 +5,7 @@
 #include "FidelityBench.h"
 
 #include "../common/ReportIO.h"
+#include "../common/SceneIO.h"
 #include "../common/WritePng.h"
 
 #include "City.h"
@@ -15,7 +16,9 @@
 #include <osgRelief/ReliefImposter>
 #include <osgRelief/Version>
 
+#include <osg/ComputeBoundsVisitor>
 #include <osg/Material>
+#include <osg/MatrixTransform>
 #include <osgDB/ReadFile>
 
 #include <algorithm>
@@ -27,6 +30,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <random>
 #include <sstream>
 
 using namespace osgRelief;
@@ -477,4 +481,94 @@ int runFidelity(const FidelityBenchOptions& opt)
         std::cerr << "osgreliefbench: --check: " << measured << " models measured, every figure finite, the self-check exact\n";
     }
     return measured > 0 ? 0 : 1;
+}
+
+int writeTownScene(const TownSceneOptions& opt)
+{
+    namespace fs = std::filesystem;
+    std::string error;
+    std::vector<Model> all;
+    if (opt.corpus.empty()) error = "--town-scene needs --corpus DIR (./run.sh corpus fetches it)";
+    else if (corpusModels(opt.corpus, all, error) && all.empty()) error = opt.corpus + ": no models";
+    if (!error.empty() || !osgReliefExamples::checkSceneOutput(opt.out, error))
+    {
+        std::cerr << "osgreliefbench: " << error << "\n";
+        return 2;
+    }
+    // Models spread evenly over the corpus (sorted by catalogue and category), each read once,
+    // put on its base at the origin; unreadable ones are said and skipped.
+    struct Piece
+    {
+        std::string name;
+        osg::ref_ptr<osg::Node> node;
+        double radius = 0.0;
+    };
+    std::vector<Piece> pieces;
+    const int wanted = std::max(1, std::min(opt.models, int(all.size())));
+    for (int k = 0; k < wanted; ++k)
+    {
+        const Model& m = all[std::size_t(k) * all.size() / std::size_t(wanted)];
+        osg::ref_ptr<osg::Node> n = osgDB::readRefNodeFile(m.path);
+        osg::ComputeBoundsVisitor cb;
+        if (n) n->accept(cb);
+        if (!n || !cb.getBoundingBox().valid())
+        {
+            std::cerr << "osgreliefbench: " << m.path << ": cannot be read; left out of the town\n";
+            continue;
+        }
+        const osg::BoundingBox& b = cb.getBoundingBox();
+        osg::ref_ptr<osg::MatrixTransform> base = new osg::MatrixTransform(osg::Matrix::translate(-b.center().x(), -b.center().y(), -b.zMin()));
+        base->setName(m.name);
+        base->addChild(n.get());
+        pieces.push_back({m.name, base, b.radius()});
+    }
+    if (pieces.empty())
+    {
+        std::cerr << "osgreliefbench: no model of " << opt.corpus << " could be read\n";
+        return 1;
+    }
+    double spot = 0.0;
+    for (const Piece& p : pieces) spot = std::max(spot, 2.2 * p.radius);
+    // The last two models (when there are four or more) are placed once; the first is also
+    // placed as an equal deep copy every tenth time (equal content: one bake).
+    const std::size_t shared = pieces.size() >= 4 ? pieces.size() - 2 : pieces.size();
+    osg::ref_ptr<osg::Node> copy = static_cast<osg::Node*>(pieces.front().node->clone(osg::CopyOp::DEEP_COPY_ALL));
+    std::mt19937 rng(opt.seed);
+    std::uniform_real_distribution<double> turn(0.0, 2.0 * osg::PI), jitter(-0.1, 0.1);
+    osg::ref_ptr<osg::Group> root = new osg::Group;
+    root->setName("osgRelief town: " + std::to_string(pieces.size()) + " corpus models");
+    const int perRoom = 9, rooms = (opt.placements + perRoom - 1) / perRoom, roomsPerRow = std::max(1, int(std::ceil(std::sqrt(double(rooms)))));
+    int placed = 0;
+    std::vector<int> uses(pieces.size(), 0);
+    for (int r = 0; r < rooms; ++r)
+    {
+        osg::ref_ptr<osg::MatrixTransform> room = new osg::MatrixTransform(
+            osg::Matrix::translate((r % roomsPerRow) * 3.6 * spot, (r / roomsPerRow) * 3.6 * spot, 0.0));
+        room->setName("room " + std::to_string(r + 1));
+        for (int k = 0; k < perRoom && placed < opt.placements; ++k, ++placed)
+        {
+            std::size_t which = std::size_t(placed) % shared;
+            if (shared < pieces.size() && placed == opt.placements / 3) which = shared;
+            if (shared < pieces.size() && placed == 2 * opt.placements / 3) which = shared + 1;
+            osg::Node* node = which == 0 && placed % 10 == 5 ? copy.get() : pieces[which].node.get();
+            ++uses[which];
+            osg::ref_ptr<osg::MatrixTransform> t = new osg::MatrixTransform(
+                osg::Matrix::rotate(turn(rng), osg::Z_AXIS) *
+                osg::Matrix::translate(((k % 3) + jitter(rng)) * spot, ((k / 3) + jitter(rng)) * spot, 0.0));
+            t->setName(pieces[which].name + " " + std::to_string(uses[which]));
+            t->addChild(node);
+            room->addChild(t.get());
+        }
+        root->addChild(room.get());
+    }
+    const std::uintmax_t bytes = osgReliefExamples::writeSceneAtomically(*root, opt.out, error);
+    if (bytes == 0)
+    {
+        std::cerr << "osgreliefbench: " << error << "\n";
+        return 1;
+    }
+    std::cout << "town: " << placed << " placements of " << pieces.size() << " corpus models in " << rooms << " rooms, spots " << std::fixed
+              << std::setprecision(1) << spot << " units apart; wrote " << opt.out << " (" << bytes << " bytes)\n";
+    for (std::size_t k = 0; k < pieces.size(); ++k) std::cout << "  " << pieces[k].name << ": " << uses[k] << " placements\n";
+    return 0;
 }

@@ -29,3 +29,17 @@ struct FidelityBenchOptions
 };
 
 int runFidelity(const FidelityBenchOptions& options);
+
+/** A scene for the scene benchmark (osgreliefcity SCENE --bench): rooms on a grid, each its own
+  * transform holding furniture of the corpus on a 3 x 3 grid of spots; most models shared by many
+  * placements, one of them also as an equal deep copy, the last two models placed once. */
+struct TownSceneOptions
+{
+    std::string corpus;   ///< as FidelityBenchOptions::corpus
+    std::string out;      ///< the scene file to write (.osgb, .osgt)
+    int models = 12;      ///< models spread evenly over the corpus
+    int placements = 240; ///< placed objects in all
+    unsigned seed = 7;
+};
+
+int writeTownScene(const TownSceneOptions& options);

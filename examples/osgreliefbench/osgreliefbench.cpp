@@ -58,6 +58,7 @@ struct Options
 {
     bool cpu = false, quick = false, check = false, bake = false, gpu = false, report = false, layouts = false, fidelity = false;
     FidelityBenchOptions fid;
+    TownSceneOptions town;
     std::string plot;
     std::string csv, precomputeCsv, markdown, radiusPng, picture;
     int stride = 4;
@@ -950,6 +951,12 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
             "14 directions (6 axes, 8 diagonals), same lights, supersampled: coverage mismatch, PSNR, 99th-percentile difference, depth "
             "error; --markdown, --csv",
             [&] { opt.fidelity = true; });
+    cl.value("--town-scene", "<FILE>",
+             "write a scene of corpus furniture in rooms (--corpus, --town-models, --town-placements) for osgreliefcity FILE --bench",
+             text(opt.town.out));
+    cl.value("--town-models", "<N>", "--town-scene: models spread over the corpus (default 12)", integer("--town-models", 1, 10000, opt.town.models));
+    cl.value("--town-placements", "<N>", "--town-scene: placed objects (default 240)",
+             integer("--town-placements", 1, 1000000, opt.town.placements));
     cl.value("--radius-png", "<FILE>",
              "picture of the safety radius (paper Fig. 12): rows terrain, grid, needles at 256^2; columns height, radius at e=0, 0.02, 0.1",
              text(opt.radiusPng));
@@ -1009,7 +1016,7 @@ int main(int argc, char** argv)
 {
     Options opt;
     osgReliefExamples::CommandLine cl(
-        "osgreliefbench", "osgreliefbench --cpu|--gpu|--report|--layouts|--bake|--fidelity [MODEL...] [options]",
+        "osgreliefbench", "osgreliefbench --cpu|--gpu|--report|--layouts|--bake|--fidelity [MODEL...]|--town-scene FILE [options]",
         "osgRelief's benchmarks: the intersection methods on the CPU and in the shader, the layouts, the bake, "
         "and the imposters' fidelity to their meshes.");
     declareOptions(cl, opt);
@@ -1043,6 +1050,12 @@ int main(int argc, char** argv)
             return 1;
         }
         if (!opt.cpu) return 0;
+    }
+    if (!opt.town.out.empty())
+    {
+        TownSceneOptions t = opt.town;
+        t.corpus = opt.fid.corpus;
+        return writeTownScene(t);
     }
     if (!opt.picture.empty())
     {
