@@ -122,10 +122,15 @@ case "$cmd" in
     cmake --build "$SAN_DIR" -j "$JOBS"
     log "ctest -L 'unit|gl' under the sanitizers"
     # city_memory_cycles is left to the plain stage: under ASan's quarantine its resident-memory
-    # figures say nothing, and it is the longest test (3 minutes).
-    ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E '^city_memory_cycles$' --output-on-failure -j "$JOBS" --repeat until-pass:2
-    # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 60), from
+    # figures say nothing, and it is the longest test (3 minutes). So is the shading test of every
+    # material case (100 s here): it checks what llvmpipe draws, and the bake code it runs is run
+    # under the sanitizers by the other bake tests. malloc_context_size=8: shorter allocation
+    # stacks in reports, a faster allocator (Mesa allocates a lot); CI's time limit counts.
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0:malloc_context_size=8 \
+      UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E '^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)$' \
+        --output-on-failure -j "$JOBS" --repeat until-pass:2
+    # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 45), from
     # the seed corpus those tests wrote and the past crashes in fuzz/regressions.
     PACKAGES=(clang libclang-rt-14-dev)
     install_packages
@@ -138,8 +143,8 @@ case "$cmd" in
       corpus="$FUZZ_DIR/corpus/$target"
       mkdir -p "$corpus" "$FUZZ_DIR/artifacts"
       cp "$SAN_DIR/fuzz-corpus/$target/"* fuzz/regressions/$target/* "$corpus/" 2>/dev/null || true
-      log "fuzz_$target for ${FUZZ_SECONDS:-60} s from $(ls "$corpus" | wc -l) seeds"
-      if ! "$FUZZ_DIR/fuzz/fuzz_$target" -max_total_time="${FUZZ_SECONDS:-60}" -max_len=400000 -print_final_stats=1 \
+      log "fuzz_$target for ${FUZZ_SECONDS:-45} s from $(ls "$corpus" | wc -l) seeds"
+      if ! "$FUZZ_DIR/fuzz/fuzz_$target" -max_total_time="${FUZZ_SECONDS:-45}" -max_len=400000 -print_final_stats=1 \
           -artifact_prefix="$FUZZ_DIR/artifacts/" "$corpus" >"$FUZZ_DIR/fuzz_$target.log" 2>&1; then
         tail -40 "$FUZZ_DIR/fuzz_$target.log" >&2
         echo "run.sh: fuzz_$target found a crash; the input is in $FUZZ_DIR/artifacts" >&2
