@@ -21,6 +21,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <cmath>
 #include <functional>
 #include <iostream>
@@ -573,6 +575,45 @@ TEST(Hull, NeedsNoUpAxis)
         medians[k++] = s.medianPsnr;
     }
     EXPECT_NEAR(medians[0], medians[1], 1.5);
+}
+
+// Each hull size the baker offers (6, 10, 18 views) is drawn by the imposter (18 once failed:
+// the imposter refused more than 16 views), and 18 carves no less than 6.
+TEST(Hull, EveryViewCountTheBakerOffersDraws)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    osg::ref_ptr<osg::Geode> chair = new osg::Geode;
+    chair->addDrawable(boxGeometry({0, 0, 0.45f}, {0.5f, 0.5f, 0.5f}, true).get());
+    chair->addDrawable(boxGeometry({0, 0.45f, 0.5f}, {0.5f, 0.5f, 1.0f}, true).get());
+    for (float x : {0.0f, 0.45f})
+        for (float y : {0.0f, 0.45f}) chair->addDrawable(boxGeometry({x, y, 0}, {x + 0.05f, y + 0.05f, 0.45f}, true).get());
+    std::map<int, double> mismatch;
+    for (int views : {6, 10, 18})
+    {
+        BakeOptions o;
+        o.layout = BakeLayout::Hull;
+        o.hullViews = views;
+        o.depthResolution = o.colorResolution = 64;
+        o.measure = false;
+        ReliefAsset asset;
+        BakeReport report;
+        std::string error;
+        ASSERT_TRUE(ReliefBaker(ctx.get()).bake(chair.get(), o, asset, report, error)) << views << ": " << error;
+        EXPECT_EQ(int(asset.views.size()), views);
+        osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+        ASSERT_TRUE(imposter->setAsset(asset, error)) << views << ": " << error;
+        FidelityOptions f;
+        f.diameter = 64;
+        f.supersample = 1;
+        osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), f);
+        const FidelitySummary s = meter->measure(chair.get(), imposter.get());
+        std::cout << views << " views: " << s.text() << std::endl;
+        EXPECT_GT(s.medianPsnr, 15.0) << views; // (nothing drawn: coverage mismatch 100%)
+        EXPECT_LT(s.medianCoverageMismatch, 0.05) << views;
+        mismatch[views] = s.medianCoverageMismatch;
+    }
+    EXPECT_LE(mismatch[18], mismatch[6] + 0.005);
 }
 
 TEST(State, AMeshDrawsTheSamePixelsAfterAnImposterAsAlone)

@@ -514,9 +514,9 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                     "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
                 return false;
             }
-    if (hull && asset.views.size() > 16)
+    if (hull && asset.views.size() > 18)
     {
-        error = "osgRelief::ReliefImposter: a depth hull of " + std::to_string(asset.views.size()) + " views, more than 16";
+        error = "osgRelief::ReliefImposter: a depth hull of " + std::to_string(asset.views.size()) + " views, more than 18 (the baker makes at most 18)";
         return false;
     }
     removeChildren(0, getNumChildren());
