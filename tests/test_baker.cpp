@@ -389,6 +389,45 @@ TEST(Baker, BadInputGetsAClearError)
     EXPECT_GT(asset.views[0].heights.at(24, 24), 0.0f);
 }
 
+// The default depth resolution follows the switch size: 512 at the default 200 px (measured:
+// 256 loses 1-2 dB there), 256 at 100 px, 1024 at 400 px; an explicit one wins; a switch size
+// that is not a positive number is refused by name.
+TEST(Baker, TheDefaultResolutionFollowsTheSwitchSize)
+{
+    EXPECT_EQ(depthResolutionForSwitch(200.0), 512);
+    EXPECT_EQ(depthResolutionForSwitch(100.0), 256);
+    EXPECT_EQ(depthResolutionForSwitch(400.0), 1024);
+    EXPECT_EQ(depthResolutionForSwitch(0.0), 32);
+    EXPECT_EQ(depthResolutionForSwitch(1e9), 4096);
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    Mesh box;
+    box.box({0, 0, 0}, {1, 1, 1});
+    BakeOptions o;
+    o.layout = BakeLayout::Box;
+    o.colorResolution = 16;
+    o.measure = false;
+    EXPECT_EQ(o.depthResolution, 0);
+    for (const auto& [diameter, texels] : {std::pair<double, int>{200.0, 512}, {60.0, 256}})
+    {
+        o.switchDiameter = diameter;
+        ReliefAsset asset;
+        BakeReport report;
+        std::string error;
+        ASSERT_TRUE(ReliefBaker(ctx.get()).bake(box.node().get(), o, asset, report, error)) << error;
+        EXPECT_EQ(asset.views[0].heights.width(), texels) << diameter;
+    }
+    o.depthResolution = 64;
+    ReliefAsset asset;
+    BakeReport report;
+    std::string error;
+    ASSERT_TRUE(ReliefBaker(ctx.get()).bake(box.node().get(), o, asset, report, error)) << error;
+    EXPECT_EQ(asset.views[0].heights.width(), 64);
+    o.switchDiameter = -1.0;
+    EXPECT_FALSE(ReliefBaker(ctx.get()).bake(box.node().get(), o, asset, report, error));
+    EXPECT_NE(error.find("switchDiameter -1"), std::string::npos) << error;
+}
+
 TEST(Baker, Box6FitsTheSixFrustaToTheBoundingBox)
 {
     std::string error;

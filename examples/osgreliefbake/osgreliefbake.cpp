@@ -1,6 +1,6 @@
 // osgreliefbake: any file osgDB reads (glTF through osgdb_gltf) into a .relief asset.
 //
-//   osgreliefbake INPUT OUTPUT.relief [--layout auto|hull|box|frustum|cube6|box6] [--depth-res N]
+//   osgreliefbake INPUT OUTPUT.relief [--layout auto|hull|box|frustum|cube6|box6] [--depth-res N] [--switch-size PX]
 //                 [--color-res N] [--methods binary,exact,robust,analytic,maxmip] [--epsilon E]
 //                 [--frustum cx,cy,cz,ux,uy,uz,vx,vy,vz,nx,ny,nz,apex,height] [--hull-views 6|10|18]
 //                 [--no-normals] [--quantize8] [--float32] [--no-measure] [--strict] [--threads N] [--quiet]
@@ -63,7 +63,9 @@ int main(int argc, char** argv)
                  if (!parseBakeLayout(v, options.layout))
                      throw std::runtime_error("--layout expects auto, hull, box, frustum, cube6 or box6, got '" + v + "'");
              });
-    cl.value("--depth-res", "<N>", "height texels per side, 2..8192 (default 512)",
+    cl.value("--switch-size", "<PX>", "the ReliefLOD threshold it will be shown below (default 200): sizes the default --depth-res",
+             [&](const std::string& v) { options.switchDiameter = CommandLine::number("--switch-size", v, 1.0, 100000.0); });
+    cl.value("--depth-res", "<N>", "height texels per side, 2..8192 (default: sized for --switch-size, 512 at 200 px)",
              [&](const std::string& v) { options.depthResolution = CommandLine::integer("--depth-res", v, 2, 8192); });
     cl.value("--color-res", "<N>", "colour (and normal) texels per side, 0..8192; 0 bakes no colour (default 256)",
              [&](const std::string& v) { options.colorResolution = CommandLine::integer("--color-res", v, 0, 8192); });

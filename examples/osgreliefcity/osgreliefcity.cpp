@@ -116,7 +116,7 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
                      throw std::runtime_error("--layout expects auto, hull, box6, cube6 or box, got '" + v + "'");
                  s.layoutGiven = true;
              });
-    cl.value("--depth-res", "<N>", "height texels per view side (default 128; a scene's objects: the baker's 512)", [&](const std::string& v) {
+    cl.value("--depth-res", "<N>", "height texels per view side (default 128; a scene's objects: sized for --threshold, 512 at 200 px)", [&](const std::string& v) {
         s.city.depthResolution = CommandLine::integer("--depth-res", v, 2, 8192);
         s.depthResGiven = true;
     });
@@ -998,7 +998,7 @@ bool loadScene(const Settings& s, Shown& shown, std::string& error)
         how = ", " + std::to_string(report.baked) + " baked, " + std::to_string(report.cached) + " from the cache, " +
               std::to_string(report.failed) + " failed";
         shown.imposterText = std::string("baked by ReliefLODBuilder (") + osgRelief::bakeLayoutName(o.bake.layout) + ", " +
-                             std::to_string(o.bake.depthResolution) + "^2, colour " + std::to_string(o.bake.colorResolution) + "^2)";
+                             std::to_string(o.bake.depthResolution > 0 ? o.bake.depthResolution : osgRelief::depthResolutionForSwitch(o.threshold)) + "^2, colour " + std::to_string(o.bake.colorResolution) + "^2)";
     }
     else
     {

@@ -66,7 +66,7 @@ int main(int argc, char** argv)
         if (!parseBakeLayout(v, o.bake.layout) || o.bake.layout == BakeLayout::Frustum)
             throw std::runtime_error("--layout expects auto, hull, box, cube6 or box6, got '" + v + "'");
     });
-    cl.value("--depth-res", "<N>", "height texels per side (default 512)",
+    cl.value("--depth-res", "<N>", "height texels per side (default: sized for --threshold, 512 at 200 px)",
              [&](const std::string& v) { o.bake.depthResolution = CommandLine::integer("--depth-res", v, 2, 8192); });
     cl.value("--color-res", "<N>", "colour texels per side (default 256)",
              [&](const std::string& v) { o.bake.colorResolution = CommandLine::integer("--color-res", v, 0, 8192); });

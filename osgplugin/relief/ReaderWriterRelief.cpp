@@ -85,8 +85,9 @@ bool bakeMatches(const osgRelief::ReliefAsset& asset, const osgDB::Options* opti
     std::string ignored;
     if (!bakeOptions(options, asked, ignored)) return true; // the bake would fail anyway; the read says why
     const osgRelief::ReliefView& v = asset.views[0];
-    if (!option(options, "depthRes").empty() && v.heights.width() != asked.depthResolution)
-        why = "depthRes=" + std::to_string(asked.depthResolution) + ", cached " + std::to_string(v.heights.width());
+    const int depth = asked.depthResolution > 0 ? asked.depthResolution : osgRelief::depthResolutionForSwitch(asked.switchDiameter);
+    if (!option(options, "depthRes").empty() && v.heights.width() != depth)
+        why = "depthRes=" + std::to_string(depth) + ", cached " + std::to_string(v.heights.width());
     else if (!option(options, "colorRes").empty() && v.colorWidth != asked.colorResolution)
         why = "colorRes=" + std::to_string(asked.colorResolution) + ", cached " + std::to_string(v.colorWidth);
     else if (!option(options, "epsilon").empty() && !v.radius.empty() && v.radiusEpsilon != asked.epsilon)
@@ -165,7 +166,7 @@ bool bake(osg::Node* node, const std::string& name, const osgDB::Options* option
     if (!osgRelief::ReliefBaker(context.get()).bake(node, bake, asset, report, error)) return false;
     OSG_NOTICE << "osgdb_relief: baked " << name << " in "
                << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s, " << asset.views.size()
-               << " view(s), " << bake.depthResolution << "^2 heights" << std::endl;
+               << " view(s), " << (asset.views.empty() ? 0 : asset.views[0].heights.width()) << "^2 heights" << std::endl;
     return true;
 }
 
@@ -193,7 +194,7 @@ public:
         supportsOption("hysteresis=<0..1>", "read: ReliefLOD hysteresis band (default 0.1)");
         supportsOption("crossFade=<0..1>", "read: ReliefLOD dithered cross-fade band (default 0, off)");
         supportsOption("layout=<auto|hull|box|cube6|box6>", "bake: view layout (default auto: the better of hull and box)");
-        supportsOption("depthRes=<N>", "bake: height texels per side (default 512)");
+        supportsOption("depthRes=<N>", "bake: height texels per side (default: sized for a 200 px switch, 512)");
         supportsOption("colorRes=<N>", "bake: colour texels per side (default 256; 0: no colour)");
         supportsOption("epsilon=<0..1>", "bake: safety-radius error allowance (default 0)");
         supportsOption(

@@ -67,7 +67,7 @@ public:
         supportsOption("jobs=<N>", "bake threads, each with its own headless context (default: cores)");
         supportsOption("threshold=<pixels>", "each ReliefLOD's switch diameter (default 200)");
         supportsOption("layout=<auto|hull|box|cube6|box6>", "bake layout (default auto)");
-        supportsOption("depthRes=<N>", "height texels per side (default 512)");
+        supportsOption("depthRes=<N>", "height texels per side (default: sized for the threshold, 512 at 200 px)");
         supportsOption("colorRes=<N>", "colour texels per side (default 256)");
         supportsOption("noMeasure", "no rendered fidelity verdict per object");
     }

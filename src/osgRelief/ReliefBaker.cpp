@@ -997,7 +997,14 @@ std::string figures(const FidelitySummary& s, const BakeOptions& o)
 
 ReliefBaker::ReliefBaker(HeadlessContext* context) : _context(context) {}
 
-bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset, BakeReport& report, std::string& error)
+int depthResolutionForSwitch(double diameterPixels)
+{
+    int n = 32;
+    while (n < 4096 && n < 2.5 * diameterPixels) n *= 2;
+    return n;
+}
+
+bool ReliefBaker::bake(osg::Node* node, const BakeOptions& options, ReliefAsset& asset, BakeReport& report, std::string& error)
 {
     auto fail = [&](const std::string& what) {
         error = "osgRelief::ReliefBaker: " + what;
@@ -1006,6 +1013,10 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& o, ReliefAsset& asset
     };
     if (!_context.valid()) return fail("no GL context");
     if (!node) return fail("no node to bake");
+    if (!(options.switchDiameter > 0.0 && options.switchDiameter < 1e6))
+        return fail("switchDiameter " + std::to_string(options.switchDiameter) + " is out of range (0, 1e6) pixels");
+    BakeOptions o = options;
+    if (o.depthResolution == 0) o.depthResolution = depthResolutionForSwitch(o.switchDiameter);
     if (o.depthResolution < 2 || o.depthResolution > 8192)
         return fail("depthResolution " + std::to_string(o.depthResolution) + " is out of range [2, 8192]");
     if (o.colorResolution < 0 || o.colorResolution > 8192)

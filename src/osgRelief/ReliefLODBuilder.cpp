@@ -127,7 +127,8 @@ std::uint64_t ReliefLODBuilder::contentKey(osg::Node* node) const
     std::uint64_t h = fnv1a(bytes.str());
     std::ostringstream opts;
     const BakeOptions& b = _options.bake;
-    opts << "layout " << bakeLayoutName(b.layout) << " depth " << b.depthResolution << " color " << b.colorResolution << " normals " << b.normals
+    const int depth = b.depthResolution > 0 ? b.depthResolution : depthResolutionForSwitch(_options.threshold > 0.0 ? _options.threshold : b.switchDiameter);
+    opts << "layout " << bakeLayoutName(b.layout) << " depth " << depth << " color " << b.colorResolution << " normals " << b.normals
          << " epsilon " << b.epsilon << " hull " << b.hullViews << " methods";
     for (Method m : b.methods) opts << " " << methodName(m);
     opts << " osgRelief " << osgReliefGetVersion() << " asset " << kReliefAssetVersion;
@@ -448,6 +449,7 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
                     }
                 }
                 BakeOptions bo = o.bake;
+                if (o.threshold > 0.0) bo.switchDiameter = o.threshold; // the default resolution follows the switch size
                 bo.threads = 1;
                 bo.progress = nullptr;
                 BakeReport br;
