@@ -2,6 +2,8 @@
 // (write), and baking on the fly: reading "model.glb.relief" when only model.glb exists (or when
 // model.glb is newer) bakes it, and writing any other node to a .relief bakes it (osgconv
 // model.glb model.relief). The format, the baker and all validation live in libosgRelief.
+#include "../common/PluginOptions.h"
+
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefAsset>
 #include <osgRelief/ReliefBaker>
@@ -28,33 +30,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// "method=robust quantize8" -> the value of one key ("" when absent, "1" for a bare flag).
-std::string option(const osgDB::Options* options, const std::string& key)
-{
-    if (!options) return std::string();
-    std::istringstream in(options->getOptionString());
-    for (std::string token; in >> token;)
-    {
-        const std::size_t eq = token.find('=');
-        if (token.substr(0, eq) == key) return eq == std::string::npos ? std::string("1") : token.substr(eq + 1);
-    }
-    return std::string();
-}
+using osgReliefPlugins::option;
 
 // A number option: true when absent (value untouched) or valid; else `error` names it.
 bool numberOption(const osgDB::Options* options, const std::string& key, double& value, std::string& error)
 {
-    const std::string text = option(options, key);
-    if (text.empty()) return true;
-    char* end = nullptr;
-    const double v = std::strtod(text.c_str(), &end);
-    if (*end || !std::isfinite(v))
-    {
-        error = "option " + key + "=" + text + " is not a number";
-        return false;
-    }
-    value = v;
-    return true;
+    return osgReliefPlugins::numberOption(options, key, -HUGE_VAL, HUGE_VAL, value, error);
 }
 
 bool bakeOptions(const osgDB::Options* options, osgRelief::BakeOptions& bake, std::string& error)
@@ -109,38 +90,17 @@ bool bakeMatches(const osgRelief::ReliefAsset& asset, const osgDB::Options* opti
 // misspelt "depthres=64" would otherwise be ignored without a word).
 void warnUnknownOptions(const osgDB::Options* options, const osgDB::ReaderWriter::FormatDescriptionMap& known)
 {
-    if (!options || options->getOptionString().empty()) return;
+    const auto unknown = osgReliefPlugins::unknownOptions(options, known);
+    if (unknown.empty()) return;
     static std::mutex mutex;
     static std::set<std::string> warned;
-    std::istringstream in(options->getOptionString());
-    std::vector<std::string> unknown;
-    for (std::string token; in >> token;)
-    {
-        const std::string key = token.substr(0, token.find('='));
-        bool found = false;
-        for (const auto& k : known) found = found || k.first.substr(0, k.first.find('=')) == key;
-        if (!found) unknown.push_back(token);
-    }
-    if (unknown.empty()) return;
     std::lock_guard<std::mutex> lock(mutex);
     if (!warned.insert(options->getOptionString()).second) return;
     std::string names;
-    for (const auto& k : known) names += (names.empty() ? "" : ", ") + k.first.substr(0, k.first.find('='));
-    for (const std::string& u : unknown)
-    {
-        // Say which known option it resembles when only the letter case differs.
-        std::string hint;
-        const std::string key = u.substr(0, u.find('='));
-        for (const auto& k : known)
-        {
-            const std::string name = k.first.substr(0, k.first.find('='));
-            if (name.size() == key.size() &&
-                std::equal(name.begin(), name.end(), key.begin(), [](char a, char b) { return std::tolower(a) == std::tolower(b); }))
-                hint = " (did you mean " + name + "?)";
-        }
-        OSG_WARN << "osgdb_relief: option '" << u << "' is not one of osgdb_relief's; it ignores it" << hint << " (its options: " << names
+    for (const auto& k : known) names += (names.empty() ? "" : ", ") + osgReliefPlugins::optionName(k.first);
+    for (const auto& u : unknown)
+        OSG_WARN << "osgdb_relief: option '" << u.first << "' is not one of osgdb_relief's; it ignores it" << u.second << " (its options: " << names
                  << ")" << std::endl;
-    }
 }
 
 // The baked asset of a node, on a headless context, with progress on OSG's notice stream.

@@ -6,6 +6,8 @@
 //   osgviewer town.osgb.reliefize
 //
 // Bakes are cached by content beside the scene (<scene>-relief/) unless cache=DIR says where.
+#include "../common/PluginOptions.h"
+
 #include <osgRelief/ReliefBaker>
 #include <osgRelief/ReliefLODBuilder>
 
@@ -24,33 +26,11 @@
 
 namespace {
 
-// "minTriangles=500 cache=/x" -> the value of one key ("" when absent, "1" for a bare flag).
-std::string option(const osgDB::Options* options, const std::string& key)
-{
-    if (!options) return std::string();
-    std::istringstream in(options->getOptionString());
-    for (std::string token; in >> token;)
-    {
-        const std::size_t eq = token.find('=');
-        if (token.substr(0, eq) == key) return eq == std::string::npos ? std::string("1") : token.substr(eq + 1);
-    }
-    return std::string();
-}
+using osgReliefPlugins::option;
 
-// A number option in [lo, hi]: true when absent (value untouched) or valid; else `error` names it.
 bool number(const osgDB::Options* options, const std::string& key, double lo, double hi, double& value, std::string& error)
 {
-    const std::string text = option(options, key);
-    if (text.empty()) return true;
-    char* end = nullptr;
-    const double v = std::strtod(text.c_str(), &end);
-    if (*end || !(v >= lo && v <= hi))
-    {
-        error = "option " + key + "=" + text + " is not a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-        return false;
-    }
-    value = v;
-    return true;
+    return osgReliefPlugins::numberOption(options, key, lo, hi, value, error);
 }
 
 class ReaderWriterReliefize : public osgDB::ReaderWriter
@@ -125,16 +105,9 @@ private:
         static std::set<std::string> warned;
         std::lock_guard<std::mutex> lock(mutex);
         if (!warned.insert(options->getOptionString()).second) return;
-        std::istringstream in(options->getOptionString());
-        for (std::string token; in >> token;)
-        {
-            const std::string key = token.substr(0, token.find('='));
-            bool known = false;
-            for (const auto& k : supportedOptions()) known = known || k.first.substr(0, k.first.find('=')) == key;
-            if (!known)
-                OSG_NOTICE << "osgdb_reliefize: option '" << token << "' is not one of osgdb_reliefize's (osgconv --formats lists them); "
-                           << "it is passed on to the scene's reader" << std::endl;
-        }
+        for (const auto& u : osgReliefPlugins::unknownOptions(options, supportedOptions()))
+            OSG_NOTICE << "osgdb_reliefize: option '" << u.first << "' is not one of osgdb_reliefize's" << u.second
+                       << " (osgconv --formats lists them); it is passed on to the scene's reader" << std::endl;
     }
 };
 
