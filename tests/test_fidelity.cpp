@@ -546,17 +546,24 @@ TEST(Shading, WhatLiesBehindGlassShowsThroughIt)
     meter->release(b.imposter.get());
 }
 
+// A chair-like object: seat, back and four thin legs.
+static osg::ref_ptr<osg::Geode> chairMesh()
+{
+    osg::ref_ptr<osg::Geode> chair = new osg::Geode;
+    chair->addDrawable(boxGeometry({0, 0, 0.45f}, {0.5f, 0.5f, 0.5f}, true).get());
+    chair->addDrawable(boxGeometry({0, 0.45f, 0.5f}, {0.5f, 0.5f, 1.0f}, true).get());
+    for (float x : {0.0f, 0.45f})
+        for (float y : {0.0f, 0.45f}) chair->addDrawable(boxGeometry({x, y, 0}, {x + 0.05f, y + 0.05f, 0.45f}, true).get());
+    return chair;
+}
+
 TEST(Hull, NeedsNoUpAxis)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
     ASSERT_TRUE(ctx.valid());
     // A chair-like object, and the same turned on its side (z up becomes y up): their hulls
     // render as alike to their meshes, from directions turned with them.
-    osg::ref_ptr<osg::Geode> chair = new osg::Geode;
-    chair->addDrawable(boxGeometry({0, 0, 0.45f}, {0.5f, 0.5f, 0.5f}, true).get());
-    chair->addDrawable(boxGeometry({0, 0.45f, 0.5f}, {0.5f, 0.5f, 1.0f}, true).get());
-    for (float x : {0.0f, 0.45f})
-        for (float y : {0.0f, 0.45f}) chair->addDrawable(boxGeometry({x, y, 0}, {x + 0.05f, y + 0.05f, 0.45f}, true).get());
+    osg::ref_ptr<osg::Geode> chair = chairMesh();
     const osg::Matrixd turn = osg::Matrixd::rotate(osg::DegreesToRadians(-90.0), osg::Vec3d(1, 0, 0));
     osg::ref_ptr<osg::MatrixTransform> turned = new osg::MatrixTransform(turn);
     turned->addChild(chair.get());
@@ -583,11 +590,7 @@ TEST(Hull, EveryViewCountTheBakerOffersDraws)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
     ASSERT_TRUE(ctx.valid());
-    osg::ref_ptr<osg::Geode> chair = new osg::Geode;
-    chair->addDrawable(boxGeometry({0, 0, 0.45f}, {0.5f, 0.5f, 0.5f}, true).get());
-    chair->addDrawable(boxGeometry({0, 0.45f, 0.5f}, {0.5f, 0.5f, 1.0f}, true).get());
-    for (float x : {0.0f, 0.45f})
-        for (float y : {0.0f, 0.45f}) chair->addDrawable(boxGeometry({x, y, 0}, {x + 0.05f, y + 0.05f, 0.45f}, true).get());
+    osg::ref_ptr<osg::Geode> chair = chairMesh();
     std::map<int, double> mismatch;
     for (int views : {6, 10, 18})
     {
