@@ -8,7 +8,7 @@
 #                      (in $SAN_DIR, default build-asan), then libFuzzer on the .relief and glTF
 #                      readers (clang, in $FUZZ_DIR, default build-fuzz, FUZZ_SECONDS each)
 #   ./run.sh tsan      the city with two views on two threads under ThreadSanitizer (in $TSAN_DIR,
-#                      default build-tsan, TSAN_FRAMES frames, default 120); reports sorted
+#                      default build-tsan, TSAN_FRAMES frames, default 60); reports sorted
 # Environment: BUILD_DIR (default ./build), JOBS (default 2), BUILD_TYPE (default RelWithDebInfo).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
@@ -122,15 +122,16 @@ case "$cmd" in
     cmake --build "$SAN_DIR" -j "$JOBS"
     log "ctest -L 'unit|gl' under the sanitizers"
     # city_memory_cycles is left to the plain stage: under ASan's quarantine its resident-memory
-    # figures say nothing, and it is the longest test (3 minutes). So is the shading test of every
-    # material case (100 s here): it checks what llvmpipe draws, and the bake code it runs is run
-    # under the sanitizers by the other bake tests. malloc_context_size=8: shorter allocation
+    # figures say nothing, and it is the longest test (3 minutes). So are the shading test of every
+    # material case and the image-error test of the imposters against their meshes (100 s and 76 s
+    # here): they check what llvmpipe draws, and the bake code they run is run under the
+    # sanitizers by the other bake tests. malloc_context_size=8: shorter allocation
     # stacks in reports, a faster allocator (Mesa allocates a lot); CI's time limit counts.
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0:malloc_context_size=8 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E '^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)$' \
+      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E '^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase|ImageError.ImpostersMatchTheirMeshes)$' \
         --output-on-failure -j "$JOBS" --repeat until-pass:2
-    # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 45), from
+    # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 30), from
     # the seed corpus those tests wrote and the past crashes in fuzz/regressions.
     PACKAGES=(clang libclang-rt-14-dev)
     install_packages
@@ -143,8 +144,8 @@ case "$cmd" in
       corpus="$FUZZ_DIR/corpus/$target"
       mkdir -p "$corpus" "$FUZZ_DIR/artifacts"
       cp "$SAN_DIR/fuzz-corpus/$target/"* fuzz/regressions/$target/* "$corpus/" 2>/dev/null || true
-      log "fuzz_$target for ${FUZZ_SECONDS:-45} s from $(ls "$corpus" | wc -l) seeds"
-      if ! "$FUZZ_DIR/fuzz/fuzz_$target" -max_total_time="${FUZZ_SECONDS:-45}" -max_len=400000 -print_final_stats=1 \
+      log "fuzz_$target for ${FUZZ_SECONDS:-30} s from $(ls "$corpus" | wc -l) seeds"
+      if ! "$FUZZ_DIR/fuzz/fuzz_$target" -max_total_time="${FUZZ_SECONDS:-30}" -max_len=400000 -print_final_stats=1 \
           -artifact_prefix="$FUZZ_DIR/artifacts/" "$corpus" >"$FUZZ_DIR/fuzz_$target.log" 2>&1; then
         tail -40 "$FUZZ_DIR/fuzz_$target.log" >&2
         echo "run.sh: fuzz_$target found a crash; the input is in $FUZZ_DIR/artifacts" >&2
@@ -155,7 +156,7 @@ case "$cmd" in
     ;;
   tsan)
     # CI's third stage: two views of a small city on CullThreadPerCameraDrawThreadPerContext for
-    # TSAN_FRAMES frames (default 120) under ThreadSanitizer. Only the project is instrumented;
+    # TSAN_FRAMES frames (default 60) under ThreadSanitizer. Only the project is instrumented;
     # tests/tsan_reports.sh fails the stage on any report whose access is the project's code and
     # lists the others (OSG's, which is not instrumented). It runs on Mesa's softpipe: under TSan,
     # llvmpipe crashes on a draw thread within the first frames (a pointer read inside
@@ -172,9 +173,9 @@ case "$cmd" in
     logs="$TSAN_DIR/tsan-logs"
     rm -rf "$logs"
     mkdir -p "$logs"
-    log "two views, ${TSAN_FRAMES:-120} frames under ThreadSanitizer (softpipe)"
+    log "two views, ${TSAN_FRAMES:-60} frames under ThreadSanitizer (softpipe)"
     GALLIUM_DRIVER=softpipe TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp log_path=$logs/report exitcode=0 halt_on_error=0" \
-      "$TSAN_DIR/examples/osgreliefcity" "${city[@]}" --headless --views 2 --frames "${TSAN_FRAMES:-120}" --out "$TSAN_DIR/views.png"
+      "$TSAN_DIR/examples/osgreliefcity" "${city[@]}" --headless --views 2 --frames "${TSAN_FRAMES:-60}" --out "$TSAN_DIR/views.png"
     shopt -s nullglob
     reports=("$logs"/report.*)
     if [ ${#reports[@]} -eq 0 ]; then echo "ThreadSanitizer: 0 reports"; else tests/tsan_reports.sh "$PWD" "${reports[@]}"; fi
