@@ -18,8 +18,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <iomanip>
+#include <map>
 #include <mutex>
 #include <random>
 #include <sstream>
@@ -193,6 +195,8 @@ struct TileData
     std::vector<Archetype> archetypes;
     CityLayout layout;
     CityOptions options;
+    /** A paged scene from a file (pageScene): each tile's parts, held here. */
+    std::map<std::pair<int, int>, std::vector<osg::ref_ptr<osg::Node>>> sceneTiles;
 };
 
 class TileReader : public osgDB::ReaderWriter
@@ -223,6 +227,9 @@ public:
         }
         if (!data) return ReadResult(file + ": city " + std::to_string(id) + " no longer exists");
         osg::ref_ptr<osg::Group> tile = new osg::Group;
+        const auto parts = data->sceneTiles.find({x, y});
+        if (parts != data->sceneTiles.end())
+            for (const auto& n : parts->second) tile->addChild(n.get());
         for (const Placement& pl : data->layout.placements)
             if (pl.tileX == x && pl.tileY == y)
                 tile->addChild(placeBuilding(pl, data->archetypes[std::size_t(pl.archetype)], data->options, nullptr));
@@ -598,6 +605,58 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
         }
     city.layout.placements = data->layout.placements;
     return true;
+}
+
+osg::ref_ptr<osg::Group> pageScene(osg::Node* scene, double tileSize, double pageRange, std::shared_ptr<const void>& tileData,
+                                   int& tiles)
+{
+    tiles = 0;
+    if (!scene || !(tileSize > 0.0) || !(pageRange > 0.0)) return nullptr;
+    // The parts: the children of the first plain osg::Group down from the root that has several
+    // (a transform, a LOD, a switch or a ReliefLOD is a part itself: its children mean something
+    // together). Groups passed through must carry no state of their own.
+    auto plainGroup = [](osg::Node* n) { return n && std::strcmp(n->className(), "Group") == 0 ? n->asGroup() : nullptr; };
+    osg::ref_ptr<osg::Node> top = scene;
+    for (int depth = 0; depth < 64; ++depth)
+    {
+        osg::Group* g = plainGroup(top.get());
+        if (!g || g->getNumChildren() != 1 || g->getStateSet()) break;
+        top = g->getChild(0);
+    }
+    osg::Group* group = plainGroup(top.get());
+    auto data = std::make_shared<TileData>();
+    osg::ref_ptr<osg::Group> root = new osg::Group;
+    root->setName(scene->getName());
+    if (group) root->setStateSet(group->getStateSet());
+    std::map<std::pair<int, int>, osg::BoundingSphere> bounds;
+    const unsigned n = group ? group->getNumChildren() : 1;
+    for (unsigned k = 0; k < n; ++k)
+    {
+        osg::Node* part = group ? group->getChild(k) : top.get();
+        const osg::BoundingSphere b = part ? part->getBound() : osg::BoundingSphere();
+        if (!b.valid() || !std::isfinite(b.center().x()) || !std::isfinite(b.center().y()))
+        {
+            if (part) root->addChild(part); // not placeable: always there
+            continue;
+        }
+        const std::pair<int, int> cell(int(std::floor(b.center().x() / tileSize)), int(std::floor(b.center().y() / tileSize)));
+        data->sceneTiles[cell].push_back(part);
+        bounds[cell].expandBy(b);
+    }
+    const int id = TileReader::add(data);
+    for (const auto& [cell, b] : bounds)
+    {
+        osg::ref_ptr<osg::PagedLOD> tile = new osg::PagedLOD;
+        tile->setFileName(0, std::to_string(id) + "_" + std::to_string(cell.first) + "_" + std::to_string(cell.second) + ".osgreliefcitytile");
+        tile->setRange(0, 0.0f, float(pageRange));
+        tile->setCenterMode(osg::LOD::USER_DEFINED_CENTER);
+        tile->setCenter(b.center());
+        tile->setRadius(b.radius());
+        root->addChild(tile.get());
+        ++tiles;
+    }
+    tileData = data;
+    return root;
 }
 
 std::vector<CameraPose> cityPath(const CityLayout& c, int frames)

@@ -151,6 +151,15 @@ struct City
 /** Generates, bakes (or takes from the cache) and assembles the city. False with `error`. */
 bool buildCity(const CityOptions& options, City& city, std::string& error);
 
+/** Pages a scene as the paged city is paged: its parts (the children of the first group down
+  * from the root with several) on a grid of tiles `tileSize` wide in x and y, each tile an
+  * osg::PagedLOD that the DatabasePager loads within `pageRange` of the eye and expires when out
+  * of range. The parts are held in memory (in `tileData`, which must outlive the scene) and the
+  * tiles made from them on demand; `tiles` gets their count. Null for a null scene or sizes that
+  * are not positive. */
+osg::ref_ptr<osg::Group> pageScene(osg::Node* scene, double tileSize, double pageRange, std::shared_ptr<const void>& tileData,
+                                   int& tiles);
+
 /** A camera path over a layout: a low flight along the streets, looking ahead and down. */
 struct CameraPose
 {

@@ -135,6 +135,31 @@ TEST(CityProgram, OpensAUsersSceneWrapsItsObjectsAndBakesThemOnce)
     for (const auto& f : frameCounts(out)) EXPECT_EQ(f.second, 0) << out;
 }
 
+// --paged on a file: its parts on a grid of PagedLODs that the pager loads near the eye; the
+// scene is drawn as the unpaged one is where its tiles are loaded, and the far ones are not.
+TEST(CityProgram, AUsersSceneIsPagedInTiles)
+{
+    TempDir dir("osgrelief_cityprog_paged");
+    const std::string scene = writeScene(dir);
+    std::string out;
+    const std::string args = scene + kQuickBake + " --headless --frames 8 --cache " + (dir / "cache") + " --out " + (dir / "p.png");
+    ASSERT_EQ(run(args, out), 0) << out;
+    const auto whole = frameCounts(out);
+    ASSERT_EQ(run(args + " --paged --tile-size 50 --page-range 120", out), 0) << out;
+    EXPECT_TRUE(std::regex_search(out, std::regex(R"(paged in [2-9] tiles 50 wide, loaded within 120)"))) << out;
+    const auto paged = frameCounts(out);
+    ASSERT_EQ(paged.size(), whole.size()) << out;
+    int fewer = 0;
+    for (std::size_t k = 0; k < paged.size(); ++k)
+    {
+        EXPECT_LE(paged[k].first + paged[k].second, whole[k].first + whole[k].second) << "frame " << k;
+        fewer += paged[k].first + paged[k].second < whole[k].first + whole[k].second;
+    }
+    EXPECT_GT(fewer, 0) << "the far tiles are not loaded in some frame\n" << out;
+    EXPECT_EQ(run(args + " --paged --export " + (dir / "x.osgb"), out), 1) << out;
+    EXPECT_NE(out.find("--paged tiles are made by this program"), std::string::npos) << out;
+}
+
 TEST(CityProgram, TheCityExportedAndReadBackDrawsTheSameFrames)
 {
     TempDir dir("osgrelief_cityprog_export");
@@ -173,8 +198,10 @@ TEST(CityProgram, BadScenesAreRefusedByName)
     EXPECT_EQ(run((dir / "missing.osgb") + " --headless --frames 1", out), 1) << out;
     EXPECT_NE(out.find("missing.osgb: cannot read it"), std::string::npos) << out;
     const std::string scene = writeScene(dir);
-    EXPECT_EQ(run(scene + " --paged --headless", out), 2) << out;
-    EXPECT_NE(out.find("a scene from a file pages through its own osg::PagedLODs"), std::string::npos) << out;
+    EXPECT_EQ(run(scene + " --tile-blocks 2 --headless", out), 2) << out;
+    EXPECT_NE(out.find("--tile-blocks sizes the procedural city's tiles; a scene's tiles are --tile-size wide"), std::string::npos) << out;
+    EXPECT_EQ(run("--tile-size 10 --headless", out), 2) << out;
+    EXPECT_NE(out.find("--tile-size sizes a scene's tiles"), std::string::npos) << out;
     EXPECT_EQ(run(scene + " " + scene, out), 2) << out;
     EXPECT_NE(out.find("one scene at most"), std::string::npos) << out;
     EXPECT_EQ(run("--layout auto --headless", out), 2) << out;

@@ -79,6 +79,8 @@ struct Settings
     bool wrap = true;                    ///< wrap a file scene's objects when it has no ReliefLODs
     unsigned minTriangles = 200;
     bool layoutGiven = false, depthResGiven = false, colorResGiven = false, thresholdGiven = false;
+    bool tileBlocksGiven = false, pageRangeGiven = false;
+    double tileSize = 0.0; ///< a scene's tiles with --paged (0: 20 median object radii)
 };
 
 // The options, read by osg::ArgumentParser and listed by osg::ApplicationUsage (CommandLine.h).
@@ -144,11 +146,18 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
             throw std::runtime_error("--method expects binary, exact, robust, analytic or maxmip, got '" + v + "'");
     });
     cl.flag("--exact-depth", "imposters write the hit's depth", [&] { s.exactDepth = true; });
-    cl.flag("--paged", "tiles through osg::PagedLOD and the DatabasePager", [&] { s.city.tileBlocks = std::max(s.city.tileBlocks, 4); });
-    cl.value("--tile-blocks", "<N>", "blocks per tile side (default 4; wins over --paged's)",
-             integer("--tile-blocks", 1, 1000, s.city.tileBlocks));
-    cl.value("--page-range", "<M>", "tiles load within this distance in metres (default 1500)",
-             number("--page-range", 1.0, 1e7, s.city.pageRange));
+    cl.flag("--paged", "tiles through osg::PagedLOD and the DatabasePager (the city's blocks, or SCENE's parts on a grid)", [&] { s.city.tileBlocks = std::max(s.city.tileBlocks, 4); });
+    cl.value("--tile-blocks", "<N>", "blocks per tile side (default 4; wins over --paged's)", [&](const std::string& v) {
+        s.city.tileBlocks = CommandLine::integer("--tile-blocks", v, 1, 1000);
+        s.tileBlocksGiven = true;
+    });
+    cl.value("--tile-size", "<W>", "SCENE with --paged: tile side in scene units (default 20 median object radii, at least an eighth of the scene)",
+             number("--tile-size", 1e-9, 1e12, s.tileSize));
+    cl.value("--page-range", "<M>", "tiles load within this distance (default 1500 m; a scene: 60 median object radii, at least half the scene)",
+             [&](const std::string& v) {
+                 s.city.pageRange = CommandLine::number("--page-range", v, 1e-9, 1e12);
+                 s.pageRangeGiven = true;
+             });
     cl.value("--max-tiles", "<N>", "the pager's target of tiles kept in memory (default: its own)",
              integer("--max-tiles", 1, 1000000, s.maxTiles));
     // Headless (no display needed; EGL)
@@ -204,10 +213,14 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
         error = "--layout auto is for a scene's objects; the city's archetypes take hull, box6, cube6 or box";
         return false;
     }
-    if (!s.sceneFile.empty() && (s.city.tileBlocks > 0 || s.maxTiles > 0))
+    if (!s.sceneFile.empty() && s.tileBlocksGiven)
     {
-        error = "--paged, --tile-blocks and --max-tiles page the procedural city's tiles; a scene from a file pages through its own "
-                "osg::PagedLODs, which the viewer's DatabasePager loads as they come into range";
+        error = "--tile-blocks sizes the procedural city's tiles; a scene's tiles are --tile-size wide";
+        return false;
+    }
+    if (s.sceneFile.empty() && s.tileSize > 0.0)
+    {
+        error = "--tile-size sizes a scene's tiles; the procedural city's are --tile-blocks blocks wide";
         return false;
     }
     return true;
@@ -231,6 +244,7 @@ struct Shown
     osg::BoundingBoxd bounds;     ///< a file's
     double objectRadius = 25.0;   ///< a file's: the median ReliefLOD's bounding radius
     bool showChoice = false;
+    bool tiledHere = false;       ///< tiles made by this program (--paged): not exported
 
     bool paged() const { return !pagedLODs.empty(); }
 
@@ -514,7 +528,7 @@ int runMemoryCycles(Shown& shown, osg::Node* scene, const Settings& s, osgRelief
             loaded += tile->getNumChildren() > 0;
         }
         std::cout << std::fixed << std::setprecision(1) << "cycle " << c + 1 << ": resident " << m.first << " MiB, peak " << m.second
-                  << " MiB, " << double(imposters) / double(frames) << " imposter buildings a frame, " << loaded << " of " << tiles
+                  << " MiB, " << double(imposters) / double(frames) << (shown.fromFile ? " imposter objects" : " imposter buildings") << " a frame, " << loaded << " of " << tiles
                   << " tiles in memory\n";
     }
     const auto m = residentMiB();
@@ -937,6 +951,7 @@ bool loadCity(const Settings& s, Shown& shown, std::string& error)
     shown.objects = long(city.layout.placements.size());
     shown.summary = std::to_string(shown.objects) + " buildings (" + std::to_string(city.archetypes.size()) + " archetypes, " +
                     std::to_string(city.baked) + " baked, " + std::to_string(city.cached) + " from cache)";
+    shown.tiledHere = o.tileBlocks > 0;
     shown.imposterText = "at " + std::to_string(o.depthResolution) + "^2 (colour " + std::to_string(o.colorResolution) + "^2, " +
                          osgRelief::bakeLayoutName(o.layout) + ")";
     return true;
@@ -1051,6 +1066,29 @@ bool loadScene(const Settings& s, Shown& shown, std::string& error)
     shown.farPlane = 2.0 * diagonal + 40.0 * shown.objectRadius;
     shown.summary = osgDB::getSimpleFileName(s.sceneFile) + ": " + std::to_string(shown.objects) + " ReliefLODs (" +
                     std::to_string(shown.imposters.size()) + " imposters" + how + ")";
+    if (s.city.tileBlocks > 0)
+    {
+        // --paged: the scene's parts on a grid of tiles, each a PagedLOD made from memory as the
+        // pager asks, as the paged city's are.
+        const double tile = s.tileSize > 0.0 ? s.tileSize : std::max(20.0 * shown.objectRadius, diagonal / 8.0);
+        const double range = s.pageRangeGiven ? s.city.pageRange : std::max(60.0 * shown.objectRadius, diagonal / 2.0);
+        int tiles = 0;
+        osg::ref_ptr<osg::Group> paged = pageScene(scene.get(), tile, range, shown.city.tileData, tiles);
+        if (!paged)
+        {
+            error = s.sceneFile + ": cannot page it (tile size " + std::to_string(tile) + ", page range " + std::to_string(range) + ")";
+            return false;
+        }
+        shown.content = paged;
+        shown.pagedLODs.clear();
+        for (unsigned k = 0; k < paged->getNumChildren(); ++k)
+            if (osg::PagedLOD* p = dynamic_cast<osg::PagedLOD*>(paged->getChild(k))) shown.pagedLODs.push_back(p);
+        shown.tiledHere = true;
+        std::ostringstream t;
+        t << std::fixed << std::setprecision(tile < 10.0 ? 2 : 0) << ", paged in " << tiles << " tiles " << tile << " wide, loaded within "
+          << range;
+        shown.summary += t.str();
+    }
     if (shown.lods.empty())
         std::cerr << "osgreliefcity: " << s.sceneFile << " has no ReliefLODs" << (s.wrap ? " and no object worth one" : "")
                   << "; it is drawn as it is\n";
@@ -1060,9 +1098,9 @@ bool loadScene(const Settings& s, Shown& shown, std::string& error)
 // --export: the scene shown, without this program's draw counters, where osgDB writes it.
 bool exportScene(Shown& shown, const std::string& file, std::string& error)
 {
-    if (!shown.fromFile && shown.paged())
+    if (shown.tiledHere)
     {
-        error = file + ": a paged city's tiles are made by this program when the pager asks; export the city without --paged";
+        error = file + ": --paged tiles are made by this program when the pager asks; export without --paged";
         return false;
     }
     if (!osgReliefExamples::checkSceneOutput(file, error)) return false;
