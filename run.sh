@@ -118,7 +118,10 @@ case "$cmd" in
     install_packages
     SAN_DIR=${SAN_DIR:-build-asan}
     log "configure with -fsanitize=address,undefined in $SAN_DIR"
-    configure "$SAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=address,undefined
+    # -O1 -g1: the sanitizers' own advice (-O1 keeps reports exact), line tables enough for their
+    # stack traces, and a faster build than RelWithDebInfo's -O2 -g (CI's time counts).
+    configure "$SAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
+      -DOSGRELIEF_SANITIZE=address,undefined
     cmake --build "$SAN_DIR" -j "$JOBS"
     log "ctest -L 'unit|gl' under the sanitizers"
     # city_memory_cycles is left to the plain stage: under ASan's quarantine its resident-memory
@@ -165,7 +168,8 @@ case "$cmd" in
     [ -x "$BUILD_DIR/examples/osgreliefcity" ] || configure_and_build
     TSAN_DIR=${TSAN_DIR:-build-tsan}
     log "configure with -fsanitize=thread in $TSAN_DIR"
-    configure "$TSAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSGRELIEF_SANITIZE=thread -DOSGRELIEF_BUILD_TESTS=OFF
+    configure "$TSAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
+      -DOSGRELIEF_SANITIZE=thread -DOSGRELIEF_BUILD_TESTS=OFF
     cmake --build "$TSAN_DIR" -j "$JOBS" --target osgreliefcity
     city=(--buildings 24 --archetypes 6 --threshold 20 --width 128 --height 72 --cache "$TSAN_DIR/city-cache")
     log "bake the city's archetypes (ordinary build, llvmpipe)"
