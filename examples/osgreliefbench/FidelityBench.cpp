@@ -388,7 +388,7 @@ int runFidelity(const FidelityBenchOptions& opt)
 
     // Aggregates over models, per size.
     std::ostringstream md;
-    md << "Fidelity: the default bake (" << bakeLayoutName(opt.bake.layout) << ", " << (opt.bake.depthResolution > 0 ? opt.bake.depthResolution : depthResolutionForSwitch(opt.bake.switchDiameter)) << "^2 heights, "
+    md << "Fidelity: the default bake (" << bakeLayoutName(opt.bake.layout) << ", " << opt.bake.depthResolutionUsed() << "^2 heights, "
        << opt.bake.colorResolution << "^2 colour) of each model, drawn by " << opt.method << ", against its mesh; the same camera and "
        << "lights (" << fidelityLightsName(opt.lights) << "), the bounding sphere D px across, 14 directions ("
        << (opt.offGrid ? "6 axes and 8 diagonals turned by 23 degrees about z and 17 about x" : "6 axes, 8 diagonals") << "), "

@@ -1013,7 +1013,7 @@ bool loadScene(const Settings& s, Shown& shown, std::string& error)
         how = ", " + std::to_string(report.baked) + " baked, " + std::to_string(report.cached) + " from the cache, " +
               std::to_string(report.failed) + " failed";
         shown.imposterText = std::string("baked by ReliefLODBuilder (") + osgRelief::bakeLayoutName(o.bake.layout) + ", " +
-                             std::to_string(o.bake.depthResolution > 0 ? o.bake.depthResolution : osgRelief::depthResolutionForSwitch(o.threshold)) + "^2, colour " + std::to_string(o.bake.colorResolution) + "^2)";
+                             std::to_string(o.bakeOptions().depthResolutionUsed()) + "^2, colour " + std::to_string(o.bake.colorResolution) + "^2)";
     }
     else
     {

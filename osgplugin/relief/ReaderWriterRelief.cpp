@@ -66,7 +66,7 @@ bool bakeMatches(const osgRelief::ReliefAsset& asset, const osgDB::Options* opti
     std::string ignored;
     if (!bakeOptions(options, asked, ignored)) return true; // the bake would fail anyway; the read says why
     const osgRelief::ReliefView& v = asset.views[0];
-    const int depth = asked.depthResolution > 0 ? asked.depthResolution : osgRelief::depthResolutionForSwitch(asked.switchDiameter);
+    const int depth = asked.depthResolutionUsed();
     if (!option(options, "depthRes").empty() && v.heights.width() != depth)
         why = "depthRes=" + std::to_string(depth) + ", cached " + std::to_string(v.heights.width());
     else if (!option(options, "colorRes").empty() && v.colorWidth != asked.colorResolution)

@@ -1016,7 +1016,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& options, ReliefAsset&
     if (!(options.switchDiameter > 0.0 && options.switchDiameter < 1e6))
         return fail("switchDiameter " + std::to_string(options.switchDiameter) + " is out of range (0, 1e6) pixels");
     BakeOptions o = options;
-    if (o.depthResolution == 0) o.depthResolution = depthResolutionForSwitch(o.switchDiameter);
+    o.depthResolution = o.depthResolutionUsed();
     if (o.depthResolution < 2 || o.depthResolution > 8192)
         return fail("depthResolution " + std::to_string(o.depthResolution) + " is out of range [2, 8192]");
     if (o.colorResolution < 0 || o.colorResolution > 8192)

@@ -126,8 +126,8 @@ std::uint64_t ReliefLODBuilder::contentKey(osg::Node* node) const
     }
     std::uint64_t h = fnv1a(bytes.str());
     std::ostringstream opts;
-    const BakeOptions& b = _options.bake;
-    const int depth = b.depthResolution > 0 ? b.depthResolution : depthResolutionForSwitch(_options.threshold > 0.0 ? _options.threshold : b.switchDiameter);
+    const BakeOptions b = _options.bakeOptions();
+    const int depth = b.depthResolutionUsed();
     opts << "layout " << bakeLayoutName(b.layout) << " depth " << depth << " color " << b.colorResolution << " normals " << b.normals
          << " epsilon " << b.epsilon << " hull " << b.hullViews << " methods";
     for (Method m : b.methods) opts << " " << methodName(m);
@@ -284,16 +284,15 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
         if (parts.size() < 2) return false;
         double widest = 0.0;
         int worthOne = 0;
+        osg::BoundingSphere whole;
         for (osg::Node* p : parts)
         {
             const osg::BoundingSphere b = p->getBound();
             if (!b.valid() || !finiteSphere(b)) continue;
             widest = std::max(widest, double(b.radius()));
+            whole.expandBy(b);
             if (trianglesOf(p) >= std::max(1u, o.minTriangles)) ++worthOne;
         }
-        osg::BoundingSphere whole;
-        for (osg::Node* p : parts)
-            if (p->getBound().valid() && finiteSphere(p->getBound())) whole.expandBy(p->getBound());
         return worthOne >= 2 && whole.valid() && whole.radius() > 2.0 * widest;
     };
     std::function<void(osg::Node*, osg::Group*, int)> visit = [&](osg::Node* n, osg::Group* parent, int depth) {
@@ -448,8 +447,7 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
                         return;
                     }
                 }
-                BakeOptions bo = o.bake;
-                if (o.threshold > 0.0) bo.switchDiameter = o.threshold; // the default resolution follows the switch size
+                BakeOptions bo = o.bakeOptions();
                 bo.threads = 1;
                 bo.progress = nullptr;
                 BakeReport br;
