@@ -19,12 +19,12 @@ BUILD_TYPE=${BUILD_TYPE:-RelWithDebInfo}
 
 # Debian bookworm packages only (doc/design.md, Product and dependencies). openimageio-tools is there because
 # OpenImageIO's CMake package refers to its programs; gnuplot-nox draws the report's plot;
-# unzip opens the fidelity corpus's catalogues; GNU parallel runs osgreliefize's shards side by side
+# zlib deflates the .relief assets; unzip opens the fidelity corpus's catalogues; GNU parallel runs osgreliefize's shards side by side
 # in the builder's test (the way a user spreads a bake over a batch system).
 PACKAGES=(
   build-essential cmake pkg-config
   libopenscenegraph-dev openscenegraph
-  libglm-dev libtinygltf-dev
+  libglm-dev libtinygltf-dev zlib1g-dev
   libopenimageio-dev openimageio-tools
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev
   libgtest-dev libbenchmark-dev

@@ -15,6 +15,7 @@ osgrelief_test(test_intersection unit test_intersection.cpp)
 osgrelief_test(test_safety_radius unit test_safety_radius.cpp)
 osgrelief_test(test_projection unit test_projection.cpp)
 osgrelief_test(test_relief_asset unit test_relief_asset.cpp)
+target_link_libraries(test_relief_asset PRIVATE ZLIB::ZLIB) # builds damaged deflated files
 osgrelief_test(test_gltf unit test_gltf.cpp)
 osgrelief_test(test_relief_plugin unit test_relief_plugin.cpp)
 osgrelief_test(test_city unit test_city.cpp)

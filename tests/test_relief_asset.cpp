@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <zlib.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -113,10 +115,20 @@ std::vector<std::uint8_t> without(std::vector<std::uint8_t> b, const std::string
     return b;
 }
 
+// Version 2 (not deflated), 32-bit: the tests that cut chunks out of a file use it.
 ReliefWriteOptions exact()
 {
     ReliefWriteOptions o;
     o.float32 = true;
+    o.compress = false;
+    return o;
+}
+
+// The default storage, version 2 (not deflated).
+ReliefWriteOptions plain()
+{
+    ReliefWriteOptions o;
+    o.compress = false;
     return o;
 }
 
@@ -366,14 +378,145 @@ TEST(ReliefAsset, EightBitQuantization)
 
 TEST(ReliefAsset, EveryTruncationIsAnErrorNamingTheFile)
 {
-    const std::vector<std::uint8_t> b = encodeReliefAsset(sampleAsset());
-    for (std::size_t n = 0; n < b.size(); ++n)
+    for (const std::vector<std::uint8_t>& b : {encodeReliefAsset(sampleAsset()), encodeReliefAsset(sampleAsset(), plain())})
+        for (std::size_t n = 0; n < b.size(); ++n)
+        {
+            ReliefAsset a;
+            std::string error;
+            ASSERT_FALSE(parseReliefAsset(b.data(), n, "cut.relief", a, error)) << n;
+            ASSERT_EQ(error.rfind("cut.relief: ", 0), 0u) << error;
+            ASSERT_TRUE(a.views.empty());
+        }
+}
+
+// An asset as a bake makes them: views mostly empty around an object of planar faces and
+// smooth parts, colour in flat regions.
+ReliefAsset bakedLikeAsset(int n)
+{
+    ReliefAsset a = hullAsset();
+    for (ReliefView& v : a.views)
+    {
+        v.heights = Heightfield(n, n);
+        v.colorWidth = v.normalWidth = n / 2;
+        v.colorHeight = v.normalHeight = n / 2;
+        v.normals.assign(std::size_t(n / 2) * (n / 2), glm::vec3(0.0f));
+        v.surface.assign(v.normals.size(), 0.0f);
+        v.colorRGBA.assign(v.normals.size() * 4, 0);
+        v.vertexColorIndex.clear();
+        v.materialIndex.assign(v.normals.size(), 0);
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i)
+            {
+                const double x = (i + 0.5) / n - 0.5, y = (j + 0.5) / n - 0.5;
+                if (std::fabs(x) < 0.3 && std::fabs(y) < 0.35) v.heights.at(i, j) = float(0.6 + 0.3 * x - 0.2 * y); // a sloped face
+                else if (x * x + y * y < 0.2) v.heights.at(i, j) = float(std::sqrt(0.2 - x * x - y * y)); // a dome around it
+            }
+        for (int j = 0; j < n / 2; ++j)
+            for (int i = 0; i < n / 2; ++i)
+            {
+                const std::size_t t = std::size_t(j) * (n / 2) + i;
+                const float h = v.heights.at(2 * i, 2 * j);
+                if (h <= 0.0f) continue;
+                v.normals[t] = glm::normalize(glm::vec3(0.3f, -0.2f, 1.0f));
+                v.surface[t] = h;
+                const std::uint8_t c[4] = {200, std::uint8_t(120 + (i / 8) % 2 * 40), 60, 255};
+                std::copy(c, c + 4, v.colorRGBA.begin() + std::ptrdiff_t(4 * t));
+                v.materialIndex[t] = std::uint8_t(i > n / 4 ? 1 : 0);
+            }
+    }
+    return a;
+}
+
+TEST(ReliefAsset, Version3DeflatesLosslessly)
+{
+    // Deflated (the default) and plain hold the same asset: what each reads back encodes to the
+    // other's bytes. Random texels (no redundancy to find) round trip as exactly as smooth ones.
+    for (const ReliefAsset& a : {bakedLikeAsset(128), hullAsset(), sampleAsset()})
+    {
+        const std::vector<std::uint8_t> z = encodeReliefAsset(a), v2 = encodeReliefAsset(a, plain());
+        EXPECT_EQ(z[8], 3);
+        EXPECT_EQ(v2[8], 2);
+        ReliefAsset fromZ, fromV2;
+        std::string error;
+        ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "z.relief", fromZ, error)) << error;
+        ASSERT_TRUE(parseReliefAsset(v2.data(), v2.size(), "v2.relief", fromV2, error)) << error;
+        EXPECT_EQ(encodeReliefAsset(fromZ, plain()), v2);
+        EXPECT_EQ(encodeReliefAsset(fromV2), z);
+        expectSame(fromZ, fromV2);
+        ReliefWriteOptions f = exact();
+        f.compress = true; // 32-bit arrays are filtered too
+        const std::vector<std::uint8_t> z32 = encodeReliefAsset(a, f);
+        ReliefAsset from32;
+        ASSERT_TRUE(parseReliefAsset(z32.data(), z32.size(), "z32.relief", from32, error)) << error;
+        EXPECT_EQ(encodeReliefAsset(from32, exact()), encodeReliefAsset(a, exact()));
+    }
+    // What a bake makes deflates to a fraction of its plain size.
+    const ReliefAsset baked = bakedLikeAsset(256);
+    const std::size_t z = encodeReliefAsset(baked).size(), v2 = encodeReliefAsset(baked, plain()).size();
+    EXPECT_LT(z * 8, v2) << z << " deflated against " << v2 << " plain";
+}
+
+TEST(ReliefAsset, DamagedDeflatedFilesAreRefusedWithTheReason)
+{
+    const ReliefAsset good = bakedLikeAsset(64);
+    const std::vector<std::uint8_t> b = encodeReliefAsset(good);
+    ASSERT_EQ(std::string(reinterpret_cast<const char*>(&b[12]), 4), "DEFL");
+    auto withDeclared = [&](std::uint32_t n) {
+        std::vector<std::uint8_t> x = b;
+        std::memcpy(&x[20], &n, 4);
+        return x;
+    };
+    std::uint32_t declared;
+    std::memcpy(&declared, &b[20], 4);
+    // A declared size deflate cannot give is refused before anything is allocated for it.
+    EXPECT_NE(parseError(withDeclared(0xffffffffu)).find("inflated size 4294967295 from"), std::string::npos);
+    EXPECT_NE(parseError(withDeclared(declared - 1)).find("runs past its declared size"), std::string::npos) << parseError(withDeclared(declared - 1));
+    EXPECT_NE(parseError(withDeclared(declared + 1)).find("but declares " + std::to_string(declared + 1)), std::string::npos);
+    {
+        std::vector<std::uint8_t> x = b;
+        x[x.size() / 2] ^= 0x40;
+        const std::string e = parseError(x);
+        EXPECT_TRUE(e.find("deflated stream is damaged") != std::string::npos || e.find("checksum") != std::string::npos) << e;
+    }
+    {
+        std::vector<std::uint8_t> x = b;
+        x.push_back(0);
+        EXPECT_NE(parseError(x).find("1 bytes after it"), std::string::npos);
+    }
+    {
+        std::vector<std::uint8_t> x = b;
+        std::memcpy(&x[12], "HGHT", 4);
+        EXPECT_NE(parseError(x).find("holds one deflated chunk (DEFL)"), std::string::npos);
+    }
+    {
+        // Version 3 inside version 3 is refused; so is a plain version 2 body inside DEFL.
+        const std::vector<std::uint8_t> v2 = encodeReliefAsset(good, plain());
+        std::vector<std::uint8_t> x(b.begin(), b.begin() + 12);
+        uLongf n = compressBound(uLong(v2.size()));
+        std::vector<std::uint8_t> z(n);
+        ASSERT_EQ(compress2(z.data(), &n, v2.data(), uLong(v2.size()), 6), Z_OK);
+        const std::uint32_t len = std::uint32_t(4 + n), raw = std::uint32_t(v2.size());
+        x.insert(x.end(), {'D', 'E', 'F', 'L'});
+        x.resize(x.size() + 8);
+        std::memcpy(&x[16], &len, 4);
+        std::memcpy(&x[20], &raw, 4);
+        x.insert(x.end(), z.begin(), z.begin() + std::ptrdiff_t(n));
+        EXPECT_NE(parseError(x).find("its header says version 2, expected 3"), std::string::npos) << parseError(x);
+    }
+    // The header of a deflated file still reads where the rest is damaged or cut.
+    std::vector<std::vector<std::uint8_t>> damaged;
+    for (std::size_t n = b.size() / 4; n < b.size(); n += b.size() / 7) damaged.emplace_back(b.begin(), b.begin() + std::ptrdiff_t(n));
+    std::vector<std::uint8_t> flipped = b;
+    flipped[b.size() - 9] ^= 0x40;
+    damaged.push_back(flipped);
+    for (const std::vector<std::uint8_t>& x : damaged)
     {
         ReliefAsset a;
         std::string error;
-        ASSERT_FALSE(parseReliefAsset(b.data(), n, "cut.relief", a, error)) << n;
-        ASSERT_EQ(error.rfind("cut.relief: ", 0), 0u) << error;
-        ASSERT_TRUE(a.views.empty());
+        ASSERT_FALSE(parseReliefAsset(x.data(), x.size(), "d.relief", a, error));
+        ASSERT_TRUE(parseReliefAssetHeader(x.data(), x.size(), "d.relief", a, error)) << error;
+        EXPECT_EQ(a.source, good.source);
+        EXPECT_EQ(a.boundsMax, good.boundsMax);
     }
 }
 
@@ -446,7 +589,7 @@ TEST(ReliefAsset, MalformedFilesGetFieldLevelErrors)
 TEST(ReliefAsset, TheHeaderOfADamagedFileStillNamesItsMesh)
 {
     const ReliefAsset good = sampleAsset();
-    const std::vector<std::uint8_t> b = encodeReliefAsset(good);
+    const std::vector<std::uint8_t> b = encodeReliefAsset(good, plain());
     const std::size_t headerEnd = chunks(b)[0].at + 8 + chunks(b)[0].len;
     std::vector<std::uint8_t> flipped = b;
     flipped[b.size() / 2] ^= 0x40;
@@ -483,7 +626,7 @@ TEST(ReliefAsset, TheHeaderOfADamagedFileStillNamesItsMesh)
 TEST(ReliefAsset, RandomCorruptionNeverCrashes)
 {
     // A small in-test fuzz: flip bytes and reseal the checksum so the parser's field checks run.
-    const std::vector<std::uint8_t> b = encodeReliefAsset(sampleAsset());
+    const std::vector<std::uint8_t> b = encodeReliefAsset(sampleAsset(), plain());
     std::mt19937 rng(17);
     int rejected = 0;
     for (int n = 0; n < 3000; ++n)
@@ -597,6 +740,8 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
     put("twoviews.relief", encodeReliefAsset(two));
     put("hull.relief", encodeReliefAsset(hullAsset()));
     put("hull32.relief", encodeReliefAsset(hullAsset(), exact()));
+    put("hull-plain.relief", encodeReliefAsset(hullAsset(), plain()));
+    put("baked.relief", encodeReliefAsset(bakedLikeAsset(32)));
     put("version1.relief", asVersion1(encodeReliefAsset(sampleAsset(), exact())));
     put("truncated.relief", std::vector<std::uint8_t>(valid.begin(), valid.begin() + std::ptrdiff_t(valid.size() / 2)));
     std::vector<std::uint8_t> flipped = valid;

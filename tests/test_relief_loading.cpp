@@ -170,7 +170,7 @@ TEST(ReliefLoading, ADamagedAssetDrawsItsMeshWithOneWarning)
     flipped[good.size() * 3 / 4] ^= 0x10; // inside the last view's data
     const std::vector<std::uint8_t> truncated(good.begin(), good.begin() + std::ptrdiff_t(good.size() - 1000));
     struct Case { const char* what; std::vector<std::uint8_t> bytes; const char* says; };
-    for (const Case& c : {Case{"a flipped bit", flipped, "checksum"}, Case{"a truncated copy", truncated, "truncated"}})
+    for (const Case& c : {Case{"a flipped bit", flipped, "the file is corrupt"}, Case{"a truncated copy", truncated, "truncated"}})
     {
         SCOPED_TRACE(c.what);
         install(c.bytes);
@@ -211,7 +211,7 @@ TEST(ReliefLoading, ADamagedAssetDrawsItsMeshWithOneWarning)
     osgDB::ReaderWriter::ReadResult rr =
         osgDB::Registry::instance()->readNode(file, osg::ref_ptr<osgDB::Options>(new osgDB::Options("imposterOnly")).get());
     EXPECT_FALSE(rr.validNode());
-    EXPECT_NE(rr.message().find("checksum"), std::string::npos) << rr.message();
+    EXPECT_NE(rr.message().find("the file is corrupt"), std::string::npos) << rr.message();
     fs::remove(d.path / "ball.osgt");
     rr = osgDB::Registry::instance()->readNode(file, nullptr);
     EXPECT_FALSE(rr.validNode());

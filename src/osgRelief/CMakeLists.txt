@@ -45,7 +45,7 @@ target_include_directories(osgRelief PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # EGL for the headless context; libOpenGL (GLVND) so GL entry points resolve to the EGL context.
-target_link_libraries(osgRelief PUBLIC osgRelief::OpenSceneGraph glm::glm PRIVATE OpenGL::EGL OpenGL::OpenGL Threads::Threads)
+target_link_libraries(osgRelief PUBLIC osgRelief::OpenSceneGraph glm::glm PRIVATE OpenGL::EGL OpenGL::OpenGL Threads::Threads ZLIB::ZLIB)
 
 install(TARGETS osgRelief EXPORT osgReliefTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

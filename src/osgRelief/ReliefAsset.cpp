@@ -1,6 +1,9 @@
 #include <osgRelief/ReliefAsset>
+#include "Quantize.h"
 
 #include <osg/Notify>
+
+#include <zlib.h>
 
 #include <glm/matrix.hpp>
 
@@ -40,10 +43,19 @@ namespace osgRelief {
 //   MIDX  u32 index, u8 material index at the colour resolution (no vertex colours)
 //   END   u32 CRC-32 of every byte before this chunk
 // Version 1 is version 2 without MATL, SURF, VCOL, the normal size and ASET flag bits 1 to 3.
+// Version 3 (written by default): "OSGRLF\r\n", u32 3, then one chunk
+//   DEFL  u32 inflated size, a zlib stream
+// whose inflated bytes are a version 2 file with version 3 in its header (its END checksum over
+// those bytes) and ASET flag bit 4 allowed: each texel array (every part after its u32 view
+// index) filtered before deflate. The filter, per component: the value minus the gradient
+// prediction left + above - above left (modulo 2^bits, 0 outside the array), the residuals
+// stored as byte planes (every residual's low byte, then the next byte up), components one
+// after another. Planar faces give runs of zeros; deflate takes the rest.
 namespace {
 
 const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
-constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u;
+constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u;
+constexpr std::uint32_t kVersionDeflated = 3;
 constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u;
 constexpr std::uint32_t kMaxMaterials = 256;
 constexpr std::uint32_t kMaxSize = 16384;
@@ -65,6 +77,79 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t n)
     std::uint32_t c = 0xffffffffu;
     for (std::size_t i = 0; i < n; ++i) c = table[(c ^ data[i]) & 0xffu] ^ (c >> 8);
     return c ^ 0xffffffffu;
+}
+
+// The version 3 texel-array filter (see the layout above) on `p`: w x h texels of `comps`
+// components of `size` bytes (1, 2 or 4), little-endian. forward: values to byte planes of
+// residuals; otherwise back. Exact both ways for any bytes.
+void filterTexels(std::uint8_t* p, std::size_t w, std::size_t h, int comps, int size, bool forward)
+{
+    const std::size_t texels = w * h;
+    if (texels == 0) return;
+    const std::uint32_t mask = size >= 4 ? 0xffffffffu : (1u << (8 * size)) - 1u;
+    std::vector<std::uint32_t> v(texels), r(texels);
+    std::vector<std::uint8_t> out(texels * std::size_t(comps) * std::size_t(size));
+    auto predict = [&](const std::vector<std::uint32_t>& x, std::size_t i, std::size_t j) {
+        const std::uint32_t left = i ? x[j * w + i - 1] : 0u, up = j ? x[(j - 1) * w + i] : 0u,
+                            upLeft = i && j ? x[(j - 1) * w + i - 1] : 0u;
+        return (left + up - upLeft) & mask;
+    };
+    for (int c = 0; c < comps; ++c)
+    {
+        // Component c's plane set: byte b of residual t at planes + b * texels + t.
+        const std::size_t planes = std::size_t(c) * size * texels;
+        if (forward)
+        {
+            for (std::size_t t = 0; t < texels; ++t)
+            {
+                std::uint32_t x = 0;
+                for (int b = 0; b < size; ++b) x |= std::uint32_t(p[(t * comps + c) * size + b]) << (8 * b);
+                v[t] = x;
+            }
+            for (std::size_t j = 0; j < h; ++j)
+                for (std::size_t i = 0; i < w; ++i) r[j * w + i] = (v[j * w + i] - predict(v, i, j)) & mask;
+            for (std::size_t t = 0; t < texels; ++t)
+                for (int b = 0; b < size; ++b) out[planes + b * texels + t] = std::uint8_t(r[t] >> (8 * b));
+        }
+        else
+        {
+            for (std::size_t t = 0; t < texels; ++t)
+            {
+                std::uint32_t x = 0;
+                for (int b = 0; b < size; ++b) x |= std::uint32_t(p[planes + b * texels + t]) << (8 * b);
+                r[t] = x;
+            }
+            for (std::size_t j = 0; j < h; ++j)
+                for (std::size_t i = 0; i < w; ++i) v[j * w + i] = (r[j * w + i] + predict(v, i, j)) & mask;
+            for (std::size_t t = 0; t < texels; ++t)
+                for (int b = 0; b < size; ++b) out[(t * comps + c) * size + b] = std::uint8_t(v[t] >> (8 * b));
+        }
+    }
+    std::copy(out.begin(), out.end(), p);
+}
+
+// A part's texel array: its size and components, from its view's header. False for tags that
+// are not parts.
+struct PartLayout
+{
+    std::size_t w = 0, h = 0;
+    int comps = 1, size = 1;
+    std::size_t bytes() const { return w * h * std::size_t(comps) * std::size_t(size); }
+};
+bool partLayout(const std::string& tag, const ReliefView& v, int depthSize, int normalSize, PartLayout& l)
+{
+    const std::size_t nw = std::size_t(v.normalWidth ? v.normalWidth : v.heights.width()),
+                      nh = std::size_t(v.normalHeight ? v.normalHeight : v.heights.height());
+    const std::size_t hw = std::size_t(v.heights.width()), hh = std::size_t(v.heights.height());
+    const std::size_t cw = std::size_t(std::max(0, v.colorWidth)), ch = std::size_t(std::max(0, v.colorHeight));
+    if (tag == "HGHT") l = {hw, hh, 1, depthSize};
+    else if (tag == "NORM") l = {nw, nh, 3, normalSize};
+    else if (tag == "RADI") l = {hw, hh, 1, 1};
+    else if (tag == "COLR" || tag == "VCOL") l = {cw, ch, 4, 1};
+    else if (tag == "SURF") l = {nw, nh, 1, depthSize};
+    else if (tag == "MIDX") l = {cw, ch, 1, 1};
+    else return false;
+    return true;
 }
 
 struct Writer
@@ -120,9 +205,7 @@ void writeDepth(Writer& w, float h, std::uint32_t storage, bool up)
     if (storage & kQuantized) w.u8(std::uint8_t(std::lround(c * 255.0f)));
     else if (storage & kHeights16)
     {
-        // (Up by a hundredth of a step less, so that a decoded value encodes back to itself.)
-        const double q = up ? std::ceil(double(c) * 65535.0 - 0.01) : std::round(double(c) * 65535.0);
-        const std::uint16_t v = std::uint16_t(std::clamp(q, 0.0, 65535.0));
+        const std::uint16_t v = detail::depthUnorm16(c, up);
         w.u8(std::uint8_t(v & 0xffu));
         w.u8(std::uint8_t(v >> 8));
     }
@@ -250,14 +333,20 @@ ReliefProjection ReliefView::projection() const
     return ReliefProjection::reverseFrustum(c, uEdge, vEdge, n, apex, height);
 }
 
-std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const ReliefWriteOptions& options)
+namespace {
+
+// A version 2 file's bytes, or (filtered) the inflated content of a version 3 file.
+std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWriteOptions& options, bool filtered)
 {
     Writer w;
     w.bytes(kMagic, 8);
-    w.u32(kReliefAssetVersion);
+    w.u32(filtered ? kVersionDeflated : 2u);
+    const std::uint32_t storage = storageFlags(options);
+    const int depthSize = (storage & kQuantized) ? 1 : (storage & kHeights16) ? 2 : 4;
+    const int normalSize = (storage & (kQuantized | kNormals8)) ? 1 : 4;
     {
         const std::size_t c = w.begin("ASET");
-        w.u32(storageFlags(options) | (asset.combine == ReliefAsset::Combine::Intersection ? kIntersection : 0u));
+        w.u32(storage | (asset.combine == ReliefAsset::Combine::Intersection ? kIntersection : 0u) | (filtered ? kFiltered : 0u));
         w.u32(std::uint32_t(asset.source.size()));
         w.bytes(asset.source.data(), asset.source.size());
         for (int k = 0; k < 3; ++k) w.f64(asset.boundsMin[k]);
@@ -312,11 +401,17 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
         w.u32(std::uint32_t(v.normalHeight));
         w.end(c);
 
-        const std::uint32_t storage = storageFlags(options);
+        // Ends a part's chunk, its texel array filtered first where the file is.
+        auto endPart = [&](const char* tag, std::size_t chunk) {
+            PartLayout l;
+            if (filtered && partLayout(tag, v, depthSize, normalSize, l) && w.out.size() - chunk - 4 == l.bytes())
+                filterTexels(w.out.data() + chunk + 4, l.w, l.h, l.comps, l.size, true);
+            w.end(chunk);
+        };
         c = w.begin("HGHT");
         w.u32(i);
         for (float h : v.heights.data()) writeDepth(w, h, storage, true);
-        w.end(c);
+        endPart("HGHT", c);
         if (parts & kHasNormals)
         {
             c = w.begin("NORM");
@@ -325,50 +420,73 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
                 for (int k = 0; k < 3; ++k)
                 {
                     if (storage & (kQuantized | kNormals8))
-                        w.u8(std::uint8_t(std::int8_t(std::lround(std::clamp(n[k], -1.0f, 1.0f) * 127.0f))));
+                        w.u8(std::uint8_t(detail::normalSnorm8(n[k])));
                     else w.f32(n[k]);
                 }
-            w.end(c);
+            endPart("NORM", c);
         }
         if (parts & kHasRadius)
         {
             c = w.begin("RADI");
             w.u32(i);
             w.bytes(v.radius.data(), v.radius.size());
-            w.end(c);
+            endPart("RADI", c);
         }
         if (parts & kHasColor)
         {
             c = w.begin("COLR");
             w.u32(i);
             w.bytes(v.colorRGBA.data(), v.colorRGBA.size());
-            w.end(c);
+            endPart("COLR", c);
         }
         if (parts & kHasSurface)
         {
             c = w.begin("SURF");
             w.u32(i);
             for (float h : v.surface) writeDepth(w, h, storage, false);
-            w.end(c);
+            endPart("SURF", c);
         }
         if (parts & kHasVertexColor)
         {
             c = w.begin("VCOL");
             w.u32(i);
             w.bytes(v.vertexColorIndex.data(), v.vertexColorIndex.size());
-            w.end(c);
+            endPart("VCOL", c);
         }
         if (parts & kHasMaterialIndex)
         {
             c = w.begin("MIDX");
             w.u32(i);
             w.bytes(v.materialIndex.data(), v.materialIndex.size());
-            w.end(c);
+            endPart("MIDX", c);
         }
     }
     const std::uint32_t crc = crc32(w.out.data(), w.out.size());
     const std::size_t c = w.begin("END ");
     w.u32(crc);
+    w.end(c);
+    return std::move(w.out);
+}
+
+}
+
+std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const ReliefWriteOptions& options)
+{
+    if (!options.compress) return encodeBody(asset, options, false);
+    const std::vector<std::uint8_t> body = encodeBody(asset, options, true);
+    uLongf packed = compressBound(uLong(body.size()));
+    std::vector<std::uint8_t> z(packed);
+    if (body.size() > 0xffffffffu || compress2(z.data(), &packed, body.data(), uLong(body.size()), 6) != Z_OK)
+    {
+        OSG_WARN << "osgRelief: deflate failed on " << body.size() << " bytes; the asset is written uncompressed (version 2)" << std::endl;
+        return encodeBody(asset, options, false);
+    }
+    Writer w;
+    w.bytes(kMagic, 8);
+    w.u32(kVersionDeflated);
+    const std::size_t c = w.begin("DEFL");
+    w.u32(std::uint32_t(body.size()));
+    w.bytes(z.data(), packed);
     w.end(c);
     return std::move(w.out);
 }
@@ -390,6 +508,8 @@ struct AssetParser
     std::uint32_t version = 0;
     ReliefAsset asset;
     bool quantized = false, heights16 = false, normals8 = false, haveAsset = false, haveEnd = false, haveMaterials = false;
+    bool filtered = false; ///< version 3: the parts' texel arrays are filtered (kFiltered)
+    bool inner = false;    ///< parsing the inflated content of a version 3 file
     struct Parts
     {
         bool view = false, heights = false, normals = false, radius = false, color = false, surface = false, vertexColor = false,
@@ -411,6 +531,10 @@ struct AssetParser
     bool run(ReliefAsset& result)
     {
         if (!fileHeader()) return false;
+        if (version == kVersionDeflated && !inner) return deflated(result);
+        if (inner && version != kVersionDeflated)
+            return fail("deflated content (DEFL): its header says version " + std::to_string(version) + ", expected " +
+                        std::to_string(kVersionDeflated));
         std::size_t at = 12;
         while (at < size)
         {
@@ -431,6 +555,23 @@ struct AssetParser
                 continue;
             }
             Reader r{data + at + 8, len, 0, std::string(), std::string()};
+            std::vector<std::uint8_t> unfiltered;
+            PartLayout layout;
+            if (filtered && len >= 4)
+            {
+                // A part whose array has the size its view's header gives is unfiltered here;
+                // any other is left for viewPart to refuse with the sizes.
+                const std::uint32_t index = std::uint32_t(data[at + 8]) | std::uint32_t(data[at + 9]) << 8 |
+                    std::uint32_t(data[at + 10]) << 16 | std::uint32_t(data[at + 11]) << 24;
+                const int depthSize = quantized ? 1 : heights16 ? 2 : 4;
+                if (index < asset.views.size() && partLayout(tag, asset.views[index], depthSize, normals8 ? 1 : 4, layout) &&
+                    len - 4 == layout.bytes())
+                {
+                    unfiltered.assign(data + at + 8, data + at + 8 + len);
+                    filterTexels(unfiltered.data() + 4, layout.w, layout.h, layout.comps, layout.size, false);
+                    r.p = unfiltered.data();
+                }
+            }
             if (tag == "END ")
             {
                 if (!endChunk(r, at, len)) return false;
@@ -473,11 +614,82 @@ struct AssetParser
         if (size < 12) return fail("header: the file is " + std::to_string(size) + " bytes, too short for a .relief header (12 bytes)");
         if (std::memcmp(data, kMagic, 8) != 0) return fail("header: not a .relief file (its first 8 bytes are not \"OSGRLF\\r\\n\")");
         version = std::uint32_t(data[8]) | std::uint32_t(data[9]) << 8 | std::uint32_t(data[10]) << 16 | std::uint32_t(data[11]) << 24;
-        if (version != 1 && version != kReliefAssetVersion)
+        if (version < 1 || version > kReliefAssetVersion)
             return fail("header: version " + std::to_string(version) + " is not supported (this library reads versions 1 to " +
                         std::to_string(kReliefAssetVersion) + ")");
 
         return true;
+    }
+
+    // Version 3: one DEFL chunk, inflated (in steps, never past the size it declares nor past
+    // what deflate can give from its bytes), then parsed as the file it holds. With headerOnly
+    // as much as inflates is parsed: a damaged stream still gives its header.
+    bool deflated(ReliefAsset& result)
+    {
+        const std::size_t at = 12;
+        if (size - at < 12 || std::memcmp(data + at, "DEFL", 4) != 0)
+            return fail("chunk at offset 12: a version 3 file holds one deflated chunk (DEFL), not this");
+        const std::uint32_t len = std::uint32_t(data[at + 4]) | std::uint32_t(data[at + 5]) << 8 | std::uint32_t(data[at + 6]) << 16 |
+            std::uint32_t(data[at + 7]) << 24;
+        const std::size_t avail = std::min<std::size_t>(len, size - at - 8);
+        if (!headerOnly && len > avail)
+            return fail("chunk 'DEFL' at offset 12: length " + std::to_string(len) + " runs past the end of the file (" +
+                        std::to_string(size) + " bytes): the file is truncated");
+        if (!headerOnly && at + 8 + len != size)
+            return fail("chunk 'DEFL': " + std::to_string(size - at - 8 - len) + " bytes after it (a version 3 file ends with it)");
+        if (avail < 4) return fail("chunk 'DEFL': " + std::to_string(avail) + " bytes, too short for its inflated size");
+        const std::uint8_t* p = data + at + 8;
+        std::uint64_t declared = std::uint64_t(p[0]) | std::uint64_t(p[1]) << 8 | std::uint64_t(p[2]) << 16 | std::uint64_t(p[3]) << 24;
+        const std::uint64_t streamBytes = avail - 4;
+        // Deflate gives at most 1032 bytes per byte of stream (its longest match per bit pair).
+        const std::uint64_t most = 1032 * streamBytes + 64;
+        if (headerOnly) declared = std::min(declared, most);
+        else if (declared < 12 || declared > most)
+            return fail("chunk 'DEFL': inflated size " + std::to_string(declared) + " from " + std::to_string(streamBytes) +
+                        " deflated bytes is impossible");
+        std::vector<std::uint8_t> out(std::size_t(std::min<std::uint64_t>(declared, std::uint64_t(1) << 20)));
+        z_stream z{};
+        if (inflateInit(&z) != Z_OK) return fail("chunk 'DEFL': zlib's inflateInit failed");
+        z.next_in = const_cast<Bytef*>(p + 4);
+        z.avail_in = uInt(streamBytes);
+        std::size_t got = 0;
+        int rc = Z_OK;
+        while (true)
+        {
+            z.next_out = out.data() + got;
+            z.avail_out = uInt(out.size() - got);
+            rc = inflate(&z, Z_NO_FLUSH);
+            got = out.size() - z.avail_out;
+            if (rc == Z_STREAM_END || (rc != Z_OK && rc != Z_BUF_ERROR)) break;
+            if (got < out.size())
+            {
+                if (z.avail_in == 0) break; // the stream ended early
+                continue;
+            }
+            if (out.size() >= declared)
+            {
+                // Full but the stream goes on: more than it declares.
+                rc = Z_DATA_ERROR;
+                break;
+            }
+            out.resize(std::size_t(std::min<std::uint64_t>(declared, std::uint64_t(out.size()) * 2)));
+        }
+        const char* zmsg = z.msg;
+        const std::size_t leftIn = z.avail_in;
+        inflateEnd(&z);
+        out.resize(got);
+        if (!headerOnly)
+        {
+            if (rc != Z_STREAM_END)
+                return fail("chunk 'DEFL': the deflated stream is damaged after " + std::to_string(got) + " inflated bytes (" +
+                            (zmsg ? zmsg : got < declared ? "it ends early" : "it runs past its declared size") + "): the file is corrupt");
+            if (got != declared || leftIn != 0)
+                return fail("chunk 'DEFL': inflates to " + std::to_string(got) + " bytes with " + std::to_string(leftIn) +
+                            " stream bytes left over, but declares " + std::to_string(declared) + ": the file is corrupt");
+        }
+        AssetParser content(out.data(), out.size(), name, headerOnly, error);
+        content.inner = true;
+        return content.run(result);
     }
 
     // END: the checksum of everything before it, and nothing after it.
@@ -506,13 +718,17 @@ struct AssetParser
         if (haveAsset) return fail("asset header (ASET): appears twice");
         haveAsset = true;
         const std::uint32_t flags = r.u32("flags");
-        if (flags & ~(version == 1 ? kQuantized : kQuantized | kIntersection | kHeights16 | kNormals8))
+        const std::uint32_t known = version == 1 ? kQuantized
+            : version == 2                       ? kQuantized | kIntersection | kHeights16 | kNormals8
+                                                 : kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered;
+        if (flags & ~known)
             r.fail("unknown flags 0x" + std::to_string(flags));
         else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8)))
             r.fail("flags 0x" + std::to_string(flags) + " ask for 8-bit and 16-bit heights at once");
         quantized = flags & kQuantized;
         heights16 = flags & kHeights16;
         normals8 = quantized || (flags & kNormals8);
+        filtered = flags & kFiltered;
         asset.combine = flags & kIntersection ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
         const std::uint32_t n = r.u32("source length");
         if (n > kMaxSource) r.fail("source path is " + std::to_string(n) + " bytes, more than " + std::to_string(kMaxSource));
