@@ -30,23 +30,24 @@ layout(depth_greater) out float gl_FragDepth;
 #define VIEWS OSGRELIEF_HULL
 uniform mat4 osgRelief_viewToNormalized[VIEWS]; // local -> view k's normalized (u, v, w), affine
 uniform mat4 osgRelief_viewToLocal[VIEWS];      // their inverses
-uniform sampler2DArray osgRelief_surface;       // R32F: the depth w each view sees per texel
+uniform sampler2DArray osgRelief_surface;       // R16 (unorm): the depth w each view sees per texel
 #else
 #define VIEWS 1
 #endif
 uniform mat4 osgRelief_toNormalized;  // local -> normalized (u, v, w) of the view (of view 0 in a hull)
 uniform mat4 osgRelief_toLocal;       // its inverse
-uniform sampler2DArray osgRelief_height;   // R32F, W x H x views
+uniform sampler2DArray osgRelief_height;   // R16 (unorm), W x H x views
 uniform sampler2DArray osgRelief_radius;   // R32F packed safety radius (robust)
-uniform sampler2DArray osgRelief_pyramid;  // R32F atlas of the max pyramid (maxmip)
-uniform int osgRelief_levelOffset[OSGRELIEF_LEVEL_CAP];
+uniform sampler2DArray osgRelief_pyramid;  // R16 atlas of the max pyramid (maxmip)
+uniform int osgRelief_levelOffset[OSGRELIEF_LEVEL_CAP]; // each pyramid level's first column in the atlas
+uniform int osgRelief_levelRow[OSGRELIEF_LEVEL_CAP];    // and its first row (levels above 0 share a column)
 uniform int osgRelief_levels;
 uniform int osgRelief_linearSteps;
 uniform int osgRelief_binarySteps;
 uniform bool osgRelief_clampZeroRadius;
-uniform sampler2DArray osgRelief_normals;  // RGB32F world (= local) normals as the mesh has them, (0,0,0) where none
+uniform sampler2DArray osgRelief_normals;  // RGBA8 snorm: world (= local) normals as the mesh has them, (0,0,0) where none
 uniform sampler2DArray osgRelief_color;    // RGBA8: texture 0's colour (with materials) or the albedo, RGB premultiplied by coverage
-uniform sampler2DArray osgRelief_vcolor;   // RGBA8: vertex colour (RGB, premultiplied by coverage), material index (A)
+uniform sampler2DArray osgRelief_vcolor;   // RGBA8: vertex colour (RGB, premultiplied by coverage), material index (A); R8: the index alone
 uniform sampler2D osgRelief_materials;     // RGBA32F, 9 texels per material (row)
 uniform float osgRelief_inset;        // rays keep to u, v in [inset, 1 - inset]
 uniform float osgRelief_fade;         // cross-fade: the fraction of pixels the imposter keeps
@@ -267,7 +268,7 @@ float intersectRobust(float t0, float t1)
     return INF;
 }
 
-float pyramidMax(int level, int i, int j) { return texelFetch(osgRelief_pyramid, ivec3(osgRelief_levelOffset[level] + i, j, gLayer), 0).r; }
+float pyramidMax(int level, int i, int j) { return texelFetch(osgRelief_pyramid, ivec3(osgRelief_levelOffset[level] + i, osgRelief_levelRow[level] + j, gLayer), 0).r; }
 
 float intersectMaxMip(float t0, float t1)
 {
@@ -581,11 +582,12 @@ void bakedTerms(vec2 uv, vec2 footprintX, vec2 footprintY, int layer, out vec4 t
     // vertex; otherwise the part's one colour is its material's.
     ivec3 sz = textureSize(osgRelief_vcolor, 0);
     ivec2 p = clamp(ivec2(uv * vec2(sz.xy)), ivec2(0), sz.xy - 1);
-    materialIndex = int(texelFetch(osgRelief_vcolor, ivec3(p, layer), 0).a * 255.0 + 0.5);
 #ifdef OSGRELIEF_PER_VERTEX_COLOR
+    materialIndex = int(texelFetch(osgRelief_vcolor, ivec3(p, layer), 0).a * 255.0 + 0.5);
     vec4 vc = textureGrad(osgRelief_vcolor, vec3(uv, float(layer)), footprintX, footprintY);
     vertexColor = sampled.a > 0.0 ? vec4(vc.rgb / sampled.a, 1.0) : vec4(1.0);
 #else
+    materialIndex = int(texelFetch(osgRelief_vcolor, ivec3(p, layer), 0).r * 255.0 + 0.5); // R8: the index alone
     vertexColor = fetchMaterial(materialIndex, 10);
 #endif
 #else

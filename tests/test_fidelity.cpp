@@ -619,6 +619,46 @@ TEST(Hull, EveryViewCountTheBakerOffersDraws)
     EXPECT_LE(mismatch[18], mismatch[6] + 0.005);
 }
 
+// The imposter uploads the file's own encodings (16-bit depths rounded as the writer rounds
+// them, 8-bit normals), so an asset draws the same pixels as baked and as read back from its
+// deflated file; and its textures take at most 24 bytes per height texel per view, all of them
+// together, here with colour and per-vertex colour at the height resolution (R32F heights,
+// pyramid and surfaces and RGB32F normals took 39).
+TEST(Hull, DrawsTheSameAsBakedAndAsReadBack)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    osg::ref_ptr<osg::Geode> chair = chairMesh();
+    osg::ref_ptr<osg::Material> red = new osg::Material;
+    red->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.8f, 0.2f, 0.1f, 1));
+    chair->getDrawable(1)->getOrCreateStateSet()->setAttribute(red.get()); // two materials: an index per texel
+    Baked b = bake(ctx.get(), chair.get(), 128);
+    const std::vector<std::uint8_t> bytes = encodeReliefAsset(b.asset);
+    ReliefAsset back;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(bytes.data(), bytes.size(), "chair.relief", back, error)) << error;
+    osg::ref_ptr<ReliefImposter> read = new ReliefImposter;
+    ASSERT_TRUE(read->setAsset(back, error)) << error;
+    FidelityOptions o;
+    o.diameter = 96;
+    o.supersample = 1;
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary s = meter->measure(b.imposter.get(), read.get());
+    std::cout << "baked against read back: " << s.text() << std::endl;
+    EXPECT_EQ(s.worstCoverageMismatch, 0.0) << s.text();
+    EXPECT_TRUE(std::isinf(s.worstPsnr)) << s.text();
+    const FidelitySummary m = meter->measure(chair.get(), read.get());
+    EXPECT_GT(m.medianPsnr, 20.0) << m.text(); // it is the chair
+    const std::size_t gpu = read->getTextureBytes();
+    const double perTexel = double(gpu) / (double(back.views.size()) * 128.0 * 128.0);
+    std::cout << "GPU: " << gpu << " bytes, " << perTexel << " per height texel per view (" << back.views.size() << " views, file "
+              << bytes.size() << " bytes)" << std::endl;
+    EXPECT_GT(perTexel, 4.0);
+    EXPECT_LE(perTexel, 24.0);
+    EXPECT_EQ(b.imposter->getTextureBytes(), gpu);
+    EXPECT_EQ(osg::ref_ptr<ReliefImposter>(new ReliefImposter)->getTextureBytes(), 0u);
+}
+
 TEST(State, AMeshDrawsTheSamePixelsAfterAnImposterAsAlone)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();

@@ -51,7 +51,8 @@ struct Result
     std::string layout;
     int views = 0;
     double bakeSeconds = 0.0;
-    std::size_t bytes = 0;
+    std::size_t bytes = 0;    ///< the .relief file (deflated, version 3)
+    std::size_t gpuBytes = 0; ///< the imposter's textures on the GPU (ReliefImposter::getTextureBytes)
     std::map<int, FidelitySummary> bySize;
 };
 
@@ -347,6 +348,7 @@ int runFidelity(const FidelityBenchOptions& opt)
             results.push_back(r);
             continue;
         }
+        r.gpuBytes = imposter->getTextureBytes();
         if (!opt.pictures.empty() && opt.allPictures && asset.combine == ReliefAsset::Combine::Intersection)
             writeHullSlices((fs::path(opt.pictures) / (safeName(r.model.name) + "_hull_slices.png")).string(), asset);
         imposter->setMethod(method);
@@ -426,20 +428,20 @@ int runFidelity(const FidelityBenchOptions& opt)
        << "mismatch over the union (median / worst), 99th-percentile difference (0-255, median), depth error (mean, % of the "
        << "bounding-box diagonal, median), PSNR over the pixels both cover fully (shading and colour alone, median), the share "
        << "of the squared error on partly covered pixels (silhouettes, median).\n\n"
-       << "| model | category | triangles | layout (views) | bake s | asset MB | PSNR dB | coverage mismatch % | p99 | depth % | interior dB | edge share % | worst direction |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       << "| model | category | triangles | layout (views) | bake s | asset MB | GPU MB | PSNR dB | coverage mismatch % | p99 | depth % | interior dB | edge share % | worst direction |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Result& r : results)
     {
         md << "| " << r.model.name << " | " << r.model.category << " | ";
         auto it = r.bySize.find(mainSize);
         if (!r.error.empty() || it == r.bySize.end())
         {
-            md << r.triangles << " | failed: " << r.error << " | | | | | | | | | |\n";
+            md << r.triangles << " | failed: " << r.error << " | | | | | | | | | | |\n";
             continue;
         }
         const FidelitySummary& s = it->second;
         md << r.triangles << " | " << r.layout << " (" << r.views << ") | " << num(r.bakeSeconds, 1) << " | " << num(r.bytes / 1e6, 2)
-           << " | " << num(s.medianPsnr, 1) << " / " << num(s.worstPsnr, 1) << " | " << num(100.0 * s.medianCoverageMismatch, 2) << " / "
+           << " | " << num(r.gpuBytes / 1e6, 2) << " | " << num(s.medianPsnr, 1) << " / " << num(s.worstPsnr, 1) << " | " << num(100.0 * s.medianCoverageMismatch, 2) << " / "
            << num(100.0 * s.worstCoverageMismatch, 2) << " | " << num(s.medianP99, 0) << " | " << num(100.0 * s.medianDepthError, 2)
            << " | " << num(s.medianInteriorPsnr, 1) << " | " << num(100.0 * s.medianEdgeShare, 0) << " | "
            << directionName(s.directions[s.worstDirection].direction) << " |\n";
@@ -450,12 +452,12 @@ int runFidelity(const FidelityBenchOptions& opt)
     if (!opt.csv.empty())
     {
         std::ostringstream csv;
-        csv << "model,category,triangles,layout,views,bake_s,asset_bytes,diameter_px,direction,dx,dy,dz,coverage_mismatch,psnr_db,p99,depth_error,interior_psnr_db,edge_share\n";
+        csv << "model,category,triangles,layout,views,bake_s,asset_bytes,gpu_bytes,diameter_px,direction,dx,dy,dz,coverage_mismatch,psnr_db,p99,depth_error,interior_psnr_db,edge_share\n";
         for (const Result& r : results)
             for (const auto& [size, s] : r.bySize)
                 for (const FidelityFigures& f : s.directions)
                     csv << r.model.name << "," << r.model.category << "," << r.triangles << "," << r.layout << "," << r.views << ","
-                        << num(r.bakeSeconds, 3) << "," << r.bytes << "," << size << "," << directionName(f.direction) << ","
+                        << num(r.bakeSeconds, 3) << "," << r.bytes << "," << r.gpuBytes << "," << size << "," << directionName(f.direction) << ","
                         << num(f.direction.x(), 4) << "," << num(f.direction.y(), 4) << "," << num(f.direction.z(), 4) << ","
                         << num(f.coverageMismatch, 6) << "," << num(f.psnr, 3) << "," << num(f.p99, 1) << "," << num(f.depthError, 6) << ","
                         << num(f.interiorPsnr, 3) << "," << num(f.edgeShare, 4) << "\n";

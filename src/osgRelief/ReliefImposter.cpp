@@ -3,6 +3,7 @@
 #include <osgRelief/SafetyRadius>
 #include <osgRelief/ShaderSource>
 #include "ShaderConstants.h"
+#include "Quantize.h"
 #include "GlmOsg.h"
 
 #include <osg/CullFace>
@@ -25,6 +26,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <mutex>
 
@@ -95,19 +97,45 @@ osg::ref_ptr<osg::Image> floatImage(int w, int h, const std::vector<float>& valu
     return image;
 }
 
+// Depths (heights, pyramid maxima, surfaces) as 16-bit unsigned normalized, R16: the file's
+// own encoding (Quantize.h), so an asset draws the same as baked and as read back, in half the
+// memory of R32F.
+osg::ref_ptr<osg::Image> unorm16Image(int w, int h, const std::vector<std::uint16_t>& values)
+{
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    image->allocateImage(w, h, 1, GL_RED, GL_UNSIGNED_SHORT);
+    image->setInternalTextureFormat(GL_R16);
+    auto* d = reinterpret_cast<std::uint16_t*>(image->data());
+    std::fill(d, d + std::size_t(w) * h, std::uint16_t(0));
+    std::copy(values.begin(), values.begin() + std::ptrdiff_t(std::min(values.size(), std::size_t(w) * h)), d);
+    return image;
+}
+
+std::vector<std::uint16_t> unorm16(const std::vector<float>& values, bool up)
+{
+    std::vector<std::uint16_t> q(values.size());
+    for (std::size_t t = 0; t < values.size(); ++t) q[t] = detail::depthUnorm16(values[t], up);
+    return q;
+}
+
 // The normals' (and surface's) size: their own, or the heights' (version 1).
 int normalWidth(const ReliefView& v) { return v.normalWidth ? v.normalWidth : v.heights.width(); }
 int normalHeight(const ReliefView& v) { return v.normalHeight ? v.normalHeight : v.heights.height(); }
 
+// Normals as 8-bit signed normalized, RGBA8_SNORM (A unused; an RGB8 texel is padded to four
+// bytes anyway): the file's encoding, a third of RGB32F's memory.
 osg::ref_ptr<osg::Image> normalImage(const ReliefView& v)
 {
     const int W = v.normals.empty() ? 1 : normalWidth(v), H = v.normals.empty() ? 1 : normalHeight(v);
     osg::ref_ptr<osg::Image> image = new osg::Image;
-    image->allocateImage(W, H, 1, GL_RGB, GL_FLOAT);
-    image->setInternalTextureFormat(GL_RGB32F_ARB);
-    float* d = reinterpret_cast<float*>(image->data());
+    image->allocateImage(W, H, 1, GL_RGBA, GL_BYTE);
+    image->setInternalTextureFormat(GL_RGBA8_SNORM);
+    auto* d = reinterpret_cast<std::int8_t*>(image->data());
     for (std::size_t t = 0; t < std::size_t(W) * H; ++t)
-        for (int k = 0; k < 3; ++k) d[3 * t + k] = v.normals.empty() ? 0.0f : v.normals[t][k];
+    {
+        for (int k = 0; k < 3; ++k) d[4 * t + k] = v.normals.empty() ? 0 : detail::normalSnorm8(v.normals[t][k]);
+        d[4 * t + 3] = 0;
+    }
     return image;
 }
 
@@ -568,34 +596,54 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         const int W = first.heights.width(), H = first.heights.height();
         std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces;
         osg::ref_ptr<osg::Uniform> offsets = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelOffset", detail::kPyramidLevelCap);
+        osg::ref_ptr<osg::Uniform> rows = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelRow", detail::kPyramidLevelCap);
         int levels = 1;
+        // Vertex colours in any view: every view's vertex-colour layer is RGBA8.
+        const bool perVertexColor =
+            std::any_of(group.begin(), group.end(), [&](std::size_t k) { return !_asset->views[k].vertexColorIndex.empty(); });
         for (std::size_t k : group)
         {
             const ReliefView& view = _asset->views[k];
-            heights.push_back(floatImage(W, H, view.heights.data()));
+            // The heights as drawn: 16-bit, rounded up as the file stores them; the pyramid is
+            // built from these, so that its maxima bound exactly what the rays meet.
+            const std::vector<std::uint16_t> h16 = unorm16(view.heights.data(), true);
+            heights.push_back(unorm16Image(W, H, h16));
             // (Data a view does not have costs one texel.)
             radii.push_back(view.radius.empty() ? floatImage(1, 1, {}) : floatImage(W, H, packedRadius(view)));
-            // Maxmip: every pyramid level side by side in one image (the same layout for every
-            // view of one size).
-            const MinMaxPyramid pyramid(view.heights);
-            int width = 0;
-            for (int l = 0; l < pyramid.levels() && l < detail::kPyramidLevelCap; ++l)
+            // Maxmip: level 0 on the left, the coarser levels stacked in one column to its right
+            // (the same layout for every view of one size).
+            Heightfield drawn(W, H);
+            for (std::size_t t = 0; t < h16.size(); ++t) drawn.data()[t] = float(h16[t]) / 65535.0f;
+            const MinMaxPyramid pyramid(drawn);
+            const int used = std::min(pyramid.levels(), detail::kPyramidLevelCap);
+            int width = pyramid.nodesX(0) + (used > 1 ? pyramid.nodesX(1) : 0), height = pyramid.nodesY(0), column = 0;
+            std::vector<int> x0(static_cast<std::size_t>(used), 0), y0 = x0;
+            for (int l = 1; l < used; column += pyramid.nodesY(l), ++l)
             {
-                offsets->setElement(l, width);
-                width += pyramid.nodesX(l);
+                x0[std::size_t(l)] = pyramid.nodesX(0);
+                y0[std::size_t(l)] = column;
             }
-            std::vector<float> atlas(std::size_t(width) * pyramid.nodesY(0), 0.0f);
-            for (int l = 0, x0 = 0; l < pyramid.levels() && l < detail::kPyramidLevelCap; x0 += pyramid.nodesX(l), ++l)
+            height = std::max(height, column);
+            for (int l = 0; l < used; ++l)
+            {
+                offsets->setElement(unsigned(l), x0[std::size_t(l)]);
+                rows->setElement(unsigned(l), y0[std::size_t(l)]);
+            }
+            std::vector<std::uint16_t> atlas(std::size_t(width) * height, 0);
+            for (int l = 0; l < used; ++l)
                 for (int j = 0; j < pyramid.nodesY(l); ++j)
-                    for (int i = 0; i < pyramid.nodesX(l); ++i) atlas[std::size_t(j) * width + x0 + i] = pyramid.maxAt(l, i, j);
-            pyramids.push_back(floatImage(width, pyramid.nodesY(0), atlas));
-            levels = std::min(pyramid.levels(), detail::kPyramidLevelCap);
+                    for (int i = 0; i < pyramid.nodesX(l); ++i)
+                        atlas[std::size_t(j + y0[std::size_t(l)]) * width + x0[std::size_t(l)] + i] =
+                            std::uint16_t(std::lround(double(pyramid.maxAt(l, i, j)) * 65535.0));
+            pyramids.push_back(unorm16Image(width, height, atlas));
+            levels = used;
             normals.push_back(normalImage(view));
             colors.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.colorRGBA, 204));
             if (!view.vertexColorIndex.empty()) vcolors.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.vertexColorIndex, 0));
-            else if (!view.materialIndex.empty() && view.materialIndex.size() * 4 == view.colorRGBA.size())
+            else if (!view.materialIndex.empty() && view.materialIndex.size() * 4 == view.colorRGBA.size() && perVertexColor)
             {
-                // Material indices alone: white vertex colour (premultiplied by the colour's coverage).
+                // Material indices beside views with vertex colours: white vertex colour
+                // (premultiplied by the colour's coverage), the index in alpha, as theirs.
                 std::vector<std::uint8_t> expanded(view.colorRGBA.size());
                 for (std::size_t t = 0; t < view.materialIndex.size(); ++t)
                 {
@@ -604,8 +652,18 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                 }
                 vcolors.push_back(rgbaImage(view.colorWidth, view.colorHeight, expanded, 0));
             }
+            else if (!view.materialIndex.empty() && view.materialIndex.size() * 4 == view.colorRGBA.size())
+            {
+                // Material indices alone: R8, fetched at their texel (a quarter of RGBA8 and no
+                // mipmaps; the shader reads red where there is no per-vertex colour).
+                osg::ref_ptr<osg::Image> image = new osg::Image;
+                image->allocateImage(view.colorWidth, view.colorHeight, 1, GL_RED, GL_UNSIGNED_BYTE);
+                image->setInternalTextureFormat(GL_R8);
+                std::copy(view.materialIndex.begin(), view.materialIndex.end(), image->data());
+                vcolors.push_back(image);
+            }
             else vcolors.push_back(rgbaImage(1, 1, {}, 0));
-            if (hull) surfaces.push_back(floatImage(normalWidth(view), normalHeight(view), view.surface));
+            if (hull) surfaces.push_back(unorm16Image(normalWidth(view), normalHeight(view), unorm16(view.surface, false)));
         }
         ss->setTextureAttribute(0, layered(heights, false, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_height", 0));
@@ -614,6 +672,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         ss->setTextureAttribute(2, layered(pyramids, false, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_pyramid", 2));
         ss->addUniform(offsets.get());
+        ss->addUniform(rows.get());
         ss->addUniform(new osg::Uniform("osgRelief_levels", levels));
         ss->setTextureAttribute(3, layered(normals, true, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_normals", 3));
@@ -622,13 +681,13 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         // of aliasing. RGB is premultiplied by coverage (alpha), so averaging mixes only covered texels.
         ss->setTextureAttribute(4, layered(colors, true, true).get());
         ss->addUniform(new osg::Uniform("osgRelief_color", 4));
-        ss->setTextureAttribute(5, layered(vcolors, true, vcolors[0]->s() > 1).get());
+        ss->setTextureAttribute(5, layered(vcolors, perVertexColor, perVertexColor && vcolors[0]->s() > 1).get());
         ss->addUniform(new osg::Uniform("osgRelief_vcolor", 5));
         if (!first.colorRGBA.empty()) ss->setDefine("OSGRELIEF_COLOR");
         if (!first.colorRGBA.empty() && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_MATERIALS");
         if ((!first.vertexColorIndex.empty() || !first.materialIndex.empty()) && !_asset->materials.empty())
             ss->setDefine("OSGRELIEF_VERTEX_COLOR");
-        if (!first.vertexColorIndex.empty() && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_PER_VERTEX_COLOR");
+        if (perVertexColor && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_PER_VERTEX_COLOR");
         if (v.kind == ReliefProjection::Kind::Perspective) ss->setDefine("OSGRELIEF_PERSPECTIVE_VIEW");
         ss->addUniform(new osg::Uniform("osgRelief_inset", float(v.inset)));
         ss->addUniform(new osg::Uniform("osgRelief_toNormalized", detail::toOsgf(v.worldToNormalized)));
@@ -664,6 +723,22 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
     addChild(centred.get());
     applySettings();
     return true;
+}
+
+std::size_t ReliefImposter::getTextureBytes() const
+{
+    std::size_t bytes = 0;
+    std::function<void(const osg::Node*)> visit = [&](const osg::Node* n) {
+        if (const osg::StateSet* ss = n->getStateSet())
+            for (unsigned unit = 0; unit < ss->getTextureAttributeList().size(); ++unit)
+                if (const auto* t = dynamic_cast<const osg::Texture*>(ss->getTextureAttribute(unit, osg::StateAttribute::TEXTURE)))
+                    for (unsigned k = 0; k < t->getNumImages(); ++k)
+                        if (const osg::Image* image = t->getImage(k)) bytes += image->getTotalSizeInBytesIncludingMipmaps();
+        if (const osg::Group* g = n->asGroup())
+            for (unsigned c = 0; c < g->getNumChildren(); ++c) visit(g->getChild(c));
+    };
+    visit(this);
+    return bytes;
 }
 
 void ReliefImposter::setMethod(Method method)
