@@ -10,6 +10,7 @@ endif()
 
 option(OSGRELIEF_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(OSGRELIEF_BUILD_EXAMPLES "Build the example programs" ON)
+option(OSGRELIEF_BUILD_BENCHMARKS "Build osgreliefbench and the Google Benchmark binary, and their tests (off: CI's sanitizer tree, which runs no benchmark)" ON)
 # Sanitizers for the whole build, e.g. -DOSGRELIEF_SANITIZE=address,undefined or =thread
 # (.ci/run builds a second tree with address,undefined and runs the unit and gl tests in it).
 set(OSGRELIEF_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")

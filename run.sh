@@ -119,9 +119,10 @@ case "$cmd" in
     SAN_DIR=${SAN_DIR:-build-asan}
     log "configure with -fsanitize=address,undefined in $SAN_DIR"
     # -O1 -g1: the sanitizers' own advice (-O1 keeps reports exact), line tables enough for their
-    # stack traces, and a faster build than RelWithDebInfo's -O2 -g (CI's time counts).
+    # stack traces, and a faster build than RelWithDebInfo's -O2 -g (CI's time counts). No
+    # benchmarks: this stage runs none (osgreliefbench's command line is checked in the plain one).
     configure "$SAN_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
-      -DOSGRELIEF_SANITIZE=address,undefined
+      -DOSGRELIEF_SANITIZE=address,undefined -DOSGRELIEF_BUILD_BENCHMARKS=OFF
     cmake --build "$SAN_DIR" -j "$JOBS"
     log "ctest -L 'unit|gl' under the sanitizers"
     # city_memory_cycles is left to the plain stage: under ASan's quarantine its resident-memory

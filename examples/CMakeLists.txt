@@ -1,8 +1,10 @@
-add_executable(osgreliefbench osgreliefbench/osgreliefbench.cpp osgreliefbench/Report.cpp osgreliefbench/FidelityBench.cpp)
-target_link_libraries(osgreliefbench PRIVATE osgRelief::osgRelief osgReliefScenes Threads::Threads
-                      -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
-target_compile_options(osgreliefbench PRIVATE ${OSGRELIEF_WARNINGS})
-install(TARGETS osgreliefbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(OSGRELIEF_BUILD_BENCHMARKS)
+  add_executable(osgreliefbench osgreliefbench/osgreliefbench.cpp osgreliefbench/Report.cpp osgreliefbench/FidelityBench.cpp)
+  target_link_libraries(osgreliefbench PRIVATE osgRelief::osgRelief osgReliefScenes Threads::Threads
+                        -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)
+  target_compile_options(osgreliefbench PRIVATE ${OSGRELIEF_WARNINGS})
+  install(TARGETS osgreliefbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 
 add_executable(osgreliefbake osgreliefbake/osgreliefbake.cpp)
 target_link_libraries(osgreliefbake PRIVATE osgRelief::osgRelief -Wl,--no-as-needed OpenGL::OpenGL OpenGL::EGL -Wl,--as-needed)

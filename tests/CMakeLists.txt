@@ -72,6 +72,7 @@ endif()
 add_test(NAME tsan_reports_classifier COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_tsan_reports.sh)
 set_tests_properties(tsan_reports_classifier PROPERTIES LABELS unit)
 
+if(OSGRELIEF_BUILD_BENCHMARKS)
 # Google Benchmark: ns per ray of each method (prints figures; fails only if it cannot run).
 add_executable(bench_methods bench_methods.cpp)
 target_link_libraries(bench_methods PRIVATE osgRelief::osgRelief osgReliefScenes benchmark::benchmark)
@@ -89,6 +90,8 @@ add_test(NAME bench_cpu_quick
                  --precompute-csv ${CMAKE_CURRENT_BINARY_DIR}/bench_quick_precompute.csv --check)
 set_tests_properties(bench_cpu_quick PROPERTIES LABELS bench TIMEOUT 300)
 
+endif()
+
 # The city benchmark (issue: city viewer): automatic ReliefLOD, always-mesh and always-imposter
 # along the fixed path at 1280x720; frame times, triangles, image error. Fails only if it cannot
 # run or a figure is not finite. Bakes are cached in the build tree.
@@ -98,6 +101,7 @@ add_test(NAME bench_city
                  --out ${CMAKE_CURRENT_BINARY_DIR}/bench_city.png)
 set_tests_properties(bench_city PROPERTIES LABELS bench TIMEOUT 900 RUN_SERIAL TRUE)
 
+if(OSGRELIEF_BUILD_BENCHMARKS)
 # The rendered report (Table 1 and Fig. 12) in its quick form: terrain and car, 32^2 and 64^2,
 # 45 degrees; well formed, every figure finite, the plot drawn.
 add_test(NAME bench_report_quick
@@ -110,6 +114,8 @@ add_test(NAME bench_layouts_quick
          COMMAND osgreliefbench --layouts --quick --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_layouts_quick.md)
 set_tests_properties(bench_layouts_quick PROPERTIES LABELS bench TIMEOUT 300)
 
+endif()
+
 # Memory: a paged city flown out and back six times (tiles load and expire) must not grow by
 # more than 5% after its second cycle; prints resident and peak memory per cycle.
 add_test(NAME city_memory_cycles
@@ -117,6 +123,7 @@ add_test(NAME city_memory_cycles
                  --width 320 --height 180 --max-growth 5 --cache ${PROJECT_BINARY_DIR}/city-cache)
 set_tests_properties(city_memory_cycles PROPERTIES LABELS gl TIMEOUT 600 DEPENDS bench_city)
 
+if(OSGRELIEF_BUILD_BENCHMARKS)
 # Fidelity, quick: three corpus models spread over the catalogues (./run.sh test fetches the
 # corpus; without it, said, the archetype alone) and one archetype, at 2x2 samples, and the
 # mesh against itself exact; every figure finite.
@@ -133,13 +140,18 @@ add_test(NAME bench_town_quick
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/town_bench.cmake)
 set_tests_properties(bench_town_quick PROPERTIES LABELS bench TIMEOUT 600 SKIP_REGULAR_EXPRESSION "bench_town_quick: no corpus"
                      ENVIRONMENT "OSG_LIBRARY_PATH=${PROJECT_BINARY_DIR}/lib")
+endif()
 
 # The internal headers (not installed) that a test reads private state through.
 target_include_directories(test_relief_lod PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
 
 # The programs' command lines (examples/common/CommandLine.h): a misspelt option is refused by
 # name with exit 2, a bad value with what was expected, and --help lists the options.
-foreach(p osgreliefbench osgreliefcity)
+set(cli_programs osgreliefcity)
+if(OSGRELIEF_BUILD_BENCHMARKS)
+  list(APPEND cli_programs osgreliefbench)
+endif()
+foreach(p ${cli_programs})
   add_test(NAME cli_${p}_unknown_option COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:${p}>
            -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.cmake)
   set_tests_properties(cli_${p}_unknown_option PROPERTIES LABELS unit)
