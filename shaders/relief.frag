@@ -1,5 +1,7 @@
 #version 330 compatibility
 #pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH)
+// Level 0 of the max pyramid is read from the heights, four texels in one gather where it exists.
+#extension GL_ARB_texture_gather : enable
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
 #extension GL_ARB_conservative_depth : enable
 // The hit is never in front of the front face drawn, so early depth testing can stay on.
@@ -38,9 +40,9 @@ uniform mat4 osgRelief_toNormalized;  // local -> normalized (u, v, w) of the vi
 uniform mat4 osgRelief_toLocal;       // its inverse
 uniform sampler2DArray osgRelief_height;   // R16 (unorm), W x H x views
 uniform sampler2DArray osgRelief_radius;   // R32F packed safety radius (robust)
-uniform sampler2DArray osgRelief_pyramid;  // R16 atlas of the max pyramid (maxmip)
-uniform int osgRelief_levelOffset[OSGRELIEF_LEVEL_CAP]; // each pyramid level's first column in the atlas
-uniform int osgRelief_levelRow[OSGRELIEF_LEVEL_CAP];    // and its first row (levels above 0 share a column)
+uniform sampler2DArray osgRelief_pyramid;  // R16 atlas of the max pyramid's levels 1 up (maxmip)
+uniform int osgRelief_levelOffset[OSGRELIEF_LEVEL_CAP]; // each pyramid level's first column in the atlas (levels 1 up)
+uniform int osgRelief_levelRow[OSGRELIEF_LEVEL_CAP];    // and its first row (they are stacked in one column)
 uniform int osgRelief_levels;
 uniform int osgRelief_linearSteps;
 uniform int osgRelief_binarySteps;
@@ -268,7 +270,22 @@ float intersectRobust(float t0, float t1)
     return INF;
 }
 
-float pyramidMax(int level, int i, int j) { return texelFetch(osgRelief_pyramid, ivec3(osgRelief_levelOffset[level] + i, osgRelief_levelRow[level] + j, gLayer), 0).r; }
+// The max over node (i, j) of a pyramid level. Level 0's node covers cell (i - 1, j - 1): the
+// largest of its four corner heights, clamped at the edges as MinMaxPyramid's are; a gather at
+// the corner they share (u = i / W, half a texel from any texel centre) returns exactly those.
+float pyramidMax(int level, int i, int j)
+{
+    if (level == 0)
+    {
+#ifdef GL_ARB_texture_gather
+        vec4 g = textureGather(osgRelief_height, vec3(vec2(i, j) / vec2(fieldSize()), float(gLayer)));
+        return max(max(g.x, g.y), max(g.z, g.w));
+#else
+        return max(max(texel(i - 1, j - 1), texel(i, j - 1)), max(texel(i - 1, j), texel(i, j)));
+#endif
+    }
+    return texelFetch(osgRelief_pyramid, ivec3(osgRelief_levelOffset[level] + i, osgRelief_levelRow[level] + j, gLayer), 0).r;
+}
 
 float intersectMaxMip(float t0, float t1)
 {

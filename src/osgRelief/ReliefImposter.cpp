@@ -610,27 +610,25 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             heights.push_back(unorm16Image(W, H, h16));
             // (Data a view does not have costs one texel.)
             radii.push_back(view.radius.empty() ? floatImage(1, 1, {}) : floatImage(W, H, packedRadius(view)));
-            // Maxmip: level 0 on the left, the coarser levels stacked in one column to its right
-            // (the same layout for every view of one size).
+            // Maxmip: the pyramid's levels 1 up stacked in one column (the same layout for every
+            // view of one size); level 0, the max of each cell's four corners, is read from the
+            // heights themselves (relief.frag's pyramidMax), which saves two thirds of the atlas.
             Heightfield drawn(W, H);
             for (std::size_t t = 0; t < h16.size(); ++t) drawn.data()[t] = float(h16[t]) / 65535.0f;
             const MinMaxPyramid pyramid(drawn);
             const int used = std::min(pyramid.levels(), detail::kPyramidLevelCap);
-            int width = pyramid.nodesX(0) + (used > 1 ? pyramid.nodesX(1) : 0), height = pyramid.nodesY(0), column = 0;
+            const int width = used > 1 ? pyramid.nodesX(1) : 1;
+            int column = 0;
             std::vector<int> x0(static_cast<std::size_t>(used), 0), y0 = x0;
-            for (int l = 1; l < used; column += pyramid.nodesY(l), ++l)
-            {
-                x0[std::size_t(l)] = pyramid.nodesX(0);
-                y0[std::size_t(l)] = column;
-            }
-            height = std::max(height, column);
+            for (int l = 1; l < used; column += pyramid.nodesY(l), ++l) y0[std::size_t(l)] = column;
+            const int height = std::max(1, column);
             for (int l = 0; l < used; ++l)
             {
                 offsets->setElement(unsigned(l), x0[std::size_t(l)]);
                 rows->setElement(unsigned(l), y0[std::size_t(l)]);
             }
             std::vector<std::uint16_t> atlas(std::size_t(width) * height, 0);
-            for (int l = 0; l < used; ++l)
+            for (int l = 1; l < used; ++l)
                 for (int j = 0; j < pyramid.nodesY(l); ++j)
                     for (int i = 0; i < pyramid.nodesX(l); ++i)
                         atlas[std::size_t(j + y0[std::size_t(l)]) * width + x0[std::size_t(l)] + i] =
