@@ -9,6 +9,7 @@
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefAsset>
 #include <osgRelief/ReliefBaker>
+#include <osgRelief/ReliefImposter>
 #include <osgRelief/Version>
 
 #include <osgDB/ReadFile>
@@ -16,6 +17,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -179,8 +181,11 @@ int main(int argc, char** argv)
     asset.source = ec ? fs::absolute(fs::path(input)).string() : rel.generic_string();
 
     if (!writeReliefAsset(asset, output, write, error)) return fail(error);
-    std::cout << report.text() << "wrote " << output << " (" << fs::file_size(output) << " bytes, layout " << report.layout << ", source "
-              << asset.source << ")\n";
+    // What drawing it costs: the imposter's textures as it uploads them.
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    const std::size_t gpu = imposter->setAsset(asset, error) ? imposter->getTextureBytes() : 0;
+    std::cout << report.text() << "wrote " << output << " (" << fs::file_size(output) << " bytes, " << std::fixed << std::setprecision(1)
+              << gpu / 1e6 << " MB of GPU textures, layout " << report.layout << ", source " << asset.source << ")\n";
     // (A poor verdict was said once already: the baker warns through OSG's notify stream, and
     // the report above repeats it with the figures.)
     return 0;
