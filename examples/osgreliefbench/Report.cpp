@@ -20,6 +20,7 @@
 
 #include <glm/geometric.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -250,6 +251,8 @@ bool measureReport(const ReportOptions& opt, const ReportPlan& p, HeadlessContex
 
 // The tables, one per angle (each cell "ms / coverage % / depth % / PSNR / miss %") and Fig. 12
 // as numbers, into `md` and `csv`; false where a figure is not finite.
+void whichMethod(const ReportPlan& p, const ReportResults& res, std::ostringstream& md);
+
 bool reportTables(const ReportOptions& opt, const ReportPlan& p, const ReportResults& res, std::ostringstream& md, std::ostringstream& csv)
 {
     const std::vector<std::string>& names = p.names;
@@ -312,7 +315,61 @@ bool reportTables(const ReportOptions& opt, const ReportPlan& p, const ReportRes
                 << c.m.coverageMismatch << "," << c.m.depthMean << "," << c.m.depthMax << "," << c.m.psnr << "," << c.m.missRate << "\n";
         finite = finite && std::isfinite(c.ms) && !std::isnan(c.m.psnr) && std::isfinite(c.m.missRate);
     }
+    whichMethod(p, res, md);
     return finite;
+}
+
+// The report's advice, from its own cells: per scene (a kind of content), the method with the
+// least frame time summed over every size and angle among those that miss at most 0.1% of
+// analytic's pixels in every cell (analytic, the exact reference, always qualifies), and the
+// fastest one that does not qualify, with its worst miss rate.
+void whichMethod(const ReportPlan& p, const ReportResults& res, std::ostringstream& md)
+{
+    const double allowed = 0.001;
+    md << "\n#### Which method\n\nPer scene, summed over its " << p.resolutions.size() * p.angles.size()
+       << " sizes and angles: the fastest method that misses at most " << num(100 * allowed, 1)
+       << "% of the exact (analytic) imposter's pixels in each of them.\n\n";
+    for (const std::string& name : p.names)
+    {
+        struct Sum
+        {
+            std::string method;
+            double ms = 0.0, worstMiss = 0.0;
+            int cells = 0;
+        };
+        std::vector<Sum> sums;
+        for (Method m : kReportMethods)
+        {
+            Sum s;
+            s.method = methodName(m);
+            for (const Cell& c : res.cells)
+                if (c.scene == name && c.method == s.method)
+                {
+                    s.ms += c.ms;
+                    s.worstMiss = std::max(s.worstMiss, c.m.missRate);
+                    ++s.cells;
+                }
+            if (s.cells > 0) sums.push_back(s);
+        }
+        const Sum* best = nullptr;
+        const Sum* faster = nullptr;
+        const Sum* exact = nullptr;
+        for (const Sum& s : sums)
+        {
+            if (s.method == "analytic") exact = &s;
+            const bool ok = s.method == "analytic" || s.worstMiss <= allowed;
+            if (ok && (!best || s.ms < best->ms)) best = &s;
+        }
+        if (!best) continue;
+        for (const Sum& s : sums)
+            if (s.ms < best->ms && (!faster || s.ms < faster->ms)) faster = &s;
+        md << "- " << name << ": **" << best->method << "**, " << num(best->ms, 1) << " ms";
+        if (exact && best != exact) md << " (" << num(best->ms / std::max(exact->ms, 1e-9), 2) << "x analytic's)";
+        if (faster)
+            md << "; " << faster->method << " is faster (" << num(faster->ms, 1) << " ms) but misses up to " << num(100 * faster->worstMiss, 2)
+               << "% of the pixels";
+        md << ".\n";
+    }
 }
 
 // The plot: one panel per scene, miss rate against frame time; robust's epsilon as a line.
