@@ -9,6 +9,9 @@
 #                      readers (clang, in $FUZZ_DIR, default build-fuzz, FUZZ_SECONDS each)
 #   ./run.sh tsan      the city with two views on two threads under ThreadSanitizer (in $TSAN_DIR,
 #                      default build-tsan, TSAN_FRAMES frames, default 60); reports sorted
+#   ./run.sh bundle DIR   build, then put into DIR what the benchmarks need on another x86-64 Linux
+#                      machine with a GL driver and none of these packages (examples/bundle.sh;
+#                      DIR/run PROGRAM runs one; examples/gpu-bench.sh DIR OUT runs the benchmarks)
 # Environment: BUILD_DIR (default ./build), JOBS (default 2), BUILD_TYPE (default RelWithDebInfo).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
@@ -185,9 +188,18 @@ case "$cmd" in
     reports=("$logs"/report.*)
     if [ ${#reports[@]} -eq 0 ]; then echo "ThreadSanitizer: 0 reports"; else tests/tsan_reports.sh "$PWD" "${reports[@]}"; fi
     ;;
+  bundle)
+    dest=${2:-}
+    [ -n "$dest" ] || { echo "usage: ./run.sh bundle DIR" >&2; exit 2; }
+    install_packages
+    configure_and_build
+    log "bundle in $dest"
+    examples/bundle.sh "$BUILD_DIR" "$dest"
+    log "run it with $dest/run PROGRAM [options]; the benchmarks: examples/gpu-bench.sh $dest OUT"
+    ;;
   *)
     echo "usage: ./run.sh demo | test    (set-up: build, then the city or the test suite)" >&2
-    echo "       ./run.sh corpus | sanitize | tsan    (development and CI; see the header of run.sh)" >&2
+    echo "       ./run.sh corpus | sanitize | tsan | bundle DIR    (development and CI; see the header of run.sh)" >&2
     exit 2
     ;;
 esac

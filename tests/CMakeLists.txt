@@ -67,6 +67,16 @@ if(NOT OSGRELIEF_SANITIZE)
   set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300)
 endif()
 
+# The carried bundle for a GPU machine (examples/bundle.sh, ./run.sh bundle DIR): made from this
+# build and run from a copy with a bare environment (not in a sanitizer build: its programs need
+# the sanitizer's runtime; it carries osgreliefbench).
+if(NOT OSGRELIEF_SANITIZE AND OSGRELIEF_BUILD_BENCHMARKS)
+  add_test(NAME bundle_runs_alone
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bundle_check.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/bundle)
+  set_tests_properties(bundle_runs_alone PROPERTIES LABELS gl TIMEOUT 300)
+endif()
+
 # CI's ThreadSanitizer stage sorts reports with tsan_reports.sh; it must tell the project's races
 # (a real one, recorded from ReliefLOD without its lock) from OSG's.
 add_test(NAME tsan_reports_classifier COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_tsan_reports.sh)
