@@ -593,6 +593,7 @@ int runGpu(const Options& opt)
             md << "\n";
         }
     std::cout << md.str();
+    if (!opt.markdown.empty() && !writeAtomically(opt.markdown, md.str())) return 1;
     if (timer.lastMs < 0)
     {
         std::cerr << "osgreliefbench: this context has no timer queries (GL_ARB_timer_query)\n";
@@ -970,7 +971,7 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
     cl.value("--csv", "<FILE>", "--cpu: one row per heightfield, resolution, angle, method, epsilon; --report, --fidelity: their tables",
              text(opt.csv));
     cl.value("--precompute-csv", "<FILE>", "--cpu: safety-radius precompute times", text(opt.precomputeCsv));
-    cl.value("--markdown", "<FILE>", "also write the printed report to FILE", text(opt.markdown));
+    cl.value("--markdown", "<FILE>", "also write the printed report (--cpu, --gpu, --report, ...) to FILE", text(opt.markdown));
     cl.value("--plot", "<FILE.png>", "--report: its figures plotted (gnuplot)", text(opt.plot));
     cl.value("--stride", "<N>", "--cpu: cast one ray per N x N pixels of the 800x600 image (default 4)",
              integer("--stride", 1, 1 << 20, opt.stride));
