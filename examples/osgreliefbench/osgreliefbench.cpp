@@ -6,6 +6,7 @@
 // --cpu runs the CPU reference of every method over the reference heightfields (scenes/),
 // against `analytic`, and prints Markdown tables; the CSV files hold every figure.
 #include "../common/CommandLine.h"
+#include "../common/GpuTimer.h"
 #include "../common/ReportIO.h"
 #include "../common/WritePng.h"
 #include "FidelityBench.h"
@@ -425,38 +426,7 @@ int writePicture(const std::string& path)
     return 0;
 }
 
-// GL_TIME_ELAPSED around a camera's drawing: begun in the initial draw callback, read in the final.
-struct GpuTimer
-{
-    GLuint query = 0;
-    double lastMs = -1.0;
-    struct Begin : osg::Camera::DrawCallback
-    {
-        GpuTimer* t;
-        explicit Begin(GpuTimer* timer) : t(timer) {}
-        void operator()(osg::RenderInfo& info) const override
-        {
-            osg::GLExtensions* ext = info.getState()->get<osg::GLExtensions>();
-            if (!ext->isTimerQuerySupported) return;
-            if (!t->query) ext->glGenQueries(1, &t->query);
-            ext->glBeginQuery(GL_TIME_ELAPSED, t->query);
-        }
-    };
-    struct End : osg::Camera::DrawCallback
-    {
-        GpuTimer* t;
-        explicit End(GpuTimer* timer) : t(timer) {}
-        void operator()(osg::RenderInfo& info) const override
-        {
-            osg::GLExtensions* ext = info.getState()->get<osg::GLExtensions>();
-            if (!ext->isTimerQuerySupported || !t->query) return;
-            ext->glEndQuery(GL_TIME_ELAPSED);
-            GLuint64 ns = 0;
-            ext->glGetQueryObjectui64v(t->query, GL_QUERY_RESULT, &ns);
-            t->lastMs = ns * 1e-6;
-        }
-    };
-};
+using osgReliefExamples::GpuTimer;
 
 // The heightfield as a triangle mesh over the unit box, 2 N^2 triangles, lit like a mesh.
 osg::ref_ptr<osg::Node> heightfieldMesh(const Heightfield& f)

@@ -11,6 +11,7 @@
 //   benchmark:                 osgreliefcity --bench [--frames N] [--markdown FILE] [--csv FILE]
 //   the scene as a file:       osgreliefcity --export FILE.osgb; the path: --write-path FILE
 #include "../common/CommandLine.h"
+#include "../common/GpuTimer.h"
 #include "../common/ReportIO.h"
 #include "../common/SceneIO.h"
 #include "../common/WritePng.h"
@@ -346,6 +347,7 @@ const osg::Vec4 kSky(0.62f, 0.74f, 0.88f, 1.0f);
 struct FrameStats
 {
     double ms = 0.0;
+    double gpuMs = -1.0; ///< GL_TIME_ELAPSED of the camera's drawing; -1 without timer queries
     long meshes = 0, imposters = 0, triangles = 0;
 };
 
@@ -369,6 +371,7 @@ public:
         _viewer.setLightingMode(osg::View::NO_LIGHT);
         _viewer.setSceneData(scene);
         if (s.maxTiles > 0) _viewer.getDatabasePager()->setTargetMaximumNumberOfPageLOD(unsigned(s.maxTiles));
+        _timer.attach(cam);
         _viewer.realize();
     }
     FrameStats frame(const CameraPose& pose, Shown& shown)
@@ -379,6 +382,7 @@ public:
         _viewer.frame();
         FrameStats f;
         f.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        f.gpuMs = _timer.lastMs;
         f.meshes = shown.counters->meshes;
         f.imposters = shown.counters->imposters;
         f.triangles = shown.counters->triangles;
@@ -413,6 +417,7 @@ private:
     osgViewer::Viewer _viewer;
     osg::ref_ptr<osg::Image> _image;
     int _w, _h;
+    osgReliefExamples::GpuTimer _timer;
 };
 
 std::vector<CameraPose> loadPath(const Settings& s, const Shown& shown, std::string& error)
@@ -657,7 +662,7 @@ int runBench(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::Headl
     {
         int samples = 1;
         std::string mode;
-        std::vector<double> ms;
+        std::vector<double> ms, gpuMs;
         double triangles = 0, meshes = 0, imposters = 0;
         double mse = 0, mismatch = 0, worstPsnr = std::numeric_limits<double>::infinity();
         double mean() const { return std::accumulate(ms.begin(), ms.end(), 0.0) / double(ms.size()); }
@@ -688,6 +693,7 @@ int runBench(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::Headl
                 if (shown.paged()) h.settle(path[k], shown);
                 const FrameStats f = h.frame(path[k], shown);
                 r.ms.push_back(f.ms);
+                r.gpuMs.push_back(f.gpuMs);
                 r.triangles += double(f.triangles) / double(path.size());
                 r.meshes += double(f.meshes) / double(path.size());
                 r.imposters += double(f.imposters) / double(path.size());
@@ -716,13 +722,26 @@ int runBench(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::Headl
        << " px, imposters " << osgRelief::methodName(s.method) << " " << shown.imposterText << ". Renderer: " << ctx->description()
        << ". Machine: " << machine()
        << ". Frame time: the wall time of one viewer frame, the read-back included; with n x n samples the frame is rendered at "
-       << "n times the size and box-filtered (filter not timed). Image error: each mode's frame against always-mesh's frame at "
-       << "the same sampling.\n\n";
-    md << "| samples | mode | mean ms | p95 ms | vs mesh | mesh objects | imposter objects | mesh triangles | PSNR vs mesh (mean / worst frame) | coverage mismatch |\n";
-    md << "|---|---|---|---|---|---|---|---|---|---|\n";
+       << "n times the size and box-filtered (filter not timed). GPU ms: the camera's drawing by GL timer queries (on a CPU "
+       << "rasterizer, the rasterizer's time). Image error: each mode's frame against always-mesh's frame at the same sampling.\n\n";
+    // The mean GPU time of a row's frames; negative where the context has no timer queries.
+    auto gpuMean = [](const Row& r) {
+        double sum = 0.0;
+        for (double g : r.gpuMs)
+            if (g < 0.0) return -1.0;
+            else sum += g;
+        return r.gpuMs.empty() ? -1.0 : sum / double(r.gpuMs.size());
+    };
+    auto num1 = [](double v) {
+        std::ostringstream o;
+        o << std::fixed << std::setprecision(1) << v;
+        return o.str();
+    };
+    md << "| samples | mode | mean ms | p95 ms | GPU ms | vs mesh | mesh objects | imposter objects | mesh triangles | PSNR vs mesh (mean / worst frame) | coverage mismatch |\n";
+    md << "|---|---|---|---|---|---|---|---|---|---|---|\n";
     std::ostringstream csv;
     {
-        csv << "samples,mode,mean_ms,p95_ms,ratio_to_mesh,mesh_objects,imposter_objects,triangles,psnr_mean_db,psnr_worst_db,coverage_mismatch,renderer\n";
+        csv << "samples,mode,mean_ms,p95_ms,gpu_mean_ms,ratio_to_mesh,mesh_objects,imposter_objects,triangles,psnr_mean_db,psnr_worst_db,coverage_mismatch,renderer\n";
     }
     bool finite = true;
     std::ostringstream targets;
@@ -732,13 +751,15 @@ int runBench(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::Headl
         const Row& mesh = *std::find_if(rows.begin(), rows.end(), [&](const Row& q) { return q.samples == r.samples && q.mode == "mesh"; });
         const bool ref = r.mode == "mesh";
         md << std::fixed << std::setprecision(1) << "| " << r.samples << "x" << r.samples << " | " << r.mode << " | " << r.mean() << " | "
-           << percentile(r.ms, 0.95) << " | " << std::setprecision(2) << r.mean() / mesh.mean() << " | " << std::setprecision(0) << r.meshes
+           << percentile(r.ms, 0.95) << " | " << (gpuMean(r) >= 0.0 ? num1(gpuMean(r)) : std::string("n/a")) << " | "
+           << std::setprecision(2) << r.mean() / mesh.mean() << " | " << std::setprecision(0) << r.meshes
            << " | " << r.imposters << " | " << r.triangles << " | ";
         if (ref) md << "(reference) | (reference) |\n";
         else
             md << std::setprecision(1) << psnr(r.mse) << " / " << r.worstPsnr << " dB | " << std::setprecision(2) << 100.0 * r.mismatch
                << "% |\n";
-        csv << r.samples << "," << r.mode << "," << r.mean() << "," << percentile(r.ms, 0.95) << "," << r.mean() / mesh.mean() << ","
+        csv << r.samples << "," << r.mode << "," << r.mean() << "," << percentile(r.ms, 0.95) << "," << gpuMean(r) << ","
+            << r.mean() / mesh.mean() << ","
             << r.meshes << "," << r.imposters << "," << r.triangles << "," << (ref ? 0.0 : psnr(r.mse)) << "," << (ref ? 0.0 : r.worstPsnr)
             << "," << r.mismatch << ",\"" << ctx->description() << "\"\n";
         finite = finite && std::isfinite(r.mean()) && (ref || (std::isfinite(r.mismatch) && r.mse >= 0.0));
