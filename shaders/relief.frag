@@ -41,8 +41,7 @@ uniform mat4 osgRelief_toLocal;       // its inverse
 uniform sampler2DArray osgRelief_height;   // R16 (unorm), W x H x views
 uniform sampler2DArray osgRelief_radius;   // R32F packed safety radius (robust)
 uniform sampler2DArray osgRelief_pyramid;  // R16 atlas of the max pyramid's levels 1 up (maxmip)
-uniform int osgRelief_levelOffset[OSGRELIEF_LEVEL_CAP]; // each pyramid level's first column in the atlas (levels 1 up)
-uniform int osgRelief_levelRow[OSGRELIEF_LEVEL_CAP];    // and its first row (they are stacked in one column)
+uniform int osgRelief_levelRow[OSGRELIEF_LEVEL_CAP];    // each pyramid level's first row in the atlas (levels 1 up, stacked in one column)
 uniform int osgRelief_levels;
 uniform int osgRelief_linearSteps;
 uniform int osgRelief_binarySteps;
@@ -284,7 +283,7 @@ float pyramidMax(int level, int i, int j)
         return max(max(texel(i - 1, j - 1), texel(i, j - 1)), max(texel(i - 1, j), texel(i, j)));
 #endif
     }
-    return texelFetch(osgRelief_pyramid, ivec3(osgRelief_levelOffset[level] + i, osgRelief_levelRow[level] + j, gLayer), 0).r;
+    return texelFetch(osgRelief_pyramid, ivec3(i, osgRelief_levelRow[level] + j, gLayer), 0).r;
 }
 
 float intersectMaxMip(float t0, float t1)

@@ -595,7 +595,6 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         osg::StateSet* ss = geode->getOrCreateStateSet();
         const int W = first.heights.width(), H = first.heights.height();
         std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces;
-        osg::ref_ptr<osg::Uniform> offsets = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelOffset", detail::kPyramidLevelCap);
         osg::ref_ptr<osg::Uniform> rows = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelRow", detail::kPyramidLevelCap);
         int levels = 1;
         // Vertex colours in any view: every view's vertex-colour layer is RGBA8.
@@ -619,20 +618,15 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             const int used = std::min(pyramid.levels(), detail::kPyramidLevelCap);
             const int width = used > 1 ? pyramid.nodesX(1) : 1;
             int column = 0;
-            std::vector<int> x0(static_cast<std::size_t>(used), 0), y0 = x0;
+            std::vector<int> y0(static_cast<std::size_t>(used), 0);
             for (int l = 1; l < used; column += pyramid.nodesY(l), ++l) y0[std::size_t(l)] = column;
             const int height = std::max(1, column);
-            for (int l = 0; l < used; ++l)
-            {
-                offsets->setElement(unsigned(l), x0[std::size_t(l)]);
-                rows->setElement(unsigned(l), y0[std::size_t(l)]);
-            }
+            for (int l = 0; l < used; ++l) rows->setElement(unsigned(l), y0[std::size_t(l)]);
             std::vector<std::uint16_t> atlas(std::size_t(width) * height, 0);
             for (int l = 1; l < used; ++l)
                 for (int j = 0; j < pyramid.nodesY(l); ++j)
                     for (int i = 0; i < pyramid.nodesX(l); ++i)
-                        atlas[std::size_t(j + y0[std::size_t(l)]) * width + x0[std::size_t(l)] + i] =
-                            std::uint16_t(std::lround(double(pyramid.maxAt(l, i, j)) * 65535.0));
+                        atlas[std::size_t(j + y0[std::size_t(l)]) * width + i] = std::uint16_t(std::lround(double(pyramid.maxAt(l, i, j)) * 65535.0));
             pyramids.push_back(unorm16Image(width, height, atlas));
             levels = used;
             normals.push_back(normalImage(view));
@@ -669,7 +663,6 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         ss->addUniform(new osg::Uniform("osgRelief_radius", 1));
         ss->setTextureAttribute(2, layered(pyramids, false, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_pyramid", 2));
-        ss->addUniform(offsets.get());
         ss->addUniform(rows.get());
         ss->addUniform(new osg::Uniform("osgRelief_levels", levels));
         ss->setTextureAttribute(3, layered(normals, true, false).get());

@@ -13,7 +13,7 @@ namespace osgRelief::detail {
 constexpr Method kDefaultMethod = Method::MaxMip;
 /** The DDA-style loops' hard bound is 2 (W + H) + this (iterationBound()). */
 constexpr int kIterationSlack = 16;
-/** The max pyramid's levels the shader reads (osgRelief_levelOffset[]). */
+/** The max pyramid's levels the shader reads (osgRelief_levelRow[]). */
 constexpr int kPyramidLevelCap = 16;
 /** The robust walk's final bisection: at most this many steps, down to this many texels. */
 constexpr int kRobustBinarySteps = 20;
