@@ -419,6 +419,15 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner)
     return t; // every view inside (or the bound reached: the last point found)
 }
 
+// Two texels of view k's lateral size, in its w: how far a depth may be off and still be the same
+// surface.
+float twoTexelsDeep(int k)
+{
+    ivec2 sz = fieldSize();
+    return 2.0 * length((osgRelief_viewToLocal[k] * vec4(1.0 / float(sz.x), 0.0, 0.0, 0.0)).xyz) /
+           max(length((osgRelief_viewToLocal[k] * vec4(0.0, 0.0, 1.0, 0.0)).xyz), 1e-30);
+}
+
 // The normal (local space) of view k's bilinear surface at a point on it: the hull's own normal
 // where k is the view whose surface the hull is.
 vec3 viewSurfaceNormal(int k, vec3 localPoint)
@@ -645,6 +654,18 @@ bool normalCovered(ivec2 q, int layer, int source)
 #endif
 }
 
+// The corner of a bilinear cell with the largest height (clamped to the field): the top of the
+// cliff a steep cell's wall hangs from, whose colour the wall takes.
+ivec2 cliffTop(ivec2 cell, float c00, float c10, float c01, float c11, ivec2 sz)
+{
+    ivec2 corner = cell;
+    float top = c00;
+    if (c10 > top) { top = c10; corner = cell + ivec2(1, 0); }
+    if (c01 > top) { top = c01; corner = cell + ivec2(0, 1); }
+    if (c11 > top) { corner = cell + ivec2(1, 1); }
+    return clamp(corner, ivec2(0), sz - 1);
+}
+
 // The shaded colour of a hit: `localHit` in local space, `hit` in view 0's normalized
 // coordinates; in a hull `owner` is the view whose surface the hull is there. `lo`, `ld`: the
 // ray; `localX`, `localY`: the entry point's screen derivatives (the colour's footprint in a
@@ -676,9 +697,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
         ivec2 q = clamp(ivec2(p.xy * vec2(ssz)), ivec2(0), ssz - 1);
         float seen = texelFetch(osgRelief_surface, ivec3(q, k), 0).r;
         if (!(seen > GROUND)) continue;
-        // Two texels of the view's lateral size, in its w.
-        float tolerance = 2.0 * length((osgRelief_viewToLocal[k] * vec4(1.0 / float(sz.x), 0.0, 0.0, 0.0)).xyz) /
-                          max(length((osgRelief_viewToLocal[k] * vec4(0.0, 0.0, 1.0, 0.0)).xyz), 1e-30);
+        float tolerance = twoTexelsDeep(k);
 #ifdef OSGRELIEF_NORMALS
         vec3 nk = texelFetch(osgRelief_normals, ivec3(q, k), 0).xyz;
 #else
@@ -743,6 +762,39 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
     bool wall = false;
 #ifdef OSGRELIEF_HULL
     wall = hullNormal; // the geometric normal, not a baked one
+    if (hullNormal)
+    {
+        // No view sees the hit: it lies on a cliff of the owner's heightfield (a window's reveal,
+        // the inside of a fold), a surface every view sees edge-on or not at all. It takes the
+        // terms of the cliff's top, where the owner does see the mesh (the wall the reveal is cut
+        // into), not those of what the nearest view sees beyond it (the pane at the bottom). Where
+        // the owner sees nothing at the top (the hull's margin around a silhouette), or where the
+        // cliff is deep (over a 16th of the view's width: a hollow the hull fills, where the mesh
+        // shows what lies behind it, between a statue's legs, inside a slipper), the rule above.
+        ivec2 top = cliffTop(cell, c00, c10, c01, c11, sz);
+        ivec2 ssz = textureSize(osgRelief_surface, 0).xy;
+        ivec2 q = clamp(ivec2((vec2(top) + 0.5) / vec2(sz) * vec2(ssz)), ivec2(0), ssz - 1);
+        float seen = texelFetch(osgRelief_surface, ivec3(q, owner), 0).r;
+        float lowest = min(min(c00, c10), min(c01, c11));
+        if (seen > GROUND && abs(texel(top.x, top.y) - seen) <= twoTexelsDeep(owner) &&
+            texel(top.x, top.y) - lowest <= 0.5 * twoTexelsDeep(owner) * float(sz.x) / 16.0)
+        {
+            layer = owner;
+            ivec2 low = c00 == lowest ? cell : c10 == lowest ? cell + ivec2(1, 0) : c01 == lowest ? cell + ivec2(0, 1) : cell + ivec2(1, 1);
+            // One colour texel clear of the edge: the texel at the top itself mixes the wall with
+            // what lies below the cliff.
+            int clear = 1;
+#ifdef OSGRELIEF_COLOR
+            clear = max(1, sz.x / max(textureSize(osgRelief_color, 0).x, 1));
+#endif
+            ivec2 away = clamp(top + clear * (top - low), ivec2(0), sz - 1);
+            ivec2 qa = clamp(ivec2((vec2(away) + 0.5) / vec2(sz) * vec2(ssz)), ivec2(0), ssz - 1);
+            if (!(abs(texelFetch(osgRelief_surface, ivec3(qa, owner), 0).r - seen) <= twoTexelsDeep(owner))) away = top;
+            colorUV = (vec2(away) + 0.5) / vec2(sz);
+            footprintX = viewDirection(owner, localX).xy;
+            footprintY = viewDirection(owner, localY).xy;
+        }
+    }
 #else
     // One view: the baked normal is the mesh's on top of each texel; on a wall between texels (a
     // cell whose height range spans, in local space, more than two texel widths) the
@@ -752,15 +804,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
     vec4 a0 = osgRelief_toLocal * vec4(hit, 1.0), a1 = osgRelief_toLocal * vec4(hit + vec3(1.0 / float(sz.x), 0.0, 0.0), 1.0);
     vec4 a2 = osgRelief_toLocal * vec4(hit + vec3(0.0, 0.0, range), 1.0);
     wall = length(a2.xyz / a2.w - a0.xyz / a0.w) > 2.0 * length(a1.xyz / a1.w - a0.xyz / a0.w);
-    if (wall)
-    {
-        ivec2 topCorner = cell;
-        float top = c00;
-        if (c10 > top) { top = c10; topCorner = cell + ivec2(1, 0); }
-        if (c01 > top) { top = c01; topCorner = cell + ivec2(0, 1); }
-        if (c11 > top) { top = c11; topCorner = cell + ivec2(1, 1); }
-        colorUV = (vec2(clamp(topCorner, ivec2(0), sz - 1)) + 0.5) / vec2(sz);
-    }
+    if (wall) colorUV = (vec2(cliffTop(cell, c00, c10, c01, c11, sz)) + 0.5) / vec2(sz);
 #endif
     vec3 nLocal = geometric;
 #ifdef OSGRELIEF_NORMALS

@@ -1,6 +1,8 @@
 // Fidelity (doc/design.md, Measurement, Shading, Layouts): the measure itself, imposters of boxes
 // lit as fixed function lights their meshes for each material case, the depth hull holding every
 // part of a mesh, and a mesh drawing the same pixels after an imposter as alone.
+#include "City.h"
+
 #include <osgRelief/FidelityMeter>
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefBaker>
@@ -543,6 +545,32 @@ TEST(Shading, WhatLiesBehindGlassShowsThroughIt)
     std::cout << s.text() << std::endl;
     EXPECT_LT(s.worstCoverageMismatch, 0.05) << s.text();
     EXPECT_GT(s.worstPsnr, 28.0) << s.text();
+    meter->release(b.imposter.get());
+}
+
+TEST(Shading, AWindowsRevealTakesTheWallsColourNotThePanes)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A city tower: rows of windows set into its walls, each a pane at the back of a recess.
+    // From a diagonal the viewer sees each recess's sides (its reveal), which every view sees
+    // edge-on or not at all: the hull's wall there is a cliff of the view facing the wall. The
+    // mesh draws the reveal in the wall's colour; the imposter used to take the pane's, which the
+    // nearest view sees beyond the cliff, and every window looked too big and too dark.
+    osg::ref_ptr<osg::Group> mesh = new osg::Group;
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setColorMode(osg::Material::AMBIENT_AND_DIFFUSE);
+    mesh->getOrCreateStateSet()->setAttributeAndModes(m.get());
+    mesh->addChild(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(3)).get());
+    Baked b = bake(ctx.get(), mesh.get(), 0); // the default bake: 512^2 heights, 256^2 colour
+    FidelityOptions o;
+    o.diameter = 200;
+    o.supersample = 2;
+    o.directions = {osg::Vec3d(1, 1, 1)};
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
+    std::cout << s.text() << std::endl;
+    EXPECT_GT(s.worstPsnr, 24.8) << s.text(); // 25.0 dB; 24.4 with the pane's colour
     meter->release(b.imposter.get());
 }
 
