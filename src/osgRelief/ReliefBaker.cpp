@@ -296,8 +296,12 @@ struct Rendered
     int borderTexels = 0; ///< texels of the zero border that had geometry
 };
 
-// Supersampling of a hull view's height pass: 1024 samples across where that is at most 4 per texel.
-int hullSupersample(int n) { return std::clamp(1024 / std::max(1, n), 1, 4); }
+// Supersampling of a hull view's height pass: 2048 samples across where that is at most 4 per
+// texel. A texel's solid reaches one sample past what it holds, so the sample grid sets how much
+// wider than the mesh thin parts come out: at 512^2 heights, 4 samples per texel instead of 2
+// took two corpus models under 5% coverage mismatch from every side (fitnessTower 6.0 -> 4.7%,
+// day_bed_frame 5.1 -> 3.3%) and raised medians by up to 1.3 dB, for about a tenth more bake time.
+int hullSupersample(int n) { return std::clamp(2048 / std::max(1, n), 1, 4); }
 
 // Supersampling of the colour pass, likewise.
 int colorSupersample(int n) { return std::clamp(1024 / std::max(1, n), 1, 4); }
