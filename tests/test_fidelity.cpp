@@ -570,7 +570,7 @@ TEST(Shading, AWindowsRevealTakesTheWallsColourNotThePanes)
     osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
     const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
     std::cout << s.text() << std::endl;
-    EXPECT_GT(s.worstPsnr, 24.8) << s.text(); // 25.0 dB; 24.4 with the pane's colour
+    EXPECT_GT(s.worstPsnr, 25.0) << s.text(); // 25.3 dB; 24.6 with the pane's colour
     meter->release(b.imposter.get());
 }
 
