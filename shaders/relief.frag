@@ -775,9 +775,9 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
         ivec2 ssz = textureSize(osgRelief_surface, 0).xy;
         ivec2 q = clamp(ivec2((vec2(top) + 0.5) / vec2(sz) * vec2(ssz)), ivec2(0), ssz - 1);
         float seen = texelFetch(osgRelief_surface, ivec3(q, owner), 0).r;
-        float lowest = min(min(c00, c10), min(c01, c11));
-        if (seen > GROUND && abs(texel(top.x, top.y) - seen) <= twoTexelsDeep(owner) &&
-            texel(top.x, top.y) - lowest <= 0.5 * twoTexelsDeep(owner) * float(sz.x) / 16.0)
+        float lowest = min(min(c00, c10), min(c01, c11)), sameSurface = twoTexelsDeep(owner);
+        if (seen > GROUND && abs(texel(top.x, top.y) - seen) <= sameSurface &&
+            texel(top.x, top.y) - lowest <= 0.5 * sameSurface * float(sz.x) / 16.0)
         {
             layer = owner;
             ivec2 low = c00 == lowest ? cell : c10 == lowest ? cell + ivec2(1, 0) : c01 == lowest ? cell + ivec2(0, 1) : cell + ivec2(1, 1);
@@ -789,7 +789,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
 #endif
             ivec2 away = clamp(top + clear * (top - low), ivec2(0), sz - 1);
             ivec2 qa = clamp(ivec2((vec2(away) + 0.5) / vec2(sz) * vec2(ssz)), ivec2(0), ssz - 1);
-            if (!(abs(texelFetch(osgRelief_surface, ivec3(qa, owner), 0).r - seen) <= twoTexelsDeep(owner))) away = top;
+            if (!(abs(texelFetch(osgRelief_surface, ivec3(qa, owner), 0).r - seen) <= sameSurface)) away = top;
             colorUV = (vec2(away) + 0.5) / vec2(sz);
             footprintX = viewDirection(owner, localX).xy;
             footprintY = viewDirection(owner, localY).xy;
