@@ -227,6 +227,7 @@ void expectSame(const ReliefAsset& a, const ReliefAsset& b)
         EXPECT_EQ(x.heights.data(), y.heights.data());
         EXPECT_EQ(x.normals, y.normals);
         EXPECT_EQ(x.radius, y.radius);
+        EXPECT_EQ(x.carve, y.carve);
         EXPECT_EQ(x.radiusEpsilon, y.radiusEpsilon);
         EXPECT_EQ(x.colorWidth, y.colorWidth);
         EXPECT_EQ(x.colorRGBA, y.colorRGBA);
@@ -427,14 +428,57 @@ ReliefAsset bakedLikeAsset(int n)
     return a;
 }
 
-TEST(ReliefAsset, Version3DeflatesLosslessly)
+namespace {
+
+// The hull asset with a carve per view, as the baker makes one: at most the height, 8-bit.
+ReliefAsset carvedAsset()
+{
+    ReliefAsset a = hullAsset();
+    std::mt19937 rng(21);
+    for (ReliefView& v : a.views)
+    {
+        v.carve.resize(v.heights.size());
+        for (std::size_t t = 0; t < v.carve.size(); ++t)
+            v.carve[t] = std::uint8_t(std::min<unsigned>(unsigned(std::ceil(v.heights.data()[t] * 255.0f)), unsigned(rng() % 256)));
+    }
+    return a;
+}
+
+// `bytes` (a version 4 file) rewritten as osgRelief 0.3 wrote it: version 3 outside and in, the
+// inner checksum recomputed. Only for assets without a carve, which version 3 cannot hold.
+std::vector<std::uint8_t> asVersion3(const std::vector<std::uint8_t>& bytes)
+{
+    std::uint32_t raw = 0;
+    std::memcpy(&raw, &bytes[20], 4);
+    std::vector<std::uint8_t> inner(raw);
+    uLongf n = raw;
+    EXPECT_EQ(uncompress(inner.data(), &n, bytes.data() + 24, uLong(bytes.size() - 24)), Z_OK);
+    inner[8] = 3;
+    const std::uint32_t crc = std::uint32_t(crc32(0L, inner.data(), uInt(inner.size() - 12)));
+    std::memcpy(&inner[inner.size() - 4], &crc, 4);
+    uLongf zn = compressBound(uLong(inner.size()));
+    std::vector<std::uint8_t> z(zn);
+    EXPECT_EQ(compress2(z.data(), &zn, inner.data(), uLong(inner.size()), 6), Z_OK);
+    std::vector<std::uint8_t> out(bytes.begin(), bytes.begin() + 12);
+    out[8] = 3;
+    const std::uint32_t len = std::uint32_t(4 + zn);
+    out.insert(out.end(), {'D', 'E', 'F', 'L', 0, 0, 0, 0, 0, 0, 0, 0});
+    std::memcpy(&out[16], &len, 4);
+    std::memcpy(&out[20], &raw, 4);
+    out.insert(out.end(), z.begin(), z.begin() + std::ptrdiff_t(zn));
+    return out;
+}
+
+}
+
+TEST(ReliefAsset, Version4DeflatesLosslessly)
 {
     // Deflated (the default) and plain hold the same asset: what each reads back encodes to the
     // other's bytes. Random texels (no redundancy to find) round trip as exactly as smooth ones.
     for (const ReliefAsset& a : {bakedLikeAsset(128), hullAsset(), sampleAsset()})
     {
         const std::vector<std::uint8_t> z = encodeReliefAsset(a), v2 = encodeReliefAsset(a, plain());
-        EXPECT_EQ(z[8], 3);
+        EXPECT_EQ(z[8], 4);
         EXPECT_EQ(v2[8], 2);
         ReliefAsset fromZ, fromV2;
         std::string error;
@@ -489,7 +533,7 @@ TEST(ReliefAsset, DamagedDeflatedFilesAreRefusedWithTheReason)
         EXPECT_NE(parseError(x).find("holds one deflated chunk (DEFL)"), std::string::npos);
     }
     {
-        // Version 3 inside version 3 is refused; so is a plain version 2 body inside DEFL.
+        // A plain version 2 body inside a version 4 file's DEFL is refused.
         const std::vector<std::uint8_t> v2 = encodeReliefAsset(good, plain());
         std::vector<std::uint8_t> x(b.begin(), b.begin() + 12);
         uLongf n = compressBound(uLong(v2.size()));
@@ -501,7 +545,7 @@ TEST(ReliefAsset, DamagedDeflatedFilesAreRefusedWithTheReason)
         std::memcpy(&x[16], &len, 4);
         std::memcpy(&x[20], &raw, 4);
         x.insert(x.end(), z.begin(), z.begin() + std::ptrdiff_t(n));
-        EXPECT_NE(parseError(x).find("its header says version 2, expected 3"), std::string::npos) << parseError(x);
+        EXPECT_NE(parseError(x).find("its header says version 2, expected 4"), std::string::npos) << parseError(x);
     }
     // The header of a deflated file still reads where the rest is damaged or cut.
     std::vector<std::vector<std::uint8_t>> damaged;
@@ -741,6 +785,7 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
     put("hull.relief", encodeReliefAsset(hullAsset()));
     put("hull32.relief", encodeReliefAsset(hullAsset(), exact()));
     put("hull-plain.relief", encodeReliefAsset(hullAsset(), plain()));
+    put("hull-carved.relief", encodeReliefAsset(carvedAsset()));
     put("baked.relief", encodeReliefAsset(bakedLikeAsset(32)));
     put("version1.relief", asVersion1(encodeReliefAsset(sampleAsset(), exact())));
     put("truncated.relief", std::vector<std::uint8_t>(valid.begin(), valid.begin() + std::ptrdiff_t(valid.size() / 2)));
@@ -761,4 +806,44 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
         ++files;
     }
     EXPECT_GE(files, 6);
+}
+
+TEST(ReliefAsset, TheCarveRoundTripsInVersion4AndVersion3FilesStillRead)
+{
+    // Version 4 keeps every view's carve, bit for bit.
+    const ReliefAsset a = carvedAsset();
+    const std::vector<std::uint8_t> z = encodeReliefAsset(a);
+    ReliefAsset back;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "carved.relief", back, error)) << error;
+    for (std::size_t k = 0; k < a.views.size(); ++k) EXPECT_EQ(back.views[k].carve, a.views[k].carve);
+    ASSERT_FALSE(back.views[0].carve.empty());
+    EXPECT_EQ(encodeReliefAsset(back), z);
+    // Version 2 cannot hold it: written without, read back without (the rest the same).
+    const std::vector<std::uint8_t> v2 = encodeReliefAsset(a, plain());
+    ReliefAsset fromV2;
+    ASSERT_TRUE(parseReliefAsset(v2.data(), v2.size(), "v2.relief", fromV2, error)) << error;
+    EXPECT_TRUE(fromV2.views[0].carve.empty());
+    EXPECT_EQ(encodeReliefAsset(fromV2, plain()), encodeReliefAsset(hullAsset(), plain()));
+    // A version 3 file (no carve) reads as before.
+    const std::vector<std::uint8_t> v3 = asVersion3(encodeReliefAsset(hullAsset()));
+    ASSERT_EQ(v3[8], 3);
+    ReliefAsset fromV3;
+    ASSERT_TRUE(parseReliefAsset(v3.data(), v3.size(), "v3.relief", fromV3, error)) << error;
+    const std::vector<std::uint8_t> v4 = encodeReliefAsset(hullAsset());
+    ReliefAsset fromV4;
+    ASSERT_TRUE(parseReliefAsset(v4.data(), v4.size(), "v4.relief", fromV4, error)) << error;
+    expectSame(fromV4, fromV3);
+    EXPECT_EQ(encodeReliefAsset(fromV3), v4);
+    // A carve in a version 3 file is refused, naming the chunk; so is one of the wrong size.
+    ReliefAsset withCarve3;
+    const std::vector<std::uint8_t> bad3 = asVersion3(z);
+    EXPECT_FALSE(parseReliefAsset(bad3.data(), bad3.size(), "bad3.relief", withCarve3, error));
+    EXPECT_NE(error.find("bad3.relief"), std::string::npos) << error;
+    EXPECT_NE(error.find("unknown parts"), std::string::npos) << error;
+    ReliefAsset wrong = a;
+    wrong.views[1].carve.pop_back();
+    TempDir dir;
+    EXPECT_FALSE(writeReliefAsset(wrong, (dir.path / "wrong.relief").string(), error));
+    EXPECT_NE(error.find("carve: count 119 differs from the texel count 120"), std::string::npos) << error;
 }

@@ -4,6 +4,10 @@
 #ifndef OSGRELIEF_QUANTIZE_H
 #define OSGRELIEF_QUANTIZE_H
 
+#include <osgRelief/ReliefProjection>
+
+#include <glm/geometric.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -19,6 +23,32 @@ inline std::uint16_t depthUnorm16(float h, bool up)
     const double c = std::clamp(double(h), 0.0, 1.0);
     const double q = up ? std::ceil(c * 65535.0 - 0.01) : std::round(c * 65535.0);
     return std::uint16_t(std::clamp(q, 0.0, 65535.0));
+}
+
+/** The hull's carve of one height texel (ReliefView::carve): how far below the texel's height
+  * `h` (as drawn: 16-bit, rounded up) the deepest sample in its square lies, in whole steps of
+  * `step` (one texel of lateral size in the view's w), rounded down so that the carve stays above
+  * what the texel holds; at most 254 steps; 255 where the square holds nothing. */
+inline std::uint8_t carveCode(float h, float own, double step)
+{
+    if (!(own > 0.0f)) return 255;
+    const double drop = (double(h) - double(own)) / step * (1.0 - 1e-4);
+    return std::uint8_t(std::clamp(std::floor(drop), 0.0, 254.0));
+}
+
+/** One texel of an n x n view's lateral size in its normalized w: the carve's step (relief.frag
+  * computes the same from the view's matrices, as half of twoTexelsDeep). */
+inline double carveStep(const ReliefProjection& p, int n)
+{
+    return glm::length(p.toWorld({1.0 / n, 0.0, 0.0}) - p.toWorld({0.0, 0.0, 0.0})) /
+        std::max(glm::length(p.toWorld({0.0, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 0.0})), 1e-300);
+}
+
+/** The depth a carve code stands for, below the drawn height h16 (relief.frag's carveAt). */
+inline float carveDepth(std::uint8_t code, std::uint16_t h16, double step)
+{
+    if (code == 255) return 0.0f;
+    return float(std::max(0.0, double(h16) / 65535.0 - double(code) * step));
 }
 
 /** A normal component as 8-bit signed normalized (OpenGL's decode: max(c / 127, -1)). */

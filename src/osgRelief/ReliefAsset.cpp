@@ -5,6 +5,7 @@
 
 #include <zlib.h>
 
+#include <glm/geometric.hpp>
 #include <glm/matrix.hpp>
 
 #include <algorithm>
@@ -31,7 +32,8 @@ namespace osgRelief {
 //         f32 shininess; then f32 x4 the part's one vertex colour
 //   VIEW  u32 index, u32 kind, f64 x16 world-to-normalized (column-major), u32 width, u32 height,
 //         f64 texel size, f64 max discrepancy, f64 radius epsilon, f64 inset, u32 parts (1 normals,
-//         2 radius, 4 colour, 8 surface, 16 vertex colour, 32 material index), u32 colour width,
+//         2 radius, 4 colour, 8 surface, 16 vertex colour, 32 material index, 64 carve (version 4)),
+//         u32 colour width,
 //         u32 colour height,
 //         u32 normal width, u32 normal height (normals and surface; 0 = the height resolution)
 //   HGHT  u32 index, heights (f32, u16 unorm rounded up, or u8 unorm) row by row
@@ -41,9 +43,11 @@ namespace osgRelief {
 //   SURF  u32 index, surface depths (as the heights, rounded to nearest) at the normal resolution
 //   VCOL  u32 index, u8 RGB vertex colour + u8 material index, at the colour resolution
 //   MIDX  u32 index, u8 material index at the colour resolution (no vertex colours)
+//   CARV  u32 index, u8 unorm carve (a hull view's largest depth in each height texel's own
+//         square, rounded up) at the height resolution; version 4 only
 //   END   u32 CRC-32 of every byte before this chunk
 // Version 1 is version 2 without MATL, SURF, VCOL, the normal size and ASET flag bits 1 to 3.
-// Version 3 (written by default): "OSGRLF\r\n", u32 3, then one chunk
+// Version 3: "OSGRLF\r\n", u32 3, then one chunk
 //   DEFL  u32 inflated size, a zlib stream
 // whose inflated bytes are a version 2 file with version 3 in its header (its END checksum over
 // those bytes) and ASET flag bit 4 allowed: each texel array (every part after its u32 view
@@ -51,12 +55,15 @@ namespace osgRelief {
 // prediction left + above - above left (modulo 2^bits, 0 outside the array), the residuals
 // stored as byte planes (every residual's low byte, then the next byte up), components one
 // after another. Planar faces give runs of zeros; deflate takes the rest.
+// Version 4 (written by default) is version 3 with the CARV part (parts bit 64) allowed; its
+// inflated content says 4 too.
 namespace {
 
 const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
 constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u;
-constexpr std::uint32_t kVersionDeflated = 3;
-constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u;
+constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4; ///< the first deflated version; the first with CARV
+constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u,
+                        kHasCarve = 64u;
 constexpr std::uint32_t kMaxMaterials = 256;
 constexpr std::uint32_t kMaxSize = 16384;
 constexpr std::uint32_t kMaxSource = 4096;
@@ -148,6 +155,7 @@ bool partLayout(const std::string& tag, const ReliefView& v, int depthSize, int 
     else if (tag == "COLR" || tag == "VCOL") l = {cw, ch, 4, 1};
     else if (tag == "SURF") l = {nw, nh, 1, depthSize};
     else if (tag == "MIDX") l = {cw, ch, 1, 1};
+    else if (tag == "CARV") l = {hw, hh, 1, 1};
     else return false;
     return true;
 }
@@ -310,6 +318,16 @@ bool ReliefMaterial::operator==(const ReliefMaterial& o) const
         vertexColor == o.vertexColor;
 }
 
+double ReliefView::solidTop(double u, double v) const
+{
+    const double top = heights.sampleUV(u, v);
+    if (carve.size() != heights.size()) return top;
+    const int w = heights.width(), h = heights.height();
+    const int i = std::clamp(int(std::floor(u * w)), 0, w - 1), j = std::clamp(int(std::floor(v * h)), 0, h - 1);
+    const std::size_t t = std::size_t(j) * w + i;
+    return std::min(top, double(detail::carveDepth(carve[t], detail::depthUnorm16(heights.data()[t], true), detail::carveStep(projection(), w))));
+}
+
 ReliefProjection ReliefView::projection() const
 {
     const glm::dmat4 toWorld = glm::inverse(worldToNormalized);
@@ -335,12 +353,13 @@ ReliefProjection ReliefView::projection() const
 
 namespace {
 
-// A version 2 file's bytes, or (filtered) the inflated content of a version 3 file.
+// A version 2 file's bytes, or (filtered) the inflated content of a version 4 file. Version 2
+// has no carve: a hull written so draws without it (as wide as osgRelief 0.2 drew it).
 std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWriteOptions& options, bool filtered)
 {
     Writer w;
     w.bytes(kMagic, 8);
-    w.u32(filtered ? kVersionDeflated : 2u);
+    w.u32(filtered ? kReliefAssetVersion : 2u);
     const std::uint32_t storage = storageFlags(options);
     const int depthSize = (storage & kQuantized) ? 1 : (storage & kHeights16) ? 2 : 4;
     const int normalSize = (storage & (kQuantized | kNormals8)) ? 1 : 4;
@@ -382,7 +401,7 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
         const std::uint32_t parts = (v.normals.empty() ? 0u : kHasNormals) | (v.radius.empty() ? 0u : kHasRadius) |
             (v.colorRGBA.empty() ? 0u : kHasColor) | (v.surface.empty() ? 0u : kHasSurface) |
             (v.colorRGBA.empty() || v.vertexColorIndex.empty() ? 0u : kHasVertexColor) |
-            (v.colorRGBA.empty() || v.materialIndex.empty() ? 0u : kHasMaterialIndex);
+            (v.colorRGBA.empty() || v.materialIndex.empty() ? 0u : kHasMaterialIndex) | (filtered && !v.carve.empty() ? kHasCarve : 0u);
         std::size_t c = w.begin("VIEW");
         w.u32(i);
         w.u32(v.kind == ReliefProjection::Kind::Orthographic ? 0u : 1u);
@@ -460,6 +479,13 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
             w.bytes(v.materialIndex.data(), v.materialIndex.size());
             endPart("MIDX", c);
         }
+        if (parts & kHasCarve)
+        {
+            c = w.begin("CARV");
+            w.u32(i);
+            w.bytes(v.carve.data(), v.carve.size());
+            endPart("CARV", c);
+        }
     }
     const std::uint32_t crc = crc32(w.out.data(), w.out.size());
     const std::size_t c = w.begin("END ");
@@ -483,7 +509,7 @@ std::vector<std::uint8_t> encodeReliefAsset(const ReliefAsset& asset, const Reli
     }
     Writer w;
     w.bytes(kMagic, 8);
-    w.u32(kVersionDeflated);
+    w.u32(kReliefAssetVersion);
     const std::size_t c = w.begin("DEFL");
     w.u32(std::uint32_t(body.size()));
     w.bytes(z.data(), packed);
@@ -509,11 +535,12 @@ struct AssetParser
     ReliefAsset asset;
     bool quantized = false, heights16 = false, normals8 = false, haveAsset = false, haveEnd = false, haveMaterials = false;
     bool filtered = false; ///< version 3: the parts' texel arrays are filtered (kFiltered)
-    bool inner = false;    ///< parsing the inflated content of a version 3 file
+    bool inner = false;    ///< parsing the inflated content of a version 3 or 4 file
+    std::uint32_t outer = 0; ///< then: the version of the file around it
     struct Parts
     {
         bool view = false, heights = false, normals = false, radius = false, color = false, surface = false, vertexColor = false,
-             materialIndex = false;
+             materialIndex = false, carve = false;
         std::uint32_t flags = 0;
     };
     std::vector<Parts> seen;
@@ -531,10 +558,10 @@ struct AssetParser
     bool run(ReliefAsset& result)
     {
         if (!fileHeader()) return false;
-        if (version == kVersionDeflated && !inner) return deflated(result);
-        if (inner && version != kVersionDeflated)
+        if (version >= kVersionDeflated && !inner) return deflated(result);
+        if (inner && version != outer)
             return fail("deflated content (DEFL): its header says version " + std::to_string(version) + ", expected " +
-                        std::to_string(kVersionDeflated));
+                        std::to_string(outer));
         std::size_t at = 12;
         while (at < size)
         {
@@ -592,7 +619,7 @@ struct AssetParser
                 if (!materials(r)) return false;
             }
             else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR" ||
-                     (version >= 2 && (tag == "SURF" || tag == "VCOL" || tag == "MIDX")))
+                     (version >= 2 && (tag == "SURF" || tag == "VCOL" || tag == "MIDX")) || (version >= kVersionCarve && tag == "CARV"))
             {
                 r.field = "chunk '" + tag + "'";
                 const std::uint32_t index = r.u32("view index");
@@ -628,7 +655,7 @@ struct AssetParser
     {
         const std::size_t at = 12;
         if (size - at < 12 || std::memcmp(data + at, "DEFL", 4) != 0)
-            return fail("chunk at offset 12: a version 3 file holds one deflated chunk (DEFL), not this");
+            return fail("chunk at offset 12: a version " + std::to_string(version) + " file holds one deflated chunk (DEFL), not this");
         const std::uint32_t len = std::uint32_t(data[at + 4]) | std::uint32_t(data[at + 5]) << 8 | std::uint32_t(data[at + 6]) << 16 |
             std::uint32_t(data[at + 7]) << 24;
         const std::size_t avail = std::min<std::size_t>(len, size - at - 8);
@@ -636,7 +663,7 @@ struct AssetParser
             return fail("chunk 'DEFL' at offset 12: length " + std::to_string(len) + " runs past the end of the file (" +
                         std::to_string(size) + " bytes): the file is truncated");
         if (!headerOnly && at + 8 + len != size)
-            return fail("chunk 'DEFL': " + std::to_string(size - at - 8 - len) + " bytes after it (a version 3 file ends with it)");
+            return fail("chunk 'DEFL': " + std::to_string(size - at - 8 - len) + " bytes after it (a version " + std::to_string(version) + " file ends with it)");
         if (avail < 4) return fail("chunk 'DEFL': " + std::to_string(avail) + " bytes, too short for its inflated size");
         const std::uint8_t* p = data + at + 8;
         std::uint64_t declared = std::uint64_t(p[0]) | std::uint64_t(p[1]) << 8 | std::uint64_t(p[2]) << 16 | std::uint64_t(p[3]) << 24;
@@ -689,6 +716,7 @@ struct AssetParser
         }
         AssetParser content(out.data(), out.size(), name, headerOnly, error);
         content.inner = true;
+        content.outer = version;
         return content.run(result);
     }
 
@@ -849,7 +877,8 @@ struct AssetParser
                 r.fail("size " + std::to_string(w) + "x" + std::to_string(h) + " is out of range [1, " + std::to_string(kMaxSize) + "]");
             else if (parts &
                      ~(version == 1 ? kHasNormals | kHasRadius | kHasColor
-                                    : kHasNormals | kHasRadius | kHasColor | kHasSurface | kHasVertexColor | kHasMaterialIndex))
+                                    : kHasNormals | kHasRadius | kHasColor | kHasSurface | kHasVertexColor | kHasMaterialIndex |
+                                          (version >= kVersionCarve ? kHasCarve : 0u)))
                 r.fail("unknown parts 0x" + std::to_string(parts));
             else if ((parts & (kHasVertexColor | kHasMaterialIndex)) && !(parts & kHasColor))
                 r.fail("vertex colour or material index without the colour part");
@@ -975,6 +1004,15 @@ struct AssetParser
                 }
             }
         }
+        else if (tag == "CARV")
+        {
+            if (!claim(r, index, ps, &Parts::carve, kHasCarve, "carve (CARV)", "carve")) return false;
+            if (expect(texels, "u8"))
+            {
+                v.carve.assign(r.p + r.at, r.p + r.n);
+                r.at = r.n;
+            }
+        }
         else if (tag == "MIDX")
         {
             if (!claim(r, index, ps, &Parts::materialIndex, kHasMaterialIndex, "material index (MIDX)", "material index")) return false;
@@ -1026,6 +1064,7 @@ struct AssetParser
             if ((ps.flags & kHasSurface) && !ps.surface) return fail(viewField(index, "surface (SURF)") + ": missing");
             if ((ps.flags & kHasVertexColor) && !ps.vertexColor) return fail(viewField(index, "vertex colour (VCOL)") + ": missing");
             if ((ps.flags & kHasMaterialIndex) && !ps.materialIndex) return fail(viewField(index, "material index (MIDX)") + ": missing");
+            if ((ps.flags & kHasCarve) && !ps.carve) return fail(viewField(index, "carve (CARV)") + ": missing");
             for (std::uint8_t m : asset.views[i].materialIndex)
                 if (m >= std::max<std::size_t>(1, asset.materials.size()))
                     return fail(viewField(index, "material index (MIDX)") + ": names material " + std::to_string(m) +
@@ -1168,6 +1207,9 @@ bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, const R
                           std::to_string(normalTexels));
         if (!v.radius.empty() && v.radius.size() != v.heights.size())
             return refuse("safety radius: count " + std::to_string(v.radius.size()) + " differs from the texel count " +
+                          std::to_string(v.heights.size()));
+        if (!v.carve.empty() && v.carve.size() != v.heights.size())
+            return refuse("carve: count " + std::to_string(v.carve.size()) + " differs from the texel count " +
                           std::to_string(v.heights.size()));
         if (!v.surface.empty() && v.surface.size() != normalTexels)
             return refuse("surface: count " + std::to_string(v.surface.size()) + " differs from the normal texel count " +
