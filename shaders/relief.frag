@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE)
 // Level 0 of the max pyramid is read from the heights, four texels in one gather where it exists.
 #extension GL_ARB_texture_gather : enable
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
@@ -85,7 +85,25 @@ float texel(int i, int j)
     return texelFetch(osgRelief_height, ivec3(clamp(ivec2(i, j), ivec2(0), s - 1), gLayer), 0).r;
 }
 
-// Bilinear at continuous texel coordinates, clamped to the edge texels (Heightfield::sample).
+#ifdef OSGRELIEF_CARVE
+// R8: per height texel, how many steps of carveStep below its height the deepest sample in its
+// square lies (rounded down), 255 where the square holds nothing (Quantize.h, carveCode).
+uniform sampler2DArray osgRelief_carve;
+float carveStep[VIEWS]; // one texel of each view's lateral size in its w (main sets them)
+
+// The carve of the texel whose square holds continuous texel coordinates p (texel i spans
+// x in [i - 0.5, i + 0.5]), clamped to the edge texels: the deepest the view sees there.
+float carveAt(vec2 p)
+{
+    ivec3 q = ivec3(clamp(ivec2(floor(p + 0.5)), ivec2(0), fieldSize() - 1), gLayer);
+    float code = floor(texelFetch(osgRelief_carve, q, 0).r * 255.0 + 0.5);
+    return code > 254.0 ? 0.0 : max(0.0, texelFetch(osgRelief_height, q, 0).r - code * carveStep[gLayer]);
+}
+#endif
+
+// Bilinear at continuous texel coordinates, clamped to the edge texels (Heightfield::sample);
+// in a carved hull no higher than the carve of the texel the point lies in (the solid is
+// w <= min(bilinear, carve): doc/design.md, "The hull").
 float sampleH(vec2 p)
 {
     ivec2 s = fieldSize();
@@ -93,7 +111,11 @@ float sampleH(vec2 p)
     int i = min(int(c.x), max(s.x - 2, 0)), j = min(int(c.y), max(s.y - 2, 0));
     vec2 f = c - vec2(i, j);
     float a = mix(texel(i, j), texel(i + 1, j), f.x), b = mix(texel(i, j + 1), texel(i + 1, j + 1), f.x);
+#ifdef OSGRELIEF_CARVE
+    return min(mix(a, b, f.y), carveAt(p));
+#else
     return mix(a, b, f.y);
+#endif
 }
 
 // The ray in texel space: x = u W - 0.5, y = v H - 0.5, w unchanged.
@@ -105,7 +127,7 @@ float crossingT(float o, float d, float c) { return d == 0.0 ? INF : (c - o) / d
 int cellAhead(float c, float d) { float f = floor(c); if (d < 0.0 && f == c) f -= 1.0; return int(f); }
 
 // First t in [ta, tb] at or below the bilinear patch of cell (cx, cy); INF if none.
-float cellFirstRoot(int cx, int cy, float ta, float tb)
+float bilinearFirstRoot(int cx, int cy, float ta, float tb)
 {
     float h00 = texel(cx, cy), h10 = texel(cx + 1, cy), h01 = texel(cx, cy + 1), h11 = texel(cx + 1, cy + 1);
     float a = h10 - h00, b = h01 - h00, c = h00 - h10 - h01 + h11;
@@ -132,6 +154,35 @@ float cellFirstRoot(int cx, int cy, float ta, float tb)
     if (s <= L) return ta + s;
     if (C + L * (B + L * A) <= 0.0) return tb;
     return INF;
+}
+
+// First t in [ta, tb] at or below the surface in cell (cx, cy): the bilinear patch, and in a
+// carved hull also at or below the carve, which is constant in each quarter of the cell (the
+// four texels' squares meet at its midlines). The ray crosses the midlines at most once each,
+// so [ta, tb] splits into at most three pieces, each in one quarter: in each, the part at or
+// below that quarter's carve (w is linear in t), searched against the bilinear patch.
+float cellFirstRoot(int cx, int cy, float ta, float tb)
+{
+#ifdef OSGRELIEF_CARVE
+    float mx = crossingT(O.x, D.x, float(cx) + 0.5), my = crossingT(O.y, D.y, float(cy) + 0.5);
+    float cuts[4] = float[4](ta, clamp(min(mx, my), ta, tb), clamp(max(mx, my), ta, tb), tb);
+    for (int piece = 0; piece < 3; ++piece)
+    {
+        float a = cuts[piece], b = cuts[piece + 1];
+        if (b < a) continue;
+        float c = carveAt(at(0.5 * (a + b)).xy);
+        // w(t) = O.z + t D.z <= c; a level ray (D.z 0 or -0) is below everywhere or nowhere.
+        if (D.z == 0.0) { if (at(a).z > c) continue; }
+        else if (D.z < 0.0) a = max(a, (c - O.z) / D.z);
+        else b = min(b, (c - O.z) / D.z);
+        if (b < a) continue;
+        float r = bilinearFirstRoot(cx, cy, a, b);
+        if (r < INF) return r;
+    }
+    return INF;
+#else
+    return bilinearFirstRoot(cx, cy, ta, tb);
+#endif
 }
 
 float analyticSegment(float ta, float tb)
@@ -714,6 +765,18 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
             agree = abs(dot(nk, hullN));
         }
         float error = abs(p.z - seen) * slope / tolerance;
+#ifdef OSGRELIEF_CARVE
+        // Or at the height resolution: the deepest the view sees in the hit's height texel (a
+        // surface the carve opens, between a radiator's fins, lies under a colour texel whose
+        // surface is the fins' top).
+        {
+            int saved = gLayer;
+            gLayer = k;
+            float carved = carveAt(vec2(p.x * float(sz.x) - 0.5, p.y * float(sz.y) - 0.5));
+            gLayer = saved;
+            if (carved > GROUND) error = min(error, abs(p.z - carved) * slope / tolerance);
+        }
+#endif
         float score = error <= 1.0 ? 4.0 + facing + sameSide + 2.0 * agree : facing - 2.0 * (error - 1.0);
         if (score > best) { best = score; chosen = k; chosenError = error; }
     }
@@ -904,6 +967,9 @@ float leaveSheet(vec3 lo, vec3 ld, float t, float t1)
 
 void main()
 {
+#ifdef OSGRELIEF_CARVE
+    for (int k = 0; k < VIEWS; ++k) carveStep[k] = 0.5 * twoTexelsDeep(k);
+#endif
     // The colour's filter footprint: derivatives of the entry point, taken here, before any
     // discard, in uniform control flow (the hit's own (u, v) jumps at every wall).
     vec3 localX = dFdx(osgRelief_local), localY = dFdy(osgRelief_local);

@@ -136,10 +136,11 @@ struct Baked
 
 // A hull bake (or another layout's) at n^2 (heights and colour), or at the default resolutions
 // for n = 0.
-Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128, BakeLayout layout = BakeLayout::Hull)
+Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128, BakeLayout layout = BakeLayout::Hull, bool carve = false)
 {
     BakeOptions o;
     o.layout = layout;
+    o.carve = carve;
     if (n > 0)
     {
         o.depthResolution = n;
@@ -196,7 +197,7 @@ double outsideHull(const ReliefAsset& a, const glm::dvec3& p)
     for (const ReliefView& v : a.views)
     {
         const glm::dvec4 q = v.worldToNormalized * glm::dvec4(p, 1.0);
-        worst = std::max(worst, q.z - v.heights.sampleUV(q.x, q.y));
+        worst = std::max(worst, q.z - v.solidTop(q.x, q.y));
     }
     return worst;
 }
@@ -447,6 +448,48 @@ TEST(Hull, HoldsEveryPartOfTheMeshAndCarvesWhatTheViewsSeeThrough)
     }
     EXPECT_GE(row, 0) << "the wire was not drawn";
     meter->release(b.imposter.get());
+}
+
+TEST(Hull, ACarveKeepsThinBarsThinAndTheMeshInside)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A railing: two posts, a top rail and eight bars a quarter of a texel thick (at 128^2).
+    osg::ref_ptr<osg::Geode> railing = new osg::Geode;
+    railing->addDrawable(boxGeometry({0, 0, 0}, {0.06f, 0.06f, 1.0f}, false).get());
+    railing->addDrawable(boxGeometry({1.14f, 0, 0}, {1.2f, 0.06f, 1.0f}, false).get());
+    railing->addDrawable(boxGeometry({0, 0, 0.94f}, {1.2f, 0.06f, 1.0f}, false).get());
+    const float bar = 1.2f / 128 / 4;
+    for (int k = 1; k <= 8; ++k)
+    {
+        const float x = 0.06f + k * (1.08f / 9);
+        railing->addDrawable(boxGeometry({x, 0.02f, 0}, {x + bar, 0.02f + bar, 0.94f}, false).get());
+    }
+    Baked plain = bake(ctx.get(), railing.get(), 128), carved = bake(ctx.get(), railing.get(), 128, BakeLayout::Hull, true);
+    ASSERT_TRUE(plain.asset.views[0].carve.empty());
+    ASSERT_EQ(carved.asset.views[0].carve.size(), carved.asset.views[0].heights.size());
+    // Conservative still: every point of the mesh lies inside every view's carved solid.
+    int outside = 0;
+    for (const glm::dvec3& p : meshPoints(railing.get())) outside += outsideHull(carved.asset, p) > 1e-4;
+    EXPECT_EQ(outside, 0);
+    EXPECT_EQ(carved.report.text().find("lie outside it"), std::string::npos) << carved.report.text();
+    // From the front and from a diagonal the bars drawn are narrower: less coverage mismatch
+    // (measured 9.8 -> 7.7% and 1.09 -> 0.75%; without the carve the two are the same).
+    FidelityOptions o;
+    o.diameter = 200;
+    o.supersample = 4;
+    o.depth = false;
+    o.directions = {osg::Vec3d(0, -1, 0), osg::Vec3d(0.577, -0.577, 0.577)};
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary p = meter->measure(railing.get(), plain.imposter.get());
+    const FidelitySummary c = meter->measure(railing.get(), carved.imposter.get());
+    for (std::size_t d = 0; d < 2; ++d)
+    {
+        std::cout << "direction " << d << ": coverage mismatch " << 100 * p.directions[d].coverageMismatch << "% plain, "
+                  << 100 * c.directions[d].coverageMismatch << "% carved; PSNR " << p.directions[d].psnr << " / "
+                  << c.directions[d].psnr << " dB" << std::endl;
+        EXPECT_LT(c.directions[d].coverageMismatch, 0.9 * p.directions[d].coverageMismatch) << "direction " << d;
+    }
 }
 
 TEST(Layouts, EveryViewOfASixViewBakeDrawsAtTheSwitchSize)

@@ -6,6 +6,7 @@
 #include "BakeScene.h"
 #include "GlmOsg.h"
 #include "Parallel.h"
+#include "Quantize.h"
 
 #include <osg/ComputeBoundsVisitor>
 #include <osg/CullFace>
@@ -289,6 +290,7 @@ struct Rendered
 {
     Heightfield heights{1, 1};
     std::vector<float> surface; ///< hull views: the visible depth per texel
+    std::vector<std::uint8_t> carve; ///< hull views: the largest depth in each height texel's own square
     std::vector<glm::vec3> normals;
     std::vector<std::uint8_t> rgba, vci;
     int colorRes = 0;
@@ -353,37 +355,44 @@ void boxFilterColor(const std::uint8_t* color, const std::uint8_t* vci, const fl
 // part thinner than a sample is lost): per texel the largest depth over its bilinear support
 // (texel centres i - 1 .. i + 1, one sample wider), so that the bilinear surface lies on or
 // above every sample of geometry under it (conservative: the hull never cuts into the mesh);
-// the largest depth over the texel's own square (what the view sees there) and the normal of
-// the sample that gives it.
-void conservativeHeights(const float* depth, const float* normals, int n, int s, bool wantNormals, Rendered& r)
+// the largest depth over the texel's own square (what the view sees there, and the carve: the
+// solid drawn is w <= min(bilinear, own square's), as wide as the texels a thin part lies in)
+// and the normal of the sample that gives it.
+void conservativeHeights(const float* depth, const float* normals, int n, int s, bool wantNormals, double carveStep, Rendered& r)
 {
     const int S = n * s;
-    auto range = [&](int i, bool support, int& a0, int& a1) {
-        if (support)
+    // The samples of texel i's bilinear support, of its own square, or of its square one sample
+    // wider (the carve: a sheet seen edge-on lights the sample row nearest it, which may lie in
+    // the next texel when the sheet lies within half a sample of the texels' edge).
+    enum Range { Support, Own, Carve };
+    auto range = [&](int i, Range which, int& a0, int& a1) {
+        if (which == Support)
         {
             a0 = int(std::ceil(s * i - 0.5 * s - 1.5));
             a1 = int(std::floor(s * i + 1.5 * s + 0.5));
         }
         else
         {
-            a0 = s * i;
-            a1 = s * i + s - 1;
+            a0 = s * i - (which == Carve ? 1 : 0);
+            a1 = s * i + s - (which == Carve ? 0 : 1);
         }
         a0 = std::max(a0, 0);
         a1 = std::min(a1, S - 1);
     };
     // Separable maxima: along x into rows, then along y.
-    std::vector<float> rowSupport(std::size_t(n) * S), rowOwn(std::size_t(n) * S);
+    std::vector<float> rowSupport(std::size_t(n) * S), rowOwn(std::size_t(n) * S), rowCarve(std::size_t(n) * S);
     std::vector<int> rowOwnAt(std::size_t(n) * S);
     for (int y = 0; y < S; ++y)
         for (int i = 0; i < n; ++i)
         {
-            int a0, a1, b0, b1;
-            range(i, true, a0, a1);
-            range(i, false, b0, b1);
-            float m = 0.0f, o = 0.0f;
+            int a0, a1, b0, b1, c0, c1;
+            range(i, Support, a0, a1);
+            range(i, Own, b0, b1);
+            range(i, Carve, c0, c1);
+            float m = 0.0f, o = 0.0f, c = 0.0f;
             int at = b0;
             for (int a = a0; a <= a1; ++a) m = std::max(m, depth[std::size_t(y) * S + a]);
+            for (int a = c0; a <= c1; ++a) c = std::max(c, depth[std::size_t(y) * S + a]);
             for (int a = b0; a <= b1; ++a)
                 if (depth[std::size_t(y) * S + a] > o)
                 {
@@ -393,19 +402,23 @@ void conservativeHeights(const float* depth, const float* normals, int n, int s,
             rowSupport[std::size_t(y) * n + i] = m;
             rowOwn[std::size_t(y) * n + i] = o;
             rowOwnAt[std::size_t(y) * n + i] = at;
+            rowCarve[std::size_t(y) * n + i] = c;
         }
     r.heights = Heightfield(n, n);
     r.surface.assign(std::size_t(n) * n, 0.0f);
+    r.carve.assign(std::size_t(n) * n, 0);
     if (wantNormals) r.normals.assign(std::size_t(n) * n, glm::vec3(0.0f));
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i)
         {
-            int a0, a1, b0, b1;
-            range(j, true, a0, a1);
-            range(j, false, b0, b1);
-            float m = 0.0f, o = 0.0f;
+            int a0, a1, b0, b1, c0, c1;
+            range(j, Support, a0, a1);
+            range(j, Own, b0, b1);
+            range(j, Carve, c0, c1);
+            float m = 0.0f, o = 0.0f, c = 0.0f;
             std::size_t best = std::size_t(-1);
             for (int y = a0; y <= a1; ++y) m = std::max(m, rowSupport[std::size_t(y) * n + i]);
+            for (int y = c0; y <= c1; ++y) c = std::max(c, rowCarve[std::size_t(y) * n + i]);
             for (int y = b0; y <= b1; ++y)
                 if (rowOwn[std::size_t(y) * n + i] > o)
                 {
@@ -415,6 +428,9 @@ void conservativeHeights(const float* depth, const float* normals, int n, int s,
             const float h = std::isfinite(m) ? std::clamp(m, 0.0f, 1.0f) : 0.0f;
             r.heights.at(i, j) = h;
             r.surface[std::size_t(j) * n + i] = std::isfinite(o) ? std::clamp(o, 0.0f, 1.0f) : 0.0f;
+            // Below the height as drawn (16-bit, rounded up); the carve's samples lie in the support.
+            r.carve[std::size_t(j) * n + i] =
+                detail::carveCode(float(detail::depthUnorm16(h, true)) / 65535.0f, std::isfinite(c) ? std::min(c, h) : 0.0f, carveStep);
             if (wantNormals && best != std::size_t(-1) && normals[4 * best + 3] > 0.0f)
                 r.normals[std::size_t(j) * n + i] = glm::vec3(normals[4 * best], normals[4 * best + 1], normals[4 * best + 2]);
             const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
@@ -527,7 +543,7 @@ public:
         const float* d = reinterpret_cast<const float*>(depth->data());
         const float* nm = normals ? reinterpret_cast<const float*>(normals->data()) : nullptr;
         const bool heightNormals = _o.normals && _o.colorResolution == 0; // else from the colour pass
-        if (view.hull) conservativeHeights(d, nm, n, s, heightNormals, r);
+        if (view.hull) conservativeHeights(d, nm, n, s, heightNormals, detail::carveStep(view.projection, n), r);
         else
         {
             r.heights = Heightfield(n, n);
@@ -781,7 +797,17 @@ std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<P
             {
                 const glm::dvec3 nq = plan[k].projection.toNormalized(samples[q]);
                 const Rendered& r = rendered[k];
-                const double gap = (r.heights.sampleUV(nq.x, nq.y) - nq.z) * depthScale(k);
+                double top = r.heights.sampleUV(nq.x, nq.y);
+                if (o.carve && !r.carve.empty())
+                {
+                    // The carve of the texel the sample lies in (the solid drawn: relief.frag's sampleH).
+                    const int n = r.heights.width();
+                    const int ci = std::clamp(int(std::floor(nq.x * n)), 0, n - 1), cj = std::clamp(int(std::floor(nq.y * n)), 0, n - 1);
+                    const std::size_t t = std::size_t(cj) * n + ci;
+                    top = std::min(top, double(detail::carveDepth(r.carve[t], detail::depthUnorm16(r.heights.data()[t], true),
+                                                                 detail::carveStep(plan[k].projection, n))));
+                }
+                const double gap = (top - nq.z) * depthScale(k);
                 if (gap < inside)
                 {
                     inside = gap;
@@ -876,6 +902,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         v.worldToNormalized = plan[k].projection.worldToNormalized();
         v.heights = r.heights;
         v.surface = std::move(r.surface);
+        if (o.carve) v.carve = std::move(r.carve);
         v.normals = std::move(r.normals);
         v.normalWidth = v.normalHeight = r.normalRes;
         if (needRadius)
@@ -906,7 +933,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         rv.texelSize = v.texelSize;
         rv.maxDiscrepancy = v.maxDiscrepancy;
         rv.coverage = coverage;
-        rv.bytes = v.heights.size() * 4 + v.surface.size() * 4 + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size() +
+        rv.bytes = v.heights.size() * 4 + v.surface.size() * 4 + v.carve.size() + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size() +
             v.vertexColorIndex.size() + v.materialIndex.size();
         report.views.push_back(rv);
         asset.views.push_back(std::move(v));

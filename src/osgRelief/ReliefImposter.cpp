@@ -536,7 +536,8 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                 v.colorRGBA.empty() != asset.views[0].colorRGBA.empty() ||
                 v.surface.size() != std::size_t(normalWidth(v)) * normalHeight(v) || normalWidth(v) != normalWidth(asset.views[0]) ||
                 normalHeight(v) != normalHeight(asset.views[0]) || v.vertexColorIndex.empty() != asset.views[0].vertexColorIndex.empty() ||
-                v.materialIndex.empty() != asset.views[0].materialIndex.empty())
+                v.materialIndex.empty() != asset.views[0].materialIndex.empty() || v.carve.empty() != asset.views[0].carve.empty() ||
+                (!v.carve.empty() && v.carve.size() != v.heights.size()))
             {
                 error =
                     "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
@@ -594,7 +595,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         geode->addDrawable(box.get());
         osg::StateSet* ss = geode->getOrCreateStateSet();
         const int W = first.heights.width(), H = first.heights.height();
-        std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces;
+        std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces, carves;
         osg::ref_ptr<osg::Uniform> rows = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelRow", detail::kPyramidLevelCap);
         int levels = 1;
         // Vertex colours in any view: every view's vertex-colour layer is RGBA8.
@@ -656,6 +657,15 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             }
             else vcolors.push_back(rgbaImage(1, 1, {}, 0));
             if (hull) surfaces.push_back(unorm16Image(normalWidth(view), normalHeight(view), unorm16(view.surface, false)));
+            if (hull && !view.carve.empty())
+            {
+                // The carve: R8 as stored, fetched at its texel.
+                osg::ref_ptr<osg::Image> image = new osg::Image;
+                image->allocateImage(W, H, 1, GL_RED, GL_UNSIGNED_BYTE);
+                image->setInternalTextureFormat(GL_R8);
+                std::copy(view.carve.begin(), view.carve.end(), image->data());
+                carves.push_back(image);
+            }
         }
         ss->setTextureAttribute(0, layered(heights, false, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_height", 0));
@@ -688,6 +698,12 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             ss->setTextureAttribute(6, layered(surfaces, false, false).get());
             ss->addUniform(new osg::Uniform("osgRelief_surface", 6));
             ss->setDefine("OSGRELIEF_HULL", std::to_string(group.size()));
+            if (!carves.empty())
+            {
+                ss->setTextureAttribute(8, layered(carves, false, false).get());
+                ss->addUniform(new osg::Uniform("osgRelief_carve", 8));
+                ss->setDefine("OSGRELIEF_CARVE");
+            }
             osg::ref_ptr<osg::Uniform> toN = new osg::Uniform(osg::Uniform::FLOAT_MAT4, "osgRelief_viewToNormalized", int(group.size()));
             osg::ref_ptr<osg::Uniform> toL = new osg::Uniform(osg::Uniform::FLOAT_MAT4, "osgRelief_viewToLocal", int(group.size()));
             for (std::size_t q = 0; q < group.size(); ++q)
