@@ -90,6 +90,7 @@ float texel(int i, int j)
 // square lies (rounded down), 255 where the square holds nothing (Quantize.h, carveCode).
 uniform sampler2DArray osgRelief_carve;
 float carveStep[VIEWS]; // one texel of each view's lateral size in its w (main sets them)
+bool gCarve = true;     // false: the solids without their carve (main's second cast)
 
 // The carve of the texel whose square holds continuous texel coordinates p (texel i spans
 // x in [i - 0.5, i + 0.5]), clamped to the edge texels: the deepest the view sees there.
@@ -112,7 +113,7 @@ float sampleH(vec2 p)
     vec2 f = c - vec2(i, j);
     float a = mix(texel(i, j), texel(i + 1, j), f.x), b = mix(texel(i, j + 1), texel(i + 1, j + 1), f.x);
 #ifdef OSGRELIEF_CARVE
-    return min(mix(a, b, f.y), carveAt(p));
+    return gCarve ? min(mix(a, b, f.y), carveAt(p)) : mix(a, b, f.y);
 #else
     return mix(a, b, f.y);
 #endif
@@ -164,6 +165,7 @@ float bilinearFirstRoot(int cx, int cy, float ta, float tb)
 float cellFirstRoot(int cx, int cy, float ta, float tb)
 {
 #ifdef OSGRELIEF_CARVE
+    if (!gCarve) return bilinearFirstRoot(cx, cy, ta, tb);
     float mx = crossingT(O.x, D.x, float(cx) + 0.5), my = crossingT(O.y, D.y, float(cy) + 0.5);
     float cuts[4] = float[4](ta, clamp(min(mx, my), ta, tb), clamp(max(mx, my), ta, tb), tb);
     for (int piece = 0; piece < 3; ++piece)
@@ -717,28 +719,23 @@ ivec2 cliffTop(ivec2 cell, float c00, float c10, float c01, float c11, ivec2 sz)
     return clamp(corner, ivec2(0), sz - 1);
 }
 
-// The shaded colour of a hit: `localHit` in local space, `hit` in view 0's normalized
-// coordinates; in a hull `owner` is the view whose surface the hull is there. `lo`, `ld`: the
-// ray; `localX`, `localY`: the entry point's screen derivatives (the colour's footprint in a
-// hull), `entryFootprint*` the single view's.
-Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 localX, vec3 localY, vec2 entryFootprintX, vec2 entryFootprintY, bool ortho)
+#ifdef OSGRELIEF_HULL
+// The view that gives the hit its terms: one that sees it (the depth it sees there is the
+// hit's, within two of its texels), and of those the one that looks most as the viewer
+// does (it then sees what the viewer sees, in front and behind) and sees the surface from
+// the viewer's side, head-on: (n.axis)(n.toEye) is positive when both see the same side,
+// whichever way the mesh's normal points. Where every view has the hit hidden behind
+// something else: the view nearest the viewer's direction, penalised by how far off its
+// depth is; the normal is then the hull's own.
+// And the surface a view sees there must be the hull's surface: its normal agrees with the
+// hull's (at an edge of the mesh a view seeing the next face lies within the tolerance too).
+int chooseView(vec3 localHit, vec3 toEye, int owner, out float chosenError)
 {
     ivec2 sz = fieldSize();
-    vec3 toEye = ortho ? (gl_ModelViewMatrixInverse * vec4(0.0, 0.0, 1.0, 0.0)).xyz : -ld;
-    toEye = normalize(toEye);
-#ifdef OSGRELIEF_HULL
-    // The view that gives the hit its terms: one that sees it (the depth it sees there is the
-    // hit's, within two of its texels), and of those the one that looks most as the viewer
-    // does (it then sees what the viewer sees, in front and behind) and sees the surface from
-    // the viewer's side, head-on: (n.axis)(n.toEye) is positive when both see the same side,
-    // whichever way the mesh's normal points. Where every view has the hit hidden behind
-    // something else: the view nearest the viewer's direction, penalised by how far off its
-    // depth is; the normal is then the hull's own.
-    // And the surface a view sees there must be the hull's surface: its normal agrees with the
-    // hull's (at an edge of the mesh a view seeing the next face lies within the tolerance too).
     vec3 hullN = viewSurfaceNormal(owner, localHit);
     int chosen = owner;
-    float best = -1e30, chosenError = 1e30;
+    float best = -1e30;
+    chosenError = 1e30;
     for (int k = 0; k < VIEWS; ++k)
     {
         vec3 axis = normalize((osgRelief_viewToLocal[k] * vec4(0.0, 0.0, 1.0, 0.0)).xyz);
@@ -765,21 +762,25 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 local
             agree = abs(dot(nk, hullN));
         }
         float error = abs(p.z - seen) * slope / tolerance;
-#ifdef OSGRELIEF_CARVE
-        // Or at the height resolution: the deepest the view sees in the hit's height texel (a
-        // surface the carve opens, between a radiator's fins, lies under a colour texel whose
-        // surface is the fins' top).
-        {
-            int saved = gLayer;
-            gLayer = k;
-            float carved = carveAt(vec2(p.x * float(sz.x) - 0.5, p.y * float(sz.y) - 0.5));
-            gLayer = saved;
-            if (carved > GROUND) error = min(error, abs(p.z - carved) * slope / tolerance);
-        }
-#endif
         float score = error <= 1.0 ? 4.0 + facing + sameSide + 2.0 * agree : facing - 2.0 * (error - 1.0);
         if (score > best) { best = score; chosen = k; chosenError = error; }
     }
+    return chosen;
+}
+#endif
+
+// The shaded colour of a hit: `localHit` in local space, `hit` in view 0's normalized
+// coordinates; in a hull `owner` is the view whose surface the hull is there. `lo`, `ld`: the
+// ray; `localX`, `localY`: the entry point's screen derivatives (the colour's footprint in a
+// hull), `entryFootprint*` the single view's.
+Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 localX, vec3 localY, vec2 entryFootprintX, vec2 entryFootprintY, bool ortho)
+{
+    ivec2 sz = fieldSize();
+    vec3 toEye = ortho ? (gl_ModelViewMatrixInverse * vec4(0.0, 0.0, 1.0, 0.0)).xyz : -ld;
+    toEye = normalize(toEye);
+#ifdef OSGRELIEF_HULL
+    float chosenError;
+    int chosen = chooseView(localHit, toEye, owner, chosenError);
     bool hullNormal = !(chosenError <= 1.0);
 #ifdef OSGRELIEF_OUTPUT_VIEW
     // debug: which view gives the terms (+x red, -x dark red, +y green, -y dark green, +z blue,
@@ -1003,6 +1004,31 @@ void main()
     float t = hullCast(lo, ld, t0, t1, owner);
     if (!(t < INF)) discard;
     vec3 localHit = lo + t * ld;
+#ifdef OSGRELIEF_CARVE
+    {
+        // The carve only narrows what the views see: a hit no view sees (the sides of a
+        // hollow it opens, between a radiator's fins) would take the hull's own normal there,
+        // flat where the solid is cut and lit, where the mesh shows something else. There the
+        // hit of the solids without the carve, shaded as before it (doc/design.md, "The hull's
+        // heights are conservative"); where those miss, the carved hit.
+        vec3 toEye = normalize(ortho ? (gl_ModelViewMatrixInverse * vec4(0.0, 0.0, 1.0, 0.0)).xyz : -ld);
+        float error;
+        chooseView(localHit, toEye, owner, error);
+        if (!(error <= 1.0))
+        {
+            gCarve = false;
+            int plainOwner;
+            float tp = hullCast(lo, ld, t0, t1, plainOwner);
+            gCarve = true;
+            if (tp < INF)
+            {
+                t = tp;
+                owner = plainOwner;
+                localHit = lo + tp * ld;
+            }
+        }
+    }
+#endif
     vec3 hit = viewPoint(0, localHit);
 #else
     vec4 Y = osgRelief_toNormalized * vec4(lo, 1.0), Z = osgRelief_toNormalized * vec4(ld, 0.0);

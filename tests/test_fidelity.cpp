@@ -136,11 +136,12 @@ struct Baked
 
 // A hull bake (or another layout's) at n^2 (heights and colour), or at the default resolutions
 // for n = 0.
-Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128, BakeLayout layout = BakeLayout::Hull, bool carve = false)
+Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128, BakeLayout layout = BakeLayout::Hull,
+           int carveResolution = BakeOptions().carveResolution)
 {
     BakeOptions o;
     o.layout = layout;
-    o.carve = carve;
+    o.carveResolution = carveResolution;
     if (n > 0)
     {
         o.depthResolution = n;
@@ -465,7 +466,7 @@ TEST(Hull, ACarveKeepsThinBarsThinAndTheMeshInside)
         const float x = 0.06f + k * (1.08f / 9);
         railing->addDrawable(boxGeometry({x, 0.02f, 0}, {x + bar, 0.02f + bar, 0.94f}, false).get());
     }
-    Baked plain = bake(ctx.get(), railing.get(), 128), carved = bake(ctx.get(), railing.get(), 128, BakeLayout::Hull, true);
+    Baked plain = bake(ctx.get(), railing.get(), 128, BakeLayout::Hull, 0), carved = bake(ctx.get(), railing.get(), 128, BakeLayout::Hull, 1);
     ASSERT_TRUE(plain.asset.views[0].carve.empty());
     ASSERT_EQ(carved.asset.views[0].carve.size(), carved.asset.views[0].heights.size());
     // Conservative still: every point of the mesh lies inside every view's carved solid.

@@ -798,7 +798,7 @@ std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<P
                 const glm::dvec3 nq = plan[k].projection.toNormalized(samples[q]);
                 const Rendered& r = rendered[k];
                 double top = r.heights.sampleUV(nq.x, nq.y);
-                if (o.carve && !r.carve.empty())
+                if (o.carves() && !r.carve.empty())
                 {
                     // The carve of the texel the sample lies in (the solid drawn: relief.frag's sampleH).
                     const int n = r.heights.width();
@@ -902,7 +902,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         v.worldToNormalized = plan[k].projection.worldToNormalized();
         v.heights = r.heights;
         v.surface = std::move(r.surface);
-        if (o.carve) v.carve = std::move(r.carve);
+        if (o.carves()) v.carve = std::move(r.carve);
         v.normals = std::move(r.normals);
         v.normalWidth = v.normalHeight = r.normalRes;
         if (needRadius)
