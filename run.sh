@@ -132,11 +132,12 @@ case "$cmd" in
     # figures say nothing, and it is the longest test (3 minutes). So are the shading test of every
     # material case and the image-error test of the imposters against their meshes (100 s and 76 s
     # here): they check what llvmpipe draws, and the bake code they run is run under the
-    # sanitizers by the other bake tests. malloc_context_size=8: shorter allocation
+    # sanitizers by the other bake tests. So is the city bake's cache test (64 s here): the paged
+    # city's test and the builder's bake and reuse the same cache code. malloc_context_size=8: shorter allocation
     # stacks in reports, a faster allocator (Mesa allocates a lot); CI's time limit counts.
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0:malloc_context_size=8 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E '^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase|ImageError.ImpostersMatchTheirMeshes)$' \
+      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E '^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase|ImageError.ImpostersMatchTheirMeshes|CityBake.BakesEachArchetypeOnceAndReusesTheCache)$' \
         --output-on-failure -j "$JOBS" --repeat until-pass:2
     # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 30), from
     # the seed corpus those tests wrote and the past crashes in fuzz/regressions.

@@ -2,12 +2,18 @@ include(GoogleTest)
 
 # One GoogleTest binary per area; labels: unit (CPU), gl (headless EGL), bench (reports).
 # Every test finds this build's osgDB plugins through OSG_LIBRARY_PATH, as a user would.
+# COST: ctest -j starts the costliest tests first; a clean clone has no timings of its own yet,
+# and the long tests declared last would otherwise finish alone (CI's time counts).
 function(osgrelief_test name label)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(T "" "COST" "" ${ARGN})
+  if(NOT T_COST)
+    set(T_COST 0)
+  endif()
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE osgRelief::osgRelief osgReliefScenes GTest::gtest GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${OSGRELIEF_WARNINGS})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS ${label} ENVIRONMENT "OSG_LIBRARY_PATH=${PROJECT_BINARY_DIR}/lib")
+    PROPERTIES LABELS ${label} COST ${T_COST} ENVIRONMENT "OSG_LIBRARY_PATH=${PROJECT_BINARY_DIR}/lib")
 endfunction()
 
 osgrelief_test(test_heightfield unit test_heightfield.cpp)
@@ -26,7 +32,7 @@ foreach(t test_relief_asset test_gltf)
   target_compile_definitions(${t} PRIVATE OSGRELIEF_CORPUS_DIR="${PROJECT_BINARY_DIR}/fuzz-corpus" OSGRELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 osgrelief_test(test_headless_gl gl test_headless_gl.cpp)
-osgrelief_test(test_baker gl test_baker.cpp)
+osgrelief_test(test_baker gl test_baker.cpp COST 10)
 osgrelief_test(test_bake_program gl test_bake_program.cpp)
 osgrelief_test(test_imposter gl test_imposter.cpp)
 osgrelief_test(test_image_error gl test_image_error.cpp)
@@ -39,7 +45,7 @@ target_compile_definitions(test_city_program PRIVATE OSGRELIEFCITY="$<TARGET_FIL
 add_dependencies(test_city_program osgreliefcity)
 target_compile_definitions(test_relief_lod_builder PRIVATE OSGRELIEFIZE="$<TARGET_FILE:osgreliefize>")
 add_dependencies(test_relief_lod_builder osgreliefize osgdb_reliefize)
-osgrelief_test(test_fidelity gl test_fidelity.cpp)
+osgrelief_test(test_fidelity gl test_fidelity.cpp COST 10)
 add_dependencies(test_relief_loading osgdb_relief osgdb_gltf osgdb_glb osgdb_serializers_osgrelief)
 if(OSGRELIEF_SANITIZE MATCHES "address")
   # Stock osgconv is not instrumented: it loads our instrumented plugins with the runtime preloaded.
@@ -117,12 +123,12 @@ if(OSGRELIEF_BUILD_BENCHMARKS)
 add_test(NAME bench_report_quick
          COMMAND osgreliefbench --report --quick --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.md
                  --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.csv --plot ${CMAKE_CURRENT_BINARY_DIR}/bench_report_quick.png)
-set_tests_properties(bench_report_quick PROPERTIES LABELS bench TIMEOUT 300)
+set_tests_properties(bench_report_quick PROPERTIES LABELS bench TIMEOUT 300 COST 30)
 
 # cube6, box6 and auto on three of the city's archetypes: image error against the mesh, bake time.
 add_test(NAME bench_layouts_quick
          COMMAND osgreliefbench --layouts --quick --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_layouts_quick.md)
-set_tests_properties(bench_layouts_quick PROPERTIES LABELS bench TIMEOUT 300)
+set_tests_properties(bench_layouts_quick PROPERTIES LABELS bench TIMEOUT 300 COST 40)
 
 endif()
 
@@ -141,7 +147,7 @@ add_test(NAME bench_fidelity_quick
          COMMAND osgreliefbench --fidelity --quick --corpus ${PROJECT_BINARY_DIR}/corpus --check
                  --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.md --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.csv
                  --pictures ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick)
-set_tests_properties(bench_fidelity_quick PROPERTIES LABELS bench TIMEOUT 600)
+set_tests_properties(bench_fidelity_quick PROPERTIES LABELS bench TIMEOUT 600 COST 100)
 
 # A scene of corpus furniture opened, wrapped and benchmarked by osgreliefcity (tests/town_bench.cmake).
 add_test(NAME bench_town_quick
