@@ -86,14 +86,15 @@ float texel(int i, int j)
 }
 
 #ifdef OSGRELIEF_CARVE
-// R8: per height texel, how many steps of carveStep below its height the deepest sample in its
-// square lies (rounded down), 255 where the square holds nothing (Quantize.h, carveCode).
+// R8: per height texel, how many steps of carveStep below its height the nearest sample (the
+// largest w) in its square, one sample wider, lies (rounded down), 255 where the square holds
+// nothing (Quantize.h, carveCode).
 uniform sampler2DArray osgRelief_carve;
 float carveStep[VIEWS]; // one texel of each view's lateral size in its w (main sets them)
 bool gCarve = true;     // false: the solids without their carve (main's second cast)
 
 // The carve of the texel whose square holds continuous texel coordinates p (texel i spans
-// x in [i - 0.5, i + 0.5]), clamped to the edge texels: the deepest the view sees there.
+// x in [i - 0.5, i + 0.5]), clamped to the edge texels: the nearest the view sees there.
 float carveAt(vec2 p)
 {
     ivec3 q = ivec3(clamp(ivec2(floor(p + 0.5)), ivec2(0), fieldSize() - 1), gLayer);
@@ -770,17 +771,14 @@ int chooseView(vec3 localHit, vec3 toEye, int owner, out float chosenError)
 #endif
 
 // The shaded colour of a hit: `localHit` in local space, `hit` in view 0's normalized
-// coordinates; in a hull `owner` is the view whose surface the hull is there. `lo`, `ld`: the
+// coordinates; in a hull `owner` is the view whose surface the hull is there, `chosen` and
+// `chosenError` what chooseView says of the hit (unused in a single view). `lo`, `ld`: the
 // ray; `localX`, `localY`: the entry point's screen derivatives (the colour's footprint in a
 // hull), `entryFootprint*` the single view's.
-Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, vec3 localX, vec3 localY, vec2 entryFootprintX, vec2 entryFootprintY, bool ortho)
+Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen, float chosenError, vec3 localX, vec3 localY, vec2 entryFootprintX, vec2 entryFootprintY)
 {
     ivec2 sz = fieldSize();
-    vec3 toEye = ortho ? (gl_ModelViewMatrixInverse * vec4(0.0, 0.0, 1.0, 0.0)).xyz : -ld;
-    toEye = normalize(toEye);
 #ifdef OSGRELIEF_HULL
-    float chosenError;
-    int chosen = chooseView(localHit, toEye, owner, chosenError);
     bool hullNormal = !(chosenError <= 1.0);
 #ifdef OSGRELIEF_OUTPUT_VIEW
     // debug: which view gives the terms (+x red, -x dark red, +y green, -y dark green, +z blue,
@@ -1004,28 +1002,28 @@ void main()
     float t = hullCast(lo, ld, t0, t1, owner);
     if (!(t < INF)) discard;
     vec3 localHit = lo + t * ld;
+    // Towards the eye: along the ray back (perspective) or the view direction (orthographic).
+    vec3 toEye = normalize(ortho ? (gl_ModelViewMatrixInverse * vec4(0.0, 0.0, 1.0, 0.0)).xyz : -ld);
+    float chosenError;
+    int chosen = chooseView(localHit, toEye, owner, chosenError);
 #ifdef OSGRELIEF_CARVE
+    if (!(chosenError <= 1.0))
     {
         // The carve only narrows what the views see: a hit no view sees (the sides of a
         // hollow it opens, between a radiator's fins) would take the hull's own normal there,
         // flat where the solid is cut and lit, where the mesh shows something else. There the
         // hit of the solids without the carve, shaded as before it (doc/design.md, "The hull's
         // heights are conservative"); where those miss, the carved hit.
-        vec3 toEye = normalize(ortho ? (gl_ModelViewMatrixInverse * vec4(0.0, 0.0, 1.0, 0.0)).xyz : -ld);
-        float error;
-        chooseView(localHit, toEye, owner, error);
-        if (!(error <= 1.0))
+        gCarve = false;
+        int plainOwner;
+        float tp = hullCast(lo, ld, t0, t1, plainOwner);
+        gCarve = true;
+        if (tp < INF)
         {
-            gCarve = false;
-            int plainOwner;
-            float tp = hullCast(lo, ld, t0, t1, plainOwner);
-            gCarve = true;
-            if (tp < INF)
-            {
-                t = tp;
-                owner = plainOwner;
-                localHit = lo + tp * ld;
-            }
+            t = tp;
+            owner = plainOwner;
+            localHit = lo + tp * ld;
+            chosen = chooseView(localHit, toEye, owner, chosenError);
         }
     }
 #endif
@@ -1061,7 +1059,7 @@ void main()
 #else
     vec2 noFootprint = vec2(0.0);
 #ifdef OSGRELIEF_HULL
-    Shaded shaded = shadeHit(lo, ld, localHit, hit, owner, localX, localY, noFootprint, noFootprint, ortho);
+    Shaded shaded = shadeHit(lo, ld, localHit, hit, owner, chosen, chosenError, localX, localY, noFootprint, noFootprint);
 #ifdef OSGRELIEF_SEE_THROUGH
     if (shaded.alpha < 1.0)
     {
@@ -1072,7 +1070,10 @@ void main()
         if (t2 < INF)
         {
             vec3 behindLocal = lo + t2 * ld;
-            Shaded behind = shadeHit(lo, ld, behindLocal, viewPoint(0, behindLocal), behindOwner, localX, localY, noFootprint, noFootprint, ortho);
+            float behindError;
+            int behindChosen = chooseView(behindLocal, toEye, behindOwner, behindError);
+            Shaded behind = shadeHit(lo, ld, behindLocal, viewPoint(0, behindLocal), behindOwner, behindChosen, behindError,
+                                     localX, localY, noFootprint, noFootprint);
             // Only an opaque surface behind: one whose terms are glass again is a surface every
             // view sees through the glass only, whose own colour no view holds.
             if (behind.alpha >= 1.0)
@@ -1084,7 +1085,7 @@ void main()
     }
 #endif
 #else
-    Shaded shaded = shadeHit(lo, ld, localHit, hit, 0, localX, localY, footprintX, footprintY, ortho);
+    Shaded shaded = shadeHit(lo, ld, localHit, hit, 0, 0, 0.0, localX, localY, footprintX, footprintY);
 #endif
     osgRelief_fragColor = vec4(shaded.rgb, shaded.alpha);
 #endif

@@ -357,10 +357,11 @@ void boxFilterColor(const std::uint8_t* color, const std::uint8_t* vci, const fl
 // above every sample of geometry under it (conservative: the hull never cuts into the mesh);
 // the largest depth over the texel's own square (what the view sees there, and the carve: the
 // solid drawn is w <= min(bilinear, own square's), as wide as the texels a thin part lies in)
-// and the normal of the sample that gives it.
+// and the normal of the sample that gives it. carveStep 0: no carve (r.carve left empty).
 void conservativeHeights(const float* depth, const float* normals, int n, int s, bool wantNormals, double carveStep, Rendered& r)
 {
     const int S = n * s;
+    const bool carve = carveStep > 0.0;
     // The samples of texel i's bilinear support, of its own square, or of its square one sample
     // wider (the carve: a sheet seen edge-on lights the sample row nearest it, which may lie in
     // the next texel when the sheet lies within half a sample of the texels' edge).
@@ -380,7 +381,7 @@ void conservativeHeights(const float* depth, const float* normals, int n, int s,
         a1 = std::min(a1, S - 1);
     };
     // Separable maxima: along x into rows, then along y.
-    std::vector<float> rowSupport(std::size_t(n) * S), rowOwn(std::size_t(n) * S), rowCarve(std::size_t(n) * S);
+    std::vector<float> rowSupport(std::size_t(n) * S), rowOwn(std::size_t(n) * S), rowCarve(carve ? std::size_t(n) * S : 0);
     std::vector<int> rowOwnAt(std::size_t(n) * S);
     for (int y = 0; y < S; ++y)
         for (int i = 0; i < n; ++i)
@@ -392,7 +393,8 @@ void conservativeHeights(const float* depth, const float* normals, int n, int s,
             float m = 0.0f, o = 0.0f, c = 0.0f;
             int at = b0;
             for (int a = a0; a <= a1; ++a) m = std::max(m, depth[std::size_t(y) * S + a]);
-            for (int a = c0; a <= c1; ++a) c = std::max(c, depth[std::size_t(y) * S + a]);
+            if (carve)
+                for (int a = c0; a <= c1; ++a) c = std::max(c, depth[std::size_t(y) * S + a]);
             for (int a = b0; a <= b1; ++a)
                 if (depth[std::size_t(y) * S + a] > o)
                 {
@@ -402,11 +404,11 @@ void conservativeHeights(const float* depth, const float* normals, int n, int s,
             rowSupport[std::size_t(y) * n + i] = m;
             rowOwn[std::size_t(y) * n + i] = o;
             rowOwnAt[std::size_t(y) * n + i] = at;
-            rowCarve[std::size_t(y) * n + i] = c;
+            if (carve) rowCarve[std::size_t(y) * n + i] = c;
         }
     r.heights = Heightfield(n, n);
     r.surface.assign(std::size_t(n) * n, 0.0f);
-    r.carve.assign(std::size_t(n) * n, 0);
+    r.carve.assign(carve ? std::size_t(n) * n : 0, 0);
     if (wantNormals) r.normals.assign(std::size_t(n) * n, glm::vec3(0.0f));
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i)
@@ -418,7 +420,8 @@ void conservativeHeights(const float* depth, const float* normals, int n, int s,
             float m = 0.0f, o = 0.0f, c = 0.0f;
             std::size_t best = std::size_t(-1);
             for (int y = a0; y <= a1; ++y) m = std::max(m, rowSupport[std::size_t(y) * n + i]);
-            for (int y = c0; y <= c1; ++y) c = std::max(c, rowCarve[std::size_t(y) * n + i]);
+            if (carve)
+                for (int y = c0; y <= c1; ++y) c = std::max(c, rowCarve[std::size_t(y) * n + i]);
             for (int y = b0; y <= b1; ++y)
                 if (rowOwn[std::size_t(y) * n + i] > o)
                 {
@@ -429,8 +432,9 @@ void conservativeHeights(const float* depth, const float* normals, int n, int s,
             r.heights.at(i, j) = h;
             r.surface[std::size_t(j) * n + i] = std::isfinite(o) ? std::clamp(o, 0.0f, 1.0f) : 0.0f;
             // Below the height as drawn (16-bit, rounded up); the carve's samples lie in the support.
-            r.carve[std::size_t(j) * n + i] =
-                detail::carveCode(float(detail::depthUnorm16(h, true)) / 65535.0f, std::isfinite(c) ? std::min(c, h) : 0.0f, carveStep);
+            if (carve)
+                r.carve[std::size_t(j) * n + i] =
+                    detail::carveCode(float(detail::depthUnorm16(h, true)) / 65535.0f, std::isfinite(c) ? std::min(c, h) : 0.0f, carveStep);
             if (wantNormals && best != std::size_t(-1) && normals[4 * best + 3] > 0.0f)
                 r.normals[std::size_t(j) * n + i] = glm::vec3(normals[4 * best], normals[4 * best + 1], normals[4 * best + 2]);
             const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
@@ -543,7 +547,7 @@ public:
         const float* d = reinterpret_cast<const float*>(depth->data());
         const float* nm = normals ? reinterpret_cast<const float*>(normals->data()) : nullptr;
         const bool heightNormals = _o.normals && _o.colorResolution == 0; // else from the colour pass
-        if (view.hull) conservativeHeights(d, nm, n, s, heightNormals, detail::carveStep(view.projection, n), r);
+        if (view.hull) conservativeHeights(d, nm, n, s, heightNormals, _o.carves() ? detail::carveStep(view.projection, n) : 0.0, r);
         else
         {
             r.heights = Heightfield(n, n);
