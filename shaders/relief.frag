@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE, OSGRELIEF_COVER)
 // Level 0 of the max pyramid is read from the heights, four texels in one gather where it exists.
 #extension GL_ARB_texture_gather : enable
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
@@ -103,6 +103,12 @@ float carveAt(vec2 p)
 }
 #endif
 
+#ifdef OSGRELIEF_COVER
+// RG8: per height texel which of its 4 x 4 sub-squares hold anything the view met (bit 4 b + a
+// for sub-square a across, b up; low byte red), ReliefView::cover.
+uniform sampler2DArray osgRelief_cover;
+#endif
+
 // Bilinear at continuous texel coordinates, clamped to the edge texels (Heightfield::sample);
 // in a carved hull no higher than the carve of the texel the point lies in (the solid is
 // w <= min(bilinear, carve): doc/design.md, "The hull").
@@ -127,6 +133,39 @@ vec3 at(float t) { return O + t * D; }
 float gap(float t) { vec3 p = at(t); return p.z - sampleH(p.xy); }
 float crossingT(float o, float d, float c) { return d == 0.0 ? INF : (c - o) / d; }
 int cellAhead(float c, float d) { float f = floor(c); if (d < 0.0 && f == c) f -= 1.0; return int(f); }
+
+#ifdef OSGRELIEF_COVER
+// Whether sub-square c (4 per texel each way: c = floor(4 (x + 0.5)) in texel space) of view
+// gLayer holds anything; clamped to the edge texels as the heights are (Quantize.h, coveredAt).
+bool coveredCell(ivec2 c)
+{
+    ivec2 q = clamp(c >> 2, ivec2(0), fieldSize() - 1); // (>> on int keeps the sign: floor)
+    vec2 rg = texelFetch(osgRelief_cover, ivec3(q, gLayer), 0).rg;
+    int bits = int(rg.r * 255.0 + 0.5) | (int(rg.g * 255.0 + 0.5) << 8);
+    ivec2 a = clamp(c - 4 * q, ivec2(0), ivec2(3));
+    return ((bits >> (4 * a.y + a.x)) & 1) != 0;
+}
+
+// The first t at or after t where the ray (O, D) lies in a covered sub-square, stepping across
+// at most 16 empty ones (4 texels); INF where it runs past t1 first or straight down an empty
+// column (no lateral motion: D.x and D.y 0 or -0, whose crossings are INF). After the bound, the
+// t reached: the hull's cast goes on from there and comes back.
+float coverEnter(float t, float t1)
+{
+    vec2 o = (O.xy + 0.5) * 4.0, d = D.xy * 4.0;
+    for (int step = 0; step < 16; ++step)
+    {
+        if (t > t1) return INF;
+        vec2 g = o + t * d;
+        ivec2 c = ivec2(cellAhead(g.x, d.x), cellAhead(g.y, d.y));
+        if (coveredCell(c)) return t;
+        float tn = min(crossingT(o.x, d.x, float(d.x > 0.0 ? c.x + 1 : c.x)), crossingT(o.y, d.y, float(d.y > 0.0 ? c.y + 1 : c.y)));
+        if (!(tn < INF)) return INF;
+        t = max(t, tn);
+    }
+    return t > t1 ? INF : t;
+}
+#endif
 
 // First t in [ta, tb] at or below the bilinear patch of cell (cx, cy); INF if none.
 float bilinearFirstRoot(int cx, int cy, float ta, float tb)
@@ -460,15 +499,32 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner)
     for (int step = 0; step < 4 * VIEWS * VIEWS && insideInARow < VIEWS; ++step)
     {
         int k = order[q];
-        q = q + 1 == VIEWS ? 0 : q + 1;
         gLayer = k;
         O = hullO[k];
         D = hullD[k];
-        if (gap(t) <= 1e-5) { ++insideInARow; continue; } // inside this solid already
-        float tk = search(t, t1);
-        if (!(tk < INF) || !(at(tk).z > GROUND)) return INF;
-        if (tk > t) { t = tk; owner = k; }
-        insideInARow = 1;
+        if (gap(t) <= 1e-5) ++insideInARow; // inside this solid already
+        else
+        {
+            float tk = search(t, t1);
+            if (!(tk < INF) || !(at(tk).z > GROUND)) return INF;
+            if (tk > t) { t = tk; owner = k; }
+            insideInARow = 1;
+        }
+#ifdef OSGRELIEF_COVER
+        // Inside the heights' solid but in a column of this view that holds nothing: on to the
+        // next covered sub-square along the ray, and this view again from there (not in the
+        // cast without the carve, main's second).
+        float tc = gCarve ? coverEnter(t, t1) : t;
+        if (!(tc < INF)) return INF;
+        if (tc > t)
+        {
+            t = tc;
+            owner = k;
+            insideInARow = 0;
+            continue;
+        }
+#endif
+        q = q + 1 == VIEWS ? 0 : q + 1;
     }
     return t; // every view inside (or the bound reached: the last point found)
 }

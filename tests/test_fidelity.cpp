@@ -197,8 +197,9 @@ double outsideHull(const ReliefAsset& a, const glm::dvec3& p)
     double worst = -std::numeric_limits<double>::infinity();
     for (const ReliefView& v : a.views)
     {
+        // The cover to its exactness (half a bake sample: one sub-square); the heights exactly.
         const glm::dvec4 q = v.worldToNormalized * glm::dvec4(p, 1.0);
-        worst = std::max(worst, q.z - v.solidTop(q.x, q.y));
+        worst = std::max(worst, q.z - v.solidTop(q.x, q.y, 1));
     }
     return worst;
 }
@@ -469,13 +470,16 @@ TEST(Hull, ACarveKeepsThinBarsThinAndTheMeshInside)
     Baked plain = bake(ctx.get(), railing.get(), 128, BakeLayout::Hull, 0), carved = bake(ctx.get(), railing.get(), 128, BakeLayout::Hull, 1);
     ASSERT_TRUE(plain.asset.views[0].carve.empty());
     ASSERT_EQ(carved.asset.views[0].carve.size(), carved.asset.views[0].heights.size());
-    // Conservative still: every point of the mesh lies inside every view's carved solid.
+    ASSERT_EQ(carved.asset.views[0].cover.size(), carved.asset.views[0].heights.size());
+    // Conservative still: every point of the mesh lies inside every view's carved solid (the
+    // cover to half a bake sample).
     int outside = 0;
     for (const glm::dvec3& p : meshPoints(railing.get())) outside += outsideHull(carved.asset, p) > 1e-4;
     EXPECT_EQ(outside, 0);
     EXPECT_EQ(carved.report.text().find("lie outside it"), std::string::npos) << carved.report.text();
     // From the front and from a diagonal the bars drawn are narrower: less coverage mismatch
-    // (measured 9.8 -> 7.7% and 1.09 -> 0.75%; without the carve the two are the same).
+    // (measured 9.8 -> 4.6% and 1.09 -> 0.43% with the carve and its cover; 7.7% and 0.75% with
+    // the carve alone; without either the two are the same).
     FidelityOptions o;
     o.diameter = 200;
     o.supersample = 4;
@@ -489,7 +493,7 @@ TEST(Hull, ACarveKeepsThinBarsThinAndTheMeshInside)
         std::cout << "direction " << d << ": coverage mismatch " << 100 * p.directions[d].coverageMismatch << "% plain, "
                   << 100 * c.directions[d].coverageMismatch << "% carved; PSNR " << p.directions[d].psnr << " / "
                   << c.directions[d].psnr << " dB" << std::endl;
-        EXPECT_LT(c.directions[d].coverageMismatch, 0.9 * p.directions[d].coverageMismatch) << "direction " << d;
+        EXPECT_LT(c.directions[d].coverageMismatch, 0.7 * p.directions[d].coverageMismatch) << "direction " << d;
     }
 }
 

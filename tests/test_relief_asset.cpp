@@ -444,23 +444,37 @@ ReliefAsset carvedAsset()
     return a;
 }
 
-// `bytes` (a version 4 file) rewritten as osgRelief 0.3 wrote it: version 3 outside and in, the
-// inner checksum recomputed. Only for assets without a carve, which version 3 cannot hold.
-std::vector<std::uint8_t> asVersion3(const std::vector<std::uint8_t>& bytes)
+// A carved asset with a cover too (random bits).
+ReliefAsset coveredAsset()
+{
+    ReliefAsset a = carvedAsset();
+    std::mt19937 rng(55);
+    for (ReliefView& v : a.views)
+    {
+        v.cover.resize(v.heights.size());
+        for (std::uint16_t& bits : v.cover) bits = std::uint16_t(rng() & 0xffffu);
+    }
+    return a;
+}
+
+// `bytes` (a deflated file) rewritten as an older osgRelief wrote it: `version` outside and in,
+// the inner checksum recomputed. Only for assets without the parts that version cannot hold
+// (version 3: no carve; 4: no cover).
+std::vector<std::uint8_t> asVersion(const std::vector<std::uint8_t>& bytes, std::uint8_t version)
 {
     std::uint32_t raw = 0;
     std::memcpy(&raw, &bytes[20], 4);
     std::vector<std::uint8_t> inner(raw);
     uLongf n = raw;
     EXPECT_EQ(uncompress(inner.data(), &n, bytes.data() + 24, uLong(bytes.size() - 24)), Z_OK);
-    inner[8] = 3;
+    inner[8] = version;
     const std::uint32_t crc = std::uint32_t(crc32(0L, inner.data(), uInt(inner.size() - 12)));
     std::memcpy(&inner[inner.size() - 4], &crc, 4);
     uLongf zn = compressBound(uLong(inner.size()));
     std::vector<std::uint8_t> z(zn);
     EXPECT_EQ(compress2(z.data(), &zn, inner.data(), uLong(inner.size()), 6), Z_OK);
     std::vector<std::uint8_t> out(bytes.begin(), bytes.begin() + 12);
-    out[8] = 3;
+    out[8] = version;
     const std::uint32_t len = std::uint32_t(4 + zn);
     out.insert(out.end(), {'D', 'E', 'F', 'L', 0, 0, 0, 0, 0, 0, 0, 0});
     std::memcpy(&out[16], &len, 4);
@@ -468,17 +482,18 @@ std::vector<std::uint8_t> asVersion3(const std::vector<std::uint8_t>& bytes)
     out.insert(out.end(), z.begin(), z.begin() + std::ptrdiff_t(zn));
     return out;
 }
+std::vector<std::uint8_t> asVersion3(const std::vector<std::uint8_t>& bytes) { return asVersion(bytes, 3); }
 
 }
 
-TEST(ReliefAsset, Version4DeflatesLosslessly)
+TEST(ReliefAsset, DeflatedFilesAreLossless)
 {
     // Deflated (the default) and plain hold the same asset: what each reads back encodes to the
     // other's bytes. Random texels (no redundancy to find) round trip as exactly as smooth ones.
     for (const ReliefAsset& a : {bakedLikeAsset(128), hullAsset(), sampleAsset()})
     {
         const std::vector<std::uint8_t> z = encodeReliefAsset(a), v2 = encodeReliefAsset(a, plain());
-        EXPECT_EQ(z[8], 4);
+        EXPECT_EQ(z[8], kReliefAssetVersion);
         EXPECT_EQ(v2[8], 2);
         ReliefAsset fromZ, fromV2;
         std::string error;
@@ -533,7 +548,7 @@ TEST(ReliefAsset, DamagedDeflatedFilesAreRefusedWithTheReason)
         EXPECT_NE(parseError(x).find("holds one deflated chunk (DEFL)"), std::string::npos);
     }
     {
-        // A plain version 2 body inside a version 4 file's DEFL is refused.
+        // A plain version 2 body inside a version 5 file's DEFL is refused.
         const std::vector<std::uint8_t> v2 = encodeReliefAsset(good, plain());
         std::vector<std::uint8_t> x(b.begin(), b.begin() + 12);
         uLongf n = compressBound(uLong(v2.size()));
@@ -545,7 +560,7 @@ TEST(ReliefAsset, DamagedDeflatedFilesAreRefusedWithTheReason)
         std::memcpy(&x[16], &len, 4);
         std::memcpy(&x[20], &raw, 4);
         x.insert(x.end(), z.begin(), z.begin() + std::ptrdiff_t(n));
-        EXPECT_NE(parseError(x).find("its header says version 2, expected 4"), std::string::npos) << parseError(x);
+        EXPECT_NE(parseError(x).find("its header says version 2, expected 5"), std::string::npos) << parseError(x);
     }
     // The header of a deflated file still reads where the rest is damaged or cut.
     std::vector<std::vector<std::uint8_t>> damaged;
@@ -786,6 +801,7 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
     put("hull32.relief", encodeReliefAsset(hullAsset(), exact()));
     put("hull-plain.relief", encodeReliefAsset(hullAsset(), plain()));
     put("hull-carved.relief", encodeReliefAsset(carvedAsset()));
+    put("hull-covered.relief", encodeReliefAsset(coveredAsset()));
     put("baked.relief", encodeReliefAsset(bakedLikeAsset(32)));
     put("version1.relief", asVersion1(encodeReliefAsset(sampleAsset(), exact())));
     put("truncated.relief", std::vector<std::uint8_t>(valid.begin(), valid.begin() + std::ptrdiff_t(valid.size() / 2)));
@@ -846,4 +862,48 @@ TEST(ReliefAsset, TheCarveRoundTripsInVersion4AndVersion3FilesStillRead)
     TempDir dir;
     EXPECT_FALSE(writeReliefAsset(wrong, (dir.path / "wrong.relief").string(), error));
     EXPECT_NE(error.find("carve: count 119 differs from the texel count 120"), std::string::npos) << error;
+}
+
+TEST(ReliefAsset, TheCoverRoundTripsInVersion5AndVersion4FilesStillRead)
+{
+    // Version 5 keeps every view's cover, bit for bit.
+    const ReliefAsset a = coveredAsset();
+    const std::vector<std::uint8_t> z = encodeReliefAsset(a);
+    ASSERT_EQ(z[8], 5);
+    ReliefAsset back;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "covered.relief", back, error)) << error;
+    for (std::size_t k = 0; k < a.views.size(); ++k) EXPECT_EQ(back.views[k].cover, a.views[k].cover);
+    ASSERT_FALSE(back.views[0].cover.empty());
+    EXPECT_EQ(encodeReliefAsset(back), z);
+    // Version 2 holds neither carve nor cover.
+    const std::vector<std::uint8_t> v2 = encodeReliefAsset(a, plain());
+    ReliefAsset fromV2;
+    ASSERT_TRUE(parseReliefAsset(v2.data(), v2.size(), "v2.relief", fromV2, error)) << error;
+    EXPECT_TRUE(fromV2.views[0].cover.empty());
+    EXPECT_TRUE(fromV2.views[0].carve.empty());
+    // A version 4 file (a carve, no cover) reads as before and writes back as version 5 unchanged.
+    const std::vector<std::uint8_t> v4 = asVersion(encodeReliefAsset(carvedAsset()), 4);
+    ReliefAsset fromV4;
+    ASSERT_TRUE(parseReliefAsset(v4.data(), v4.size(), "v4.relief", fromV4, error)) << error;
+    EXPECT_TRUE(fromV4.views[0].cover.empty());
+    for (std::size_t k = 0; k < a.views.size(); ++k) EXPECT_EQ(fromV4.views[k].carve, a.views[k].carve);
+    EXPECT_EQ(encodeReliefAsset(fromV4), encodeReliefAsset(carvedAsset()));
+    // A cover in a version 4 file is refused, naming the file and the parts.
+    ReliefAsset bad;
+    const std::vector<std::uint8_t> bad4 = asVersion(z, 4);
+    EXPECT_FALSE(parseReliefAsset(bad4.data(), bad4.size(), "bad4.relief", bad, error));
+    EXPECT_NE(error.find("bad4.relief"), std::string::npos) << error;
+    EXPECT_NE(error.find("unknown parts"), std::string::npos) << error;
+    // The wrong size, or a cover without the carve it goes with, is refused before writing.
+    TempDir dir;
+    ReliefAsset wrong = a;
+    wrong.views[1].cover.pop_back();
+    EXPECT_FALSE(writeReliefAsset(wrong, (dir.path / "wrong.relief").string(), error));
+    EXPECT_NE(error.find("cover: count 119 differs from the texel count 120"), std::string::npos) << error;
+    ReliefAsset alone = a;
+    for (ReliefView& v : alone.views) v.carve.clear();
+    EXPECT_FALSE(writeReliefAsset(alone, (dir.path / "alone.relief").string(), error));
+    EXPECT_NE(error.find("cover: present without a carve"), std::string::npos) << error;
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "alone.relief"));
 }

@@ -104,7 +104,7 @@ int main(int argc, char** argv)
         if (options.hullViews != 6 && options.hullViews != 10 && options.hullViews != 18)
             throw std::runtime_error("--hull-views expects 6, 10 or 18, got '" + v + "'");
     });
-    cl.flag("--no-carve", "hull: no carve (thin parts then widen by their bilinear support; 2.6 MB less GPU texture at 512^2)",
+    cl.flag("--no-carve", "hull: no carve and no cover (thin parts then widen by their bilinear support; 7.8 MB less GPU texture at 512^2)",
             [&] { options.carveResolution = 0; });
     cl.flag("--no-normals", "bake no normals (lighting off)", [&] { options.normals = false; });
     cl.flag("--quantize8", "store heights and normals in 8 bits (default: heights 16, normals 8)", [&] { write.quantize8 = true; });

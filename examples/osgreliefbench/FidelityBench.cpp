@@ -51,7 +51,7 @@ struct Result
     std::string layout;
     int views = 0;
     double bakeSeconds = 0.0;
-    std::size_t bytes = 0;    ///< the .relief file (deflated, version 3)
+    std::size_t bytes = 0;    ///< the .relief file (deflated, the current version)
     std::size_t gpuBytes = 0; ///< the imposter's textures on the GPU (ReliefImposter::getTextureBytes)
     std::map<int, FidelitySummary> bySize;
 };

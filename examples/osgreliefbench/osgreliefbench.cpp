@@ -971,7 +971,7 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
     });
     cl.value("--hull-views", "<N>", "--fidelity: 6, 10 or 18 hull views instead of the default",
              integer("--hull-views", 6, 18, opt.fid.bake.hullViews));
-    cl.flag("--no-carve", "--fidelity: bake hulls without their carve (BakeOptions::carveResolution 0)", [&] { opt.fid.bake.carveResolution = 0; });
+    cl.flag("--no-carve", "--fidelity: bake hulls without their carve and cover (BakeOptions::carveResolution 0)", [&] { opt.fid.bake.carveResolution = 0; });
     cl.value("--depth-res", "<N>", "--fidelity: height texels per side instead of the default",
              integer("--depth-res", 1, 8192, opt.fid.bake.depthResolution));
     cl.value("--color-res", "<N>", "--fidelity: colour texels per side instead of the default",

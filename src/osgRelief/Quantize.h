@@ -26,7 +26,7 @@ inline std::uint16_t depthUnorm16(float h, bool up)
 }
 
 /** The hull's carve of one height texel (ReliefView::carve): how far below the texel's height
-  * `h` (as drawn: 16-bit, rounded up) the deepest sample in its square lies, in whole steps of
+  * `h` (as drawn: 16-bit, rounded up) the nearest sample in its square (one sample wider) lies, in whole steps of
   * `step` (one texel of lateral size in the view's w), rounded down so that the carve stays above
   * what the texel holds; at most 254 steps; 255 where the square holds nothing. */
 inline std::uint8_t carveCode(float h, float own, double step)
@@ -49,6 +49,28 @@ inline float carveDepth(std::uint8_t code, std::uint16_t h16, double step)
 {
     if (code == 255) return 0.0f;
     return float(std::max(0.0, double(h16) / 65535.0 - double(code) * step));
+}
+
+/** The hull's cover (ReliefView::cover) of a w x h view: whether sub-square (gx, gy) is covered,
+  * counted 4 per height texel each way (bit 4 b + a of texel (gx / 4, gy / 4) for a = gx mod 4,
+  * b = gy mod 4; relief.frag's coveredCell). Clamped to the edge texels, as the shader fetches. */
+inline bool coveredSub(const std::uint16_t* cover, int w, int h, long gx, long gy)
+{
+    gx = std::clamp(gx, 0L, 4L * w - 1);
+    gy = std::clamp(gy, 0L, 4L * h - 1);
+    return (cover[std::size_t(gy / 4) * std::size_t(w) + std::size_t(gx / 4)] >> (4 * (gy % 4) + gx % 4)) & 1u;
+}
+
+/** Whether normalized (u, v) lies in a covered sub-square, or (margin m) within m sub-squares of
+  * one: the cover is exact to half a bake sample (the baker's samples are 1 to 4 per texel, so one
+  * sub-square or less). */
+inline bool coveredAt(const std::uint16_t* cover, int w, int h, double u, double v, int margin = 0)
+{
+    const long gx = long(std::floor(std::clamp(u, -1.0, 2.0) * 4.0 * w)), gy = long(std::floor(std::clamp(v, -1.0, 2.0) * 4.0 * h));
+    for (long dy = -margin; dy <= margin; ++dy)
+        for (long dx = -margin; dx <= margin; ++dx)
+            if (coveredSub(cover, w, h, gx + dx, gy + dy)) return true;
+    return false;
 }
 
 /** A normal component as 8-bit signed normalized (OpenGL's decode: max(c / 127, -1)). */

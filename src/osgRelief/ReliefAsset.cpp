@@ -32,7 +32,8 @@ namespace osgRelief {
 //         f32 shininess; then f32 x4 the part's one vertex colour
 //   VIEW  u32 index, u32 kind, f64 x16 world-to-normalized (column-major), u32 width, u32 height,
 //         f64 texel size, f64 max discrepancy, f64 radius epsilon, f64 inset, u32 parts (1 normals,
-//         2 radius, 4 colour, 8 surface, 16 vertex colour, 32 material index, 64 carve (version 4)),
+//         2 radius, 4 colour, 8 surface, 16 vertex colour, 32 material index, 64 carve (version 4),
+//         128 cover (version 5)),
 //         u32 colour width,
 //         u32 colour height,
 //         u32 normal width, u32 normal height (normals and surface; 0 = the height resolution)
@@ -43,8 +44,11 @@ namespace osgRelief {
 //   SURF  u32 index, surface depths (as the heights, rounded to nearest) at the normal resolution
 //   VCOL  u32 index, u8 RGB vertex colour + u8 material index, at the colour resolution
 //   MIDX  u32 index, u8 material index at the colour resolution (no vertex colours)
-//   CARV  u32 index, u8 unorm carve (a hull view's largest depth in each height texel's own
-//         square, rounded up) at the height resolution; version 4 only
+//   CARV  u32 index, u8 carve code (Quantize.h, carveCode: how many steps of one texel's lateral
+//         size the largest depth in a hull view's height texel's own square lies below its
+//         height, 255 empty) at the height resolution; version 4 and later
+//   COVR  u32 index, u16 cover (each height texel's 4 x 4 sub-squares that hold anything, bit
+//         4 b + a) at the height resolution; version 5 and later, only with CARV
 //   END   u32 CRC-32 of every byte before this chunk
 // Version 1 is version 2 without MATL, SURF, VCOL, the normal size and ASET flag bits 1 to 3.
 // Version 3: "OSGRLF\r\n", u32 3, then one chunk
@@ -55,15 +59,15 @@ namespace osgRelief {
 // prediction left + above - above left (modulo 2^bits, 0 outside the array), the residuals
 // stored as byte planes (every residual's low byte, then the next byte up), components one
 // after another. Planar faces give runs of zeros; deflate takes the rest.
-// Version 4 (written by default) is version 3 with the CARV part (parts bit 64) allowed; its
-// inflated content says 4 too.
+// Version 4 is version 3 with the CARV part (parts bit 64) allowed; its inflated content says 4
+// too. Version 5 (written by default) is version 4 with the COVR part (parts bit 128) allowed.
 namespace {
 
 const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
 constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u;
-constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4; ///< the first deflated version; the first with CARV
+constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4, kVersionCover = 5; ///< the first deflated version; with CARV; with COVR
 constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u,
-                        kHasCarve = 64u;
+                        kHasCarve = 64u, kHasCover = 128u;
 constexpr std::uint32_t kMaxMaterials = 256;
 constexpr std::uint32_t kMaxSize = 16384;
 constexpr std::uint32_t kMaxSource = 4096;
@@ -156,6 +160,7 @@ bool partLayout(const std::string& tag, const ReliefView& v, int depthSize, int 
     else if (tag == "SURF") l = {nw, nh, 1, depthSize};
     else if (tag == "MIDX") l = {cw, ch, 1, 1};
     else if (tag == "CARV") l = {hw, hh, 1, 1};
+    else if (tag == "COVR") l = {hw, hh, 1, 2};
     else return false;
     return true;
 }
@@ -318,9 +323,10 @@ bool ReliefMaterial::operator==(const ReliefMaterial& o) const
         vertexColor == o.vertexColor;
 }
 
-double ReliefView::solidTop(double u, double v) const
+double ReliefView::solidTop(double u, double v, int coverMargin) const
 {
     const double top = heights.sampleUV(u, v);
+    if (cover.size() == heights.size() && !detail::coveredAt(cover.data(), heights.width(), heights.height(), u, v, coverMargin)) return 0.0;
     if (carve.size() != heights.size()) return top;
     const int w = heights.width(), h = heights.height();
     const int i = std::clamp(int(std::floor(u * w)), 0, w - 1), j = std::clamp(int(std::floor(v * h)), 0, h - 1);
@@ -353,8 +359,8 @@ ReliefProjection ReliefView::projection() const
 
 namespace {
 
-// A version 2 file's bytes, or (filtered) the inflated content of a version 4 file. Version 2
-// has no carve: a hull written so draws without it (as wide as osgRelief 0.2 drew it).
+// A version 2 file's bytes, or (filtered) the inflated content of a version 5 file. Version 2
+// has no carve and no cover: a hull written so draws without them (as wide as osgRelief 0.2 drew it).
 std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWriteOptions& options, bool filtered)
 {
     Writer w;
@@ -401,7 +407,8 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
         const std::uint32_t parts = (v.normals.empty() ? 0u : kHasNormals) | (v.radius.empty() ? 0u : kHasRadius) |
             (v.colorRGBA.empty() ? 0u : kHasColor) | (v.surface.empty() ? 0u : kHasSurface) |
             (v.colorRGBA.empty() || v.vertexColorIndex.empty() ? 0u : kHasVertexColor) |
-            (v.colorRGBA.empty() || v.materialIndex.empty() ? 0u : kHasMaterialIndex) | (filtered && !v.carve.empty() ? kHasCarve : 0u);
+            (v.colorRGBA.empty() || v.materialIndex.empty() ? 0u : kHasMaterialIndex) | (filtered && !v.carve.empty() ? kHasCarve : 0u) |
+            (filtered && !v.carve.empty() && v.cover.size() == v.carve.size() ? kHasCover : 0u);
         std::size_t c = w.begin("VIEW");
         w.u32(i);
         w.u32(v.kind == ReliefProjection::Kind::Orthographic ? 0u : 1u);
@@ -486,6 +493,17 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
             w.bytes(v.carve.data(), v.carve.size());
             endPart("CARV", c);
         }
+        if (parts & kHasCover)
+        {
+            c = w.begin("COVR");
+            w.u32(i);
+            for (std::uint16_t bits : v.cover)
+            {
+                w.u8(std::uint8_t(bits & 0xffu));
+                w.u8(std::uint8_t(bits >> 8));
+            }
+            endPart("COVR", c);
+        }
     }
     const std::uint32_t crc = crc32(w.out.data(), w.out.size());
     const std::size_t c = w.begin("END ");
@@ -540,7 +558,7 @@ struct AssetParser
     struct Parts
     {
         bool view = false, heights = false, normals = false, radius = false, color = false, surface = false, vertexColor = false,
-             materialIndex = false, carve = false;
+             materialIndex = false, carve = false, cover = false;
         std::uint32_t flags = 0;
     };
     std::vector<Parts> seen;
@@ -619,7 +637,8 @@ struct AssetParser
                 if (!materials(r)) return false;
             }
             else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR" ||
-                     (version >= 2 && (tag == "SURF" || tag == "VCOL" || tag == "MIDX")) || (version >= kVersionCarve && tag == "CARV"))
+                     (version >= 2 && (tag == "SURF" || tag == "VCOL" || tag == "MIDX")) || (version >= kVersionCarve && tag == "CARV") ||
+                     (version >= kVersionCover && tag == "COVR"))
             {
                 r.field = "chunk '" + tag + "'";
                 const std::uint32_t index = r.u32("view index");
@@ -878,7 +897,7 @@ struct AssetParser
             else if (parts &
                      ~(version == 1 ? kHasNormals | kHasRadius | kHasColor
                                     : kHasNormals | kHasRadius | kHasColor | kHasSurface | kHasVertexColor | kHasMaterialIndex |
-                                          (version >= kVersionCarve ? kHasCarve : 0u)))
+                                          (version >= kVersionCarve ? kHasCarve : 0u) | (version >= kVersionCover ? kHasCover : 0u)))
                 r.fail("unknown parts 0x" + std::to_string(parts));
             else if ((parts & (kHasVertexColor | kHasMaterialIndex)) && !(parts & kHasColor))
                 r.fail("vertex colour or material index without the colour part");
@@ -1013,6 +1032,15 @@ struct AssetParser
                 r.at = r.n;
             }
         }
+        else if (tag == "COVR")
+        {
+            if (!claim(r, index, ps, &Parts::cover, kHasCover, "cover (COVR)", "cover")) return false;
+            if (expect(texels * 2, "u16"))
+            {
+                v.cover.resize(texels);
+                for (std::size_t t = 0; t < texels && r.error.empty(); ++t) v.cover[t] = r.u16("cover");
+            }
+        }
         else if (tag == "MIDX")
         {
             if (!claim(r, index, ps, &Parts::materialIndex, kHasMaterialIndex, "material index (MIDX)", "material index")) return false;
@@ -1065,6 +1093,7 @@ struct AssetParser
             if ((ps.flags & kHasVertexColor) && !ps.vertexColor) return fail(viewField(index, "vertex colour (VCOL)") + ": missing");
             if ((ps.flags & kHasMaterialIndex) && !ps.materialIndex) return fail(viewField(index, "material index (MIDX)") + ": missing");
             if ((ps.flags & kHasCarve) && !ps.carve) return fail(viewField(index, "carve (CARV)") + ": missing");
+            if ((ps.flags & kHasCover) && !ps.cover) return fail(viewField(index, "cover (COVR)") + ": missing");
             for (std::uint8_t m : asset.views[i].materialIndex)
                 if (m >= std::max<std::size_t>(1, asset.materials.size()))
                     return fail(viewField(index, "material index (MIDX)") + ": names material " + std::to_string(m) +
@@ -1211,6 +1240,10 @@ bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, const R
         if (!v.carve.empty() && v.carve.size() != v.heights.size())
             return refuse("carve: count " + std::to_string(v.carve.size()) + " differs from the texel count " +
                           std::to_string(v.heights.size()));
+        if (!v.cover.empty() && v.cover.size() != v.heights.size())
+            return refuse("cover: count " + std::to_string(v.cover.size()) + " differs from the texel count " +
+                          std::to_string(v.heights.size()));
+        if (!v.cover.empty() && v.carve.empty()) return refuse("cover: present without a carve (the imposter draws it only with one)");
         if (!v.surface.empty() && v.surface.size() != normalTexels)
             return refuse("surface: count " + std::to_string(v.surface.size()) + " differs from the normal texel count " +
                           std::to_string(normalTexels));

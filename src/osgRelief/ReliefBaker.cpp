@@ -291,6 +291,7 @@ struct Rendered
     Heightfield heights{1, 1};
     std::vector<float> surface; ///< hull views: the visible depth per texel
     std::vector<std::uint8_t> carve; ///< hull views: the largest depth in each height texel's own square
+    std::vector<std::uint16_t> cover; ///< hull views with a carve: each height texel's 4 x 4 covered sub-squares
     std::vector<glm::vec3> normals;
     std::vector<std::uint8_t> rgba, vci;
     int colorRes = 0;
@@ -357,7 +358,9 @@ void boxFilterColor(const std::uint8_t* color, const std::uint8_t* vci, const fl
 // above every sample of geometry under it (conservative: the hull never cuts into the mesh);
 // the largest depth over the texel's own square (what the view sees there, and the carve: the
 // solid drawn is w <= min(bilinear, own square's), as wide as the texels a thin part lies in)
-// and the normal of the sample that gives it. carveStep 0: no carve (r.carve left empty).
+// and the normal of the sample that gives it. With the carve also the cover: which of each
+// texel's 4 x 4 sub-squares overlap a sample that met anything (exact to half a sample, not
+// conservative). carveStep 0: neither (r.carve and r.cover left empty).
 void conservativeHeights(const float* depth, const float* normals, int n, int s, bool wantNormals, double carveStep, Rendered& r)
 {
     const int S = n * s;
@@ -409,6 +412,31 @@ void conservativeHeights(const float* depth, const float* normals, int n, int s,
     r.heights = Heightfield(n, n);
     r.surface.assign(std::size_t(n) * n, 0.0f);
     r.carve.assign(carve ? std::size_t(n) * n : 0, 0);
+    r.cover.assign(carve ? std::size_t(n) * n : 0, 0);
+    if (carve)
+    {
+        // Occupancy at the samples, not dilated: the cover's edge then lies half-way between a
+        // sample that met something and one that did not, within half a sample of the mesh's on
+        // either side. (Dilated by a sample, conservative, it widened thin parts by a sample on
+        // each side: an iron railing's worst coverage mismatch 10.5% against 2.7%.)
+        // Sub-square a of a texel spans [a / 4, (a + 1) / 4) of it: samples (a s) / 4 to
+        // ceil((a + 1) s / 4) - 1 of its s overlap it.
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i)
+            {
+                std::uint16_t bits = 0;
+                for (int b = 0; b < 4; ++b)
+                    for (int a = 0; a < 4; ++a)
+                    {
+                        bool any = false;
+                        for (int y = j * s + (b * s) / 4; !any && y <= j * s + ((b + 1) * s + 3) / 4 - 1; ++y)
+                            for (int x = i * s + (a * s) / 4; !any && x <= i * s + ((a + 1) * s + 3) / 4 - 1; ++x)
+                                any = depth[std::size_t(y) * S + x] > 0.0f;
+                        if (any) bits = std::uint16_t(bits | (1u << (4 * b + a)));
+                    }
+                r.cover[std::size_t(j) * n + i] = bits;
+            }
+    }
     if (wantNormals) r.normals.assign(std::size_t(n) * n, glm::vec3(0.0f));
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i)
@@ -810,6 +838,9 @@ std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<P
                     const std::size_t t = std::size_t(cj) * n + ci;
                     top = std::min(top, double(detail::carveDepth(r.carve[t], detail::depthUnorm16(r.heights.data()[t], true),
                                                                  detail::carveStep(plan[k].projection, n))));
+                    // The cover, to its half-sample exactness (a point beside a covered sub-square is the
+                    // part the cover's edge rounds away, not a part it leaves out).
+                    if (r.cover.size() == r.carve.size() && !detail::coveredAt(r.cover.data(), n, n, nq.x, nq.y, 1)) top = 0.0;
                 }
                 const double gap = (top - nq.z) * depthScale(k);
                 if (gap < inside)
@@ -906,7 +937,11 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         v.worldToNormalized = plan[k].projection.worldToNormalized();
         v.heights = r.heights;
         v.surface = std::move(r.surface);
-        if (o.carves()) v.carve = std::move(r.carve);
+        if (o.carves())
+        {
+            v.carve = std::move(r.carve);
+            v.cover = std::move(r.cover);
+        }
         v.normals = std::move(r.normals);
         v.normalWidth = v.normalHeight = r.normalRes;
         if (needRadius)
@@ -937,7 +972,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         rv.texelSize = v.texelSize;
         rv.maxDiscrepancy = v.maxDiscrepancy;
         rv.coverage = coverage;
-        rv.bytes = v.heights.size() * 4 + v.surface.size() * 4 + v.carve.size() + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size() +
+        rv.bytes = v.heights.size() * 4 + v.surface.size() * 4 + v.carve.size() + v.cover.size() * 2 + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size() +
             v.vertexColorIndex.size() + v.materialIndex.size();
         report.views.push_back(rv);
         asset.views.push_back(std::move(v));

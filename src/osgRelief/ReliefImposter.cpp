@@ -537,7 +537,8 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                 v.surface.size() != std::size_t(normalWidth(v)) * normalHeight(v) || normalWidth(v) != normalWidth(asset.views[0]) ||
                 normalHeight(v) != normalHeight(asset.views[0]) || v.vertexColorIndex.empty() != asset.views[0].vertexColorIndex.empty() ||
                 v.materialIndex.empty() != asset.views[0].materialIndex.empty() || v.carve.empty() != asset.views[0].carve.empty() ||
-                (!v.carve.empty() && v.carve.size() != v.heights.size()))
+                (!v.carve.empty() && v.carve.size() != v.heights.size()) || v.cover.empty() != asset.views[0].cover.empty() ||
+                (!v.cover.empty() && (v.cover.size() != v.heights.size() || v.carve.empty())))
             {
                 error =
                     "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
@@ -595,7 +596,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         geode->addDrawable(box.get());
         osg::StateSet* ss = geode->getOrCreateStateSet();
         const int W = first.heights.width(), H = first.heights.height();
-        std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces, carves;
+        std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces, carves, covers;
         osg::ref_ptr<osg::Uniform> rows = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelRow", detail::kPyramidLevelCap);
         int levels = 1;
         // Vertex colours in any view: every view's vertex-colour layer is RGBA8.
@@ -666,6 +667,19 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                 std::copy(view.carve.begin(), view.carve.end(), image->data());
                 carves.push_back(image);
             }
+            if (hull && !view.cover.empty())
+            {
+                // The cover: each texel's 16 bits as RG8 (low byte red), fetched at its texel.
+                osg::ref_ptr<osg::Image> image = new osg::Image;
+                image->allocateImage(W, H, 1, GL_RG, GL_UNSIGNED_BYTE);
+                image->setInternalTextureFormat(GL_RG8);
+                for (std::size_t t = 0; t < view.cover.size(); ++t)
+                {
+                    image->data()[2 * t] = std::uint8_t(view.cover[t] & 0xffu);
+                    image->data()[2 * t + 1] = std::uint8_t(view.cover[t] >> 8);
+                }
+                covers.push_back(image);
+            }
         }
         ss->setTextureAttribute(0, layered(heights, false, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_height", 0));
@@ -703,6 +717,12 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                 ss->setTextureAttribute(8, layered(carves, false, false).get());
                 ss->addUniform(new osg::Uniform("osgRelief_carve", 8));
                 ss->setDefine("OSGRELIEF_CARVE");
+            }
+            if (!covers.empty())
+            {
+                ss->setTextureAttribute(9, layered(covers, false, false).get());
+                ss->addUniform(new osg::Uniform("osgRelief_cover", 9));
+                ss->setDefine("OSGRELIEF_COVER");
             }
             osg::ref_ptr<osg::Uniform> toN = new osg::Uniform(osg::Uniform::FLOAT_MAT4, "osgRelief_viewToNormalized", int(group.size()));
             osg::ref_ptr<osg::Uniform> toL = new osg::Uniform(osg::Uniform::FLOAT_MAT4, "osgRelief_viewToLocal", int(group.size()));
