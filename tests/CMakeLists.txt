@@ -144,7 +144,7 @@ if(OSGRELIEF_BUILD_BENCHMARKS)
 # corpus; without it, said, the archetype alone) and one archetype, at 2x2 samples, and the
 # mesh against itself exact; every figure finite.
 add_test(NAME bench_fidelity_quick
-         COMMAND osgreliefbench --fidelity --quick --corpus ${PROJECT_BINARY_DIR}/corpus --check
+         COMMAND osgreliefbench --fidelity --quick --floor --corpus ${PROJECT_BINARY_DIR}/corpus --check
                  --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.md --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.csv
                  --pictures ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick)
 set_tests_properties(bench_fidelity_quick PROPERTIES LABELS bench TIMEOUT 600 COST 100)

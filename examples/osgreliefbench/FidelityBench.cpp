@@ -54,6 +54,7 @@ struct Result
     std::size_t bytes = 0;    ///< the .relief file (deflated, the current version)
     std::size_t gpuBytes = 0; ///< the imposter's textures on the GPU (ReliefImposter::getTextureBytes)
     std::map<int, FidelitySummary> bySize;
+    FidelitySummary floor; ///< --floor: the mesh at S x S against itself at 2S x 2S (directions empty without)
 };
 
 std::string num(double v, int precision)
@@ -307,6 +308,14 @@ int runFidelity(const FidelityBenchOptions& opt)
         meters[size] = new FidelityMeter(ctx.get(), fo);
     }
     const int mainSize = std::find(opt.sizes.begin(), opt.sizes.end(), 200) != opt.sizes.end() ? 200 : opt.sizes.front();
+    osg::ref_ptr<FidelityMeter> finer; // --floor: the main size at twice the samples
+    if (opt.floor)
+    {
+        FidelityOptions fo = meters[mainSize]->options();
+        fo.supersample = 2 * opt.supersample;
+        fo.depth = false;
+        finer = new FidelityMeter(ctx.get(), fo);
+    }
 
     std::vector<Result> results;
     bool finite = true, selfCheck = true;
@@ -360,6 +369,27 @@ int runFidelity(const FidelityBenchOptions& opt)
             selfCheck = self.worstCoverageMismatch == 0.0 && std::isinf(self.worstPsnr);
             selfCheckText = "self-check (" + r.model.name + " against itself, 14 directions): coverage mismatch " +
                 num(100.0 * self.worstCoverageMismatch, 4) + "% worst, PSNR " + num(self.worstPsnr, 1) + " dB worst";
+        }
+        if (finer.valid())
+        {
+            // The floor: the mesh sampled S x S against the mesh sampled 2S x 2S.
+            FidelityMeter& coarse = *meters[mainSize];
+            const osg::BoundingSphere bs = FidelityMeter::frame(mesh.get());
+            const std::vector<osg::Vec3d> dirs = coarse.options().directions.empty() ? fidelityDirections() : coarse.options().directions;
+            std::vector<FidelityImage> fine;
+            for (const osg::Vec3d& d : dirs) fine.push_back(finer->shoot(mesh.get(), bs, d));
+            finer->release(mesh.get());
+            for (std::size_t k = 0; k < dirs.size(); ++k)
+            {
+                FidelityFigures f = FidelityMeter::compare(fine[k], coarse.shoot(mesh.get(), bs, dirs[k]), 2.0 * bs.radius());
+                f.direction = dirs[k];
+                r.floor.directions.push_back(f);
+            }
+            // (Not released on `coarse`: its measure below draws the mesh again and releases it at its
+            // end; a node released on a meter and then drawn by it again crashed llvmpipe.)
+            r.floor.summarise();
+            std::cerr << "osgreliefbench:   " << r.model.name << ": floor (the mesh at " << opt.supersample << "x" << opt.supersample
+                      << " against " << 2 * opt.supersample << "x" << 2 * opt.supersample << "): " << r.floor.text() << "\n";
         }
         for (int size : opt.sizes)
         {
@@ -445,6 +475,25 @@ int runFidelity(const FidelityBenchOptions& opt)
            << num(100.0 * s.worstCoverageMismatch, 2) << " | " << num(s.medianP99, 0) << " | " << num(100.0 * s.medianDepthError, 2)
            << " | " << num(s.medianInteriorPsnr, 1) << " | " << num(100.0 * s.medianEdgeShare, 0) << " | "
            << directionName(s.directions[s.worstDirection].direction) << " |\n";
+    }
+    if (finer.valid())
+    {
+        md << "\nThe measure's floor at D = " << mainSize << " px (--floor): each mesh at " << opt.supersample << "x" << opt.supersample
+           << " samples against itself at " << 2 * opt.supersample << "x" << 2 * opt.supersample
+           << ", coverage mismatch % and PSNR dB (median / worst direction): what sampling alone gives, beside the imposter's "
+           << "coverage mismatch %.\n\n"
+           << "| model | floor coverage mismatch % | floor PSNR dB | imposter's coverage mismatch % |\n|---|---|---|---|\n";
+        for (const Result& r : results)
+        {
+            if (r.floor.directions.empty()) continue;
+            auto it = r.bySize.find(mainSize);
+            md << "| " << r.model.name << " | " << num(100.0 * r.floor.medianCoverageMismatch, 2) << " / "
+               << num(100.0 * r.floor.worstCoverageMismatch, 2) << " | " << num(r.floor.medianPsnr, 1) << " / " << num(r.floor.worstPsnr, 1)
+               << " | "
+               << (it == r.bySize.end() ? std::string("failed")
+                                        : num(100.0 * it->second.medianCoverageMismatch, 2) + " / " + num(100.0 * it->second.worstCoverageMismatch, 2))
+               << " |\n";
+        }
     }
     md << "\nWhole run: " << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s.\n";
     std::cout << md.str() << std::flush;

@@ -26,6 +26,10 @@ struct FidelityBenchOptions
     bool debugViews = false;         ///< the imposter shows which view colours each pixel (ReliefImposter::setOutputView)        ///< a picture of every direction, not only the worst
     bool offGrid = false;            ///< the 14 directions turned off the axes (fidelityDirectionsOffGrid)
     bool check = false;              ///< exit 1 unless every figure is finite and the self-check holds
+    /** Also the measure's own floor per model: the mesh at supersample x supersample against the
+      * mesh at twice that, from the same directions: how far the reference itself is from a finer
+      * one (an imposter drawn at the reference's samples can still come closer to it). */
+    bool floor = false;
 };
 
 int runFidelity(const FidelityBenchOptions& options);

@@ -980,6 +980,8 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
     cl.value("--pictures", "<DIR>", "--fidelity: per model, its worst direction: mesh | imposter | difference x4", text(opt.fid.pictures));
     cl.flag("--all-pictures", "--fidelity, with --pictures: every direction", [&] { opt.fid.allPictures = true; });
     cl.flag("--debug-views", "--fidelity: the imposter shows which of its views colours each pixel", [&] { opt.fid.debugViews = true; });
+    cl.flag("--floor", "--fidelity: also each mesh at S x S against itself at 2S x 2S samples (the measure's own floor)",
+            [&] { opt.fid.floor = true; });
     cl.flag("--off-grid", "--fidelity: the 14 directions turned off the axes (23 degrees about z, 17 about x)",
             [&] { opt.fid.offGrid = true; });
 }
