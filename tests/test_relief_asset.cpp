@@ -906,4 +906,13 @@ TEST(ReliefAsset, TheCoverRoundTripsInVersion5AndVersion4FilesStillRead)
     EXPECT_FALSE(writeReliefAsset(alone, (dir.path / "alone.relief").string(), error));
     EXPECT_NE(error.find("cover: present without a carve"), std::string::npos) << error;
     EXPECT_FALSE(std::filesystem::exists(dir.path / "alone.relief"));
+    // The same check the .osgb serializer makes; the encoder itself drops nothing: what it was
+    // given fails to read back, naming the cover.
+    EXPECT_NE(validateReliefAsset(wrong).find("view 1 cover: count 119"), std::string::npos) << validateReliefAsset(wrong);
+    EXPECT_TRUE(validateReliefAsset(a).empty()) << validateReliefAsset(a);
+    const std::vector<std::uint8_t> wrongBytes = encodeReliefAsset(wrong), aloneBytes = encodeReliefAsset(alone);
+    EXPECT_FALSE(parseReliefAsset(wrongBytes.data(), wrongBytes.size(), "wrong.relief", bad, error));
+    EXPECT_NE(error.find("wrong.relief"), std::string::npos) << error;
+    EXPECT_FALSE(parseReliefAsset(aloneBytes.data(), aloneBytes.size(), "alone.relief", bad, error));
+    EXPECT_NE(error.find("cover"), std::string::npos) << error;
 }

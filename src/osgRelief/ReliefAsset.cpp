@@ -408,7 +408,7 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
             (v.colorRGBA.empty() ? 0u : kHasColor) | (v.surface.empty() ? 0u : kHasSurface) |
             (v.colorRGBA.empty() || v.vertexColorIndex.empty() ? 0u : kHasVertexColor) |
             (v.colorRGBA.empty() || v.materialIndex.empty() ? 0u : kHasMaterialIndex) | (filtered && !v.carve.empty() ? kHasCarve : 0u) |
-            (filtered && !v.carve.empty() && v.cover.size() == v.carve.size() ? kHasCover : 0u);
+            (filtered && !v.cover.empty() ? kHasCover : 0u);
         std::size_t c = w.begin("VIEW");
         w.u32(i);
         w.u32(v.kind == ReliefProjection::Kind::Orthographic ? 0u : 1u);
@@ -1094,6 +1094,8 @@ struct AssetParser
             if ((ps.flags & kHasMaterialIndex) && !ps.materialIndex) return fail(viewField(index, "material index (MIDX)") + ": missing");
             if ((ps.flags & kHasCarve) && !ps.carve) return fail(viewField(index, "carve (CARV)") + ": missing");
             if ((ps.flags & kHasCover) && !ps.cover) return fail(viewField(index, "cover (COVR)") + ": missing");
+            if ((ps.flags & kHasCover) && !(ps.flags & kHasCarve))
+                return fail(viewField(index, "cover (COVR)") + ": present without a carve (CARV), which it goes with");
             for (std::uint8_t m : asset.views[i].materialIndex)
                 if (m >= std::max<std::size_t>(1, asset.materials.size()))
                     return fail(viewField(index, "material index (MIDX)") + ": names material " + std::to_string(m) +
@@ -1207,24 +1209,15 @@ bool checkReliefAssetTarget(const std::string& path, std::string& error)
     return true;
 }
 
-bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, const ReliefWriteOptions& options, std::string& error)
+std::string validateReliefAsset(const ReliefAsset& asset)
 {
-    if (!checkReliefAssetTarget(path, error)) return false;
     if (asset.materials.size() > kMaxMaterials)
-    {
-        error = path + ": " + std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials) +
-            "; nothing written";
-        return false;
-    }
+        return std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials);
     for (std::size_t i = 0; i < asset.views.size(); ++i)
     {
         const ReliefView& v = asset.views[i];
         const std::string bad = v.heights.validate();
-        auto refuse = [&](const std::string& what) {
-            error = path + ": view " + std::to_string(i) + " " + what + "; nothing written";
-            OSG_WARN << "osgRelief: " << error << std::endl;
-            return false;
-        };
+        auto refuse = [&](const std::string& what) { return "view " + std::to_string(i) + " " + what; };
         if (!bad.empty()) return refuse("heights: " + bad);
         const std::size_t normalTexels =
             v.normalWidth ? std::size_t(v.normalWidth) * std::size_t(std::max(0, v.normalHeight)) : v.heights.size();
@@ -1263,6 +1256,19 @@ bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, const R
         if (!v.colorRGBA.empty() && v.colorRGBA.size() != std::size_t(v.colorWidth) * v.colorHeight * 4)
             return refuse("colour: " + std::to_string(v.colorRGBA.size()) + " bytes for " + std::to_string(v.colorWidth) + "x" +
                           std::to_string(v.colorHeight) + " RGBA");
+    }
+    return std::string();
+}
+
+bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, const ReliefWriteOptions& options, std::string& error)
+{
+    if (!checkReliefAssetTarget(path, error)) return false;
+    const std::string bad = validateReliefAsset(asset);
+    if (!bad.empty())
+    {
+        error = path + ": " + bad + "; nothing written";
+        OSG_WARN << "osgRelief: " << error << std::endl;
+        return false;
     }
     const std::vector<std::uint8_t> bytes = encodeReliefAsset(asset, options);
     const std::string tmp = path + ".tmp." + std::to_string(::getpid());

@@ -57,6 +57,12 @@ bool checkAsset(const osgRelief::ReliefImposter& node) { return node.getAsset() 
 
 bool writeAsset(osgDB::OutputStream& os, const osgRelief::ReliefImposter& node)
 {
+    const std::string bad = osgRelief::validateReliefAsset(*node.getAsset());
+    if (!bad.empty())
+    {
+        OSG_WARN << "osgRelief::ReliefImposter serializer: Asset of '" << node.getName() << "': " << bad << "; not written" << std::endl;
+        return false;
+    }
     os.writeWrappedString(toBase64(osgRelief::encodeReliefAsset(*node.getAsset())));
     os << std::endl;
     return true;
