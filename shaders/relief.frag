@@ -91,7 +91,8 @@ float texel(int i, int j)
 // nothing (Quantize.h, carveCode).
 uniform sampler2DArray osgRelief_carve;
 float carveStep[VIEWS]; // one texel of each view's lateral size in its w (main sets them)
-bool gCarve = true;     // false: the solids without their carve (main's second cast)
+bool gCarve = true;     // false: the solids without their carve (main's last fallback cast)
+bool gCover = true;     // false: the carved solids without their cover (main's first fallback)
 
 // The carve of the texel whose square holds continuous texel coordinates p (texel i spans
 // x in [i - 0.5, i + 0.5]), clamped to the edge texels: the nearest the view sees there.
@@ -149,18 +150,23 @@ bool coveredCell(ivec2 c)
 // The first t at or after t where the ray (O, D) lies in a covered sub-square, stepping across
 // at most 16 empty ones (4 texels); INF where it runs past t1 first or straight down an empty
 // column (no lateral motion: D.x and D.y 0 or -0, whose crossings are INF). After the bound, the
-// t reached: the hull's cast goes on from there and comes back.
-float coverEnter(float t, float t1)
+// t reached: the hull's cast goes on from there and comes back. `across`: the texel-space axis of
+// the last sub-square side crossed, facing back along the ray ((0, 0) where none was): the
+// normal of the wall the hull has there.
+float coverEnter(float t, float t1, out vec2 across)
 {
     vec2 o = (O.xy + 0.5) * 4.0, d = D.xy * 4.0;
+    across = vec2(0.0);
     for (int step = 0; step < 16; ++step)
     {
         if (t > t1) return INF;
         vec2 g = o + t * d;
         ivec2 c = ivec2(cellAhead(g.x, d.x), cellAhead(g.y, d.y));
         if (coveredCell(c)) return t;
-        float tn = min(crossingT(o.x, d.x, float(d.x > 0.0 ? c.x + 1 : c.x)), crossingT(o.y, d.y, float(d.y > 0.0 ? c.y + 1 : c.y)));
+        float tx = crossingT(o.x, d.x, float(d.x > 0.0 ? c.x + 1 : c.x)), ty = crossingT(o.y, d.y, float(d.y > 0.0 ? c.y + 1 : c.y));
+        float tn = min(tx, ty);
         if (!(tn < INF)) return INF;
+        across = tx <= ty ? vec2(d.x > 0.0 ? -1.0 : 1.0, 0.0) : vec2(0.0, d.y > 0.0 ? -1.0 : 1.0);
         t = max(t, tn);
     }
     return t > t1 ? INF : t;
@@ -473,13 +479,18 @@ vec3 viewPoint(int k, vec3 local) { return (osgRelief_viewToNormalized[k] * vec4
 vec3 viewDirection(int k, vec3 local) { return (osgRelief_viewToNormalized[k] * vec4(local, 0.0)).xyz; }
 
 // The first t in [t0, t1] where the local ray lo + t ld lies inside every view's solid; INF if
-// none. `owner`: the view whose search gave the last advance (the hull's surface is its there).
+// none. `owner`: the view whose search gave the last advance (the hull's surface is its there);
+// `wall`: where that advance was the cover's, the local normal of the side of the owner's empty
+// column the ray came through, else (0, 0, 0) (the surface is the owner's heights).
 // The views are visited in turn, steep ones first (their searches are short, the others mostly
 // confirm); a view outside its solid at t moves t to where the ray enters it; the ray has hit
 // when every view in a row finds t inside. Bounded: each view at most a few times.
 vec3 hullO[VIEWS], hullD[VIEWS]; // each view's ray in its texel space, for useView
-float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner)
+bool gCoverMoved = false; // whether the last hullCast moved on through an empty sub-square
+float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wall)
 {
+    wall = vec3(0.0);
+    gCoverMoved = false;
     ivec2 sz = fieldSize();
     int order[VIEWS];
     float steep[VIEWS];
@@ -507,19 +518,24 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner)
         {
             float tk = search(t, t1);
             if (!(tk < INF) || !(at(tk).z > GROUND)) return INF;
-            if (tk > t) { t = tk; owner = k; }
+            if (tk > t) { t = tk; owner = k; wall = vec3(0.0); }
             insideInARow = 1;
         }
 #ifdef OSGRELIEF_COVER
         // Inside the heights' solid but in a column of this view that holds nothing: on to the
         // next covered sub-square along the ray, and this view again from there (not in the
-        // cast without the carve, main's second).
-        float tc = gCarve ? coverEnter(t, t1) : t;
+        // casts main falls back to).
+        vec2 across = vec2(0.0);
+        float tc = gCarve && gCover ? coverEnter(t, t1, across) : t;
         if (!(tc < INF)) return INF;
         if (tc > t)
         {
             t = tc;
             owner = k;
+            gCoverMoved = true;
+            // The side's normal: the gradient of the texel coordinate it keeps constant.
+            mat4 m = osgRelief_viewToNormalized[k];
+            wall = normalize(across.x * vec3(m[0][0], m[1][0], m[2][0]) + across.y * vec3(m[0][1], m[1][1], m[2][1]));
             insideInARow = 0;
             continue;
         }
@@ -786,10 +802,10 @@ ivec2 cliffTop(ivec2 cell, float c00, float c10, float c01, float c11, ivec2 sz)
 // depth is; the normal is then the hull's own.
 // And the surface a view sees there must be the hull's surface: its normal agrees with the
 // hull's (at an edge of the mesh a view seeing the next face lies within the tolerance too).
-int chooseView(vec3 localHit, vec3 toEye, int owner, out float chosenError)
+int chooseView(vec3 localHit, vec3 toEye, int owner, vec3 wall, out float chosenError)
 {
     ivec2 sz = fieldSize();
-    vec3 hullN = viewSurfaceNormal(owner, localHit);
+    vec3 hullN = dot(wall, wall) > 0.0 ? wall : viewSurfaceNormal(owner, localHit);
     int chosen = owner;
     float best = -1e30;
     chosenError = 1e30;
@@ -968,7 +984,8 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
         vec3 so = localHit + normalize(lightLocal) * texelLocal;
         float s0, s1;
         int ignored;
-        if (clipUnitBox(viewPoint(0, so), viewDirection(0, lightLocal), 0.0, s0, s1) && hullCast(so, lightLocal, s0, s1, ignored) < INF) lit = 0.0;
+        vec3 ignoredWall;
+        if (clipUnitBox(viewPoint(0, so), viewDirection(0, lightLocal), 0.0, s0, s1) && hullCast(so, lightLocal, s0, s1, ignored, ignoredWall) < INF) lit = 0.0;
 #else
         vec4 Ys = osgRelief_toNormalized * vec4(localHit, 1.0), Zs = osgRelief_toNormalized * vec4(lightLocal, 0.0);
         vec3 sd = (Zs.xyz * Ys.w - Ys.xyz * Zs.w) / (Ys.w * Ys.w);
@@ -1055,31 +1072,57 @@ void main()
     float t0, t1;
     if (!clipUnitBox(viewPoint(0, lo), viewDirection(0, ld), 0.0, t0, t1)) discard;
     int owner;
-    float t = hullCast(lo, ld, t0, t1, owner);
+    vec3 wall;
+    float t = hullCast(lo, ld, t0, t1, owner, wall);
     if (!(t < INF)) discard;
     vec3 localHit = lo + t * ld;
     // Towards the eye: along the ray back (perspective) or the view direction (orthographic).
     vec3 toEye = normalize(ortho ? (gl_ModelViewMatrixInverse * vec4(0.0, 0.0, 1.0, 0.0)).xyz : -ld);
     float chosenError;
-    int chosen = chooseView(localHit, toEye, owner, chosenError);
+    // A hit the cover exposed (the cast went on through an empty sub-square to reach it) counts
+    // as seen only within a quarter of a view's tolerance, half a texel: the cover resolves the
+    // solid four times finer than the heights, and in a gap it opens (between a radiator's
+    // fins) a view that looks across sees the next fin within the whole tolerance.
+    const float coverSeen = 0.25;
+    bool exposed = gCoverMoved;
+    int chosen = chooseView(localHit, toEye, owner, wall, chosenError);
 #ifdef OSGRELIEF_CARVE
-    if (!(chosenError <= 1.0))
+    if (!(chosenError <= (exposed ? coverSeen : 1.0)))
     {
-        // The carve only narrows what the views see: a hit no view sees (the sides of a
-        // hollow it opens, between a radiator's fins) would take the hull's own normal there,
-        // flat where the solid is cut and lit, where the mesh shows something else. There the
-        // hit of the solids without the carve, shaded as before it (doc/design.md, "The hull's
+        // The carve and the cover only narrow what the views see: a hit no view sees (the sides
+        // of a hollow they open, between a radiator's fins) would take the hull's own normal
+        // there, flat where the solid is cut and lit, where the mesh shows something else. There
+        // the hit of the solids without the cover, where a view sees that one; else that of the
+        // solids without the carve either, shaded as before them (doc/design.md, "The hull's
         // heights are conservative"); where those miss, the carved hit.
-        gCarve = false;
-        int plainOwner;
-        float tp = hullCast(lo, ld, t0, t1, plainOwner);
-        gCarve = true;
-        if (tp < INF)
+#ifdef OSGRELIEF_COVER
+        const int firstFallback = 0;
+#else
+        const int firstFallback = 1;
+#endif
+        for (int stage = firstFallback; stage < 2; ++stage)
         {
-            t = tp;
-            owner = plainOwner;
-            localHit = lo + tp * ld;
-            chosen = chooseView(localHit, toEye, owner, chosenError);
+            gCover = false;
+            gCarve = stage == 0;
+            int fallbackOwner;
+            vec3 fallbackWall;
+            float tf = hullCast(lo, ld, t0, t1, fallbackOwner, fallbackWall);
+            gCarve = true;
+            gCover = true;
+            if (!(tf < INF)) continue;
+            vec3 fallbackHit = lo + tf * ld;
+            float fallbackError;
+            int fallbackChosen = chooseView(fallbackHit, toEye, fallbackOwner, fallbackWall, fallbackError);
+            if (fallbackError <= 1.0 || stage == 1)
+            {
+                t = tf;
+                owner = fallbackOwner;
+                wall = fallbackWall;
+                localHit = fallbackHit;
+                chosen = fallbackChosen;
+                chosenError = fallbackError;
+                break;
+            }
         }
     }
 #endif
@@ -1122,12 +1165,13 @@ void main()
         // Glass: what lies behind it inside the object, blended under it as the mesh blends it.
         float tb = leaveSheet(lo, ld, t, t1);
         int behindOwner;
-        float t2 = tb < INF ? hullCast(lo, ld, tb, t1, behindOwner) : INF;
+        vec3 behindWall;
+        float t2 = tb < INF ? hullCast(lo, ld, tb, t1, behindOwner, behindWall) : INF;
         if (t2 < INF)
         {
             vec3 behindLocal = lo + t2 * ld;
             float behindError;
-            int behindChosen = chooseView(behindLocal, toEye, behindOwner, behindError);
+            int behindChosen = chooseView(behindLocal, toEye, behindOwner, behindWall, behindError);
             Shaded behind = shadeHit(lo, ld, behindLocal, viewPoint(0, behindLocal), behindOwner, behindChosen, behindError,
                                      localX, localY, noFootprint, noFootprint);
             // Only an opaque surface behind: one whose terms are glass again is a surface every

@@ -497,6 +497,46 @@ TEST(Hull, ACarveKeepsThinBarsThinAndTheMeshInside)
     }
 }
 
+TEST(Hull, WhatTheCoverOpensIsShadedFromAViewThatSeesIt)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A radiator: a block and forty fins a texel thick (at 128^2) with a texel between them.
+    // The cover opens the gaps; a view that looks across them sees the next fin within its
+    // two-texel tolerance, so what the cover exposes counts as seen only within a quarter of it
+    // (else the hit of the solids without the cover shades the pixel).
+    osg::ref_ptr<osg::Geode> radiator = new osg::Geode;
+    radiator->getOrCreateStateSet()->setAttribute(material().get());
+    radiator->addDrawable(boxGeometry({0, 0, 0}, {1.2f, 0.3f, 0.3f}, false).get());
+    const float texel = 1.2f / 128;
+    for (int k = 0; k < 40; ++k)
+    {
+        const float x = 0.02f + k * 2 * texel;
+        radiator->addDrawable(boxGeometry({x, 0.02f, 0.3f}, {x + texel, 0.28f, 0.6f}, false).get());
+    }
+    Baked plain = bake(ctx.get(), radiator.get(), 128, BakeLayout::Hull, 0), carved = bake(ctx.get(), radiator.get(), 128, BakeLayout::Hull, 1);
+    ASSERT_EQ(carved.asset.views[0].cover.size(), carved.asset.views[0].heights.size());
+    FidelityOptions o;
+    o.diameter = 200;
+    o.supersample = 4;
+    o.depth = false;
+    o.directions = {osg::Vec3d(0.577, -0.577, 0.577), osg::Vec3d(-0.577, 0.577, 0.577), osg::Vec3d(0.577, 0.577, -0.577)};
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary p = meter->measure(radiator.get(), plain.imposter.get());
+    const FidelitySummary c = meter->measure(radiator.get(), carved.imposter.get());
+    for (std::size_t d = 0; d < o.directions.size(); ++d)
+    {
+        std::cout << "direction " << d << ": PSNR " << p.directions[d].psnr << " dB plain, " << c.directions[d].psnr
+                  << " dB carved and covered; coverage mismatch " << 100 * p.directions[d].coverageMismatch << " / "
+                  << 100 * c.directions[d].coverageMismatch << "%" << std::endl;
+        // Measured +5.8, +6.7 and +8.3 dB, coverage mismatch 0.19 -> 0.07, 0.28 -> 0.11 and
+        // 0.22 -> 0.08%; with every exposed hit shaded from the uncovered solid instead, +1.7,
+        // +2.1 and +5.9 dB.
+        EXPECT_GT(c.directions[d].psnr, p.directions[d].psnr + 3.0) << "direction " << d;
+        EXPECT_LT(c.directions[d].coverageMismatch, 0.7 * p.directions[d].coverageMismatch) << "direction " << d;
+    }
+}
+
 TEST(Layouts, EveryViewOfASixViewBakeDrawsAtTheSwitchSize)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
