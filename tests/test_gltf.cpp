@@ -391,4 +391,7 @@ TEST(Gltf, FuzzRegressionsGiveErrorsNotCrashes)
     r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/bin-chunk-past-the-end.glb").string());
     EXPECT_NE(r.message().find("glb chunk 1 at offset 664: length 56 runs past the end of the data (724 bytes)"), std::string::npos)
         << r.message();
+    // An accessor count no buffer holds: refused by its byte range before anything is allocated.
+    r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/accessor-count-beyond-its-buffer.gltf").string());
+    EXPECT_NE(r.message().find("POSITION: accessor 0 needs"), std::string::npos) << r.message();
 }

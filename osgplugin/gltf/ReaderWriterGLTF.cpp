@@ -241,10 +241,12 @@ private:
         if (!isFloat && !(allowNormalized && acc.normalized))
             fail(field + ": accessor " + std::to_string(a) + " has component type " + componentName(acc.componentType) +
                  (allowNormalized ? ", expected FLOAT or a normalized integer type" : ", expected FLOAT"));
-        std::vector<float> out(acc.count * std::size_t(components), 1.0f);
+        // The byte range is checked before anything is allocated: a count the buffer cannot hold
+        // is refused by name, not attempted.
         const std::uint8_t* base;
         std::size_t stride;
         bytesOf(acc, a, field, base, stride);
+        std::vector<float> out(acc.count * std::size_t(components), 1.0f);
         for (std::size_t e = 0; e < acc.count; ++e)
             for (int c = 0; c < have; ++c)
             {
