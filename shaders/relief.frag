@@ -643,8 +643,12 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
     // The mesh sets no material: it takes the one in force where it is drawn, OSG's default
     // (ambient and diffuse from the vertex colour) unless a parent sets another.
     if (inherit) colorMode = int(osgRelief_stateMaterial[0].y + 0.5);
+    // A part with no colours (alpha -1, BakeScene.cpp) that inherits draws with the GL state
+    // where it is drawn: the material as the driver holds it, the current colour as OSG's
+    // material set it.
+    bool noColor = inherit && fetchMaterial(materialIndex, 10).a < 0.0;
 #else
-    bool inherit = false, blend = false;
+    bool inherit = false, blend = false, noColor = false;
     int colorMode = 5, lighting = 0, textureMode = 0; // the albedo stands for ambient and diffuse
 #endif
     bool twoSided = (osgRelief_lightModel & 1) != 0;
@@ -653,11 +657,28 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
     vec4 c;
     vec3 secondary = vec3(0.0);
     bool lightingOn = lighting == 1 || (lighting == 0 && osgRelief_lighting != 0);
-    if (!lightingOn) c = vertexColor;
+    if (!lightingOn)
+    {
+        c = vertexColor;
+        if (noColor)
+        {
+            // What osg::Material::apply put in the current colour: its colour mode's term.
+            int i = colorMode == 1 ? 2 : colorMode == 3 ? 4 : colorMode == 4 ? 1 : 3;
+            c = colorMode == 3 ? vec4(osgRelief_stateMaterial[4].rgb, 1.0) : osgRelief_stateMaterial[i];
+        }
+    }
     else
     {
         Material m;
-        if (inherit)
+        if (noColor)
+        {
+            m.emission = back ? gl_BackMaterial.emission : gl_FrontMaterial.emission;
+            m.ambient = back ? gl_BackMaterial.ambient : gl_FrontMaterial.ambient;
+            m.diffuse = back ? gl_BackMaterial.diffuse : gl_FrontMaterial.diffuse;
+            m.specular = vec4((back ? gl_BackMaterial.specular : gl_FrontMaterial.specular).rgb, 1.0);
+            m.shininess = back ? gl_BackMaterial.shininess : gl_FrontMaterial.shininess;
+        }
+        else if (inherit)
         {
             int b = back ? 4 : 0;
             m.emission = osgRelief_stateMaterial[1 + b];
@@ -683,10 +704,13 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
             m.shininess = 0.0;
 #endif
         }
-        if (colorMode == 1 || colorMode == 5) m.ambient = vertexColor;
-        if (colorMode == 2 || colorMode == 5) m.diffuse = vertexColor;
-        if (colorMode == 3) m.specular = vertexColor;
-        if (colorMode == 4) m.emission = vertexColor;
+        if (!noColor)
+        {
+            if (colorMode == 1 || colorMode == 5) m.ambient = vertexColor;
+            if (colorMode == 2 || colorMode == 5) m.diffuse = vertexColor;
+            if (colorMode == 3) m.specular = vertexColor;
+            if (colorMode == 4) m.emission = vertexColor;
+        }
         vec4 primary;
         vec3 specularSum;
         lightPoint(n, eyePos, m, primary, specularSum);

@@ -317,6 +317,24 @@ TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
              return osg::ref_ptr<osg::Node>(geode(g.get()));
          }},
         {"no material: OSG's default, ambient and diffuse from the vertex colours", [&] { return withState(true, [](osg::StateSet*) {}); }},
+        // No colour array: fixed function draws with the current colour, which the material in
+        // force set (OBJ without MTL, STL, PLY: no material either, OSG's default in force).
+        {"no material, no colours: the material in force, OSG's default", [&] { return withState(false, [](osg::StateSet*) {}); }},
+        {"colour mode ambient and diffuse, no colours: the material's diffuse",
+         [&] {
+             return withState(false, [](osg::StateSet* s) {
+                 osg::ref_ptr<osg::Material> m = material();
+                 m->setColorMode(osg::Material::AMBIENT_AND_DIFFUSE);
+                 s->setAttribute(m.get());
+             });
+         }},
+        {"lighting off, a material, no colours: its diffuse",
+         [&] {
+             return withState(false, [](osg::StateSet* s) {
+                 s->setAttribute(material().get());
+                 s->setMode(GL_LIGHTING, osg::StateAttribute::OFF);
+             });
+         }},
         {"lighting off: the vertex colours as they are",
          [&] { return withState(true, [](osg::StateSet* s) { s->setMode(GL_LIGHTING, osg::StateAttribute::OFF); }); }},
         {"texture 0 modulating a material",
@@ -377,6 +395,7 @@ TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
         const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
         std::cout << c.name << ": " << s.text() << ", shading alone " << s.medianInteriorPsnr << " dB median" << std::endl;
         EXPECT_GE(s.medianPsnr, 40.0) << c.name;
+        EXPECT_GE(s.worstPsnr, 35.0) << c.name; // every side (a bare box's first one was 24 dB)
         EXPECT_GE(s.medianInteriorPsnr, 40.0) << c.name;
         EXPECT_LT(s.worstCoverageMismatch, 0.01) << c.name;
     }

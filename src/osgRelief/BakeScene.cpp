@@ -246,6 +246,24 @@ public:
                 vertexColor = false;
             }
         }
+        // No colour array: fixed function draws with the current colour, which the material in
+        // force set (osg::Material::apply: the term its colour mode names, the diffuse when off).
+        // A part with a material of its own gets that colour here; one that inherits gets alpha
+        // -1, which tells the imposter to take the material in force where it draws instead.
+        const bool hasColorArray =
+            g && g->getColorArray() && g->getColorArray()->getNumElements() > 0 && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
+        if (!hasColorArray)
+        {
+            if (m.inherit) m.vertexColor = glm::vec4(1.0f, 1.0f, 1.0f, -1.0f);
+            else
+                switch (m.colorMode)
+                {
+                case ReliefMaterial::ColorMode::Ambient: m.vertexColor = m.ambient[0]; break;
+                case ReliefMaterial::ColorMode::Specular: m.vertexColor = m.specular[0]; break;
+                case ReliefMaterial::ColorMode::Emission: m.vertexColor = m.emission[0]; break;
+                default: m.vertexColor = m.diffuse[0]; break;
+                }
+        }
         // Under lighting the vertex colour counts only through the colour mode (GL_COLOR_MATERIAL),
         // which for a part with no material of its own is the one in force where it is drawn
         // (OSG's default: ambient and diffuse).
@@ -286,7 +304,7 @@ public:
         ss->addUniform(new osg::Uniform("osgRelief_materialIndex", float(index)));
         ss->addUniform(new osg::Uniform("osgRelief_useVertexColor", vertexColor));
         ss->addUniform(
-            new osg::Uniform("osgRelief_vertexColor", osg::Vec4(m.vertexColor.r, m.vertexColor.g, m.vertexColor.b, m.vertexColor.a)));
+            new osg::Uniform("osgRelief_vertexColor", osg::Vec4(m.vertexColor.r, m.vertexColor.g, m.vertexColor.b, std::abs(m.vertexColor.a))));
         ss->addUniform(new osg::Uniform("osgRelief_useTexture", textured));
         ss->addUniform(new osg::Uniform("osgRelief_textureMode", int(m.texture)));
         ss->addUniform(new osg::Uniform("osgRelief_texture", 0));

@@ -158,6 +158,13 @@ struct FidelityMeter::Pass
         root->addChild(content.get());
         viewer.setSceneData(root.get());
         viewer.realize();
+        // One frame drawing an empty drawable first: the state a mesh meets in its first frame
+        // differs from every later one (llvmpipe gives a part without colours under OSG's
+        // default material an ambient of 0.8 in the first frame, 0.2 after), and a measure is of
+        // what a viewer shows over frames, not of the first.
+        osg::ref_ptr<osg::Geode> warm = new osg::Geode;
+        warm->addDrawable(new osg::Geometry);
+        draw(warm.get());
     }
 
     osg::ref_ptr<osg::LightSource> fill;
