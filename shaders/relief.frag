@@ -507,6 +507,7 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wal
     owner = order[0];
     float t = t0;
     int insideInARow = 0, q = 0;
+    vec2 wallAcross = vec2(0.0); // the side the last cover advance crossed, (0, 0) if none
     for (int step = 0; step < 4 * VIEWS * VIEWS && insideInARow < VIEWS; ++step)
     {
         int k = order[q];
@@ -518,7 +519,7 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wal
         {
             float tk = search(t, t1);
             if (!(tk < INF) || !(at(tk).z > GROUND)) return INF;
-            if (tk > t) { t = tk; owner = k; wall = vec3(0.0); }
+            if (tk > t) { t = tk; owner = k; wallAcross = vec2(0.0); }
             insideInARow = 1;
         }
 #ifdef OSGRELIEF_COVER
@@ -533,14 +534,18 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wal
             t = tc;
             owner = k;
             gCoverMoved = true;
-            // The side's normal: the gradient of the texel coordinate it keeps constant.
-            mat4 m = osgRelief_viewToNormalized[k];
-            wall = normalize(across.x * vec3(m[0][0], m[1][0], m[2][0]) + across.y * vec3(m[0][1], m[1][1], m[2][1]));
+            wallAcross = across;
             insideInARow = 0;
             continue;
         }
 #endif
         q = q + 1 == VIEWS ? 0 : q + 1;
+    }
+    if (wallAcross != vec2(0.0))
+    {
+        // The side's normal: the gradient of the owner's texel coordinate it keeps constant.
+        mat4 m = osgRelief_viewToNormalized[owner];
+        wall = normalize(wallAcross.x * vec3(m[0][0], m[1][0], m[2][0]) + wallAcross.y * vec3(m[0][1], m[1][1], m[2][1]));
     }
     return t; // every view inside (or the bound reached: the last point found)
 }
@@ -1120,7 +1125,8 @@ void main()
         // solids without the carve either, shaded as before them (doc/design.md, "The hull's
         // heights are conservative"); where those miss, the carved hit.
 #ifdef OSGRELIEF_COVER
-        const int firstFallback = 0;
+        // Without a cover advance the carved cast without the cover is the first one again.
+        int firstFallback = exposed ? 0 : 1;
 #else
         const int firstFallback = 1;
 #endif
