@@ -19,13 +19,6 @@ Heightfield::Heightfield(int width, int height, float fill)
     _heights.assign(std::size_t(width) * std::size_t(height), fill);
 }
 
-float Heightfield::clampedAt(int i, int j) const
-{
-    i = std::clamp(i, 0, _width - 1);
-    j = std::clamp(j, 0, _height - 1);
-    return at(i, j);
-}
-
 double Heightfield::sample(double x, double y) const
 {
     // Clamp before flooring so coordinates far outside (or huge) stay finite and in range.

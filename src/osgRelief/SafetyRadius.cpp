@@ -103,6 +103,31 @@ void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane& pl
     }
     lo = 2.0;
     hi = -1.0;
+    if (x0 == std::floor(x0) && x1 == std::floor(x1))
+    {
+        // Whole cells across (the walks' stretches are whole texels): neighbouring cells share
+        // their x ends, so each grid column's two values are taken once, not twice.
+        const int last = x1 > x0 ? cx1 + 1 : cx0;
+        const int W = f.width(), H = f.height();
+        const float* data = f.data().data();
+        for (int cy = cy0; cy <= cy1; ++cy)
+        {
+            const double ay = std::max(y0, double(cy)) - cy, by = std::min(y1, double(cy + 1)) - cy;
+            const double Y0 = cy + ay, Y1 = cy + by;
+            const float* row0 = data + std::size_t(std::clamp(cy, 0, H - 1)) * W;
+            const float* row1 = data + std::size_t(std::clamp(cy + 1, 0, H - 1)) * W;
+            const double p0 = plane.gy * Y0, p1 = plane.gy * Y1;
+            for (int x = cx0; x <= last; ++x)
+            {
+                const int xc = std::clamp(x, 0, W - 1);
+                const double h0 = row0[xc], d = row1[xc] - h0, px = plane.gx * x;
+                const double v0 = h0 + d * ay - (px + p0), v1 = h0 + d * by - (px + p1);
+                lo = std::min(std::min(lo, v0), v1);
+                hi = std::max(std::max(hi, v0), v1);
+            }
+        }
+        return;
+    }
     for (int cy = cy0; cy <= cy1; ++cy)
         for (int cx = cx0; cx <= cx1; ++cx)
         {
