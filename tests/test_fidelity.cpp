@@ -294,17 +294,17 @@ TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
         set(g->getOrCreateStateSet());
         return osg::ref_ptr<osg::Node>(geode(g.get()));
     };
+    auto withColorMode = [&](bool colors, osg::Material::ColorMode mode) {
+        return withState(colors, [mode](osg::StateSet* s) {
+            osg::ref_ptr<osg::Material> m = material();
+            m->setColorMode(mode);
+            s->setAttribute(m.get());
+        });
+    };
     const std::vector<Case> cases = {
         {"material: emission, ambient, diffuse, specular, shininess",
          [&] { return withState(false, [](osg::StateSet* s) { s->setAttribute(material().get()); }); }},
-        {"colour mode diffuse, per-vertex colours",
-         [&] {
-             return withState(true, [](osg::StateSet* s) {
-                 osg::ref_ptr<osg::Material> m = material();
-                 m->setColorMode(osg::Material::DIFFUSE);
-                 s->setAttribute(m.get());
-             });
-         }},
+        {"colour mode diffuse, per-vertex colours", [&] { return withColorMode(true, osg::Material::DIFFUSE); }},
         {"colour mode ambient and diffuse, one colour (as the AC3D reader sets it)",
          [&] {
              osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {2, 1, 0.6f}, false);
@@ -321,13 +321,7 @@ TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
         // force set (OBJ without MTL, STL, PLY: no material either, OSG's default in force).
         {"no material, no colours: the material in force, OSG's default", [&] { return withState(false, [](osg::StateSet*) {}); }},
         {"colour mode ambient and diffuse, no colours: the material's diffuse",
-         [&] {
-             return withState(false, [](osg::StateSet* s) {
-                 osg::ref_ptr<osg::Material> m = material();
-                 m->setColorMode(osg::Material::AMBIENT_AND_DIFFUSE);
-                 s->setAttribute(m.get());
-             });
-         }},
+         [&] { return withColorMode(false, osg::Material::AMBIENT_AND_DIFFUSE); }},
         {"lighting off, a material, no colours: its diffuse",
          [&] {
              return withState(false, [](osg::StateSet* s) {

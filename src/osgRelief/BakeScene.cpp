@@ -224,7 +224,8 @@ public:
             if (m.texture == ReliefMaterial::Texture::None) m.texture = ReliefMaterial::Texture::Modulate;
         }
         const osg::Geometry* g = d.asGeometry();
-        bool vertexColor = g && g->getColorArray() && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
+        const bool boundColors = g && g->getColorArray() && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
+        bool vertexColor = boundColors;
         // One colour for the whole part (an overall binding, or every vertex the same, as OSG's
         // AC3D reader makes them): it belongs to the material, no texture of colours is needed.
         if (vertexColor)
@@ -250,9 +251,7 @@ public:
         // force set (osg::Material::apply: the term its colour mode names, the diffuse when off).
         // A part with a material of its own gets that colour here; one that inherits gets alpha
         // -1, which tells the imposter to take the material in force where it draws instead.
-        const bool hasColorArray =
-            g && g->getColorArray() && g->getColorArray()->getNumElements() > 0 && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
-        if (!hasColorArray)
+        if (!boundColors || g->getColorArray()->getNumElements() == 0)
         {
             if (m.inherit) m.vertexColor = glm::vec4(1.0f, 1.0f, 1.0f, -1.0f);
             else
