@@ -1,4 +1,5 @@
 #version 120
+#extension GL_ARB_shader_texture_lod : enable
 // osgRelief: the bake's fragment shader: pass 0 writes the normal, pass 1 the texture colour,
 // the vertex colour with the material index, and the normal. GL's alpha functions: NEVER
 // 0x0200 .. ALWAYS 0x0207.
@@ -20,6 +21,54 @@ uniform bool osgRelief_normalize;
 varying vec3 osgRelief_n;
 varying vec4 osgRelief_c;
 varying vec2 osgRelief_tc;
+// bake_thin.geom, the lines-and-points pass: 1 for a triangle under two samples across, whose
+// texture 0 alpha is then the largest over the line of its points that fall in this sample
+// (thinAxis: a corner and the footprint's axis, in window coordinates; thinAt: each corner's
+// place on the axis; thinTc01, thinTc2: the corners' texture coordinates).
+varying float osgRelief_thin;
+varying vec4 osgRelief_thinAxis;
+varying vec3 osgRelief_thinAt;
+varying vec4 osgRelief_thinTc01;
+varying vec2 osgRelief_thinTc2;
+const int THIN_SAMPLES = 16;
+float thinAlpha()
+{
+    float s = dot(gl_FragCoord.xy - osgRelief_thinAxis.xy, osgRelief_thinAxis.zw);
+    vec3 at = osgRelief_thinAt;
+    s = clamp(s, min(at.x, min(at.y, at.z)), max(at.x, max(at.y, at.z)));
+    vec2 tc[3];
+    tc[0] = osgRelief_thinTc01.xy;
+    tc[1] = osgRelief_thinTc01.zw;
+    tc[2] = osgRelief_thinTc2;
+    // Where the level s crosses the triangle's edges: the ends of the line across it.
+    vec2 ends[2];
+    ends[0] = tc[0];
+    ends[1] = tc[0];
+    int found = 0;
+    for (int k = 0; k < 3; ++k)
+    {
+        int j = k == 2 ? 0 : k + 1;
+        float sk = at[k], sj = at[j];
+        if (found < 2 && s >= min(sk, sj) && s <= max(sk, sj))
+        {
+            float f = sj != sk ? (s - sk) / (sj - sk) : 0.0;
+            ends[found] = mix(tc[k], tc[j], f);
+            ++found;
+        }
+    }
+    if (found == 1) ends[1] = ends[0];
+    float a = 0.0;
+    for (int i = 0; i < THIN_SAMPLES; ++i)
+    {
+        vec2 tc = mix(ends[0], ends[1], (float(i) + 0.5) / float(THIN_SAMPLES));
+#ifdef GL_ARB_shader_texture_lod
+        a = max(a, texture2DLod(osgRelief_texture, tc, 0.0).a); // the finest level: a line has no footprint
+#else
+        a = max(a, texture2D(osgRelief_texture, tc).a);
+#endif
+    }
+    return a;
+}
 bool passes(float a)
 {
     if (osgRelief_alphaFunc == 0x0200) return false;
@@ -35,7 +84,7 @@ void main()
 {
     vec4 t = osgRelief_useTexture ? texture2D(osgRelief_texture, osgRelief_tc) : vec4(1.0);
     float a = osgRelief_alphaSource == 1 ? osgRelief_c.a : osgRelief_diffuseAlpha;
-    if (osgRelief_textureMode != 3) a *= t.a; // DECAL keeps the primary alpha
+    if (osgRelief_textureMode != 3) a *= osgRelief_useTexture && osgRelief_thin > 0.5 ? thinAlpha() : t.a; // DECAL keeps the primary alpha
     // Units 1 to 3, MODULATE: colour and alpha multiplied.
     vec4 u = vec4(1.0);
     if (osgRelief_useTexture1) u *= texture2D(osgRelief_texture1, osgRelief_tc1);

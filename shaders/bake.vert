@@ -6,6 +6,13 @@ varying vec3 osgRelief_n;
 varying vec4 osgRelief_c;
 varying vec2 osgRelief_tc;
 varying vec2 osgRelief_tc1, osgRelief_tc2, osgRelief_tc3;
+// Written by bake_thin.geom in the lines-and-points pass (a triangle under two samples across
+// and where its texture is to be read); 0 here.
+varying float osgRelief_thin;
+varying vec4 osgRelief_thinAxis;
+varying vec3 osgRelief_thinAt;
+varying vec4 osgRelief_thinTc01;
+varying vec2 osgRelief_thinTc2;
 void main()
 {
     osgRelief_n = gl_NormalMatrix * gl_Normal;
@@ -15,5 +22,10 @@ void main()
     osgRelief_tc1 = (gl_TextureMatrix[1] * gl_MultiTexCoord1).xy;
     osgRelief_tc2 = (gl_TextureMatrix[2] * gl_MultiTexCoord2).xy;
     osgRelief_tc3 = (gl_TextureMatrix[3] * gl_MultiTexCoord3).xy;
+    osgRelief_thin = 0.0;
+    osgRelief_thinAxis = vec4(0.0);
+    osgRelief_thinAt = vec3(0.0);
+    osgRelief_thinTc01 = vec4(0.0);
+    osgRelief_thinTc2 = vec2(0.0);
     gl_Position = ftransform();
 }

@@ -465,6 +465,80 @@ TEST(Hull, HoldsEveryPartOfTheMeshAndCarvesWhatTheViewsSeeThrough)
     meter->release(b.imposter.get());
 }
 
+// Two crossed cut-out cards (a tree's billboard, a sign, a railing): quads of no thickness whose
+// texture is clear around an opaque middle, one alpha-tested and one blended. Each is seen
+// edge-on by two of the axis views, which get of it only its outline, clear in the texture:
+// those views held nothing of it, and the hull cut both cards away (a frequency board's pegs, a
+// poplar's crossed cards). Their outline is now kept there; the views that see them square cut
+// the clear border.
+TEST(Hull, CutOutCardsSeenEdgeOnStayWhole)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    image->allocateImage(64, 64, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x)
+        {
+            unsigned char* px = image->data(x, y);
+            px[0] = (unsigned char)(64 + 3 * x);
+            px[1] = (unsigned char)(64 + 3 * y);
+            px[2] = 160;
+            px[3] = x >= 12 && x < 52 && y >= 12 && y < 52 ? 255 : 0;
+        }
+    // In 16 x 16 quads, so that the mesh's lighting per vertex is near the imposter's per pixel.
+    auto card = [&](const osg::Vec3& o, const osg::Vec3& across, const osg::Vec3& up, bool blended) {
+        osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+        osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array, normals = new osg::Vec3Array;
+        osg::ref_ptr<osg::Vec2Array> t = new osg::Vec2Array;
+        osg::Vec3 n = across ^ up;
+        n.normalize();
+        const int cells = 16;
+        for (int j = 0; j < cells; ++j)
+            for (int i = 0; i < cells; ++i)
+                for (const osg::Vec2& c : {osg::Vec2(0, 0), osg::Vec2(1, 0), osg::Vec2(1, 1), osg::Vec2(0, 1)})
+                {
+                    const osg::Vec2 uv((float(i) + c.x()) / cells, (float(j) + c.y()) / cells);
+                    v->push_back(o + across * uv.x() + up * uv.y());
+                    normals->push_back(n);
+                    t->push_back(uv);
+                }
+        g->setVertexArray(v.get());
+        g->setNormalArray(normals.get(), osg::Array::BIND_PER_VERTEX);
+        g->setTexCoordArray(0, t.get(), osg::Array::BIND_PER_VERTEX);
+        g->addPrimitiveSet(new osg::DrawArrays(GL_QUADS, 0, GLsizei(v->size()))); // as the AC3D reader draws
+        osg::StateSet* s = g->getOrCreateStateSet();
+        s->setAttribute(material().get());
+        osg::ref_ptr<osg::Texture2D> texture = new osg::Texture2D(image.get());
+        texture->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
+        texture->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
+        s->setTextureAttributeAndModes(0, texture.get());
+        if (blended)
+        {
+            s->setMode(GL_BLEND, osg::StateAttribute::ON);
+            s->setRenderingHint(osg::StateSet::TRANSPARENT_BIN);
+        }
+        else s->setAttributeAndModes(new osg::AlphaFunc(osg::AlphaFunc::GREATER, 0.5f));
+        return g;
+    };
+    osg::ref_ptr<osg::Geode> cards = new osg::Geode;
+    cards->addDrawable(card({0, 0, 0}, {2, 0, 0}, {0, 0, 2}, false).get()); // in y = 0
+    cards->addDrawable(card({1, -1, 0}, {0, 2, 0}, {0, 0, 2}, true).get()); // in x = 1
+    Baked b = bake(ctx.get(), cards.get(), 128);
+    ASSERT_EQ(b.asset.combine, ReliefAsset::Combine::Intersection);
+    FidelityOptions o;
+    o.diameter = 96;
+    o.supersample = 2;
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary s = meter->measure(cards.get(), b.imposter.get());
+    std::cout << "crossed cut-out cards: " << s.text() << std::endl;
+    // (Was 95.6% median.) From +z and -z both cards are edge-on: a few pixels, not counted.
+    EXPECT_LT(s.medianCoverageMismatch, 0.01);
+    for (const FidelityFigures& f : s.directions)
+        if (f.unionPixels >= 100) EXPECT_LT(f.coverageMismatch, 0.02) << f.direction;
+    EXPECT_GE(s.medianPsnr, 30.0);
+}
+
 TEST(Hull, ACarveKeepsThinBarsThinAndTheMeshInside)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();

@@ -260,7 +260,7 @@ TEST(ClipToUnitBox, HandlesSignedZeroAndOutsideRays)
 // the baker's and the city's too (no GLSL left inline in C++).
 TEST(ShaderSource, EveryShaderIsEmbeddedWithItsVersionFirst)
 {
-    for (const char* name : {"relief.vert", "relief.frag", "bake.vert", "bake.frag", "city_mesh.vert", "city_mesh.frag"})
+    for (const char* name : {"relief.vert", "relief.frag", "bake.vert", "bake.frag", "bake_thin.geom", "city_mesh.vert", "city_mesh.frag"})
     {
         const std::string src = osgRelief::shaderSource(name);
         EXPECT_EQ(src.rfind("#version ", 0), 0u) << name;

@@ -11,6 +11,7 @@
 #include <osg/TriangleIndexFunctor>
 
 #include <algorithm>
+#include <regex>
 #include <cmath>
 
 namespace osgRelief {
@@ -69,6 +70,44 @@ public:
         g.dirtyBound();
     }
 };
+
+struct CollectTriangles
+{
+    std::vector<unsigned>* out = nullptr;
+    void operator()(unsigned a, unsigned b, unsigned c)
+    {
+        out->push_back(a);
+        out->push_back(b);
+        out->push_back(c);
+    }
+};
+
+bool polygonMode(GLenum mode)
+{
+    return mode == GL_TRIANGLES || mode == GL_TRIANGLE_STRIP || mode == GL_TRIANGLE_FAN || mode == GL_QUADS ||
+           mode == GL_QUAD_STRIP || mode == GL_POLYGON;
+}
+
+// Quads, quad strips and polygons as triangles, as GL splits them (from the first corner): a
+// triangle geometry stage (bake_thin.geom) takes no other polygons. Geometries that also draw
+// lines or points are left as they are.
+void triangulatePolygons(osg::Geometry& g)
+{
+    bool other = false;
+    for (unsigned k = 0; k < g.getNumPrimitiveSets(); ++k)
+    {
+        const GLenum mode = g.getPrimitiveSet(k)->getMode();
+        if (!polygonMode(mode)) return;
+        if (mode != GL_TRIANGLES && mode != GL_TRIANGLE_STRIP && mode != GL_TRIANGLE_FAN) other = true;
+    }
+    if (!other) return;
+    std::vector<unsigned> triangles;
+    osg::TriangleIndexFunctor<CollectTriangles> f;
+    f.out = &triangles;
+    g.accept(f);
+    g.removePrimitiveSet(0, g.getNumPrimitiveSets());
+    if (!triangles.empty()) g.addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, triangles.begin(), triangles.end()));
+}
 
 // What OSG's State would have in force for a drawable: the state sets from the root down, where
 // a value marked OVERRIDE keeps its place against those below it unless they are PROTECTED.
@@ -155,6 +194,11 @@ public:
     }
     void apply(osg::Drawable& d) override
     {
+        // The thin pass's geometry stage takes triangles: quads and polygons are split; what
+        // also draws lines or points keeps the plain program there (ReliefBaker.cpp).
+        osg::Geometry* geometry = d.asGeometry();
+        if (geometry) triangulatePolygons(*geometry);
+        if (!geometry || !trianglesOnly(*geometry)) scene->notTriangles.push_back(&d);
         // Pop what was pushed, not what is there after: getOrCreateStateSet below may add one.
         const osg::StateSet* own = d.getStateSet();
         push(own);
@@ -363,6 +407,32 @@ osg::ref_ptr<osg::Program> bakeProgram()
     p->addShader(new osg::Shader(osg::Shader::VERTEX, shaderSource("bake.vert")));
     p->addShader(new osg::Shader(osg::Shader::FRAGMENT, shaderSource("bake.frag")));
     return p;
+}
+
+osg::ref_ptr<osg::Program> bakeThinProgram()
+{
+    // bake.vert with its outputs renamed to what bake_thin.geom reads (it writes the originals).
+    static const std::regex outputs("\\bosgRelief_(n|c|tc|tc1|tc2|tc3|thin|thinAxis|thinAt|thinTc01|thinTc2)\\b");
+    const std::string vertex = std::regex_replace(shaderSource("bake.vert"), outputs, "osgReliefV_$1");
+    osg::ref_ptr<osg::Program> p = new osg::Program;
+    p->setName("osgRelief_bakeThin");
+    p->addShader(new osg::Shader(osg::Shader::VERTEX, vertex));
+    p->addShader(new osg::Shader(osg::Shader::GEOMETRY, shaderSource("bake_thin.geom")));
+    p->addShader(new osg::Shader(osg::Shader::FRAGMENT, shaderSource("bake.frag")));
+    return p;
+}
+
+bool trianglesOnly(const osg::Geometry& g)
+{
+    for (unsigned k = 0; k < g.getNumPrimitiveSets(); ++k)
+        switch (g.getPrimitiveSet(k)->getMode())
+        {
+        case GL_TRIANGLES:
+        case GL_TRIANGLE_STRIP:
+        case GL_TRIANGLE_FAN: break;
+        default: return false;
+        }
+    return true;
 }
 
 }

@@ -8,6 +8,7 @@
 #include <osgRelief/ReliefAsset>
 
 #include <osg/Node>
+#include <osg/Geometry>
 #include <osg/Program>
 
 #include <string>
@@ -23,6 +24,9 @@ struct BakeScene
     bool vertexColors = false; ///< some drawable has a colour array the pipeline uses
     bool allBlended = true; ///< every drawable is blended (a glass): keep faint parts too
     std::vector<std::string> notes; ///< what the copy drops or approximates, for the report
+    /** Drawables that draw lines or points (not trianglesOnly): the thin pass draws them with
+      * the plain bake program, not bakeThinProgram. */
+    std::vector<osg::ref_ptr<osg::Drawable>> notTriangles;
 };
 
 /** Copies `node` (the original is left as it was), drops non-finite triangles when
@@ -36,6 +40,16 @@ BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite);
   * mesh would not draw (alpha test), and blended ones below osgRelief_blendThreshold opacity
   * (seen through), are discarded in both. */
 osg::ref_ptr<osg::Program> bakeProgram();
+
+/** The bake shader of a hull view's lines-and-points pass: bakeProgram's with a geometry stage
+  * (shaders/bake_thin.geom) that marks the triangles whose footprint is under two samples
+  * across, whose texture alpha is then not tested (they are seen edge-on). Only for drawables
+  * whose primitives are all triangles (trianglesOnly). */
+osg::ref_ptr<osg::Program> bakeThinProgram();
+
+/** Every primitive set of `g` draws triangles, strips or fans (what a triangle geometry stage
+  * accepts; prepareBakeScene splits quads and polygons into triangles). */
+bool trianglesOnly(const osg::Geometry& g);
 
 }
 }

@@ -1,5 +1,5 @@
 # Shaders from shaders/, embedded at build time (cmake/EmbedShaders.cmake).
-file(GLOB OSGRELIEF_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.vert ${PROJECT_SOURCE_DIR}/shaders/*.frag)
+file(GLOB OSGRELIEF_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.vert ${PROJECT_SOURCE_DIR}/shaders/*.frag ${PROJECT_SOURCE_DIR}/shaders/*.geom)
 set(OSGRELIEF_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/EmbeddedShaders.cpp)
 string(REPLACE ";" "|" OSGRELIEF_SHADER_LIST "${OSGRELIEF_SHADERS}")
 add_custom_command(OUTPUT ${OSGRELIEF_EMBEDDED}

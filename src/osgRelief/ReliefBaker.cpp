@@ -541,6 +541,15 @@ public:
             new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::POINT),
             osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
         _points->getOrCreateStateSet()->setAttributeAndModes(new osg::Point(1.0f), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        // Their program marks the triangles under two samples across (bake_thin.geom), whose
+        // cut-outs it tests across them; drawables that also draw lines or points keep the plain
+        // one (a triangle geometry stage takes no other primitive).
+        _thinProgram = detail::bakeThinProgram();
+        for (osg::Group* g : {_lines.get(), _points.get()})
+            g->getOrCreateStateSet()->setAttributeAndModes(_thinProgram.get(),
+                                                           osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE | osg::StateAttribute::PROTECTED);
+        for (const osg::ref_ptr<osg::Drawable>& d : scene.notTriangles)
+            d->getOrCreateStateSet()->setAttribute(_program.get(), osg::StateAttribute::ON | osg::StateAttribute::PROTECTED);
         _lines->addChild(_graph.get());
         _points->addChild(_graph.get());
     }
@@ -559,6 +568,7 @@ public:
         if ((!_passes || _passes->S != S || _passes->hull != view.hull) && !setUp(view, M, S, cr, error)) return false;
         Passes& p = *_passes;
         p.heightCam->setProjectionMatrix(detail::toOsg(toNdc * M));
+        p.heightCam->getOrCreateStateSet()->getOrCreateUniform("osgRelief_samples", osg::Uniform::FLOAT_VEC2)->set(osg::Vec2(float(S), float(S)));
         if (p.colorCam.valid())
         {
             p.colorCam->setProjectionMatrix(detail::toOsg(toNdc * M));
@@ -695,6 +705,7 @@ private:
     osg::ref_ptr<osg::Program> _program;
     float _blendThreshold = 0.5f;
     osg::ref_ptr<osg::Group> _lines, _points;
+    osg::ref_ptr<osg::Program> _thinProgram;
     std::unique_ptr<Passes> _passes;
 };
 
