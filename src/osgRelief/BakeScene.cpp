@@ -3,6 +3,7 @@
 #include <osgRelief/ShaderSource>
 
 #include <osg/AlphaFunc>
+#include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/Material>
 #include <osg/NodeVisitor>
@@ -82,32 +83,32 @@ struct CollectTriangles
     }
 };
 
-bool polygonMode(GLenum mode)
+// The thin pass's copy (bake_thin.geom takes triangles): every geometry's polygons as one list
+// of triangles, split as GL splits them (from the first corner); its lines and points left out
+// (the filled pass draws those whole), drawables that are not geometries too.
+class ThinPassCopy : public osg::NodeVisitor
 {
-    return mode == GL_TRIANGLES || mode == GL_TRIANGLE_STRIP || mode == GL_TRIANGLE_FAN || mode == GL_QUADS ||
-           mode == GL_QUAD_STRIP || mode == GL_POLYGON;
-}
-
-// Quads, quad strips and polygons as triangles, as GL splits them (from the first corner): a
-// triangle geometry stage (bake_thin.geom) takes no other polygons. Geometries that also draw
-// lines or points are left as they are.
-void triangulatePolygons(osg::Geometry& g)
-{
-    bool other = false;
-    for (unsigned k = 0; k < g.getNumPrimitiveSets(); ++k)
+public:
+    ThinPassCopy() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+    void apply(osg::Geode& geode) override
     {
-        const GLenum mode = g.getPrimitiveSet(k)->getMode();
-        if (!polygonMode(mode)) return;
-        if (mode != GL_TRIANGLES && mode != GL_TRIANGLE_STRIP && mode != GL_TRIANGLE_FAN) other = true;
+        for (unsigned k = geode.getNumDrawables(); k-- > 0;)
+        {
+            osg::Geometry* g = geode.getDrawable(k)->asGeometry();
+            if (!g)
+            {
+                geode.removeDrawables(k, 1);
+                continue;
+            }
+            std::vector<unsigned> triangles;
+            osg::TriangleIndexFunctor<CollectTriangles> f;
+            f.out = &triangles;
+            g->accept(f);
+            g->removePrimitiveSet(0, g->getNumPrimitiveSets());
+            if (!triangles.empty()) g->addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, triangles.begin(), triangles.end()));
+        }
     }
-    if (!other) return;
-    std::vector<unsigned> triangles;
-    osg::TriangleIndexFunctor<CollectTriangles> f;
-    f.out = &triangles;
-    g.accept(f);
-    g.removePrimitiveSet(0, g.getNumPrimitiveSets());
-    if (!triangles.empty()) g.addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, triangles.begin(), triangles.end()));
-}
+};
 
 // What OSG's State would have in force for a drawable: the state sets from the root down, where
 // a value marked OVERRIDE keeps its place against those below it unless they are PROTECTED.
@@ -194,11 +195,6 @@ public:
     }
     void apply(osg::Drawable& d) override
     {
-        // The thin pass's geometry stage takes triangles: quads and polygons are split; what
-        // also draws lines or points keeps the plain program there (ReliefBaker.cpp).
-        osg::Geometry* geometry = d.asGeometry();
-        if (geometry) triangulatePolygons(*geometry);
-        if (!geometry || !trianglesOnly(*geometry)) scene->notTriangles.push_back(&d);
         // Pop what was pushed, not what is there after: getOrCreateStateSet below may add one.
         const osg::StateSet* own = d.getStateSet();
         push(own);
@@ -397,6 +393,10 @@ BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite)
     tag.scene = &s;
     s.graph->accept(tag);
     if (s.materials.empty()) s.materials.push_back(ReliefMaterial());
+    // Tagged first, so that the copy shares the tagged state sets (and the arrays).
+    s.thinGraph = static_cast<osg::Node*>(s.graph->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES));
+    ThinPassCopy thin;
+    s.thinGraph->accept(thin);
     return s;
 }
 
@@ -420,19 +420,6 @@ osg::ref_ptr<osg::Program> bakeThinProgram()
     p->addShader(new osg::Shader(osg::Shader::GEOMETRY, shaderSource("bake_thin.geom")));
     p->addShader(new osg::Shader(osg::Shader::FRAGMENT, shaderSource("bake.frag")));
     return p;
-}
-
-bool trianglesOnly(const osg::Geometry& g)
-{
-    for (unsigned k = 0; k < g.getNumPrimitiveSets(); ++k)
-        switch (g.getPrimitiveSet(k)->getMode())
-        {
-        case GL_TRIANGLES:
-        case GL_TRIANGLE_STRIP:
-        case GL_TRIANGLE_FAN: break;
-        default: return false;
-        }
-    return true;
 }
 
 }

@@ -24,9 +24,10 @@ struct BakeScene
     bool vertexColors = false; ///< some drawable has a colour array the pipeline uses
     bool allBlended = true; ///< every drawable is blended (a glass): keep faint parts too
     std::vector<std::string> notes; ///< what the copy drops or approximates, for the report
-    /** Drawables that draw lines or points (not trianglesOnly): the thin pass draws them with
-      * the plain bake program, not bakeThinProgram. */
-    std::vector<osg::ref_ptr<osg::Drawable>> notTriangles;
+    /** What a hull view's lines-and-points pass draws with bakeThinProgram: `graph` with every
+      * geometry's polygons as triangles and without its lines and points (the filled pass draws
+      * those); the state sets and arrays are graph's. */
+    osg::ref_ptr<osg::Node> thinGraph;
 };
 
 /** Copies `node` (the original is left as it was), drops non-finite triangles when
@@ -41,15 +42,11 @@ BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite);
   * (seen through), are discarded in both. */
 osg::ref_ptr<osg::Program> bakeProgram();
 
-/** The bake shader of a hull view's lines-and-points pass: bakeProgram's with a geometry stage
-  * (shaders/bake_thin.geom) that marks the triangles whose footprint is under two samples
-  * across, whose texture alpha is then not tested (they are seen edge-on). Only for drawables
-  * whose primitives are all triangles (trianglesOnly). */
+/** The bake shader of a hull view's lines-and-points pass (BakeScene::thinGraph): bakeProgram's
+  * with a geometry stage (shaders/bake_thin.geom) that marks the triangles whose footprint is
+  * under two samples across; their texture alpha is the largest along the line of their points
+  * in the sample. */
 osg::ref_ptr<osg::Program> bakeThinProgram();
-
-/** Every primitive set of `g` draws triangles, strips or fans (what a triangle geometry stage
-  * accepts; prepareBakeScene splits quads and polygons into triangles). */
-bool trianglesOnly(const osg::Geometry& g);
 
 }
 }

@@ -541,17 +541,15 @@ public:
             new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::POINT),
             osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
         _points->getOrCreateStateSet()->setAttributeAndModes(new osg::Point(1.0f), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-        // Their program marks the triangles under two samples across (bake_thin.geom), whose
-        // cut-outs it tests across them; drawables that also draw lines or points keep the plain
-        // one (a triangle geometry stage takes no other primitive).
+        // They draw the scene's triangles (scene.thinGraph) with a program that marks those under
+        // two samples across (bake_thin.geom) and tests their cut-outs across them.
         _thinProgram = detail::bakeThinProgram();
         for (osg::Group* g : {_lines.get(), _points.get()})
+        {
             g->getOrCreateStateSet()->setAttributeAndModes(_thinProgram.get(),
                                                            osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE | osg::StateAttribute::PROTECTED);
-        for (const osg::ref_ptr<osg::Drawable>& d : scene.notTriangles)
-            d->getOrCreateStateSet()->setAttribute(_program.get(), osg::StateAttribute::ON | osg::StateAttribute::PROTECTED);
-        _lines->addChild(_graph.get());
-        _points->addChild(_graph.get());
+            g->addChild(scene.thinGraph.get());
+        }
     }
 
     /** One view into `r`; `withColor` false skips the colour pass. */
