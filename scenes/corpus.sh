@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The fidelity corpus: artist-made models from Debian's sweethome3d-furniture (OBJ with MTL
-# materials and textures; CC-0 and CC-BY, see each catalogue's LICENSE.TXT), never committed.
+# materials and textures; CC-0 and CC-BY, see each catalogue's LICENSE.TXT) and 16 AC3D models
+# from crrcsim-data (GPL), never committed.
 #
 #   scenes/corpus.sh DIR [EVERY]
 #
@@ -62,5 +63,57 @@ while IFS=$'\t' read -r c category model name creator; do
   fi
   printf '%s\t%s\t%s\t%s\t%s\n' "$out/${model##*/}" "$c" "$category" "$name" "$creator" >>"$manifest.tmp"
 done <"$entries"
+
+# A second source, another format and other makers: AC3D models from Debian's crrcsim-data (model
+# aircraft, helicopters and field scenery; GPL, see its copyright file), a fixed list, each with
+# the textures it names copied beside it (the package keeps them in a sibling folder).
+crrc=$(ls "$dir"/crrcsim-data_*.deb 2>/dev/null | head -1 || true)
+if [ -z "$crrc" ]; then
+  log "corpus: apt-get download crrcsim-data into $dir"
+  (cd "$dir" && apt-get download crrcsim-data >/dev/null 2>"$dir/download.log") \
+    || { cat "$dir/download.log" >&2; echo "corpus: apt-get download crrcsim-data failed" >&2; exit 1; }
+  crrc=$(ls "$dir"/crrcsim-data_*.deb | head -1)
+fi
+share="$dir/crrcsim/usr/share/games/crrcsim"
+if [ ! -d "$share/objects" ]; then
+  log "corpus: unpacking $(basename "$crrc") (not installing it)"
+  rm -rf "$dir/crrcsim.tmp"
+  dpkg-deb -x "$crrc" "$dir/crrcsim.tmp"
+  mv "$dir/crrcsim.tmp" "$dir/crrcsim"
+fi
+while IFS=$'\t' read -r model category name; do
+  out="models/crrcsim/$model"
+  if [ ! -f "$dir/$out/.complete" ]; then
+    rm -rf "${dir:?}/$out"
+    mkdir -p "$dir/$out"
+    cp "$share/objects/$model.ac" "$dir/$out/"
+    # Texture names as the file gives them, some with a Windows path: the file name alone.
+    { grep -a '^texture ' "$share/objects/$model.ac" || true; } | sed 's/^texture "\(.*\)".*/\1/; s|.*[/\\]||' | sort -u |
+      while read -r t; do
+        for d in textures objects; do
+          if [ -f "$share/$d/$t" ]; then cp "$share/$d/$t" "$dir/$out/"; break; fi
+        done
+      done
+    touch "$dir/$out/.complete"
+  fi
+  printf '%s\t%s\t%s\t%s\t%s\n' "$out/$model.ac" crrcsim "$category" "$name" CRRCSim >>"$manifest.tmp"
+done <<'LIST'
+PilatusB4	Aircraft	Glider
+sovereign	Aircraft	Sport plane
+biplane2	Aircraft	Biplane
+Erwin	Aircraft	Glider
+supra	Aircraft	Glider
+zagi	Aircraft	Flying wing
+heli	Helicopters	Helicopter
+copter3	Helicopters	Quadcopter
+table	Field	Table
+trashcan	Field	Trash can
+hut	Field	Hut
+outhouse	Field	Outhouse
+log	Field	Log
+populus_nigra_H	Field	Poplar
+freqboard	Field	Frequency board
+k2	Aircraft	Model aircraft
+LIST
 mv "$manifest.tmp" "$manifest"
-log "corpus: $(wc -l <"$manifest") models of $(wc -l <"$entries") in $manifest"
+log "corpus: $(wc -l <"$manifest") models ($(grep -c $'\tcrrcsim\t' "$manifest") from crrcsim-data) in $manifest"
