@@ -470,7 +470,8 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
     auto cachePath = [&](const Archetype& a) {
         std::ostringstream key;
         key << a.params.key() << " " << osgRelief::bakeLayoutName(bake.layout) << " depth" << bake.depthResolution << " colour"
-            << bake.colorResolution << " osgRelief " << osgReliefGetVersion() << " asset " << osgRelief::kReliefAssetVersion;
+            << bake.colorResolution << " osgRelief " << osgReliefGetVersion() << " bake " << osgRelief::kBakeRevision
+            << " asset " << osgRelief::kReliefAssetVersion;
         std::ostringstream name;
         name << "archetype" << std::setw(3) << std::setfill('0') << a.params.index << "-" << std::hex << std::setw(16) << fnv1a(key.str())
              << ".relief";

@@ -535,7 +535,9 @@ TEST(Hull, CutOutCardsSeenEdgeOnStayWhole)
     // (Was 95.6% median.) From +z and -z both cards are edge-on: a few pixels, not counted.
     EXPECT_LT(s.medianCoverageMismatch, 0.01);
     for (const FidelityFigures& f : s.directions)
-        if (f.unionPixels >= 100) EXPECT_LT(f.coverageMismatch, 0.02) << f.direction;
+    {
+        if (f.unionPixels >= 100) { EXPECT_LT(f.coverageMismatch, 0.02) << f.direction; }
+    }
     EXPECT_GE(s.medianPsnr, 30.0);
 }
 

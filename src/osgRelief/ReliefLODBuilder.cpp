@@ -131,7 +131,7 @@ std::uint64_t ReliefLODBuilder::contentKey(osg::Node* node) const
     opts << "layout " << bakeLayoutName(b.layout) << " depth " << depth << " color " << b.colorResolution << " normals " << b.normals
          << " epsilon " << b.epsilon << " hull " << b.hullViews << " methods";
     for (Method m : b.methods) opts << " " << methodName(m);
-    opts << " osgRelief " << osgReliefGetVersion() << " asset " << kReliefAssetVersion;
+    opts << " osgRelief " << osgReliefGetVersion() << " bake " << kBakeRevision << " asset " << kReliefAssetVersion;
     return fnv1a(opts.str(), h);
 }
 
