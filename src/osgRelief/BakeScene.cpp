@@ -83,9 +83,9 @@ struct CollectTriangles
     }
 };
 
-// The thin pass's copy (bake_thin.geom takes triangles): every geometry's polygons as one list
-// of triangles, split as GL splits them (from the first corner); its lines and points left out
-// (the filled pass draws those whole), drawables that are not geometries too.
+// The thin pass's copy (bake_thin.geom takes triangles): the cut-out geometries alone (tagged
+// osgRelief_cutOut), their polygons as one list of triangles, split as GL splits them (from the
+// first corner), without their lines and points (the lines-and-points pass draws those).
 class ThinPassCopy : public osg::NodeVisitor
 {
 public:
@@ -95,7 +95,9 @@ public:
         for (unsigned k = geode.getNumDrawables(); k-- > 0;)
         {
             osg::Geometry* g = geode.getDrawable(k)->asGeometry();
-            if (!g)
+            const osg::Uniform* tag = g && g->getStateSet() ? g->getStateSet()->getUniform("osgRelief_cutOut") : nullptr;
+            bool cutOut = false;
+            if (!tag || !tag->get(cutOut) || !cutOut)
             {
                 geode.removeDrawables(k, 1);
                 continue;
@@ -358,6 +360,14 @@ public:
         ss->addUniform(new osg::Uniform("osgRelief_alphaFunc", alphaFunc));
         ss->addUniform(new osg::Uniform("osgRelief_alphaRef", alphaRef));
         ss->addUniform(new osg::Uniform("osgRelief_blend", blend));
+        // A cut-out: texture 0's alpha decides what is drawn (alpha-tested or blended, an image
+        // with clear texels). The thin pass draws these (ThinPassCopy).
+        bool cutOut = false;
+        if (textured && (alphaFunc != 0 || blend) && m.texture != ReliefMaterial::Texture::Decal)
+            for (unsigned k = 0; k < texture->getNumImages() && !cutOut; ++k)
+                cutOut = texture->getImage(k) && texture->getImage(k)->isImageTranslucent();
+        ss->addUniform(new osg::Uniform("osgRelief_cutOut", cutOut));
+        if (cutOut) scene->cutOuts = true;
         // GL_NORMALIZE or GL_RESCALE_NORMAL: fixed function lights with unit normals then.
         ss->addUniform(new osg::Uniform("osgRelief_normalize", state.mode(GL_NORMALIZE) == 1 || state.mode(GL_RESCALE_NORMAL) == 1));
         pop(own);
@@ -394,9 +404,12 @@ BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite)
     s.graph->accept(tag);
     if (s.materials.empty()) s.materials.push_back(ReliefMaterial());
     // Tagged first, so that the copy shares the tagged state sets (and the arrays).
-    s.thinGraph = static_cast<osg::Node*>(s.graph->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES));
-    ThinPassCopy thin;
-    s.thinGraph->accept(thin);
+    if (s.cutOuts)
+    {
+        s.thinGraph = static_cast<osg::Node*>(s.graph->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES));
+        ThinPassCopy thin;
+        s.thinGraph->accept(thin);
+    }
     return s;
 }
 

@@ -24,10 +24,11 @@ struct BakeScene
     bool vertexColors = false; ///< some drawable has a colour array the pipeline uses
     bool allBlended = true; ///< every drawable is blended (a glass): keep faint parts too
     std::vector<std::string> notes; ///< what the copy drops or approximates, for the report
-    /** What a hull view's lines-and-points pass draws with bakeThinProgram: `graph` with every
-      * geometry's polygons as triangles and without its lines and points (the filled pass draws
-      * those); the state sets and arrays are graph's. */
-    osg::ref_ptr<osg::Node> thinGraph;
+    /** What a hull view's lines-and-points pass also draws, with bakeThinProgram: `graph`'s
+      * cut-outs alone (texture alpha tested or blended), their polygons as triangles, without
+      * lines or points; the state sets and arrays are graph's. */
+    osg::ref_ptr<osg::Node> thinGraph; ///< null where there is no cut-out
+    bool cutOuts = false; ///< some drawable is a cut-out
 };
 
 /** Copies `node` (the original is left as it was), drops non-finite triangles when

@@ -535,17 +535,25 @@ public:
         // still reach the depth buffer.
         _lines = new osg::Group;
         _points = new osg::Group;
-        _lines->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::LINE),
-                                                            osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-        _points->getOrCreateStateSet()->setAttributeAndModes(
-            new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::POINT),
-            osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-        _points->getOrCreateStateSet()->setAttributeAndModes(new osg::Point(1.0f), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
-        // They draw the scene's triangles (scene.thinGraph) with a program that marks those under
-        // two samples across (bake_thin.geom) and tests their cut-outs across them.
-        _thinProgram = detail::bakeThinProgram();
-        for (osg::Group* g : {_lines.get(), _points.get()})
+        _thinLines = new osg::Group;
+        _thinPoints = new osg::Group;
+        for (osg::Group* g : {_lines.get(), _thinLines.get()})
+            g->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::LINE),
+                                                           osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        for (osg::Group* g : {_points.get(), _thinPoints.get()})
         {
+            g->getOrCreateStateSet()->setAttributeAndModes(new osg::PolygonMode(osg::PolygonMode::FRONT_AND_BACK, osg::PolygonMode::POINT),
+                                                           osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+            g->getOrCreateStateSet()->setAttributeAndModes(new osg::Point(1.0f), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+        }
+        _lines->addChild(_graph.get());
+        _points->addChild(_graph.get());
+        // And the cut-outs' triangles again (scene.thinGraph), with a program that marks those
+        // under two samples across (bake_thin.geom) and tests their alpha across them.
+        if (scene.thinGraph.valid()) _thinProgram = detail::bakeThinProgram();
+        for (osg::Group* g : {_thinLines.get(), _thinPoints.get()})
+        {
+            if (!scene.thinGraph.valid()) break;
             g->getOrCreateStateSet()->setAttributeAndModes(_thinProgram.get(),
                                                            osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE | osg::StateAttribute::PROTECTED);
             g->addChild(scene.thinGraph.get());
@@ -661,6 +669,11 @@ private:
         {
             p.heightCam->addChild(_lines.get());
             p.heightCam->addChild(_points.get());
+            if (_thinLines->getNumChildren() > 0)
+            {
+                p.heightCam->addChild(_thinLines.get());
+                p.heightCam->addChild(_thinPoints.get());
+            }
         }
         p.root->addChild(p.heightCam.get());
         if (_o.colorResolution > 0)
@@ -702,7 +715,7 @@ private:
     osg::ref_ptr<osg::Node> _graph;
     osg::ref_ptr<osg::Program> _program;
     float _blendThreshold = 0.5f;
-    osg::ref_ptr<osg::Group> _lines, _points;
+    osg::ref_ptr<osg::Group> _lines, _points, _thinLines, _thinPoints;
     osg::ref_ptr<osg::Program> _thinProgram;
     std::unique_ptr<Passes> _passes;
 };
