@@ -541,6 +541,44 @@ TEST(Hull, CutOutCardsSeenEdgeOnStayWhole)
     EXPECT_GE(s.medianPsnr, 30.0);
 }
 
+// A line in a geometry of triangles (an antenna on a slab, drawn as GL_LINES): seen end-on from
+// above it gives no fragment, so the view from above held nothing of it and the hull cut it
+// off at the slab; its ends are drawn as points too now.
+TEST(Hull, ALineSeenEndOnIsHeld)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A slab and a post at one corner (the bounds come from triangles), the line in the middle.
+    osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {1, 1, 0.2f}, false);
+    osg::ref_ptr<osg::Geometry> post = boxGeometry({0.9f, 0.9f, 0}, {1, 1, 1.5f}, false);
+    osg::Vec3Array* v = static_cast<osg::Vec3Array*>(g->getVertexArray());
+    osg::Vec3Array* n = static_cast<osg::Vec3Array*>(g->getNormalArray());
+    osg::Vec2Array* t = static_cast<osg::Vec2Array*>(g->getTexCoordArray(0));
+    const osg::Vec3Array* pv = static_cast<const osg::Vec3Array*>(post->getVertexArray());
+    const osg::Vec3Array* pn = static_cast<const osg::Vec3Array*>(post->getNormalArray());
+    for (std::size_t k = 0; k < pv->size(); ++k)
+    {
+        v->push_back((*pv)[k]);
+        n->push_back((*pn)[k]);
+        t->push_back(osg::Vec2(0, 0));
+    }
+    static_cast<osg::DrawArrays*>(g->getPrimitiveSet(0))->setCount(GLsizei(v->size()));
+    const GLint first = GLint(v->size());
+    for (const osg::Vec3& p : {osg::Vec3(0.5f, 0.5f, 0.2f), osg::Vec3(0.5f, 0.5f, 1.4f)})
+    {
+        v->push_back(p);
+        n->push_back(osg::Vec3(1, 0, 0));
+        t->push_back(osg::Vec2(0, 0));
+    }
+    g->addPrimitiveSet(new osg::DrawArrays(GL_LINES, first, 2));
+    osg::ref_ptr<osg::Geode> mesh = geode(g.get());
+    Baked b = bake(ctx.get(), mesh.get(), 128);
+    ASSERT_EQ(b.asset.combine, ReliefAsset::Combine::Intersection);
+    for (float z : {0.5f, 1.0f, 1.35f}) EXPECT_LE(outsideHull(b.asset, glm::dvec3(0.5, 0.5, z)), 1e-4) << z;
+    for (const glm::dvec3& p : meshPoints(mesh.get())) EXPECT_LE(outsideHull(b.asset, p), 1e-4);
+    EXPECT_GT(outsideHull(b.asset, glm::dvec3(0.7, 0.3, 1.0)), 0.0); // beside the antenna: carved
+}
+
 TEST(Hull, ACarveKeepsThinBarsThinAndTheMeshInside)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();

@@ -83,6 +83,40 @@ struct CollectTriangles
     }
 };
 
+// The points pass's copy of what draws lines: their vertices as points. The polygon mode that
+// draws the other parts' corners as points does nothing to lines, and a line seen end-on (an
+// antenna from above) gives no fragment at all; its ends as points do.
+class LineEndsCopy : public osg::NodeVisitor
+{
+public:
+    LineEndsCopy() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+    bool any = false;
+    void apply(osg::Geode& geode) override
+    {
+        for (unsigned k = geode.getNumDrawables(); k-- > 0;)
+        {
+            osg::Geometry* g = geode.getDrawable(k)->asGeometry();
+            osg::Geometry::PrimitiveSetList ends;
+            if (g)
+                for (unsigned p = 0; p < g->getNumPrimitiveSets(); ++p)
+                {
+                    const GLenum mode = g->getPrimitiveSet(p)->getMode();
+                    if (mode != GL_LINES && mode != GL_LINE_STRIP && mode != GL_LINE_LOOP) continue;
+                    osg::ref_ptr<osg::PrimitiveSet> e = static_cast<osg::PrimitiveSet*>(g->getPrimitiveSet(p)->clone(osg::CopyOp::DEEP_COPY_ALL));
+                    e->setMode(GL_POINTS);
+                    ends.push_back(e);
+                }
+            if (ends.empty())
+            {
+                geode.removeDrawables(k, 1);
+                continue;
+            }
+            g->setPrimitiveSetList(ends);
+            any = true;
+        }
+    }
+};
+
 // The thin pass's copy (bake_thin.geom takes triangles): the cut-out geometries alone (tagged
 // osgRelief_cutOut), their polygons as one list of triangles, split as GL splits them (from the
 // first corner), without their lines and points (the lines-and-points pass draws those).
@@ -404,6 +438,12 @@ BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite)
     s.graph->accept(tag);
     if (s.materials.empty()) s.materials.push_back(ReliefMaterial());
     // Tagged first, so that the copy shares the tagged state sets (and the arrays).
+    {
+        osg::ref_ptr<osg::Node> ends = static_cast<osg::Node*>(s.graph->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES));
+        LineEndsCopy copy;
+        ends->accept(copy);
+        if (copy.any) s.lineEnds = ends;
+    }
     if (s.cutOuts)
     {
         s.thinGraph = static_cast<osg::Node*>(s.graph->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES));

@@ -28,6 +28,9 @@ struct BakeScene
       * cut-outs alone (texture alpha tested or blended), their polygons as triangles, without
       * lines or points; the state sets and arrays are graph's. */
     osg::ref_ptr<osg::Node> thinGraph; ///< null where there is no cut-out
+    /** What the points pass also draws: the geometries that draw lines, their vertices as
+      * points (a line seen end-on draws nothing); null where nothing draws lines. */
+    osg::ref_ptr<osg::Node> lineEnds;
     bool cutOuts = false; ///< some drawable is a cut-out
 };
 

@@ -548,6 +548,7 @@ public:
         }
         _lines->addChild(_graph.get());
         _points->addChild(_graph.get());
+        if (scene.lineEnds.valid()) _points->addChild(scene.lineEnds.get());
         // And the cut-outs' triangles again (scene.thinGraph), with a program that marks those
         // under two samples across (bake_thin.geom) and tests their alpha across them.
         if (scene.thinGraph.valid()) _thinProgram = detail::bakeThinProgram();
