@@ -17,20 +17,27 @@ mkdir -p "$dir"
 dir=$(cd "$dir" && pwd)
 log() { printf '==> %s\n' "$*"; }
 
-deb=$(ls "$dir"/sweethome3d-furniture_*.deb 2>/dev/null | head -1 || true)
-if [ -z "$deb" ]; then
-  log "corpus: apt-get download sweethome3d-furniture into $dir"
-  (cd "$dir" && apt-get download sweethome3d-furniture >/dev/null 2>"$dir/download.log") \
-    || { cat "$dir/download.log" >&2; echo "corpus: apt-get download failed" >&2; exit 1; }
-  deb=$(ls "$dir"/sweethome3d-furniture_*.deb | head -1)
-fi
+# unpack PACKAGE FOLDER INSIDE: the package's .deb downloaded into DIR (once) and unpacked
+# into DIR/FOLDER (not installed) unless DIR/FOLDER/INSIDE is there already.
+unpack() {
+  local package=$1 folder=$2 inside=$3 deb
+  deb=$(ls "$dir/${package}"_*.deb 2>/dev/null | head -1 || true)
+  if [ -z "$deb" ]; then
+    log "corpus: apt-get download $package into $dir"
+    (cd "$dir" && apt-get download "$package" >/dev/null 2>"$dir/download.log") \
+      || { cat "$dir/download.log" >&2; echo "corpus: apt-get download $package failed" >&2; exit 1; }
+    deb=$(ls "$dir/${package}"_*.deb | head -1)
+  fi
+  if [ ! -d "$dir/$folder/$inside" ]; then
+    log "corpus: unpacking $(basename "$deb") (not installing it)"
+    rm -rf "${dir:?}/$folder" "$dir/$folder.tmp"
+    dpkg-deb -x "$deb" "$dir/$folder.tmp"
+    mv "$dir/$folder.tmp" "$dir/$folder"
+  fi
+}
+
+unpack sweethome3d-furniture deb usr/share/sweethome3d/furniture
 cat="$dir/deb/usr/share/sweethome3d/furniture"
-if [ ! -d "$cat" ]; then
-  log "corpus: unpacking $(basename "$deb") (not installing it)"
-  rm -rf "$dir/deb.tmp"
-  dpkg-deb -x "$deb" "$dir/deb.tmp"
-  mv "$dir/deb.tmp" "$dir/deb"
-fi
 
 # Every catalogue entry: catalogue, category, model path inside the .sh3f, name, creator.
 entries="$dir/entries.tsv"
@@ -67,20 +74,8 @@ done <"$entries"
 # A second source, another format and other makers: AC3D models from Debian's crrcsim-data (model
 # aircraft, helicopters and field scenery; GPL, see its copyright file), a fixed list, each with
 # the textures it names copied beside it (the package keeps them in a sibling folder).
-crrc=$(ls "$dir"/crrcsim-data_*.deb 2>/dev/null | head -1 || true)
-if [ -z "$crrc" ]; then
-  log "corpus: apt-get download crrcsim-data into $dir"
-  (cd "$dir" && apt-get download crrcsim-data >/dev/null 2>"$dir/download.log") \
-    || { cat "$dir/download.log" >&2; echo "corpus: apt-get download crrcsim-data failed" >&2; exit 1; }
-  crrc=$(ls "$dir"/crrcsim-data_*.deb | head -1)
-fi
+unpack crrcsim-data crrcsim usr/share/games/crrcsim/objects
 share="$dir/crrcsim/usr/share/games/crrcsim"
-if [ ! -d "$share/objects" ]; then
-  log "corpus: unpacking $(basename "$crrc") (not installing it)"
-  rm -rf "$dir/crrcsim.tmp"
-  dpkg-deb -x "$crrc" "$dir/crrcsim.tmp"
-  mv "$dir/crrcsim.tmp" "$dir/crrcsim"
-fi
 while IFS=$'\t' read -r model category name; do
   out="models/crrcsim/$model"
   if [ ! -f "$dir/$out/.complete" ]; then

@@ -91,7 +91,8 @@ osg::ref_ptr<osg::Geode> geode(osg::Drawable* d)
 
 // A smooth texture (ramps in red and green), so that the comparison is of shading, not of
 // aliasing along sharp texture edges.
-osg::ref_ptr<osg::Texture2D> rampTexture(bool alphaCutOut)
+// 64^2 texels, alpha 255 where `opaque` says so and 0 elsewhere.
+osg::ref_ptr<osg::Image> rampImage(const std::function<bool(int, int)>& opaque)
 {
     osg::ref_ptr<osg::Image> image = new osg::Image;
     image->allocateImage(64, 64, 1, GL_RGBA, GL_UNSIGNED_BYTE);
@@ -102,9 +103,15 @@ osg::ref_ptr<osg::Texture2D> rampTexture(bool alphaCutOut)
             px[0] = (unsigned char)(64 + 3 * x);
             px[1] = (unsigned char)(64 + 3 * y);
             px[2] = 160;
-            // The cut-out: a square hole in the middle of each face.
-            px[3] = alphaCutOut && x >= 20 && x < 44 && y >= 20 && y < 44 ? 0 : 255;
+            px[3] = opaque(x, y) ? 255 : 0;
         }
+    return image;
+}
+
+osg::ref_ptr<osg::Texture2D> rampTexture(bool alphaCutOut)
+{
+    // The cut-out: a square hole in the middle of each face.
+    osg::ref_ptr<osg::Image> image = rampImage([&](int x, int y) { return !(alphaCutOut && x >= 20 && x < 44 && y >= 20 && y < 44); });
     osg::ref_ptr<osg::Texture2D> t = new osg::Texture2D(image.get());
     t->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR);
     t->setFilter(osg::Texture::MAG_FILTER, osg::Texture::NEAREST);
@@ -475,17 +482,7 @@ TEST(Hull, CutOutCardsSeenEdgeOnStayWhole)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
     ASSERT_TRUE(ctx.valid());
-    osg::ref_ptr<osg::Image> image = new osg::Image;
-    image->allocateImage(64, 64, 1, GL_RGBA, GL_UNSIGNED_BYTE);
-    for (int y = 0; y < 64; ++y)
-        for (int x = 0; x < 64; ++x)
-        {
-            unsigned char* px = image->data(x, y);
-            px[0] = (unsigned char)(64 + 3 * x);
-            px[1] = (unsigned char)(64 + 3 * y);
-            px[2] = 160;
-            px[3] = x >= 12 && x < 52 && y >= 12 && y < 52 ? 255 : 0;
-        }
+    osg::ref_ptr<osg::Image> image = rampImage([](int x, int y) { return x >= 12 && x < 52 && y >= 12 && y < 52; });
     // In 16 x 16 quads, so that the mesh's lighting per vertex is near the imposter's per pixel.
     auto card = [&](const osg::Vec3& o, const osg::Vec3& across, const osg::Vec3& up, bool blended) {
         osg::ref_ptr<osg::Geometry> g = new osg::Geometry;

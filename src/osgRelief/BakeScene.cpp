@@ -12,6 +12,7 @@
 #include <osg/TriangleIndexFunctor>
 
 #include <algorithm>
+#include <functional>
 #include <regex>
 #include <cmath>
 
@@ -72,79 +73,77 @@ public:
     }
 };
 
-struct CollectTriangles
+// A copy of the tagged scene for one of the extra passes: the nodes and drawables copied, the
+// state sets and arrays shared; `keep` rewrites each geometry's primitive sets for the pass and
+// says whether it stays (drawables that are not geometries are left out). Null when nothing stays.
+osg::ref_ptr<osg::Node> passCopy(osg::Node* graph, const std::function<bool(osg::Geometry&)>& keep)
 {
-    std::vector<unsigned>* out = nullptr;
-    void operator()(unsigned a, unsigned b, unsigned c)
+    class Filter : public osg::NodeVisitor
     {
-        out->push_back(a);
-        out->push_back(b);
-        out->push_back(c);
-    }
-};
+    public:
+        explicit Filter(const std::function<bool(osg::Geometry&)>& keep) : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN), _keep(keep) {}
+        bool any = false;
+        // Geodes and groups alike: OSG 3.6 lets a drawable be any group's child.
+        void apply(osg::Group& group) override
+        {
+            for (unsigned k = group.getNumChildren(); k-- > 0;)
+            {
+                osg::Node* child = group.getChild(k);
+                if (!child->asDrawable()) continue;
+                osg::Geometry* g = child->asGeometry();
+                if (g && _keep(*g)) any = true;
+                else group.removeChild(k, 1);
+            }
+            traverse(group);
+        }
+
+    private:
+        const std::function<bool(osg::Geometry&)>& _keep;
+    };
+    osg::ref_ptr<osg::Node> copy = static_cast<osg::Node*>(graph->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES));
+    Filter filter(keep);
+    copy->accept(filter);
+    return filter.any ? copy : nullptr;
+}
+
+bool lineMode(GLenum mode) { return mode == GL_LINES || mode == GL_LINE_STRIP || mode == GL_LINE_LOOP; }
 
 // The points pass's copy of what draws lines: their vertices as points. The polygon mode that
 // draws the other parts' corners as points does nothing to lines, and a line seen end-on (an
 // antenna from above) gives no fragment at all; its ends as points do.
-class LineEndsCopy : public osg::NodeVisitor
+bool lineEnds(osg::Geometry& g)
 {
-public:
-    LineEndsCopy() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
-    bool any = false;
-    void apply(osg::Geode& geode) override
+    osg::Geometry::PrimitiveSetList ends;
+    for (unsigned p = 0; p < g.getNumPrimitiveSets(); ++p)
     {
-        for (unsigned k = geode.getNumDrawables(); k-- > 0;)
-        {
-            osg::Geometry* g = geode.getDrawable(k)->asGeometry();
-            osg::Geometry::PrimitiveSetList ends;
-            if (g)
-                for (unsigned p = 0; p < g->getNumPrimitiveSets(); ++p)
-                {
-                    const GLenum mode = g->getPrimitiveSet(p)->getMode();
-                    if (mode != GL_LINES && mode != GL_LINE_STRIP && mode != GL_LINE_LOOP) continue;
-                    osg::ref_ptr<osg::PrimitiveSet> e = static_cast<osg::PrimitiveSet*>(g->getPrimitiveSet(p)->clone(osg::CopyOp::DEEP_COPY_ALL));
-                    e->setMode(GL_POINTS);
-                    ends.push_back(e);
-                }
-            if (ends.empty())
-            {
-                geode.removeDrawables(k, 1);
-                continue;
-            }
-            g->setPrimitiveSetList(ends);
-            any = true;
-        }
+        if (!lineMode(g.getPrimitiveSet(p)->getMode())) continue;
+        osg::ref_ptr<osg::PrimitiveSet> e = static_cast<osg::PrimitiveSet*>(g.getPrimitiveSet(p)->clone(osg::CopyOp::DEEP_COPY_ALL));
+        e->setMode(GL_POINTS);
+        ends.push_back(e);
     }
-};
+    g.setPrimitiveSetList(ends);
+    return !ends.empty();
+}
 
 // The thin pass's copy (bake_thin.geom takes triangles): the cut-out geometries alone (tagged
 // osgRelief_cutOut), their polygons as one list of triangles, split as GL splits them (from the
 // first corner), without their lines and points (the lines-and-points pass draws those).
-class ThinPassCopy : public osg::NodeVisitor
+bool cutOutTriangles(osg::Geometry& g)
 {
-public:
-    ThinPassCopy() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
-    void apply(osg::Geode& geode) override
-    {
-        for (unsigned k = geode.getNumDrawables(); k-- > 0;)
-        {
-            osg::Geometry* g = geode.getDrawable(k)->asGeometry();
-            const osg::Uniform* tag = g && g->getStateSet() ? g->getStateSet()->getUniform("osgRelief_cutOut") : nullptr;
-            bool cutOut = false;
-            if (!tag || !tag->get(cutOut) || !cutOut)
-            {
-                geode.removeDrawables(k, 1);
-                continue;
-            }
-            std::vector<unsigned> triangles;
-            osg::TriangleIndexFunctor<CollectTriangles> f;
-            f.out = &triangles;
-            g->accept(f);
-            g->removePrimitiveSet(0, g->getNumPrimitiveSets());
-            if (!triangles.empty()) g->addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, triangles.begin(), triangles.end()));
-        }
-    }
-};
+    const osg::Uniform* tag = g.getStateSet() ? g.getStateSet()->getUniform("osgRelief_cutOut") : nullptr;
+    bool cutOut = false;
+    if (!tag || !tag->get(cutOut) || !cutOut) return false;
+    std::vector<unsigned> triangles;
+    osg::TriangleIndexFunctor<CollectFiniteTriangles> f;
+    f.v = dynamic_cast<const osg::Vec3Array*>(g.getVertexArray());
+    if (!f.v) return false;
+    f.out = &triangles;
+    g.accept(f);
+    g.removePrimitiveSet(0, g.getNumPrimitiveSets());
+    if (triangles.empty()) return false;
+    g.addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, triangles.begin(), triangles.end()));
+    return true;
+}
 
 // What OSG's State would have in force for a drawable: the state sets from the root down, where
 // a value marked OVERRIDE keeps its place against those below it unless they are PROTECTED.
@@ -221,6 +220,7 @@ class TagDrawables : public osg::NodeVisitor
 {
 public:
     BakeScene* scene = nullptr;
+    bool lines = false; ///< some geometry draws lines (LineEnds has work)
 
     TagDrawables() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
     void apply(osg::Node& n) override
@@ -300,6 +300,11 @@ public:
             if (m.texture == ReliefMaterial::Texture::None) m.texture = ReliefMaterial::Texture::Modulate;
         }
         const osg::Geometry* g = d.asGeometry();
+        if (g)
+            for (unsigned p = 0; p < g->getNumPrimitiveSets(); ++p)
+            {
+                lines = lines || lineMode(g->getPrimitiveSet(p)->getMode());
+            }
         const bool boundColors = g && g->getColorArray() && g->getColorArray()->getBinding() != osg::Array::BIND_OFF;
         bool vertexColor = boundColors;
         // One colour for the whole part (an overall binding, or every vertex the same, as OSG's
@@ -437,19 +442,10 @@ BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite)
     tag.scene = &s;
     s.graph->accept(tag);
     if (s.materials.empty()) s.materials.push_back(ReliefMaterial());
-    // Tagged first, so that the copy shares the tagged state sets (and the arrays).
-    {
-        osg::ref_ptr<osg::Node> ends = static_cast<osg::Node*>(s.graph->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES));
-        LineEndsCopy copy;
-        ends->accept(copy);
-        if (copy.any) s.lineEnds = ends;
-    }
-    if (s.cutOuts)
-    {
-        s.thinGraph = static_cast<osg::Node*>(s.graph->clone(osg::CopyOp::DEEP_COPY_NODES | osg::CopyOp::DEEP_COPY_DRAWABLES));
-        ThinPassCopy thin;
-        s.thinGraph->accept(thin);
-    }
+    // Tagged first, so that the copies share the tagged state sets (and the arrays); made only
+    // where the tagging saw what they draw.
+    if (tag.lines) s.lineEnds = passCopy(s.graph.get(), lineEnds);
+    if (s.cutOuts) s.thinGraph = passCopy(s.graph.get(), cutOutTriangles);
     return s;
 }
 

@@ -551,13 +551,15 @@ public:
         if (scene.lineEnds.valid()) _points->addChild(scene.lineEnds.get());
         // And the cut-outs' triangles again (scene.thinGraph), with a program that marks those
         // under two samples across (bake_thin.geom) and tests their alpha across them.
-        if (scene.thinGraph.valid()) _thinProgram = detail::bakeThinProgram();
-        for (osg::Group* g : {_thinLines.get(), _thinPoints.get()})
+        if (scene.thinGraph.valid())
         {
-            if (!scene.thinGraph.valid()) break;
-            g->getOrCreateStateSet()->setAttributeAndModes(_thinProgram.get(),
-                                                           osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE | osg::StateAttribute::PROTECTED);
-            g->addChild(scene.thinGraph.get());
+            _thinProgram = detail::bakeThinProgram();
+            for (osg::Group* g : {_thinLines.get(), _thinPoints.get()})
+            {
+                g->getOrCreateStateSet()->setAttributeAndModes(_thinProgram.get(),
+                                                               osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE | osg::StateAttribute::PROTECTED);
+                g->addChild(scene.thinGraph.get());
+            }
         }
     }
 
