@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The fidelity corpus: artist-made models from Debian's sweethome3d-furniture (OBJ with MTL
-# materials and textures; CC-0 and CC-BY, see each catalogue's LICENSE.TXT) and 16 AC3D models
-# from crrcsim-data (GPL), never committed.
+# materials and textures; CC-0 and CC-BY, see each catalogue's LICENSE.TXT), 16 AC3D models
+# from crrcsim-data (GPL) and 12 models in other formats from assimp-testmodels (Collada, glTF,
+# 3DS, LightWave, STL, OBJ, AC3D; see its copyright file), never committed.
 #
 #   scenes/corpus.sh DIR [EVERY]
 #
@@ -110,5 +111,27 @@ populus_nigra_H	Field	Poplar
 freqboard	Field	Frequency board
 k2	Aircraft	Model aircraft
 LIST
+
+# A third source, the formats users bring besides OBJ and AC3D (Collada scenes with their own
+# lights and cameras, glTF, 3DS, LightWave, STL): a fixed list of the modelled objects among
+# assimp-testmodels' files, read in place (their textures lie beside them). Its animated MD2
+# characters are left out: a static imposter holds one frame (doc/design.md, Known limits).
+unpack assimp-testmodels assimp usr/share/assimp/models
+while IFS=$'\t' read -r path category name; do
+  printf '%s\t%s\t%s\t%s\t%s\n' "assimp/usr/share/assimp/models/$path" assimp "$category" "$name" assimp >>"$manifest.tmp"
+done <<'LIST'
+glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb	Machines	Engine
+Collada/duck.dae	Figures	Duck
+Collada/teapots.DAE	Kitchen	Teapots
+Collada/COLLADA.dae	Figures	Logo scene
+Collada/earthCylindrical.DAE	Figures	Globe
+OBJ/spider.obj	Figures	Spider
+OBJ/regr01.obj	Machines	Regression object
+3DS/fels.3ds	Field	Rock
+3DS/test1.3ds	Machines	3DS scene
+AC/Wuson.ac	Figures	Wuson
+LWO/LWO2/UglyVertexColors.lwo	Figures	Vertex colours
+STL/Spider_ascii.stl	Figures	Spider (STL)
+LIST
 mv "$manifest.tmp" "$manifest"
-log "corpus: $(wc -l <"$manifest") models ($(grep -c $'\tcrrcsim\t' "$manifest") from crrcsim-data) in $manifest"
+log "corpus: $(wc -l <"$manifest") models ($(grep -c $'\tcrrcsim\t' "$manifest") from crrcsim-data, $(grep -c $'\tassimp\t' "$manifest") from assimp-testmodels) in $manifest"

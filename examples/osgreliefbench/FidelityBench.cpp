@@ -41,6 +41,7 @@ struct Model
 {
     std::string name, category, path;
     osg::ref_ptr<osg::Node> generated; ///< archetypes and own objects
+    std::string catalogue;             ///< the manifest's second column (the source: a sweethome3d catalogue, crrcsim, assimp)
 };
 
 struct Result
@@ -107,6 +108,7 @@ bool corpusModels(const std::string& dir, std::vector<Model>& out, std::string& 
             m.path = (fs::path(dir) / f[0]).string();
             m.name = fs::path(f[0]).stem().string();
             m.category = f[2];
+            m.catalogue = f[1];
             out.push_back(m);
         }
         return true;
@@ -121,7 +123,7 @@ bool corpusModels(const std::string& dir, std::vector<Model>& out, std::string& 
         return false;
     }
     std::sort(found.begin(), found.end());
-    for (const fs::path& p : found) out.push_back({p.stem().string(), p.parent_path().filename().string(), p.string(), nullptr});
+    for (const fs::path& p : found) out.push_back({p.stem().string(), p.parent_path().filename().string(), p.string(), nullptr, ""});
     if (found.empty()) error = dir + ": no manifest.tsv and no model files (obj, ac, glb, gltf, ply, 3ds, osgt, osgb, ...)";
     return !found.empty();
 }
@@ -139,7 +141,8 @@ osg::ref_ptr<osg::Node> vertexColored(osg::Node* mesh)
 }
 
 // Mesh | imposter | colour difference x4 | depth difference (white: 5% of the bounding-sphere
-// diameter or more; red where one of the two covers the pixel centre and the other not), rows
+// diameter or more; red where only the mesh covers the pixel centre: missing; blue where only
+// the imposter does: extra), rows
 // from the top, 8 bits: cropped to what either covers (with a margin) and enlarged by whole
 // pixels to about 400 rows, so that the error shows.
 bool writeWorstPicture(const std::string& path, const FidelityImage& a, const FidelityImage& b, double diameter)
@@ -179,7 +182,7 @@ bool writeWorstPicture(const std::string& path, const FidelityImage& a, const Fi
             float depth[3] = {0.0f, 0.0f, 0.0f};
             const bool da = i < a.distance.size() && a.distance[i] >= 0.0f, db = i < b.distance.size() && b.distance[i] >= 0.0f;
             if (da && db) std::fill(depth, depth + 3, float(std::fabs(a.distance[i] - b.distance[i]) / (0.05 * diameter)));
-            else if (da != db) depth[0] = 1.0f;
+            else if (da != db) depth[da ? 0 : 2] = 1.0f;
             for (int k = 0; k < 3; ++k)
             {
                 const float d = 4.0f * std::fabs(a.rgb[3 * i + k] - b.rgb[3 * i + k]);
@@ -261,7 +264,7 @@ int runFidelity(const FidelityBenchOptions& opt)
         return 1;
     }
     for (const std::string& p : opt.models)
-        models.push_back({fs::path(p).stem().string(), fs::path(p).parent_path().filename().string(), p, nullptr});
+        models.push_back({fs::path(p).stem().string(), fs::path(p).parent_path().filename().string(), p, nullptr, ""});
     // --limit N: N models spread evenly over the list (the corpus is sorted by catalogue and
     // category, so the first N would all be of one kind).
     if (opt.limit > 0 && int(models.size()) > opt.limit)
@@ -272,9 +275,9 @@ int runFidelity(const FidelityBenchOptions& opt)
     }
     for (int a = 0; a < opt.archetypes; ++a)
         models.push_back({"archetype-" + std::to_string(a), "city", "",
-                          vertexColored(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(a)).get())});
+                          vertexColored(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(a)).get()), "city"});
     if (opt.objects)
-        for (const char* name : {"car", "statue"}) models.push_back({name, "own", "", osgReliefScenes::object(name).get()});
+        for (const char* name : {"car", "statue"}) models.push_back({name, "own", "", osgReliefScenes::object(name).get(), "own"});
     if (models.empty())
     {
         std::cerr << "osgreliefbench: --fidelity: no models (give files, --corpus DIR, --archetypes N or --objects)\n";
@@ -541,6 +544,12 @@ int writeTownScene(const TownSceneOptions& opt)
     std::vector<Model> all;
     if (opt.corpus.empty()) error = "--town-scene needs --corpus DIR (./run.sh corpus fetches it)";
     else if (corpusModels(opt.corpus, all, error) && all.empty()) error = opt.corpus + ": no models";
+    // Furniture: the corpus's other sources (model aircraft, whole scenes with floors and lights)
+    // are left out where the corpus has furniture.
+    std::vector<Model> furniture;
+    for (const Model& m : all)
+        if (m.catalogue != "crrcsim" && m.catalogue != "assimp") furniture.push_back(m);
+    if (!furniture.empty()) all = furniture;
     if (!error.empty() || !osgReliefExamples::checkSceneOutput(opt.out, error))
     {
         std::cerr << "osgreliefbench: " << error << "\n";
