@@ -5,6 +5,11 @@
 // 0x0200 .. ALWAYS 0x0207.
 uniform int osgRelief_pass;
 uniform float osgRelief_materialIndex;
+// Faces the mesh culls (1 back, 2 front, 3 both): seen from that side the texel names the
+// material's hidden twin. osgRelief_mirrored: the pass's projection turns the winding over.
+uniform int osgRelief_cull;
+uniform float osgRelief_hiddenIndex;
+uniform bool osgRelief_mirrored;
 uniform bool osgRelief_useTexture;
 uniform int osgRelief_textureMode;
 uniform sampler2D osgRelief_texture;
@@ -104,7 +109,13 @@ void main()
     else
     {
         gl_FragData[0] = vec4(t.rgb, 1.0);
-        gl_FragData[1] = vec4(osgRelief_c.rgb, osgRelief_materialIndex / 255.0);
+#ifdef OSGRELIEF_THIN_PASS
+        bool front = true; // the thin pass's lines and points (with gl_FrontFacing read, Mesa drew none of them)
+#else
+        bool front = gl_FrontFacing != osgRelief_mirrored;
+#endif
+        bool culled = osgRelief_cull == 3 || (osgRelief_cull == 1 && !front) || (osgRelief_cull == 2 && front);
+        gl_FragData[1] = vec4(osgRelief_c.rgb, (culled ? osgRelief_hiddenIndex : osgRelief_materialIndex) / 255.0);
         gl_FragData[2] = vec4(n, 1.0);
     }
 }

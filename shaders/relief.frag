@@ -629,6 +629,8 @@ void lightPoint(vec3 n, vec3 eyePos, Material m, out vec4 primary, out vec3 spec
 vec4 fetchMaterial(int index, int texelIndex) { return texelFetch(osgRelief_materials, ivec2(texelIndex, index), 0); }
 
 struct Shaded { vec3 rgb; float alpha; };
+// Shading what lies behind a culled side (main()).
+bool gBehindCulled = false;
 
 // The colour of a surface point: its baked terms (albedo or texture colour, vertex colour,
 // material) lit as the mesh is (doc/design.md, "Shading"). n: the mesh's normal there (local);
@@ -742,6 +744,14 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
     // Blended materials keep their alpha (the diffuse one, or the vertex colour's where it
     // stands for the diffuse or lighting is off); the imposter is then drawn blended.
     result.alpha = blend ? clamp(c.a, 0.0, 1.0) : 1.0;
+#ifdef OSGRELIEF_MATERIALS
+    // The side of a surface the mesh culls: not drawn (a hull looks through it, main()). Behind
+    // it, a texel that names one again is a surface only the culled side covers in every view
+    // that could see it, whose own colour no view holds: it takes the covering surface's terms.
+#ifdef OSGRELIEF_HULL
+    if (fetchMaterial(materialIndex, 9).y > 0.5 && !gBehindCulled) result.alpha = 0.0;
+#endif
+#endif
     return result;
 }
 
@@ -1202,12 +1212,20 @@ void main()
             vec3 behindLocal = lo + t2 * ld;
             float behindError;
             int behindChosen = chooseView(behindLocal, toEye, behindOwner, behindWall, behindError);
+            gBehindCulled = shaded.alpha <= 0.0;
             Shaded behind = shadeHit(lo, ld, behindLocal, viewPoint(0, behindLocal), behindOwner, behindChosen, behindError,
                                      localX, localY, noFootprint, noFootprint);
             // Only an opaque surface behind: one whose terms are glass again is a surface every
             // view sees through the glass only, whose own colour no view holds.
             if (behind.alpha >= 1.0)
             {
+                // A culled side (alpha 0) shows only what is behind it, at that depth.
+                if (shaded.alpha <= 0.0)
+                {
+                    vec4 behindClip = gl_ModelViewProjectionMatrix * vec4(behindLocal, 1.0);
+                    gl_FragDepth = 0.5 * (behindClip.z / behindClip.w) * (gl_DepthRange.far - gl_DepthRange.near) +
+                        0.5 * (gl_DepthRange.near + gl_DepthRange.far);
+                }
                 shaded.rgb = shaded.rgb * shaded.alpha + behind.rgb * (1.0 - shaded.alpha);
                 shaded.alpha = 1.0;
             }
@@ -1217,6 +1235,8 @@ void main()
 #else
     Shaded shaded = shadeHit(lo, ld, localHit, hit, 0, 0, 0.0, localX, localY, footprintX, footprintY);
 #endif
+    // Nothing drawn: a culled side with nothing opaque behind it (or glass of no opacity).
+    if (shaded.alpha <= 0.0) discard;
     osgRelief_fragColor = vec4(shaded.rgb, shaded.alpha);
 #endif
 }

@@ -10,10 +10,12 @@
 
 #include <osg/AlphaFunc>
 #include <osg/BlendFunc>
+#include <osg/CullFace>
 #include <osg/Geode>
 #include <osg/io_utils>
 #include <osg/Geometry>
 #include <osg/LightModel>
+#include <osg/LightSource>
 #include <osg/Material>
 #include <osg/MatrixTransform>
 #include <osg/TexEnv>
@@ -684,6 +686,125 @@ TEST(Layouts, EveryViewOfASixViewBakeDrawsAtTheSwitchSize)
         EXPECT_LT(s.worstCoverageMismatch, 0.05) << bakeLayoutName(layout) << ": " << s.text();
         EXPECT_GT(s.medianPsnr, 20.0) << bakeLayoutName(layout) << ": " << s.text();
         meter->release(b.imposter.get());
+    }
+}
+
+TEST(Shading, TheMeshsOwnLightTravelsWithTheImposter)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A box lit by the headlight and by a warm positional light of its own, placed by a
+    // transform and switched on at the mesh's root, as Collada and .osgt scenes carry them.
+    osg::ref_ptr<osg::Geometry> g = boxGeometry({0, 0, 0}, {2, 1, 0.6f}, false);
+    g->getOrCreateStateSet()->setAttribute(material().get());
+    osg::ref_ptr<osg::Light> light = new osg::Light(1);
+    light->setPosition(osg::Vec4(0, 0, 0, 1));
+    light->setDiffuse(osg::Vec4(0.9f, 0.5f, 0.2f, 1));
+    light->setSpecular(osg::Vec4(0, 0, 0, 1));
+    light->setAmbient(osg::Vec4(0, 0, 0, 1));
+    osg::ref_ptr<osg::LightSource> source = new osg::LightSource;
+    source->setLight(light.get());
+    osg::ref_ptr<osg::MatrixTransform> place = new osg::MatrixTransform(osg::Matrix::translate(3, -2, 1.5));
+    place->addChild(source.get());
+    osg::ref_ptr<osg::Group> mesh = new osg::Group;
+    mesh->addChild(geode(g.get()).get());
+    mesh->addChild(place.get());
+    mesh->getOrCreateStateSet()->setMode(GL_LIGHT1, osg::StateAttribute::ON);
+    Baked b = bake(ctx.get(), mesh.get());
+    ASSERT_TRUE(b.imposter.valid());
+    ASSERT_EQ(b.asset.lights.size(), 1u);
+    EXPECT_EQ(b.asset.lights[0].number, 1);
+    EXPECT_EQ(b.asset.lights[0].position, glm::dvec4(3, -2, 1.5, 1));
+    ASSERT_EQ(b.report.carried.size(), 1u);
+    EXPECT_NE(b.report.text().find("carried: the mesh's light GL_LIGHT1 (positional)"), std::string::npos) << b.report.text();
+    ASSERT_EQ(b.imposter->getCarriedLights().size(), 1u);
+    // The same asset without its light, as imposters were before.
+    ReliefAsset unlit = b.asset;
+    unlit.lights.clear();
+    osg::ref_ptr<ReliefImposter> bare = new ReliefImposter;
+    std::string error;
+    ASSERT_TRUE(bare->setAsset(unlit, error)) << error;
+    FidelityOptions o;
+    o.diameter = 96;
+    o.supersample = 2;
+    o.directions = {osg::Vec3d(0, 0, 1), osg::Vec3d(1, -1, 1), osg::Vec3d(1, 0, 0), osg::Vec3d(0, -1, 0)};
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary with = meter->measure(mesh.get(), b.imposter.get());
+    const FidelitySummary without = meter->measure(mesh.get(), bare.get());
+    for (std::size_t k = 0; k < with.directions.size(); ++k)
+    {
+        EXPECT_GE(with.directions[k].interiorPsnr, 35.0) << "from " << with.directions[k].direction;
+        EXPECT_LT(without.directions[k].interiorPsnr, with.directions[k].interiorPsnr - 6.0) << "from " << with.directions[k].direction;
+    }
+    std::cout << "a box with its own light, interior PSNR median: " << with.medianInteriorPsnr << " dB carried, "
+              << without.medianInteriorPsnr << " dB without\n";
+}
+
+TEST(Hull, TheSideOfASurfaceTheMeshCullsIsSeenThrough)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A one-sided floor (facing +z, under GL_CULL_FACE, as Collada and AC3D scenes have them)
+    // over a block: from above the floor hides the block, from below the mesh shows the block
+    // alone. With osg::CullFace FRONT instead, the other way round.
+    auto scene = [](osg::CullFace::Mode mode) {
+        osg::ref_ptr<osg::Geometry> floor = new osg::Geometry;
+        osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
+        for (const osg::Vec3& p : {osg::Vec3(-2, -2, 1), osg::Vec3(2, -2, 1), osg::Vec3(2, 2, 1), osg::Vec3(-2, 2, 1)}) v->push_back(p);
+        osg::ref_ptr<osg::Vec3Array> n = new osg::Vec3Array;
+        n->push_back(osg::Vec3(0, 0, 1));
+        floor->setVertexArray(v.get());
+        floor->setNormalArray(n.get(), osg::Array::BIND_OVERALL);
+        floor->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLE_FAN, 0, 4));
+        floor->getOrCreateStateSet()->setAttributeAndModes(new osg::CullFace(mode), osg::StateAttribute::ON);
+        floor->getOrCreateStateSet()->setAttribute(material().get());
+        osg::ref_ptr<osg::Geometry> block = boxGeometry({-0.5f, -0.5f, 0}, {0.5f, 0.5f, 0.6f}, true);
+        osg::ref_ptr<osg::Geode> g = new osg::Geode;
+        g->addDrawable(floor.get());
+        g->addDrawable(block.get());
+        return g;
+    };
+    FidelityOptions o;
+    o.diameter = 96;
+    o.supersample = 2;
+    osg::ref_ptr<FidelityMeter> meter;
+    // Turned so that the floor faces +z, -x and +y: every pair of the hull's views sees it.
+    const std::pair<osg::CullFace::Mode, osg::Matrix> cases[] = {
+        {osg::CullFace::BACK, osg::Matrix::identity()},
+        {osg::CullFace::FRONT, osg::Matrix::identity()},
+        {osg::CullFace::BACK, osg::Matrix::rotate(osg::PI_2, osg::Y_AXIS)},
+        {osg::CullFace::BACK, osg::Matrix::rotate(-osg::PI_2, osg::X_AXIS)}};
+    for (const auto& [mode, turn] : cases)
+    {
+        osg::ref_ptr<osg::MatrixTransform> mesh = new osg::MatrixTransform(turn);
+        mesh->addChild(scene(mode));
+        o.directions.clear();
+        for (const osg::Vec3d& d : {osg::Vec3d(0, 0, 1), osg::Vec3d(0, 0, -1), osg::Vec3d(1, 1, -1), osg::Vec3d(-1, 0.5, 1)})
+            o.directions.push_back(osg::Matrix::transform3x3(d, turn));
+        meter = new FidelityMeter(ctx.get(), o);
+        Baked b = bake(ctx.get(), mesh.get());
+        ASSERT_TRUE(b.imposter.valid());
+        ASSERT_TRUE(std::any_of(b.asset.materials.begin(), b.asset.materials.end(), [](const ReliefMaterial& m) { return m.hidden; }));
+        // The same asset with every side drawn, as imposters were before.
+        ReliefAsset drawn = b.asset;
+        for (ReliefMaterial& m : drawn.materials) m.hidden = false;
+        osg::ref_ptr<ReliefImposter> old = new ReliefImposter;
+        std::string error;
+        ASSERT_TRUE(old->setAsset(drawn, error)) << error;
+        const FidelitySummary now = meter->measure(mesh.get(), b.imposter.get()), before = meter->measure(mesh.get(), old.get());
+        for (std::size_t k = 0; k < now.directions.size(); ++k)
+        {
+            const FidelityFigures &f = now.directions[k], &g = before.directions[k];
+            const osg::Vec3d up = osg::Matrix::transform3x3(osg::Vec3d(0, 0, 1), turn);
+            const bool seesCulledSide = (f.direction * up < 0) == (mode == osg::CullFace::BACK);
+            EXPECT_LT(f.coverageMismatch, 0.05) << (mode == osg::CullFace::BACK ? "back" : "front") << " culled, from " << f.direction;
+            if (seesCulledSide)
+            {
+                EXPECT_GT(g.coverageMismatch, 0.3) << "drawn, from " << g.direction;
+            }
+            std::cout << (mode == osg::CullFace::BACK ? "back" : "front") << " culled, from " << f.direction << ": coverage mismatch "
+                      << 100 * f.coverageMismatch << "% (every side drawn: " << 100 * g.coverageMismatch << "%), PSNR " << f.psnr << " dB\n";
+        }
     }
 }
 

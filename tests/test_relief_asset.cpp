@@ -211,6 +211,20 @@ std::string parseError(const std::vector<std::uint8_t>& b)
     return error;
 }
 
+void expectSameLights(const ReliefAsset& a, const ReliefAsset& b)
+{
+    ASSERT_EQ(a.lights.size(), b.lights.size());
+    for (std::size_t k = 0; k < a.lights.size(); ++k)
+    {
+        const ReliefLight &x = a.lights[k], &y = b.lights[k];
+        EXPECT_TRUE(x.number == y.number && x.ambient == y.ambient && x.diffuse == y.diffuse && x.specular == y.specular &&
+                    x.position == y.position && x.direction == y.direction && x.constantAttenuation == y.constantAttenuation &&
+                    x.linearAttenuation == y.linearAttenuation && x.quadraticAttenuation == y.quadraticAttenuation &&
+                    x.spotExponent == y.spotExponent && x.spotCutoff == y.spotCutoff)
+            << "light " << k;
+    }
+}
+
 void expectSame(const ReliefAsset& a, const ReliefAsset& b)
 {
     EXPECT_EQ(a.source, b.source);
@@ -234,6 +248,7 @@ void expectSame(const ReliefAsset& a, const ReliefAsset& b)
         EXPECT_EQ(x.texelSize, y.texelSize);
         EXPECT_EQ(x.maxDiscrepancy, y.maxDiscrepancy);
     }
+    expectSameLights(a, b);
 }
 
 }
@@ -457,6 +472,26 @@ ReliefAsset coveredAsset()
     return a;
 }
 
+// A covered asset that carries two of its mesh's lights: a directional one and a spot.
+ReliefAsset litAsset()
+{
+    ReliefAsset a = coveredAsset();
+    ReliefLight sun;
+    sun.number = 0;
+    sun.diffuse = {0.9f, 0.8f, 0.7f, 1.0f};
+    sun.position = {0.3, -0.4, 0.866, 0.0};
+    ReliefLight spot;
+    spot.number = 3;
+    spot.ambient = {0.1f, 0.0f, 0.2f, 1.0f};
+    spot.position = {2.5, -1.25, 40.0, 1.0};
+    spot.direction = {0.0f, 0.6f, -0.8f};
+    spot.quadraticAttenuation = 0.015625f;
+    spot.spotExponent = 12.0f;
+    spot.spotCutoff = 35.0f;
+    a.lights = {sun, spot};
+    return a;
+}
+
 // `bytes` (a deflated file) rewritten as an older osgRelief wrote it: `version` outside and in,
 // the inner checksum recomputed. Only for assets without the parts that version cannot hold
 // (version 3: no carve; 4: no cover).
@@ -560,7 +595,7 @@ TEST(ReliefAsset, DamagedDeflatedFilesAreRefusedWithTheReason)
         std::memcpy(&x[16], &len, 4);
         std::memcpy(&x[20], &raw, 4);
         x.insert(x.end(), z.begin(), z.begin() + std::ptrdiff_t(n));
-        EXPECT_NE(parseError(x).find("its header says version 2, expected 5"), std::string::npos) << parseError(x);
+        EXPECT_NE(parseError(x).find("its header says version 2, expected " + std::to_string(kReliefAssetVersion)), std::string::npos) << parseError(x);
     }
     // The header of a deflated file still reads where the rest is damaged or cut.
     std::vector<std::vector<std::uint8_t>> damaged;
@@ -802,6 +837,7 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
     put("hull-plain.relief", encodeReliefAsset(hullAsset(), plain()));
     put("hull-carved.relief", encodeReliefAsset(carvedAsset()));
     put("hull-covered.relief", encodeReliefAsset(coveredAsset()));
+    put("lights.relief", encodeReliefAsset(litAsset()));
     put("baked.relief", encodeReliefAsset(bakedLikeAsset(32)));
     put("version1.relief", asVersion1(encodeReliefAsset(sampleAsset(), exact())));
     put("truncated.relief", std::vector<std::uint8_t>(valid.begin(), valid.begin() + std::ptrdiff_t(valid.size() / 2)));
@@ -864,12 +900,65 @@ TEST(ReliefAsset, TheCarveRoundTripsInVersion4AndVersion3FilesStillRead)
     EXPECT_NE(error.find("carve: count 119 differs from the texel count 120"), std::string::npos) << error;
 }
 
+TEST(ReliefAsset, TheMeshsLightsRoundTripInVersion6AndAreChecked)
+{
+    const ReliefAsset a = litAsset();
+    const std::vector<std::uint8_t> z = encodeReliefAsset(a);
+    ASSERT_EQ(z[8], 6);
+    ReliefAsset back;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "lit.relief", back, error)) << error;
+    ASSERT_EQ(back.lights.size(), 2u);
+    expectSameLights(a, back);
+    EXPECT_EQ(encodeReliefAsset(back), z);
+    // A culled side's material (hidden, MATL flag bit 1) round-trips too; version 5 has no such flag.
+    ReliefAsset culled = coveredAsset();
+    culled.materials[1].hidden = true;
+    const std::vector<std::uint8_t> c6 = encodeReliefAsset(culled);
+    ASSERT_TRUE(parseReliefAsset(c6.data(), c6.size(), "culled.relief", back, error)) << error;
+    ASSERT_EQ(back.materials.size(), 2u);
+    EXPECT_FALSE(back.materials[0].hidden);
+    EXPECT_TRUE(back.materials[1].hidden);
+    EXPECT_TRUE(back.materials[1] == culled.materials[1]);
+    const std::vector<std::uint8_t> c5 = asVersion(c6, 5);
+    EXPECT_FALSE(parseReliefAsset(c5.data(), c5.size(), "c5.relief", back, error));
+    EXPECT_NE(error.find("material 1 flags 3 are unknown in version 5 (bit 0 only)"), std::string::npos) << error;
+    // A version 5 file holds no lights: LITE there is refused, naming the file and the chunk.
+    const std::vector<std::uint8_t> v5 = asVersion(z, 5);
+    EXPECT_FALSE(parseReliefAsset(v5.data(), v5.size(), "v5.relief", back, error));
+    EXPECT_NE(error.find("v5.relief"), std::string::npos) << error;
+    EXPECT_NE(error.find("'LITE'"), std::string::npos) << error;
+    // Version 2 (uncompressed) drops them; an asset without lights still reads as it did.
+    const std::vector<std::uint8_t> v2 = encodeReliefAsset(a, plain());
+    ASSERT_TRUE(parseReliefAsset(v2.data(), v2.size(), "v2.relief", back, error)) << error;
+    EXPECT_TRUE(back.lights.empty());
+    // Bad lights are refused before writing, naming the light and the field.
+    TempDir dir;
+    ReliefAsset bad = a;
+    bad.lights[1].number = 9;
+    EXPECT_FALSE(writeReliefAsset(bad, (dir.path / "bad.relief").string(), error));
+    EXPECT_NE(error.find("light 1: number 9 is out of range [0, 7]"), std::string::npos) << error;
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "bad.relief"));
+    bad = a;
+    bad.lights[1].number = bad.lights[0].number;
+    EXPECT_NE(validateReliefAsset(bad).find("appears twice"), std::string::npos) << validateReliefAsset(bad);
+    bad = a;
+    bad.lights[0].spotCutoff = 95.0f;
+    EXPECT_NE(validateReliefAsset(bad).find("spot cutoff 95"), std::string::npos) << validateReliefAsset(bad);
+    // ... and when read: a NaN position in the file names the chunk.
+    bad = a;
+    bad.lights[0].position.y = std::nan("");
+    const std::vector<std::uint8_t> nanBytes = encodeReliefAsset(bad);
+    EXPECT_FALSE(parseReliefAsset(nanBytes.data(), nanBytes.size(), "nan.relief", back, error));
+    EXPECT_NE(error.find("lights (LITE): light 0: position component 1"), std::string::npos) << error;
+}
+
 TEST(ReliefAsset, TheCoverRoundTripsInVersion5AndVersion4FilesStillRead)
 {
     // Version 5 keeps every view's cover, bit for bit.
     const ReliefAsset a = coveredAsset();
     const std::vector<std::uint8_t> z = encodeReliefAsset(a);
-    ASSERT_EQ(z[8], 5);
+    ASSERT_EQ(z[8], kReliefAssetVersion);
     ReliefAsset back;
     std::string error;
     ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "covered.relief", back, error)) << error;

@@ -78,6 +78,10 @@ TEST(ReliefPlugin, ImposterRoundTripsThroughOsgtAndOsgb)
     std::string error;
     ReliefAsset asset = smallAsset();
     asset.views.push_back(asset.views[0]);
+    ReliefLight lamp;
+    lamp.number = 2;
+    lamp.position = {0.5, 0.5, 3.0, 1.0};
+    asset.lights = {lamp};
     ASSERT_TRUE(imposter->setAsset(asset, error)) << error;
     imposter->setMethod(Method::Robust);
     imposter->setExactDepth(true);
@@ -99,6 +103,11 @@ TEST(ReliefPlugin, ImposterRoundTripsThroughOsgtAndOsgb)
         ASSERT_EQ(back->getNumChildren(), 1u) << ext;
         ASSERT_NE(back->getChild(0)->asGroup(), nullptr) << ext;
         EXPECT_EQ(back->getChild(0)->asGroup()->getNumChildren(), 2u) << ext;
+        // The mesh's light comes back with the asset, made again, not saved as a node.
+        ASSERT_EQ(back->getCarriedLights().size(), 1u) << ext;
+        EXPECT_EQ(back->getCarriedLights()[0]->getLight()->getLightNum(), 2) << ext;
+        EXPECT_EQ(back->getCarriedLights()[0]->getLight()->getPosition(), osg::Vec4(0.5f, 0.5f, 3.0f, 1.0f)) << ext;
+        EXPECT_EQ(back->getChild(0)->getStateSet()->getMode(GL_LIGHT2), osg::StateAttribute::ON) << ext;
     }
     fs::remove_all(dir);
 }

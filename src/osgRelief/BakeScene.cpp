@@ -3,6 +3,7 @@
 #include <osgRelief/ShaderSource>
 
 #include <osg/AlphaFunc>
+#include <osg/CullFace>
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/Material>
@@ -368,20 +369,45 @@ public:
             m.colorMode == ReliefMaterial::ColorMode::Diffuse || m.colorMode == ReliefMaterial::ColorMode::AmbientAndDiffuse;
         const int alphaSource = m.lighting == ReliefMaterial::Lighting::Off || diffuseFromVertex ? 1 : 0;
 
-        std::size_t index = 0;
-        while (index < scene->materials.size() && scene->materials[index] != m) ++index;
-        if (index == scene->materials.size())
-        {
-            if (scene->materials.size() < 256) scene->materials.push_back(m);
-            else
+        auto indexOf = [&](const ReliefMaterial& x) {
+            std::size_t index = 0;
+            while (index < scene->materials.size() && scene->materials[index] != x) ++index;
+            if (index == scene->materials.size())
             {
-                index = 255;
-                if (!_tooMany) scene->notes.push_back("materials beyond 256: drawn with the 256th");
-                _tooMany = true;
+                if (scene->materials.size() < 256) scene->materials.push_back(x);
+                else
+                {
+                    index = 255;
+                    if (!_tooMany) scene->notes.push_back("materials beyond 256: drawn with the 256th");
+                    _tooMany = true;
+                }
             }
+            return index;
+        };
+        const std::size_t index = indexOf(m);
+        // Faces the mesh culls (GL_CULL_FACE on, osg::CullFace's mode, BACK without one): a view
+        // that sees such a side names a twin of the material marked hidden, which the imposter
+        // looks through (doc/design.md, "Culled faces"). bake.frag tells the sides by
+        // gl_FrontFacing, which the mesh's osg::FrontFace decides in the bake as in the mesh.
+        int cull = 0; // 1 back, 2 front, 3 both
+        if (state.mode(GL_CULL_FACE) == 1)
+        {
+            const auto* cf = dynamic_cast<const osg::CullFace*>(state.attribute(osg::StateAttribute::CULLFACE));
+            const osg::CullFace::Mode mode = cf ? cf->getMode() : osg::CullFace::BACK;
+            cull = mode == osg::CullFace::BACK ? 1 : mode == osg::CullFace::FRONT ? 2 : 3;
+            scene->culledFaces = true;
+        }
+        std::size_t hiddenIndex = index;
+        if (cull)
+        {
+            ReliefMaterial twin = m;
+            twin.hidden = true;
+            hiddenIndex = indexOf(twin);
         }
         osg::StateSet* ss = d.getOrCreateStateSet();
         ss->addUniform(new osg::Uniform("osgRelief_materialIndex", float(index)));
+        ss->addUniform(new osg::Uniform("osgRelief_cull", cull));
+        ss->addUniform(new osg::Uniform("osgRelief_hiddenIndex", float(hiddenIndex)));
         ss->addUniform(new osg::Uniform("osgRelief_useVertexColor", vertexColor));
         ss->addUniform(
             new osg::Uniform("osgRelief_vertexColor", osg::Vec4(m.vertexColor.r, m.vertexColor.g, m.vertexColor.b, std::abs(m.vertexColor.a))));
@@ -467,7 +493,11 @@ osg::ref_ptr<osg::Program> bakeThinProgram()
     p->setName("osgRelief_bakeThin");
     p->addShader(new osg::Shader(osg::Shader::VERTEX, vertex));
     p->addShader(new osg::Shader(osg::Shader::GEOMETRY, shaderSource("bake_thin.geom")));
-    p->addShader(new osg::Shader(osg::Shader::FRAGMENT, shaderSource("bake.frag")));
+    // bake.frag told it draws lines and points made by the geometry stage, which have no side.
+    std::string fragment = shaderSource("bake.frag");
+    const std::size_t line = fragment.find('\n');
+    fragment.insert(line == std::string::npos ? fragment.size() : line + 1, "#define OSGRELIEF_THIN_PASS 1\n");
+    p->addShader(new osg::Shader(osg::Shader::FRAGMENT, fragment));
     return p;
 }
 

@@ -32,6 +32,7 @@ struct BakeScene
       * points (a line seen end-on draws nothing); null where nothing draws lines. */
     osg::ref_ptr<osg::Node> lineEnds;
     bool cutOuts = false; ///< some drawable is a cut-out
+    bool culledFaces = false; ///< some drawable culls faces (GL_CULL_FACE): hidden twins of materials
 };
 
 /** Copies `node` (the original is left as it was), drops non-finite triangles when

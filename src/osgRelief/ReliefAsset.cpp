@@ -28,7 +28,7 @@ namespace osgRelief {
 //         source (u32 length + bytes), f64 x3 bounds min, f64 x3 bounds max, u32 method count,
 //         u8 methods
 //   MATL  u32 count, per material: u8 inherit, u8 colour mode, u8 lighting, u8 texture, u8 flags
-//         (bit 0: blended), then for front and back: f32 x4 emission, ambient, diffuse, specular,
+//         (bit 0: blended; bit 1, version 6: hidden, a side the mesh culls), then for front and back: f32 x4 emission, ambient, diffuse, specular,
 //         f32 shininess; then f32 x4 the part's one vertex colour
 //   VIEW  u32 index, u32 kind, f64 x16 world-to-normalized (column-major), u32 width, u32 height,
 //         f64 texel size, f64 max discrepancy, f64 radius epsilon, f64 inset, u32 parts (1 normals,
@@ -49,6 +49,9 @@ namespace osgRelief {
 //         height, 255 empty) at the height resolution; version 4 and later
 //   COVR  u32 index, u16 cover (each height texel's 4 x 4 sub-squares that hold anything, bit
 //         4 b + a) at the height resolution; version 5 and later, only with CARV
+//   LITE  u32 count (1 to 8), per light: u8 number (GL_LIGHT0 + it), f32 x4 ambient, diffuse,
+//         specular, f64 x4 position, f32 x3 spot direction, f32 constant, linear and quadratic
+//         attenuation, spot exponent, spot cutoff; version 6 and later, the mesh's own lights
 //   END   u32 CRC-32 of every byte before this chunk
 // Version 1 is version 2 without MATL, SURF, VCOL, the normal size and ASET flag bits 1 to 3.
 // Version 3: "OSGRLF\r\n", u32 3, then one chunk
@@ -60,12 +63,14 @@ namespace osgRelief {
 // stored as byte planes (every residual's low byte, then the next byte up), components one
 // after another. Planar faces give runs of zeros; deflate takes the rest.
 // Version 4 is version 3 with the CARV part (parts bit 64) allowed; its inflated content says 4
-// too. Version 5 (written by default) is version 4 with the COVR part (parts bit 128) allowed.
+// too. Version 5 is version 4 with the COVR part (parts bit 128) allowed. Version 6 (written by
+// default) is version 5 with the LITE chunk and MATL flag bit 1 allowed.
 namespace {
 
 const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
 constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u;
-constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4, kVersionCover = 5; ///< the first deflated version; with CARV; with COVR
+constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4, kVersionCover = 5, kVersionLights = 6; ///< the first deflated version; with CARV; with COVR; with LITE
+constexpr std::size_t kMaxLights = 8;
 constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u,
                         kHasCarve = 64u, kHasCover = 128u;
 constexpr std::uint32_t kMaxMaterials = 256;
@@ -320,7 +325,7 @@ bool ReliefMaterial::operator==(const ReliefMaterial& o) const
             shininess[f] != o.shininess[f])
             return false;
     return inherit == o.inherit && colorMode == o.colorMode && lighting == o.lighting && texture == o.texture && blend == o.blend &&
-        vertexColor == o.vertexColor;
+        hidden == o.hidden && vertexColor == o.vertexColor;
 }
 
 double ReliefView::solidTop(double u, double v, int coverMargin) const
@@ -390,7 +395,7 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
             w.u8(std::uint8_t(m.colorMode));
             w.u8(std::uint8_t(m.lighting));
             w.u8(std::uint8_t(m.texture));
-            w.u8(m.blend ? 1 : 0);
+            w.u8(std::uint8_t((m.blend ? 1 : 0) | (filtered && m.hidden ? 2 : 0)));
             for (int f = 0; f < 2; ++f)
             {
                 for (const glm::vec4* v : {&m.emission[f], &m.ambient[f], &m.diffuse[f], &m.specular[f]})
@@ -504,6 +509,21 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
             }
             endPart("COVR", c);
         }
+    }
+    if (filtered && !asset.lights.empty())
+    {
+        const std::size_t c = w.begin("LITE");
+        w.u32(std::uint32_t(asset.lights.size()));
+        for (const ReliefLight& l : asset.lights)
+        {
+            w.u8(std::uint8_t(l.number));
+            for (const glm::vec4* v : {&l.ambient, &l.diffuse, &l.specular})
+                for (int k = 0; k < 4; ++k) w.f32((*v)[k]);
+            for (int k = 0; k < 4; ++k) w.f64(l.position[k]);
+            for (int k = 0; k < 3; ++k) w.f32(l.direction[k]);
+            for (float x : {l.constantAttenuation, l.linearAttenuation, l.quadraticAttenuation, l.spotExponent, l.spotCutoff}) w.f32(x);
+        }
+        w.end(c);
     }
     const std::uint32_t crc = crc32(w.out.data(), w.out.size());
     const std::size_t c = w.begin("END ");
@@ -635,6 +655,10 @@ struct AssetParser
             else if (tag == "MATL" && version >= 2)
             {
                 if (!materials(r)) return false;
+            }
+            else if (tag == "LITE" && version >= kVersionLights)
+            {
+                if (!lights(r)) return false;
             }
             else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR" ||
                      (version >= 2 && (tag == "SURF" || tag == "VCOL" || tag == "MIDX")) || (version >= kVersionCarve && tag == "CARV") ||
@@ -803,6 +827,35 @@ struct AssetParser
         return r.error.empty() || fail(r.error);
     }
 
+    // LITE (version 6): the mesh's own light sources.
+    bool lights(Reader& r)
+    {
+        r.field = "lights (LITE)";
+        if (!asset.lights.empty()) return fail("lights (LITE): appears twice");
+        const std::uint32_t n = r.u32("count");
+        if (r.error.empty() && (n < 1 || n > kMaxLights))
+            r.fail("count " + std::to_string(n) + " is out of range [1, " + std::to_string(kMaxLights) + "]");
+        for (std::uint32_t k = 0; k < n && r.error.empty(); ++k)
+        {
+            ReliefLight l;
+            l.number = r.u8("number");
+            for (glm::vec4* v : {&l.ambient, &l.diffuse, &l.specular})
+                for (int c = 0; c < 4; ++c) (*v)[c] = r.f32("colour");
+            for (int c = 0; c < 4; ++c) l.position[c] = r.f64("position");
+            for (int c = 0; c < 3; ++c) l.direction[c] = r.f32("direction");
+            for (float* x : {&l.constantAttenuation, &l.linearAttenuation, &l.quadraticAttenuation, &l.spotExponent, &l.spotCutoff})
+                *x = r.f32("attenuation and spot");
+            if (!r.error.empty()) break;
+            const std::string bad = reliefLightProblem(l);
+            if (!bad.empty()) r.fail("light " + std::to_string(k) + ": " + bad);
+            for (const ReliefLight& o : asset.lights)
+                if (r.error.empty() && o.number == l.number) r.fail("light " + std::to_string(k) + ": number " + std::to_string(l.number) + " appears twice");
+            asset.lights.push_back(l);
+        }
+        r.done();
+        return r.error.empty() || fail(r.error);
+    }
+
     // MATL (version 2): the materials the views' texels name.
     bool materials(Reader& r)
     {
@@ -826,8 +879,11 @@ struct AssetParser
                 r.fail(which + "lighting " + std::to_string(lighting) + " is unknown (0 to 2)");
             else if (texture > std::uint8_t(ReliefMaterial::Texture::Add))
                 r.fail(which + "texture " + std::to_string(texture) + " is unknown (0 to 5)");
-            else if (flags > 1) r.fail(which + "flags 0x" + std::to_string(flags) + " are unknown (bit 0 only)");
+            else if (flags > (version >= kVersionLights ? 3 : 1))
+                r.fail(which + "flags " + std::to_string(flags) + " are unknown in version " + std::to_string(version) +
+                       (version >= kVersionLights ? " (bits 0 and 1 only)" : " (bit 0 only)"));
             m.blend = flags & 1;
+            m.hidden = (flags & 2) != 0;
             m.inherit = inherit == 1;
             m.colorMode = ReliefMaterial::ColorMode(mode);
             m.lighting = ReliefMaterial::Lighting(lighting);
@@ -1209,10 +1265,43 @@ bool checkReliefAssetTarget(const std::string& path, std::string& error)
     return true;
 }
 
+std::string reliefLightProblem(const ReliefLight& l)
+{
+    if (l.number < 0 || l.number > 7) return "number " + std::to_string(l.number) + " is out of range [0, 7]";
+    const char* names[3] = {"ambient", "diffuse", "specular"};
+    const glm::vec4* terms[3] = {&l.ambient, &l.diffuse, &l.specular};
+    for (int t = 0; t < 3; ++t)
+        for (int c = 0; c < 4; ++c)
+            if (!((*terms[t])[c] >= -16.0f && (*terms[t])[c] <= 16.0f))
+                return std::string(names[t]) + " component " + std::to_string(c) + " is " + num((*terms[t])[c]) +
+                       ", expected a finite value in [-16, 16]";
+    for (int c = 0; c < 4; ++c)
+        if (!std::isfinite(l.position[c])) return "position component " + std::to_string(c) + " is " + num(l.position[c]) + ", not finite";
+    for (int c = 0; c < 3; ++c)
+        if (!std::isfinite(l.direction[c])) return "direction component " + std::to_string(c) + " is " + num(l.direction[c]) + ", not finite";
+    const char* att[3] = {"constant", "linear", "quadratic"};
+    const float a[3] = {l.constantAttenuation, l.linearAttenuation, l.quadraticAttenuation};
+    for (int k = 0; k < 3; ++k)
+        if (!(a[k] >= 0.0f && a[k] <= 1e30f)) return std::string(att[k]) + " attenuation " + num(a[k]) + " is not a finite value >= 0";
+    if (!(l.spotExponent >= 0.0f && l.spotExponent <= 128.0f)) return "spot exponent " + num(l.spotExponent) + " is out of range [0, 128]";
+    if (!((l.spotCutoff >= 0.0f && l.spotCutoff <= 90.0f) || l.spotCutoff == 180.0f))
+        return "spot cutoff " + num(l.spotCutoff) + " is neither in [0, 90] nor 180";
+    return std::string();
+}
+
 std::string validateReliefAsset(const ReliefAsset& asset)
 {
     if (asset.materials.size() > kMaxMaterials)
         return std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials);
+    if (asset.lights.size() > kMaxLights) return std::to_string(asset.lights.size()) + " lights, more than " + std::to_string(kMaxLights);
+    for (std::size_t k = 0; k < asset.lights.size(); ++k)
+    {
+        const std::string bad = reliefLightProblem(asset.lights[k]);
+        if (!bad.empty()) return "light " + std::to_string(k) + ": " + bad;
+        for (std::size_t j = 0; j < k; ++j)
+            if (asset.lights[j].number == asset.lights[k].number)
+                return "light " + std::to_string(k) + ": number " + std::to_string(asset.lights[k].number) + " appears twice";
+    }
     for (std::size_t i = 0; i < asset.views.size(); ++i)
     {
         const ReliefView& v = asset.views[i];

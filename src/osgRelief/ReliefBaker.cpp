@@ -12,6 +12,7 @@
 #include <osg/CullFace>
 #include <osg/Depth>
 #include <osg/Geometry>
+#include <osg/LightSource>
 #include <osg/Material>
 #include <osg/Notify>
 #include <osg/Point>
@@ -70,6 +71,7 @@ std::string BakeReport::text() const
           << ", max discrepancy " << v.maxDiscrepancy << ", coverage " << 100.0 * v.coverage << "%, " << v.bytes << " bytes\n";
     for (const std::string& c : candidates) s << "candidate " << c << "\n";
     for (const std::string& l : leftOut) s << "left out: " << l << "\n";
+    for (const std::string& c : carried) s << "carried: " << c << "\n";
     s << "time: " << gpuSeconds << " s GPU render, " << cpuSeconds << " s CPU precompute, " << measureSeconds
       << " s measuring against the mesh\n";
     if (!verdict.empty()) s << "verdict: " << verdict << "\n";
@@ -109,14 +111,80 @@ public:
     }
 };
 
+// The mesh's own light sources, as its active children reach them, in the mesh root's
+// coordinates (position and spot direction through the transforms above each, as OSG applies
+// them): the asset carries them, so that the imposter is lit as the mesh is (doc/design.md,
+// "The mesh's own lights"). Where two set the same GL light the later one is kept, as the last
+// one applied wins in OSG. Absolute ones (fixed to the eye) are not carried, and named.
+class CollectLights : public osg::NodeVisitor
+{
+public:
+    std::vector<ReliefLight> lights;
+    std::vector<std::string> notCarried;
+    CollectLights() : osg::NodeVisitor(TRAVERSE_ACTIVE_CHILDREN) {}
+    void apply(osg::LightSource& ls) override
+    {
+        const osg::Light* l = ls.getLight();
+        const std::string name = ls.getName().empty() ? std::string("a light source") : "light source '" + ls.getName() + "'";
+        if (l && ls.getReferenceFrame() != osg::LightSource::RELATIVE_RF)
+            notCarried.push_back(name + " (GL_LIGHT" + std::to_string(l->getLightNum()) + "): absolute reference frame, fixed to the eye");
+        else if (l && l->getLightNum() >= 0 && l->getLightNum() <= 7)
+        {
+            const osg::Matrixd m = osg::computeLocalToWorld(getNodePath());
+            const osg::Vec4d p = osg::Vec4d(l->getPosition()) * m;
+            const osg::Vec3d d = osg::Matrixd::transform3x3(osg::Vec3d(l->getDirection()), m);
+            ReliefLight r;
+            r.number = l->getLightNum();
+            const osg::Vec4 terms[3] = {l->getAmbient(), l->getDiffuse(), l->getSpecular()};
+            glm::vec4* out[3] = {&r.ambient, &r.diffuse, &r.specular};
+            for (int t = 0; t < 3; ++t) *out[t] = glm::vec4(terms[t].x(), terms[t].y(), terms[t].z(), terms[t].w());
+            r.position = glm::dvec4(p.x(), p.y(), p.z(), p.w());
+            r.direction = glm::vec3(float(d.x()), float(d.y()), float(d.z()));
+            r.constantAttenuation = l->getConstantAttenuation();
+            r.linearAttenuation = l->getLinearAttenuation();
+            r.quadraticAttenuation = l->getQuadraticAttenuation();
+            r.spotExponent = l->getSpotExponent();
+            r.spotCutoff = l->getSpotCutoff();
+            const std::string bad = reliefLightProblem(r);
+            if (!bad.empty()) notCarried.push_back(name + ": " + bad);
+            else
+            {
+                lights.erase(std::remove_if(lights.begin(), lights.end(), [&](const ReliefLight& o) { return o.number == r.number; }),
+                             lights.end());
+                lights.push_back(r);
+            }
+        }
+        traverse(ls);
+    }
+};
+
 // A pre-render FBO camera whose depth buffer receives w = h(u, v): the projection is the view's
 // world-to-normalized map followed by [0,1]^3 -> [-1,1]^3, the test keeps the greatest depth.
-osg::ref_ptr<osg::Camera> passCamera(const glm::dmat4& worldToNormalized, int w, int h)
+// A pass camera's projection for a view: its world-to-normalized map followed by [0,1]^3 ->
+// [-1,1]^3, and whether the map turns the winding over (window x, y against the view's own u, v
+// seen from its top, w up): then gl_FrontFacing says the opposite of what the mesh's culling sees
+// from that side (bake.frag, osgRelief_mirrored): the sign of the map's Jacobian at the centre.
+void setPassProjection(osg::Camera& cam, const glm::dmat4& worldToNormalized)
 {
     const glm::dmat4 toNdc = glm::translate(glm::dmat4(1.0), glm::dvec3(-1.0)) * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
+    const glm::dmat4 m = toNdc * worldToNormalized;
+    cam.setProjectionMatrix(detail::toOsg(m));
+    const glm::dvec4 c = glm::inverse(m) * glm::dvec4(0.0, 0.0, 0.0, 1.0);
+    auto ndc = [&](const glm::dvec3& p) {
+        const glm::dvec4 q = m * glm::dvec4(p, 1.0);
+        return glm::dvec3(q) / q.w;
+    };
+    const glm::dvec3 at = glm::dvec3(c) / c.w;
+    const double step = 1e-3 * std::max(1e-12, glm::length(glm::dvec3(glm::inverse(m) * glm::dvec4(1.0, 1.0, 1.0, 0.0))));
+    const glm::dvec3 o = ndc(at);
+    const glm::dmat3 J(ndc(at + glm::dvec3(step, 0, 0)) - o, ndc(at + glm::dvec3(0, step, 0)) - o, ndc(at + glm::dvec3(0, 0, step)) - o);
+    cam.getOrCreateStateSet()->getOrCreateUniform("osgRelief_mirrored", osg::Uniform::BOOL)->set(glm::determinant(J) < 0.0);
+}
+
+osg::ref_ptr<osg::Camera> passCamera(const glm::dmat4& worldToNormalized, int w, int h)
+{
     osg::ref_ptr<osg::Camera> cam = new osg::Camera;
     cam->setReferenceFrame(osg::Transform::ABSOLUTE_RF);
-    cam->setProjectionMatrix(detail::toOsg(toNdc * worldToNormalized));
     cam->setViewMatrix(osg::Matrixd::identity());
     cam->setViewport(0, 0, w, h);
     cam->setRenderOrder(osg::Camera::PRE_RENDER);
@@ -132,6 +200,7 @@ osg::ref_ptr<osg::Camera> passCamera(const glm::dmat4& worldToNormalized, int w,
     ss->setMode(GL_LIGHTING, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
     ss->setMode(GL_BLEND, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
     ss->setMode(GL_ALPHA_TEST, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
+    setPassProjection(*cam, worldToNormalized);
     return cam;
 }
 
@@ -573,14 +642,13 @@ public:
         const int cs = _o.colorResolution > 0 ? colorSupersample(_o.colorResolution) : 1;
         const int cr = _o.colorResolution * cs;
         const glm::dmat4& M = view.projection.worldToNormalized();
-        const glm::dmat4 toNdc = glm::translate(glm::dmat4(1.0), glm::dvec3(-1.0)) * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
         if ((!_passes || _passes->S != S || _passes->hull != view.hull) && !setUp(view, M, S, cr, error)) return false;
         Passes& p = *_passes;
-        p.heightCam->setProjectionMatrix(detail::toOsg(toNdc * M));
+        setPassProjection(*p.heightCam, M);
         p.heightCam->getOrCreateStateSet()->getOrCreateUniform("osgRelief_samples", osg::Uniform::FLOAT_VEC2)->set(osg::Vec2(float(S), float(S)));
         if (p.colorCam.valid())
         {
-            p.colorCam->setProjectionMatrix(detail::toOsg(toNdc * M));
+            setPassProjection(*p.colorCam, M);
             p.colorCam->setNodeMask(withColor ? ~0u : 0u);
         }
         p.viewer.frame();
@@ -934,6 +1002,14 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
     // Vertex colours and material indices only where they say something.
     const bool keepVci = o.colorResolution > 0 && scene.vertexColors;
     const bool keepIndex = o.colorResolution > 0 && !scene.vertexColors && scene.materials.size() > 1;
+    {
+        CollectLights lights;
+        node->accept(lights);
+        asset.lights = lights.lights;
+        for (const ReliefLight& l : asset.lights)
+            report.carried.push_back("the mesh's light GL_LIGHT" + std::to_string(l.number) + (l.position.w == 0.0 ? " (directional)" : " (positional)"));
+        for (const std::string& n : lights.notCarried) report.leftOut.push_back(n);
+    }
     if (o.colorResolution > 0)
     {
         asset.materials = scene.materials;

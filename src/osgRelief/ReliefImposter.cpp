@@ -181,7 +181,7 @@ osg::ref_ptr<osg::Image> rgbaImage(int w, int h, const std::vector<std::uint8_t>
 
 // The materials as a float texture, one row each: (inherit, colour mode, lighting, texture),
 // then emission, ambient, diffuse, (specular, shininess) for the front and for the back, then
-// (blended, 0, 0, 0), then the part's one vertex colour.
+// (blended, hidden, 0, 0), then the part's one vertex colour.
 osg::ref_ptr<osg::Texture2D> materialTexture(const std::vector<ReliefMaterial>& materials)
 {
     const std::vector<ReliefMaterial> one(1);
@@ -206,7 +206,7 @@ osg::ref_ptr<osg::Texture2D> materialTexture(const std::vector<ReliefMaterial>& 
                 q[12 + k] = k < 3 ? x.specular[f][k] : x.shininess[f];
             }
         }
-        const float tail[8] = {x.blend ? 1.0f : 0.0f, 0.0f, 0.0f, 0.0f, x.vertexColor.r, x.vertexColor.g, x.vertexColor.b, x.vertexColor.a};
+        const float tail[8] = {x.blend ? 1.0f : 0.0f, x.hidden ? 1.0f : 0.0f, 0.0f, 0.0f, x.vertexColor.r, x.vertexColor.g, x.vertexColor.b, x.vertexColor.a};
         std::copy(tail, tail + 8, d + 36);
     }
     osg::ref_ptr<osg::Texture2D> t = new osg::Texture2D(image.get());
@@ -508,7 +508,8 @@ ReliefImposter::ReliefImposter() = default;
 ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& copyop)
     : osg::Group(other, copyop), _asset(other._asset), _method(other._method), _clampZeroRadius(other._clampZeroRadius),
       _outputHit(other._outputHit), _outputView(other._outputView), _outputIterations(other._outputIterations),
-      _exactDepth(other._exactDepth), _selfShadow(other._selfShadow), _crossFade(other._crossFade), _shaderFailures(other._shaderFailures)
+      _exactDepth(other._exactDepth), _selfShadow(other._selfShadow), _crossFade(other._crossFade), _shaderFailures(other._shaderFailures),
+      _lights(other._lights)
 {
     // The failure count is shared with the original: a shallow copy draws the original's
     // drawables (their callbacks count into it) with the same program, so both fail together
@@ -574,6 +575,28 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
     const glm::dmat4 fromCentred = glm::translate(glm::dmat4(1.0), centre);
     osg::ref_ptr<osg::MatrixTransform> centred = new osg::MatrixTransform(osg::Matrixd::translate(centre.x, centre.y, centre.z));
     centred->setName("osgRelief centred views");
+    // The mesh's own lights: applied in cull where the imposter is (traverse), and on for its
+    // views, as the mesh's state had them on for the mesh.
+    _lights.clear();
+    for (const ReliefLight& l : _asset->lights)
+    {
+        osg::ref_ptr<osg::Light> light = new osg::Light(l.number);
+        light->setAmbient(osg::Vec4(l.ambient.x, l.ambient.y, l.ambient.z, l.ambient.w));
+        light->setDiffuse(osg::Vec4(l.diffuse.x, l.diffuse.y, l.diffuse.z, l.diffuse.w));
+        light->setSpecular(osg::Vec4(l.specular.x, l.specular.y, l.specular.z, l.specular.w));
+        light->setPosition(osg::Vec4(float(l.position.x), float(l.position.y), float(l.position.z), float(l.position.w)));
+        light->setDirection(osg::Vec3(l.direction.x, l.direction.y, l.direction.z));
+        light->setConstantAttenuation(l.constantAttenuation);
+        light->setLinearAttenuation(l.linearAttenuation);
+        light->setQuadraticAttenuation(l.quadraticAttenuation);
+        light->setSpotExponent(l.spotExponent);
+        light->setSpotCutoff(l.spotCutoff);
+        osg::ref_ptr<osg::LightSource> source = new osg::LightSource;
+        source->setName("osgRelief: the mesh's GL_LIGHT" + std::to_string(l.number));
+        source->setLight(light.get());
+        _lights.push_back(source);
+        centred->getOrCreateStateSet()->setMode(GL_LIGHT0 + GLenum(l.number), osg::StateAttribute::ON);
+    }
     // One drawable per view; a depth hull is one drawable for all of its views.
     std::vector<std::vector<std::size_t>> drawables;
     if (hull)
@@ -744,6 +767,10 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             // A hull continues past glass to what lies behind it (doc/design.md, Shading).
             if (hull) ss->setDefine("OSGRELIEF_SEE_THROUGH");
         }
+        // ... and past the sides of surfaces the mesh culls (doc/design.md, "Culled faces"); the
+        // other layouts leave them out.
+        else if (hull && std::any_of(_asset->materials.begin(), _asset->materials.end(), [](const ReliefMaterial& m) { return m.hidden; }))
+            ss->setDefine("OSGRELIEF_SEE_THROUGH");
         geode->setCullCallback(new ChooseFaces(v.worldToNormalized, v.inset, box->getBoundingBox(), inside.get()));
         centred->addChild(geode.get());
     }
@@ -784,6 +811,13 @@ void ReliefImposter::setExactDepth(bool exact)
 {
     _exactDepth = exact;
     applySettings();
+}
+
+void ReliefImposter::traverse(osg::NodeVisitor& nv)
+{
+    if (nv.getVisitorType() == osg::NodeVisitor::CULL_VISITOR)
+        for (const osg::ref_ptr<osg::LightSource>& l : _lights) l->accept(nv);
+    osg::Group::traverse(nv);
 }
 
 osg::BoundingSphere ReliefImposter::computeBound() const
