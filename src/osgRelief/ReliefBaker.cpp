@@ -163,22 +163,14 @@ public:
 // A pass camera's projection for a view: its world-to-normalized map followed by [0,1]^3 ->
 // [-1,1]^3, and whether the map turns the winding over (window x, y against the view's own u, v
 // seen from its top, w up): then gl_FrontFacing says the opposite of what the mesh's culling sees
-// from that side (bake.frag, osgRelief_mirrored): the sign of the map's Jacobian at the centre.
+// from that side (bake.frag, osgRelief_mirrored). A projective map's Jacobian determinant is its
+// 4 x 4 determinant over w^4: the sign of the matrix's own.
 void setPassProjection(osg::Camera& cam, const glm::dmat4& worldToNormalized)
 {
     const glm::dmat4 toNdc = glm::translate(glm::dmat4(1.0), glm::dvec3(-1.0)) * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
     const glm::dmat4 m = toNdc * worldToNormalized;
     cam.setProjectionMatrix(detail::toOsg(m));
-    const glm::dvec4 c = glm::inverse(m) * glm::dvec4(0.0, 0.0, 0.0, 1.0);
-    auto ndc = [&](const glm::dvec3& p) {
-        const glm::dvec4 q = m * glm::dvec4(p, 1.0);
-        return glm::dvec3(q) / q.w;
-    };
-    const glm::dvec3 at = glm::dvec3(c) / c.w;
-    const double step = 1e-3 * std::max(1e-12, glm::length(glm::dvec3(glm::inverse(m) * glm::dvec4(1.0, 1.0, 1.0, 0.0))));
-    const glm::dvec3 o = ndc(at);
-    const glm::dmat3 J(ndc(at + glm::dvec3(step, 0, 0)) - o, ndc(at + glm::dvec3(0, step, 0)) - o, ndc(at + glm::dvec3(0, 0, step)) - o);
-    cam.getOrCreateStateSet()->getOrCreateUniform("osgRelief_mirrored", osg::Uniform::BOOL)->set(glm::determinant(J) < 0.0);
+    cam.getOrCreateStateSet()->getOrCreateUniform("osgRelief_mirrored", osg::Uniform::BOOL)->set(glm::determinant(m) < 0.0);
 }
 
 osg::ref_ptr<osg::Camera> passCamera(const glm::dmat4& worldToNormalized, int w, int h)
