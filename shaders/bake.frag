@@ -22,6 +22,12 @@ uniform int osgRelief_alphaFunc;
 uniform float osgRelief_alphaRef;
 uniform bool osgRelief_blend;
 uniform float osgRelief_blendThreshold;
+// The see-through views (doc/design.md, "Behind glass and culled sides"): glass (translucent
+// parts) and the sides the mesh culls are seen through.
+uniform bool osgRelief_seeThroughPass;
+// The hull's own views where there are see-through views: glass under the threshold is kept too
+// (the imposter draws it with its alpha over what those views find), its texture's holes not.
+uniform bool osgRelief_keepFaintGlass;
 uniform bool osgRelief_normalize;
 varying vec3 osgRelief_n;
 varying vec4 osgRelief_c;
@@ -89,6 +95,16 @@ void main()
 {
     vec4 t = osgRelief_useTexture ? texture2D(osgRelief_texture, osgRelief_tc) : vec4(1.0);
     float a = osgRelief_alphaSource == 1 ? osgRelief_c.a : osgRelief_diffuseAlpha;
+    // Glass: a blended part whose material (or vertex colour) is translucent, whatever its texture.
+    float primary = a;
+    if (osgRelief_seeThroughPass && osgRelief_blend && primary < 1.0) discard;
+#ifndef OSGRELIEF_THIN_PASS
+    if (osgRelief_seeThroughPass && osgRelief_cull != 0)
+    {
+        bool frontSide = gl_FrontFacing != osgRelief_mirrored;
+        if (osgRelief_cull == 3 || (osgRelief_cull == 1 && !frontSide) || (osgRelief_cull == 2 && frontSide)) discard;
+    }
+#endif
     if (osgRelief_textureMode != 3) a *= osgRelief_useTexture && osgRelief_thin > 0.5 ? thinAlpha() : t.a; // DECAL keeps the primary alpha
     // Units 1 to 3, MODULATE: colour and alpha multiplied.
     vec4 u = vec4(1.0);
@@ -99,7 +115,9 @@ void main()
     a *= u.a;
     if (osgRelief_alphaFunc != 0 && !passes(a)) discard;
     // A blended surface below the threshold is seen through, not drawn.
-    if (osgRelief_blend && a < osgRelief_blendThreshold) discard;
+    if (osgRelief_blend && a < osgRelief_blendThreshold &&
+        !(osgRelief_keepFaintGlass && primary < 1.0 && a >= 1.0 / 255.0 && a >= primary * osgRelief_blendThreshold))
+        discard;
     // The normal as fixed function lights with it: not normalized (a zero one stays zero) unless
     // the mesh's state asks for it.
     vec3 n = osgRelief_n;

@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE, OSGRELIEF_COVER)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE, OSGRELIEF_COVER, OSGRELIEF_SEE_THROUGH_VIEWS)
 // Level 0 of the max pyramid is read from the heights, four texels in one gather where it exists.
 #extension GL_ARB_texture_gather : enable
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
@@ -16,7 +16,9 @@ layout(depth_greater) out float gl_FragDepth;
 // OSGRELIEF_HULL = n: n orthographic views of the whole object, each a heightfield solid; the
 // object is their intersection (the depth hull). The ray advances through each view's own
 // search until a point lies inside every solid; the view that sees the hit most head-on gives
-// its colour, normal and material.
+// its colour, normal and material. OSGRELIEF_SEE_THROUGH_VIEWS: n more views, the same hull with the
+// mesh's glass and culled sides seen through, after the first n in every array and layer; a ray
+// that meets glass or a culled side goes on through them to what it covers.
 // Shading is OSG's fixed-function equation from baked per-texel terms (OSGRELIEF_MATERIALS):
 // emission, ambient with the light model's, diffuse, specular with shininess, every enabled
 // light, two-sided where the light model is, the colour mode, texture 0 and its mode.
@@ -30,11 +32,20 @@ layout(depth_greater) out float gl_FragDepth;
 
 #ifdef OSGRELIEF_HULL
 #define VIEWS OSGRELIEF_HULL
-uniform mat4 osgRelief_viewToNormalized[VIEWS]; // local -> view k's normalized (u, v, w), affine
-uniform mat4 osgRelief_viewToLocal[VIEWS];      // their inverses
+#ifdef OSGRELIEF_SEE_THROUGH_VIEWS
+#define LAYERS (2 * VIEWS)
+#else
+#define LAYERS VIEWS
+#endif
+uniform mat4 osgRelief_viewToNormalized[LAYERS]; // local -> view k's normalized (u, v, w), affine
+uniform mat4 osgRelief_viewToLocal[LAYERS];      // their inverses
 uniform sampler2DArray osgRelief_surface;       // R16 (unorm): the depth w each view sees per texel
+// The first of the VIEWS views a hull cast and chooseView use: 0, or VIEWS for the see-through ones. Each
+// view is named by its layer, gBase + its place.
+int gBase = 0;
 #else
 #define VIEWS 1
+#define LAYERS 1
 #endif
 uniform mat4 osgRelief_toNormalized;  // local -> normalized (u, v, w) of the view (of view 0 in a hull)
 uniform mat4 osgRelief_toLocal;       // its inverse
@@ -90,7 +101,7 @@ float texel(int i, int j)
 // largest w) in its square, one sample wider, lies (rounded down), 255 where the square holds
 // nothing (Quantize.h, carveCode).
 uniform sampler2DArray osgRelief_carve;
-float carveStep[VIEWS]; // one texel of each view's lateral size in its w (main sets them)
+float carveStep[LAYERS]; // one texel of each view's lateral size in its w (main sets them)
 bool gCarve = true;     // false: the solids without their carve (main's last fallback cast)
 bool gCover = true;     // false: the carved solids without their cover (main's first fallback)
 
@@ -485,7 +496,7 @@ vec3 viewDirection(int k, vec3 local) { return (osgRelief_viewToNormalized[k] * 
 // The views are visited in turn, steep ones first (their searches are short, the others mostly
 // confirm); a view outside its solid at t moves t to where the ray enters it; the ray has hit
 // when every view in a row finds t inside. Bounded: each view at most a few times.
-vec3 hullO[VIEWS], hullD[VIEWS]; // each view's ray in its texel space, for useView
+vec3 hullO[LAYERS], hullD[LAYERS]; // each view's ray in its texel space, for useView
 bool gCoverMoved = false; // whether the last hullCast moved on through an empty sub-square
 float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wall)
 {
@@ -494,14 +505,15 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wal
     ivec2 sz = fieldSize();
     int order[VIEWS];
     float steep[VIEWS];
-    for (int k = 0; k < VIEWS; ++k)
+    for (int j = 0; j < VIEWS; ++j)
     {
+        int k = gBase + j;
         vec3 no = viewPoint(k, lo), nd = viewDirection(k, ld);
         hullO[k] = vec3(no.x * float(sz.x) - 0.5, no.y * float(sz.y) - 0.5, no.z);
         hullD[k] = vec3(nd.x * float(sz.x), nd.y * float(sz.y), nd.z);
-        steep[k] = abs(nd.z);
-        int q = k;
-        while (q > 0 && steep[order[q - 1]] < steep[k]) { order[q] = order[q - 1]; --q; }
+        steep[j] = abs(nd.z);
+        int q = j;
+        while (q > 0 && steep[order[q - 1] - gBase] < steep[j]) { order[q] = order[q - 1]; --q; }
         order[q] = k;
     }
     owner = order[0];
@@ -848,8 +860,9 @@ int chooseView(vec3 localHit, vec3 toEye, int owner, vec3 wall, out float chosen
     int chosen = owner;
     float best = -1e30;
     chosenError = 1e30;
-    for (int k = 0; k < VIEWS; ++k)
+    for (int j = 0; j < VIEWS; ++j)
     {
+        int k = gBase + j;
         vec3 axis = normalize((osgRelief_viewToLocal[k] * vec4(0.0, 0.0, 1.0, 0.0)).xyz);
         float facing = dot(axis, toEye);
         vec3 p = viewPoint(k, localHit);
@@ -1079,7 +1092,7 @@ float leaveSheet(vec3 lo, vec3 ld, float t, float t1)
 void main()
 {
 #ifdef OSGRELIEF_CARVE
-    for (int k = 0; k < VIEWS; ++k) carveStep[k] = 0.5 * twoTexelsDeep(k);
+    for (int k = 0; k < LAYERS; ++k) carveStep[k] = 0.5 * twoTexelsDeep(k);
 #endif
     // The colour's filter footprint: derivatives of the entry point, taken here, before any
     // discard, in uniform control flow (the hit's own (u, v) jumps at every wall).
@@ -1203,10 +1216,18 @@ void main()
     if (shaded.alpha < 1.0)
     {
         // Glass: what lies behind it inside the object, blended under it as the mesh blends it.
-        float tb = leaveSheet(lo, ld, t, t1);
         int behindOwner;
         vec3 behindWall;
-        float t2 = tb < INF ? hullCast(lo, ld, tb, t1, behindOwner, behindWall) : INF;
+        float t2 = INF;
+#ifdef OSGRELIEF_SEE_THROUGH_VIEWS
+        // Through the see-through views, from the glass or the culled side on: what it covers,
+        // even where glass closes a solid (a cab, a case) or it stands on a culled floor.
+        gBase = VIEWS;
+        t2 = hullCast(lo, ld, t, t1, behindOwner, behindWall);
+#else
+        float tb = leaveSheet(lo, ld, t, t1);
+        t2 = tb < INF ? hullCast(lo, ld, tb, t1, behindOwner, behindWall) : INF;
+#endif
         if (t2 < INF)
         {
             vec3 behindLocal = lo + t2 * ld;
@@ -1230,6 +1251,7 @@ void main()
                 shaded.alpha = 1.0;
             }
         }
+        gBase = 0;
     }
 #endif
 #else

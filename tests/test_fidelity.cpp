@@ -785,6 +785,7 @@ TEST(Hull, TheSideOfASurfaceTheMeshCullsIsSeenThrough)
         Baked b = bake(ctx.get(), mesh.get());
         ASSERT_TRUE(b.imposter.valid());
         ASSERT_TRUE(std::any_of(b.asset.materials.begin(), b.asset.materials.end(), [](const ReliefMaterial& m) { return m.hidden; }));
+        EXPECT_TRUE(b.asset.seeThrough) << b.report.text();
         // The same asset with every side drawn, as imposters were before.
         ReliefAsset drawn = b.asset;
         for (ReliefMaterial& m : drawn.materials) m.hidden = false;
@@ -801,6 +802,9 @@ TEST(Hull, TheSideOfASurfaceTheMeshCullsIsSeenThrough)
             if (seesCulledSide)
             {
                 EXPECT_GT(g.coverageMismatch, 0.3) << "drawn, from " << g.direction;
+                // ... and what the culled side covers in its own colours, from the see-through
+                // views (the block's top under a front-culled floor took the floor's terms: 6.1 dB).
+                EXPECT_GT(f.psnr, 20.0) << (mode == osg::CullFace::BACK ? "back" : "front") << " culled, from " << f.direction;
             }
             std::cout << (mode == osg::CullFace::BACK ? "back" : "front") << " culled, from " << f.direction << ": coverage mismatch "
                       << 100 * f.coverageMismatch << "% (every side drawn: " << 100 * g.coverageMismatch << "%), PSNR " << f.psnr << " dB\n";
@@ -847,6 +851,18 @@ TEST(Shading, TexturesAboveUnitZeroModulateAsFixedFunctionDoes)
     meter->release(b.imposter.get());
 }
 
+// A blue glass: material alpha `alpha`, blended in the transparent bin.
+void makeGlass(osg::Drawable* d, float alpha)
+{
+    osg::ref_ptr<osg::Material> glass = new osg::Material;
+    glass->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.3f, 0.4f, 0.8f, alpha));
+    glass->setAmbient(osg::Material::FRONT_AND_BACK, osg::Vec4(0.3f, 0.4f, 0.8f, alpha));
+    osg::StateSet* ss = d->getOrCreateStateSet();
+    ss->setAttributeAndModes(glass.get());
+    ss->setAttributeAndModes(new osg::BlendFunc(osg::BlendFunc::SRC_ALPHA, osg::BlendFunc::ONE_MINUS_SRC_ALPHA));
+    ss->setRenderingHint(osg::StateSet::TRANSPARENT_BIN);
+}
+
 TEST(Shading, WhatLiesBehindGlassShowsThroughIt)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
@@ -859,13 +875,7 @@ TEST(Shading, WhatLiesBehindGlassShowsThroughIt)
     osg::ref_ptr<osg::Geode> mesh = new osg::Geode;
     mesh->addDrawable(boxGeometry({0, 0.3f, 0}, {1, 1, 1}, true).get());
     osg::ref_ptr<osg::Geometry> pane = boxGeometry({0.25f, 0, 0.25f}, {0.75f, 0.02f, 0.75f}, false);
-    osg::ref_ptr<osg::Material> glass = new osg::Material;
-    glass->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.3f, 0.4f, 0.8f, 0.6f));
-    glass->setAmbient(osg::Material::FRONT_AND_BACK, osg::Vec4(0.3f, 0.4f, 0.8f, 0.6f));
-    osg::StateSet* ss = pane->getOrCreateStateSet();
-    ss->setAttributeAndModes(glass.get());
-    ss->setAttributeAndModes(new osg::BlendFunc(osg::BlendFunc::SRC_ALPHA, osg::BlendFunc::ONE_MINUS_SRC_ALPHA));
-    ss->setRenderingHint(osg::StateSet::TRANSPARENT_BIN);
+    makeGlass(pane.get(), 0.6f);
     mesh->addDrawable(pane.get());
     Baked b = bake(ctx.get(), mesh.get(), 128);
     FidelityOptions o;
@@ -879,6 +889,68 @@ TEST(Shading, WhatLiesBehindGlassShowsThroughIt)
     EXPECT_LT(s.worstCoverageMismatch, 0.05) << s.text();
     EXPECT_GT(s.worstPsnr, 28.0) << s.text();
     meter->release(b.imposter.get());
+}
+
+TEST(Shading, WhatGlassEnclosesShowsThroughIt)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A block inside a closed case of glass (alpha 0.6: over half, so the hull holds the glass),
+    // as a vehicle's seats in its cab or a table in a glass case. Every view sees the glass, so
+    // the hull's solids hold the whole case and the block is in none of its surfaces: the
+    // imposter drew the glass alone, over nothing, from every side. The see-through views see
+    // the block.
+    auto scene = [](float glassAlpha) {
+        osg::ref_ptr<osg::Geode> mesh = new osg::Geode;
+        mesh->addDrawable(boxGeometry({0.3f, 0.3f, 0.3f}, {0.7f, 0.7f, 0.7f}, true).get());
+        osg::ref_ptr<osg::Geometry> box = boxGeometry({0, 0, 0}, {1, 1, 1}, false);
+        makeGlass(box.get(), glassAlpha);
+        mesh->addDrawable(box.get());
+        return mesh;
+    };
+    osg::ref_ptr<osg::Geode> mesh = scene(0.6f);
+    Baked b = bake(ctx.get(), mesh.get(), 128);
+    EXPECT_TRUE(b.asset.seeThrough);
+    ASSERT_EQ(b.asset.views.size() % 2, 0u);
+    // The views behind the glass hold the block: their heights differ from the hull's.
+    const std::size_t n = b.asset.views.size() / 2;
+    EXPECT_NE(b.asset.views[0].heights.data(), b.asset.views[n].heights.data());
+    EXPECT_NE(b.report.text().find("what glass and culled sides cover"), std::string::npos) << b.report.text();
+    FidelityOptions o;
+    o.diameter = 160;
+    o.supersample = 2;
+    o.directions = {osg::Vec3d(0, -1, 0), osg::Vec3d(0, 0, 1), osg::Vec3d(0, 0, -1), osg::Vec3d(1, 1, 1), osg::Vec3d(-1, 0.5, -0.7)};
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
+    std::cout << s.text() << std::endl;
+    EXPECT_LT(s.worstCoverageMismatch, 0.03) << s.text();
+    EXPECT_GT(s.worstPsnr, 28.0) << s.text();
+    meter->release(b.imposter.get());
+    // The same asset without its see-through views draws the case alone: what it measured before.
+    ReliefAsset without = b.asset;
+    without.views.resize(n);
+    without.seeThrough = false;
+    osg::ref_ptr<ReliefImposter> alone = new ReliefImposter;
+    std::string error;
+    ASSERT_TRUE(alone->setAsset(without, error)) << error;
+    const FidelitySummary a = meter->measure(mesh.get(), alone.get());
+    std::cout << "without the see-through views: " << a.text() << std::endl;
+    EXPECT_LT(a.worstPsnr, s.worstPsnr - 6.0) << a.text();
+    meter->release(alone.get());
+    // Faint glass (0.3, under the blend threshold) was left out of the hull, the block drawn
+    // untinted; with see-through views it is kept and drawn with its alpha over the block.
+    osg::ref_ptr<osg::Geode> faint = scene(0.3f);
+    Baked f = bake(ctx.get(), faint.get(), 128);
+    EXPECT_TRUE(f.asset.seeThrough);
+    const FidelitySummary fs = meter->measure(faint.get(), f.imposter.get());
+    std::cout << "glass at 0.3: " << fs.text() << std::endl;
+    EXPECT_GT(fs.worstPsnr, 30.0) << fs.text();
+    meter->release(f.imposter.get());
+    // Glass at full opacity (blended, as a cut-out's texture is) covers nothing: no see-through views.
+    osg::ref_ptr<osg::Geode> opaque = scene(1.0f);
+    Baked c = bake(ctx.get(), opaque.get(), 64);
+    EXPECT_FALSE(c.asset.seeThrough);
+    EXPECT_NE(c.report.text().find("see-through views: glass and culled sides hide next to nothing"), std::string::npos) << c.report.text();
 }
 
 TEST(Shading, AWindowsRevealTakesTheWallsColourNotThePanes)

@@ -625,8 +625,8 @@ TEST(ReliefAsset, MalformedFilesGetFieldLevelErrors)
     }
     {
         std::vector<std::uint8_t> x = b;
-        x[8] = 7;
-        EXPECT_NE(parseError(x).find("version 7 is not supported"), std::string::npos);
+        x[8] = std::uint8_t(kReliefAssetVersion + 1);
+        EXPECT_NE(parseError(x).find("version " + std::to_string(kReliefAssetVersion + 1) + " is not supported"), std::string::npos);
     }
     {
         std::vector<std::uint8_t> x = b;
@@ -838,6 +838,10 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
     put("hull-carved.relief", encodeReliefAsset(carvedAsset()));
     put("hull-covered.relief", encodeReliefAsset(coveredAsset()));
     put("lights.relief", encodeReliefAsset(litAsset()));
+    ReliefAsset glass = hullAsset();
+    for (std::size_t k = 0, n = glass.views.size(); k < n; ++k) glass.views.push_back(glass.views[k]);
+    glass.seeThrough = true;
+    put("see-through.relief", encodeReliefAsset(glass));
     put("baked.relief", encodeReliefAsset(bakedLikeAsset(32)));
     put("version1.relief", asVersion1(encodeReliefAsset(sampleAsset(), exact())));
     put("truncated.relief", std::vector<std::uint8_t>(valid.begin(), valid.begin() + std::ptrdiff_t(valid.size() / 2)));
@@ -904,7 +908,7 @@ TEST(ReliefAsset, TheMeshsLightsRoundTripInVersion6AndAreChecked)
 {
     const ReliefAsset a = litAsset();
     const std::vector<std::uint8_t> z = encodeReliefAsset(a);
-    ASSERT_EQ(z[8], 6);
+    ASSERT_EQ(z[8], kReliefAssetVersion);
     ReliefAsset back;
     std::string error;
     ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "lit.relief", back, error)) << error;
@@ -951,6 +955,63 @@ TEST(ReliefAsset, TheMeshsLightsRoundTripInVersion6AndAreChecked)
     const std::vector<std::uint8_t> nanBytes = encodeReliefAsset(bad);
     EXPECT_FALSE(parseReliefAsset(nanBytes.data(), nanBytes.size(), "nan.relief", back, error));
     EXPECT_NE(error.find("lights (LITE): light 0: position component 1"), std::string::npos) << error;
+}
+
+TEST(ReliefAsset, TheSeeThroughViewsRoundTripInVersion7AndAreChecked)
+{
+    // A hull and the same views see-through (ASET flag bit 5): the second half of the views.
+    ReliefAsset a = coveredAsset();
+    const std::size_t n = a.views.size();
+    for (std::size_t k = 0; k < n; ++k)
+    {
+        ReliefView behind = a.views[k];
+        for (float& h : behind.heights.data()) h *= 0.5f;
+        a.views.push_back(behind);
+    }
+    a.seeThrough = true;
+    ASSERT_EQ(validateReliefAsset(a), "");
+    const std::vector<std::uint8_t> z = encodeReliefAsset(a);
+    ASSERT_EQ(z[8], 7);
+    ReliefAsset back;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "glass.relief", back, error)) << error;
+    EXPECT_TRUE(back.seeThrough);
+    ASSERT_EQ(back.views.size(), 2 * n);
+    EXPECT_EQ(encodeReliefAsset(back), z);
+    // An asset without glass reads back without the flag.
+    const ReliefAsset plainHull = coveredAsset();
+    const std::vector<std::uint8_t> p7 = encodeReliefAsset(plainHull);
+    ASSERT_TRUE(parseReliefAsset(p7.data(), p7.size(), "hull.relief", back, error)) << error;
+    EXPECT_FALSE(back.seeThrough);
+    // Version 6 knows no such flag: refused, naming the file, the chunk and the flags.
+    const std::vector<std::uint8_t> v6 = asVersion(z, 6);
+    EXPECT_FALSE(parseReliefAsset(v6.data(), v6.size(), "v6.relief", back, error));
+    EXPECT_NE(error.find("v6.relief"), std::string::npos) << error;
+    EXPECT_NE(error.find("unknown flags"), std::string::npos) << error;
+    // Version 2 (uncompressed) writes the hull alone, which draws as the hull did before.
+    const std::vector<std::uint8_t> v2 = encodeReliefAsset(a, plain());
+    ASSERT_TRUE(parseReliefAsset(v2.data(), v2.size(), "v2.relief", back, error)) << error;
+    EXPECT_FALSE(back.seeThrough);
+    EXPECT_EQ(back.views.size(), n);
+    // Inconsistent: an odd number of views, or a layout that is not a hull; refused before
+    // writing (nothing written).
+    ReliefAsset bad = a;
+    bad.views.pop_back();
+    EXPECT_NE(validateReliefAsset(bad).find("not an even number"), std::string::npos) << validateReliefAsset(bad);
+    TempDir dir;
+    EXPECT_FALSE(writeReliefAsset(bad, (dir.path / "odd.relief").string(), error));
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "odd.relief"));
+    bad = a;
+    bad.combine = ReliefAsset::Combine::Union;
+    EXPECT_NE(validateReliefAsset(bad).find("not a depth hull"), std::string::npos) << validateReliefAsset(bad);
+    // ... and when read: a file whose flag promises see-through views over an odd count.
+    const std::vector<std::uint8_t> odd = encodeReliefAsset([&] {
+        ReliefAsset x = a;
+        x.views.pop_back();
+        return x;
+    }());
+    EXPECT_FALSE(parseReliefAsset(odd.data(), odd.size(), "odd.relief", back, error));
+    EXPECT_NE(error.find("odd.relief: asset header (ASET): flag bit 5"), std::string::npos) << error;
 }
 
 TEST(ReliefAsset, TheCoverRoundTripsInVersion5AndVersion4FilesStillRead)

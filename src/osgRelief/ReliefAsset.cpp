@@ -24,7 +24,8 @@ namespace osgRelief {
 // File layout, version 2, little-endian (README "The .relief asset"):
 //   "OSGRLF\r\n", u32 version, then chunks: 4-byte tag, u32 length, payload.
 //   ASET  u32 flags (bit 0: 8-bit heights, surfaces and normals; bit 1: the views intersect, a
-//         depth hull; bit 2: 16-bit heights and surfaces; bit 3: 8-bit normals),
+//         depth hull; bit 2: 16-bit heights and surfaces; bit 3: 8-bit normals; bit 5, version 7:
+//         the second half of the hull's views is its see-through views),
 //         source (u32 length + bytes), f64 x3 bounds min, f64 x3 bounds max, u32 method count,
 //         u8 methods
 //   MATL  u32 count, per material: u8 inherit, u8 colour mode, u8 lighting, u8 texture, u8 flags
@@ -63,13 +64,15 @@ namespace osgRelief {
 // stored as byte planes (every residual's low byte, then the next byte up), components one
 // after another. Planar faces give runs of zeros; deflate takes the rest.
 // Version 4 is version 3 with the CARV part (parts bit 64) allowed; its inflated content says 4
-// too. Version 5 is version 4 with the COVR part (parts bit 128) allowed. Version 6 (written by
-// default) is version 5 with the LITE chunk and MATL flag bit 1 allowed.
+// too. Version 5 is version 4 with the COVR part (parts bit 128) allowed. Version 6 is version 5
+// with the LITE chunk and MATL flag bit 1 allowed. Version 7 (written by default) is version 6
+// with ASET flag bit 5 allowed.
 namespace {
 
 const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
-constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u;
-constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4, kVersionCover = 5, kVersionLights = 6; ///< the first deflated version; with CARV; with COVR; with LITE
+constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u, kBehindGlass = 32u;
+constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4, kVersionCover = 5, kVersionLights = 6,
+                        kVersionBehindGlass = 7; ///< the first deflated version; with CARV; with COVR; with LITE; with ASET bit 5
 constexpr std::size_t kMaxLights = 8;
 constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u,
                         kHasCarve = 64u, kHasCover = 128u;
@@ -364,8 +367,9 @@ ReliefProjection ReliefView::projection() const
 
 namespace {
 
-// A version 2 file's bytes, or (filtered) the inflated content of a version 5 file. Version 2
-// has no carve and no cover: a hull written so draws without them (as wide as osgRelief 0.2 drew it).
+// A version 2 file's bytes, or (filtered) the inflated content of a version 7 file. Version 2
+// has no carve and no cover: a hull written so draws without them (as wide as osgRelief 0.2 drew it),
+// and without the views behind its glass.
 std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWriteOptions& options, bool filtered)
 {
     Writer w;
@@ -376,7 +380,8 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
     const int normalSize = (storage & (kQuantized | kNormals8)) ? 1 : 4;
     {
         const std::size_t c = w.begin("ASET");
-        w.u32(storage | (asset.combine == ReliefAsset::Combine::Intersection ? kIntersection : 0u) | (filtered ? kFiltered : 0u));
+        w.u32(storage | (asset.combine == ReliefAsset::Combine::Intersection ? kIntersection : 0u) | (filtered ? kFiltered : 0u) |
+              (filtered && asset.seeThrough ? kBehindGlass : 0u));
         w.u32(std::uint32_t(asset.source.size()));
         w.bytes(asset.source.data(), asset.source.size());
         for (int k = 0; k < 3; ++k) w.f64(asset.boundsMin[k]);
@@ -406,7 +411,8 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
         }
         w.end(c);
     }
-    for (std::uint32_t i = 0; i < asset.views.size(); ++i)
+    const std::size_t written = !filtered && asset.seeThrough ? asset.views.size() / 2 : asset.views.size();
+    for (std::uint32_t i = 0; i < written; ++i)
     {
         const ReliefView& v = asset.views[i];
         const std::uint32_t parts = (v.normals.empty() ? 0u : kHasNormals) | (v.radius.empty() ? 0u : kHasRadius) |
@@ -791,16 +797,20 @@ struct AssetParser
         const std::uint32_t flags = r.u32("flags");
         const std::uint32_t known = version == 1 ? kQuantized
             : version == 2                       ? kQuantized | kIntersection | kHeights16 | kNormals8
-                                                 : kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered;
+            : version < kVersionBehindGlass      ? kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered
+                                                 : kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass;
         if (flags & ~known)
             r.fail("unknown flags 0x" + std::to_string(flags));
         else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8)))
             r.fail("flags 0x" + std::to_string(flags) + " ask for 8-bit and 16-bit heights at once");
+        else if ((flags & kBehindGlass) && !(flags & kIntersection))
+            r.fail("flags 0x" + std::to_string(flags) + " ask for see-through views (bit 5) in a layout that is not a depth hull (bit 1)");
         quantized = flags & kQuantized;
         heights16 = flags & kHeights16;
         normals8 = quantized || (flags & kNormals8);
         filtered = flags & kFiltered;
         asset.combine = flags & kIntersection ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
+        asset.seeThrough = flags & kBehindGlass;
         const std::uint32_t n = r.u32("source length");
         if (n > kMaxSource) r.fail("source path is " + std::to_string(n) + " bytes, more than " + std::to_string(kMaxSource));
         if (r.need(n, "source path"))
@@ -1134,6 +1144,9 @@ struct AssetParser
     {
         if (!haveEnd) return fail("end (END): missing: the file is truncated");
         if (!haveAsset) return fail("asset header (ASET): missing");
+        if (asset.seeThrough && (asset.views.size() < 2 || asset.views.size() % 2 != 0))
+            return fail("asset header (ASET): flag bit 5 says the second half of the views is the see-through views, but there are " +
+                        std::to_string(asset.views.size()) + " views (an even number, at least 2, expected)");
         bool robust = std::find(asset.methods.begin(), asset.methods.end(), Method::Robust) != asset.methods.end();
         for (std::size_t i = 0; i < seen.size(); ++i)
         {
@@ -1294,6 +1307,9 @@ std::string validateReliefAsset(const ReliefAsset& asset)
     if (asset.materials.size() > kMaxMaterials)
         return std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials);
     if (asset.lights.size() > kMaxLights) return std::to_string(asset.lights.size()) + " lights, more than " + std::to_string(kMaxLights);
+    if (asset.seeThrough && asset.combine != ReliefAsset::Combine::Intersection) return "see-through views in a layout that is not a depth hull";
+    if (asset.seeThrough && (asset.views.size() < 2 || asset.views.size() % 2 != 0))
+        return "see-through views: " + std::to_string(asset.views.size()) + " views, not an even number of at least 2 (the hull, then the same see-through)";
     for (std::size_t k = 0; k < asset.lights.size(); ++k)
     {
         const std::string bad = reliefLightProblem(asset.lights[k]);

@@ -586,8 +586,12 @@ double score(const FidelitySummary& s);
 class ViewRenderer
 {
 public:
-    ViewRenderer(HeadlessContext* context, const BakeOptions& o, const detail::BakeScene& scene)
-        : _context(context), _o(o), _graph(scene.graph)
+    /** `seeThrough`: the see-through views, with the mesh's glass (its translucent blended parts)
+      * and the sides it culls seen through; `keepFaintGlass`: the hull's own views where there
+      * are see-through views, which keep glass under the blend threshold too. */
+    ViewRenderer(HeadlessContext* context, const BakeOptions& o, const detail::BakeScene& scene, bool seeThrough = false,
+                 bool keepFaintGlass = false)
+        : _context(context), _o(o), _graph(scene.graph), _seeThrough(seeThrough), _keepFaintGlass(keepFaintGlass)
     {
         _program = detail::bakeProgram();
         // Blended parts below half opacity are seen through; an object all of glass keeps them.
@@ -727,6 +731,8 @@ private:
         p.heightCam->getOrCreateStateSet()->setAttributeAndModes(_program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
         p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 0));
         p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", _blendThreshold));
+        p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_seeThroughPass", _seeThrough));
+        p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_keepFaintGlass", _keepFaintGlass));
         p.heightCam->addChild(_graph.get());
         if (view.hull)
         {
@@ -760,6 +766,8 @@ private:
                                                                     osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
             p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_pass", 1));
             p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_blendThreshold", _blendThreshold));
+            p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_seeThroughPass", _seeThrough));
+            p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_keepFaintGlass", _keepFaintGlass));
             p.colorCam->addChild(_graph.get());
             p.root->addChild(p.colorCam.get());
         }
@@ -776,6 +784,7 @@ private:
     HeadlessContext* _context;
     const BakeOptions& _o;
     osg::ref_ptr<osg::Node> _graph;
+    bool _seeThrough = false, _keepFaintGlass = false;
     osg::ref_ptr<osg::Program> _program;
     float _blendThreshold = 0.5f;
     osg::ref_ptr<osg::Group> _lines, _points, _thinLines, _thinPoints;
@@ -803,21 +812,22 @@ struct BakeJob
     // inside the hull a sample lies, counted where some view sees it); notes hull cuts.
     std::vector<double> measureViews(BakeLayout layout, const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered,
                                      BakeReport& report) const;
-    // Stage 3: the asset from the rendered views: each view's data, error and acceleration data.
-    bool buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan, std::vector<Rendered> rendered,
+    // Stage 3: the asset from the rendered views: each view's data, error and acceleration data;
+    // `behind` (a hull's, or empty): the same views see-through, appended.
+    bool buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan, std::vector<Rendered> rendered, std::vector<Rendered> behind,
                     const std::vector<double>& discrepancy, const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report,
                     std::string& error) const;
     // Stages 2 and 3.
-    bool assemble(BakeLayout layout, const std::vector<PlannedView>& plan, std::vector<Rendered> rendered, const detail::BakeScene& scene,
-                  ReliefAsset& asset, BakeReport& report, std::string& error) const
+    bool assemble(BakeLayout layout, const std::vector<PlannedView>& plan, std::vector<Rendered> rendered, std::vector<Rendered> behind,
+                  const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report, std::string& error) const
     {
         const std::vector<double> discrepancy = measureViews(layout, plan, rendered, report);
-        return buildAsset(layout, plan, std::move(rendered), discrepancy, scene, asset, report, error);
+        return buildAsset(layout, plan, std::move(rendered), std::move(behind), discrepancy, scene, asset, report, error);
     }
     // Stage 4 (a ten-view hull): of the three families of diagonal views rendered, the one whose
     // hull renders closest to the mesh.
-    bool chooseDiagonals(const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered, const detail::BakeScene& scene,
-                         ReliefAsset& asset, BakeReport& report, std::string& error) const;
+    bool chooseDiagonals(const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered, const std::vector<Rendered>& behind,
+                         const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report, std::string& error) const;
 };
 
 bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std::string& error) const
@@ -840,18 +850,51 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
     detail::BakeScene scene = detail::prepareBakeScene(node, dropped > 0);
     for (const std::string& note : scene.notes) report.leftOut.push_back(note);
     if (scene.allBlended) report.leftOut.push_back("nothing: every part is blended, so faint parts are kept as surfaces");
+    // A hull of a mesh with glass (translucent blended parts drawn as surfaces) or with culled
+    // faces also has its see-through views: the same views rendered with the glass and the culled
+    // sides seen through (doc/design.md, "Behind glass and culled sides").
+    const bool glass = hull && !scene.allBlended &&
+        std::any_of(scene.materials.begin(), scene.materials.end(), [](const ReliefMaterial& m) { return m.blend; });
+    const bool culled = hull && scene.culledFaces;
+    const bool seeThrough = glass || culled;
+    std::vector<Rendered> behind(seeThrough ? plan.size() : 0);
+    for (int pass = 0; pass < (seeThrough ? 2 : 1); ++pass)
     {
-        ViewRenderer renderer(context, o, scene);
+        ViewRenderer renderer(context, o, scene, pass == 1, glass && pass == 0);
+        std::vector<Rendered>& out = pass == 0 ? rendered : behind;
         for (std::size_t k = 0; k < plan.size(); ++k)
         {
-            progress("render " + plan[k].name, 0.5 * double(k) / double(plan.size()));
-            if (!renderer.render(plan[k], true, rendered[k], error)) return false;
+            progress(std::string("render ") + plan[k].name + (pass == 1 ? " see-through" : ""),
+                     (seeThrough ? 0.25 : 0.5) * (double(pass) + double(k) / double(plan.size())));
+            if (!renderer.render(plan[k], true, out[k], error)) return false;
         }
     }
     report.gpuSeconds += std::chrono::duration<double>(Clock::now() - gpuStart).count();
+    // Glass and culled sides that cover nothing (parts blended at full opacity, a cut-out's; a
+    // closed mesh's back faces, which no view sees): no see-through views. Two renders of the same
+    // views differ by a few texels where thin parts are drawn as lines and points (the corpus's
+    // bush: 0 to 13 of 4.7 million), so they count as different only past 1 in 10,000 texels.
+    if (seeThrough)
+    {
+        std::size_t changed = 0, total = 0;
+        for (std::size_t k = 0; k < plan.size(); ++k)
+        {
+            const std::vector<float>&a = rendered[k].heights.data(), &b = behind[k].heights.data();
+            total += a.size();
+            for (std::size_t t = 0; t < a.size() && t < b.size(); ++t) changed += a[t] != b[t];
+        }
+        const bool differs = changed * 10000 > total;
+        if (!differs)
+        {
+            behind.clear();
+            report.leftOut.push_back("see-through views: glass and culled sides hide next to nothing (the views would differ from the hull's in " +
+                                     std::to_string(changed) + " of " + std::to_string(total) + " height texels)");
+        }
+        else report.carried.push_back("what glass and culled sides cover: the hull's views again with them seen through");
+    }
 
-    if (hull && o.hullViews == 10 && plan.size() == 18) return chooseDiagonals(plan, rendered, scene, asset, report, error);
-    return assemble(layout, plan, std::move(rendered), scene, asset, report, error);
+    if (hull && o.hullViews == 10 && plan.size() == 18) return chooseDiagonals(plan, rendered, behind, scene, asset, report, error);
+    return assemble(layout, plan, std::move(rendered), std::move(behind), scene, asset, report, error);
 }
 
 std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered,
@@ -973,7 +1016,7 @@ std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<P
 }
 
 bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan, std::vector<Rendered> rendered,
-                         const std::vector<double>& discrepancy, const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report,
+                         std::vector<Rendered> behind, const std::vector<double>& discrepancy, const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report,
                          std::string& error) const
 {
     const bool hull = layout == BakeLayout::Hull;
@@ -1009,9 +1052,12 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         if (!keepVci && !keepIndex) report.leftOut.push_back("material indices: one material");
     }
 
-    for (std::size_t k = 0; k < plan.size(); ++k)
+    asset.seeThrough = hull && !behind.empty();
+    for (std::size_t q = 0; q < plan.size() + (asset.seeThrough ? plan.size() : 0); ++q)
     {
-        Rendered& r = rendered[k];
+        const std::size_t k = q % plan.size();
+        const bool isBehind = q >= plan.size();
+        Rendered& r = isBehind ? behind[k] : rendered[k];
         double covered = 0;
         for (float h : r.heights.data()) covered += h > 0.0f;
         const double coverage = covered / r.heights.size();
@@ -1024,7 +1070,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         if (r.borderTexels && (layout == BakeLayout::Box || layout == BakeLayout::Frustum || hull))
             report.leftOut.push_back("view " + plan[k].name + ": " + std::to_string(r.borderTexels) +
                                      " texels of geometry on the zero border (outside the view's padded volume)");
-        progress("precompute " + plan[k].name, 0.65 + 0.25 * double(k) / std::max<std::size_t>(1, plan.size()));
+        progress("precompute " + plan[k].name, 0.65 + 0.25 * double(q) / std::max<std::size_t>(1, plan.size() * (asset.seeThrough ? 2 : 1)));
         ReliefView v;
         v.kind = plan[k].projection.kind();
         v.worldToNormalized = plan[k].projection.worldToNormalized();
@@ -1059,7 +1105,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         v.maxDiscrepancy = discrepancy[k];
         if (plan[k].cube) v.inset = 1.0 / o.depthResolution;
         BakeReport::View rv;
-        rv.name = plan[k].name;
+        rv.name = plan[k].name + (isBehind ? " see-through" : "");
         rv.resolution = o.depthResolution;
         rv.colorResolution = r.colorRes;
         rv.texelSize = v.texelSize;
@@ -1081,8 +1127,8 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
     return true;
 }
 
-bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered, const detail::BakeScene& scene,
-                              ReliefAsset& asset, BakeReport& report, std::string& error) const
+bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered, const std::vector<Rendered>& behind,
+                              const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report, std::string& error) const
 {
     // The family of four diagonal views (about z, x or y) to keep with the six axis views: the one
     // whose hull renders closest to the mesh. It follows the object, not an up axis: a model
@@ -1095,14 +1141,17 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
     {
         std::vector<PlannedView> p(plan.begin(), plan.begin() + 6);
         std::vector<Rendered> r(rendered.begin(), rendered.begin() + 6);
+        std::vector<Rendered> b;
+        if (!behind.empty()) b.assign(behind.begin(), behind.begin() + 6);
         for (int k = 6 + 4 * f; k < 10 + 4 * f; ++k)
         {
             p.push_back(plan[std::size_t(k)]);
             r.push_back(rendered[std::size_t(k)]);
+            if (!behind.empty()) b.push_back(behind[std::size_t(k)]);
         }
         ReliefAsset candidate;
         BakeReport candidateReport = report;
-        if (!assemble(BakeLayout::Hull, p, std::move(r), scene, candidate, candidateReport, error)) return false;
+        if (!assemble(BakeLayout::Hull, p, std::move(r), std::move(b), scene, candidate, candidateReport, error)) return false;
         progress(std::string("measure diagonals about ") + about[f], 0.8 + 0.03 * f);
         const auto start = Clock::now();
         if (!measureAsset(context, node, candidate, o, candidateReport.fidelity, error)) return false;

@@ -545,9 +545,16 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                     "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
                 return false;
             }
-    if (hull && asset.views.size() > 18)
+    const std::size_t hullViews = asset.seeThrough ? asset.views.size() / 2 : asset.views.size();
+    if (hull && hullViews > 18)
     {
-        error = "osgRelief::ReliefImposter: a depth hull of " + std::to_string(asset.views.size()) + " views, more than 18 (the baker makes at most 18)";
+        error = "osgRelief::ReliefImposter: a depth hull of " + std::to_string(hullViews) + " views, more than 18 (the baker makes at most 18)";
+        return false;
+    }
+    if (asset.seeThrough && (!hull || asset.views.size() % 2 != 0 || asset.views.empty()))
+    {
+        error = "osgRelief::ReliefImposter: see-through views need a depth hull with an even number of views (it has " +
+            std::to_string(asset.views.size()) + ")";
         return false;
     }
     removeChildren(0, getNumChildren());
@@ -734,7 +741,10 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         {
             ss->setTextureAttribute(6, layered(surfaces, false, false).get());
             ss->addUniform(new osg::Uniform("osgRelief_surface", 6));
-            ss->setDefine("OSGRELIEF_HULL", std::to_string(group.size()));
+            ss->setDefine("OSGRELIEF_HULL", std::to_string(hullViews));
+            // The see-through views follow the hull's in every array and layer (doc/design.md,
+            // "Behind glass and culled sides").
+            if (_asset->seeThrough) ss->setDefine("OSGRELIEF_SEE_THROUGH_VIEWS");
             if (!carves.empty())
             {
                 ss->setTextureAttribute(8, layered(carves, false, false).get());
