@@ -785,7 +785,10 @@ TEST(Hull, TheSideOfASurfaceTheMeshCullsIsSeenThrough)
         Baked b = bake(ctx.get(), mesh.get());
         ASSERT_TRUE(b.imposter.valid());
         ASSERT_TRUE(std::any_of(b.asset.materials.begin(), b.asset.materials.end(), [](const ReliefMaterial& m) { return m.hidden; }));
-        EXPECT_TRUE(b.asset.seeThrough) << b.report.text();
+        // See-through views where the culled side covers something: the front-culled floor's top
+        // hides the block from above; the back-culled floor's underside hides nothing (the block is
+        // in front of it from below) and the hull's own views already look through it.
+        EXPECT_EQ(b.asset.seeThrough, mode == osg::CullFace::FRONT) << b.report.text();
         // The same asset with every side drawn, as imposters were before.
         ReliefAsset drawn = b.asset;
         for (ReliefMaterial& m : drawn.materials) m.hidden = false;

@@ -871,9 +871,11 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
     }
     report.gpuSeconds += std::chrono::duration<double>(Clock::now() - gpuStart).count();
     // Glass and culled sides that cover nothing (parts blended at full opacity, a cut-out's; a
-    // closed mesh's back faces, which no view sees): no see-through views. Two renders of the same
-    // views differ by a few texels where thin parts are drawn as lines and points (the corpus's
-    // bush: 0 to 13 of 4.7 million), so they count as different only past 1 in 10,000 texels.
+    // closed mesh's back faces, which no view sees; a one-sided wing with nothing behind it, which
+    // the hull's own views already look through): no see-through views. They count where they
+    // reveal something, a texel that holds a surface other than the hull's view's; two renders of
+    // the same views differ by a few texels where thin parts are drawn as lines and points (the
+    // corpus's bush: 0 to 13 of 4.7 million), so only past 1 in 10,000 texels.
     if (seeThrough)
     {
         std::size_t changed = 0, total = 0;
@@ -881,13 +883,13 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
         {
             const std::vector<float>&a = rendered[k].heights.data(), &b = behind[k].heights.data();
             total += a.size();
-            for (std::size_t t = 0; t < a.size() && t < b.size(); ++t) changed += a[t] != b[t];
+            for (std::size_t t = 0; t < a.size() && t < b.size(); ++t) changed += b[t] > 0.0f && a[t] != b[t];
         }
         const bool differs = changed * 10000 > total;
         if (!differs)
         {
             behind.clear();
-            report.leftOut.push_back("see-through views: glass and culled sides hide next to nothing (the views would differ from the hull's in " +
+            report.leftOut.push_back("see-through views: glass and culled sides hide next to nothing (the views would reveal something in " +
                                      std::to_string(changed) + " of " + std::to_string(total) + " height texels)");
         }
         else report.carried.push_back("what glass and culled sides cover: the hull's views again with them seen through");
