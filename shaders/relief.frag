@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE, OSGRELIEF_COVER, OSGRELIEF_SEE_THROUGH_VIEWS)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE, OSGRELIEF_COVER, OSGRELIEF_SEE_THROUGH_VIEWS, OSGRELIEF_SEE_THROUGH_CULLED)
 // Level 0 of the max pyramid is read from the heights, four texels in one gather where it exists.
 #extension GL_ARB_texture_gather : enable
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
@@ -41,7 +41,7 @@ uniform mat4 osgRelief_viewToNormalized[LAYERS]; // local -> view k's normalized
 uniform mat4 osgRelief_viewToLocal[LAYERS];      // their inverses
 uniform sampler2DArray osgRelief_surface;       // R16 (unorm): the depth w each view sees per texel
 // The first of the VIEWS views a hull cast and chooseView use: 0, or VIEWS for the see-through ones. Each
-// view is named by its layer, gBase + its place.
+// view is named by its layer, gBase + its place (but see castLayer).
 int gBase = 0;
 #else
 #define VIEWS 1
@@ -497,6 +497,21 @@ vec3 viewDirection(int k, vec3 local) { return (osgRelief_viewToNormalized[k] * 
 // confirm); a view outside its solid at t moves t to where the ray enters it; the ray has hit
 // when every view in a row finds t inside. Bounded: each view at most a few times.
 vec3 hullO[LAYERS], hullD[LAYERS]; // each view's ray in its texel space, for useView
+
+// The layer a hull cast reads for its j-th view. A see-through view of a mesh that culls faces
+// has the sides that face away from it seen through: true for a ray that looks the same way,
+// but a ray from the other side sees those sides (the cap on a motor that is open below, seen
+// from above, which the view from below looks through). Such a view would cut away what the
+// ray sees, so a ray that does not look its way casts the hull's own view there: its solid
+// holds every surface (glass too), never less than the mesh (doc/design.md, "Behind glass and
+// culled sides").
+int castLayer(int j, vec3 ld)
+{
+#if defined(OSGRELIEF_SEE_THROUGH_VIEWS) && defined(OSGRELIEF_SEE_THROUGH_CULLED)
+    if (gBase != 0 && !(dot((osgRelief_viewToLocal[gBase + j] * vec4(0.0, 0.0, 1.0, 0.0)).xyz, ld) < 0.0)) return j;
+#endif
+    return gBase + j;
+}
 bool gCoverMoved = false; // whether the last hullCast moved on through an empty sub-square
 float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wall)
 {
@@ -504,16 +519,16 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wal
     gCoverMoved = false;
     ivec2 sz = fieldSize();
     int order[VIEWS];
-    float steep[VIEWS];
+    float steep[LAYERS];
     for (int j = 0; j < VIEWS; ++j)
     {
-        int k = gBase + j;
+        int k = castLayer(j, ld);
         vec3 no = viewPoint(k, lo), nd = viewDirection(k, ld);
         hullO[k] = vec3(no.x * float(sz.x) - 0.5, no.y * float(sz.y) - 0.5, no.z);
         hullD[k] = vec3(nd.x * float(sz.x), nd.y * float(sz.y), nd.z);
-        steep[j] = abs(nd.z);
+        steep[k] = abs(nd.z);
         int q = j;
-        while (q > 0 && steep[order[q - 1] - gBase] < steep[j]) { order[q] = order[q - 1]; --q; }
+        while (q > 0 && steep[order[q - 1]] < steep[k]) { order[q] = order[q - 1]; --q; }
         order[q] = k;
     }
     owner = order[0];
@@ -1089,6 +1104,13 @@ float leaveSheet(vec3 lo, vec3 ld, float t, float t1)
 }
 #endif
 
+// The window depth of a local point, as the fixed-function pipeline gives a vertex there.
+float depthOf(vec3 localPoint)
+{
+    vec4 clip = gl_ModelViewProjectionMatrix * vec4(localPoint, 1.0);
+    return 0.5 * (clip.z / clip.w) * (gl_DepthRange.far - gl_DepthRange.near) + 0.5 * (gl_DepthRange.near + gl_DepthRange.far);
+}
+
 void main()
 {
 #ifdef OSGRELIEF_CARVE
@@ -1200,8 +1222,7 @@ void main()
     vec3 localHit = local.xyz / local.w;
 #endif
 #ifdef OSGRELIEF_EXACT_DEPTH
-    vec4 clip = gl_ModelViewProjectionMatrix * vec4(localHit, 1.0);
-    gl_FragDepth = 0.5 * (clip.z / clip.w) * (gl_DepthRange.far - gl_DepthRange.near) + 0.5 * (gl_DepthRange.near + gl_DepthRange.far);
+    gl_FragDepth = depthOf(localHit);
 #endif
     // Otherwise the proxy face's own depth: conservative (never behind the hit), discard on miss.
 #if defined(OSGRELIEF_OUTPUT_ITERATIONS)
@@ -1240,13 +1261,11 @@ void main()
             // view sees through the glass only, whose own colour no view holds.
             if (behind.alpha >= 1.0)
             {
-                // A culled side (alpha 0) shows only what is behind it, at that depth.
-                if (shaded.alpha <= 0.0)
-                {
-                    vec4 behindClip = gl_ModelViewProjectionMatrix * vec4(behindLocal, 1.0);
-                    gl_FragDepth = 0.5 * (behindClip.z / behindClip.w) * (gl_DepthRange.far - gl_DepthRange.near) +
-                        0.5 * (gl_DepthRange.near + gl_DepthRange.far);
-                }
+#ifdef OSGRELIEF_EXACT_DEPTH
+                // A culled side (alpha 0) shows only what is behind it, at that depth (without
+                // exact depth the proxy face's stands, on every path).
+                if (shaded.alpha <= 0.0) gl_FragDepth = depthOf(behindLocal);
+#endif
                 shaded.rgb = shaded.rgb * shaded.alpha + behind.rgb * (1.0 - shaded.alpha);
                 shaded.alpha = 1.0;
             }

@@ -956,6 +956,41 @@ TEST(Shading, WhatGlassEnclosesShowsThroughIt)
     EXPECT_NE(c.report.text().find("see-through views: glass and culled sides hide next to nothing"), std::string::npos) << c.report.text();
 }
 
+TEST(Shading, UnderGlassACulledPartKeepsTheSidesItShows)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A one-sided box open below (its five faces back-culled, as an AC3D motor under a rotor
+    // disc) under a faint sheet of glass. From above the mesh shows the box's top through the
+    // glass; the see-through view from below looks up through the open box and its top's culled
+    // underside, so its solid holds nothing there, and a ray from above that cast it lost the
+    // top: a quadcopter's motors were missing under their rotors (the worst direction's
+    // coverage 3.75 -> 7.06%).
+    osg::ref_ptr<osg::Geode> mesh = new osg::Geode;
+    osg::ref_ptr<osg::Geometry> cup = boxGeometry({0.3f, 0.3f, 0}, {0.7f, 0.7f, 0.5f}, true);
+    cup->setPrimitiveSet(0, new osg::DrawArrays(GL_TRIANGLES, 6, 30)); // without the bottom face
+    cup->getOrCreateStateSet()->setAttributeAndModes(new osg::CullFace(osg::CullFace::BACK), osg::StateAttribute::ON);
+    mesh->addDrawable(cup.get());
+    osg::ref_ptr<osg::Geometry> sheet = boxGeometry({0, 0, 0.7f}, {1, 1, 0.72f}, false);
+    makeGlass(sheet.get(), 0.25f);
+    mesh->addDrawable(sheet.get());
+    Baked b = bake(ctx.get(), mesh.get(), 128);
+    ASSERT_TRUE(b.imposter.valid());
+    EXPECT_TRUE(b.asset.seeThrough) << b.report.text();
+    FidelityOptions o;
+    o.diameter = 160;
+    o.supersample = 2;
+    // From above (from below the mesh shows the glass through the open box, which no view's
+    // solid can hold: doc/design.md, Known limits).
+    o.directions = {osg::Vec3d(0, 0, 1), osg::Vec3d(0.4, -0.3, 1), osg::Vec3d(-1, 1, 1)};
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
+    std::cout << s.text() << std::endl;
+    EXPECT_LT(s.worstCoverageMismatch, 0.03) << s.text();
+    EXPECT_GT(s.worstPsnr, 28.0) << s.text();
+    meter->release(b.imposter.get());
+}
+
 TEST(Shading, AWindowsRevealTakesTheWallsColourNotThePanes)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();

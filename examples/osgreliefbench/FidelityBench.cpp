@@ -209,7 +209,7 @@ void writeHullSlices(const std::string& path, const ReliefAsset& asset)
             {
                 const glm::dvec3 p(lo.x + (hi.x - lo.x) * (i + 0.5) / n, lo.y + (hi.y - lo.y) * (j + 0.5) / n, z);
                 int outside = 0;
-                for (std::size_t k = 0; k < (asset.seeThrough ? asset.views.size() / 2 : asset.views.size()); ++k)
+                for (std::size_t k = 0; k < asset.ownViewCount(); ++k)
                 {
                     const ReliefView& v = asset.views[k];
                     const glm::dvec4 q = v.worldToNormalized * glm::dvec4(p, 1.0);
@@ -352,7 +352,7 @@ int runFidelity(const FidelityBenchOptions& opt)
         r.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
         r.bytes = encodeReliefAsset(asset).size();
         r.layout = report.layout + (asset.seeThrough ? " + see-through" : "");
-        r.views = int(asset.seeThrough ? asset.views.size() / 2 : asset.views.size());
+        r.views = int(asset.ownViewCount());
         osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
         if (!imposter->setAsset(asset, error))
         {

@@ -411,7 +411,7 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
         }
         w.end(c);
     }
-    const std::size_t written = !filtered && asset.seeThrough ? asset.views.size() / 2 : asset.views.size();
+    const std::size_t written = filtered ? asset.views.size() : asset.ownViewCount();
     for (std::uint32_t i = 0; i < written; ++i)
     {
         const ReliefView& v = asset.views[i];
@@ -1302,14 +1302,20 @@ std::string reliefLightProblem(const ReliefLight& l)
     return std::string();
 }
 
+std::string seeThroughViewsProblem(const ReliefAsset& asset)
+{
+    if (asset.seeThrough && asset.combine != ReliefAsset::Combine::Intersection) return "see-through views in a layout that is not a depth hull";
+    if (asset.seeThrough && (asset.views.size() < 2 || asset.views.size() % 2 != 0))
+        return "see-through views: " + std::to_string(asset.views.size()) + " views, not an even number of at least 2 (the hull, then the same see-through)";
+    return std::string();
+}
+
 std::string validateReliefAsset(const ReliefAsset& asset)
 {
     if (asset.materials.size() > kMaxMaterials)
         return std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials);
     if (asset.lights.size() > kMaxLights) return std::to_string(asset.lights.size()) + " lights, more than " + std::to_string(kMaxLights);
-    if (asset.seeThrough && asset.combine != ReliefAsset::Combine::Intersection) return "see-through views in a layout that is not a depth hull";
-    if (asset.seeThrough && (asset.views.size() < 2 || asset.views.size() % 2 != 0))
-        return "see-through views: " + std::to_string(asset.views.size()) + " views, not an even number of at least 2 (the hull, then the same see-through)";
+    if (const std::string bad = seeThroughViewsProblem(asset); !bad.empty()) return bad;
     for (std::size_t k = 0; k < asset.lights.size(); ++k)
     {
         const std::string bad = reliefLightProblem(asset.lights[k]);

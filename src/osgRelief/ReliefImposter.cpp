@@ -545,16 +545,15 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                     "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
                 return false;
             }
-    const std::size_t hullViews = asset.seeThrough ? asset.views.size() / 2 : asset.views.size();
+    const std::size_t hullViews = asset.ownViewCount();
     if (hull && hullViews > 18)
     {
         error = "osgRelief::ReliefImposter: a depth hull of " + std::to_string(hullViews) + " views, more than 18 (the baker makes at most 18)";
         return false;
     }
-    if (asset.seeThrough && (!hull || asset.views.size() % 2 != 0 || asset.views.empty()))
+    if (const std::string bad = seeThroughViewsProblem(asset); !bad.empty())
     {
-        error = "osgRelief::ReliefImposter: see-through views need a depth hull with an even number of views (it has " +
-            std::to_string(asset.views.size()) + ")";
+        error = "osgRelief::ReliefImposter: " + bad;
         return false;
     }
     removeChildren(0, getNumChildren());
@@ -745,6 +744,10 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             // The see-through views follow the hull's in every array and layer (doc/design.md,
             // "Behind glass and culled sides").
             if (_asset->seeThrough) ss->setDefine("OSGRELIEF_SEE_THROUGH_VIEWS");
+            // ... of which those that look away from a ray cast the hull's own where the mesh culls
+            // faces (relief.frag, castLayer).
+            if (_asset->seeThrough && std::any_of(_asset->materials.begin(), _asset->materials.end(), [](const ReliefMaterial& m) { return m.hidden; }))
+                ss->setDefine("OSGRELIEF_SEE_THROUGH_CULLED");
             if (!carves.empty())
             {
                 ss->setTextureAttribute(8, layered(carves, false, false).get());
