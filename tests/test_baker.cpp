@@ -315,6 +315,12 @@ TEST(Baker, AutoKeepsTheCandidateWithTheBestRenderedErrorWithinTheBudget)
     EXPECT_EQ(report.fidelity.directions.size(), 14u);
     EXPECT_FALSE(report.verdict.empty());
     EXPECT_NE(report.text().find("auto kept hull"), std::string::npos) << report.text();
+    // The report lists the kept views alone, one line each (it listed those of every family of
+    // diagonals that had been the best so far), and says which family it kept of the four.
+    EXPECT_EQ(report.views.size(), asset.views.size()) << report.text();
+    for (std::size_t k = 0; k < report.views.size(); ++k)
+        for (std::size_t j = 0; j < k; ++j) EXPECT_NE(report.views[j].name, report.views[k].name) << report.text();
+    EXPECT_NE(report.text().find("toward the corners"), std::string::npos) << report.text();
     const std::size_t hullBytes = encodeReliefAsset(asset).size();
     // A budget below the hull's size: the box, which fits.
     o.byteBudget = hullBytes / 2;

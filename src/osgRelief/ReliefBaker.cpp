@@ -255,15 +255,23 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
         }
         // Oblique views along the box's diagonals, for what the six leave filled (hollows seen
         // only at an angle, the corners of round parts). Each covers the whole grown box.
-        // 10: all twelve are baked without colour and the baker keeps the family of four (about
-        // z, x or y) that carves the most; 18: all twelve.
+        // 10: the twelve edge diagonals and four toward the corners (a tetrahedron's) are
+        // rendered and the baker keeps the family of four (about z, x or y, or the corners')
+        // whose hull renders closest to the mesh; 18: the twelve edge diagonals.
+        // The four corner views carve along four lines where the four about an axis carve along
+        // two (a view and its opposite cut the same outline): thin parts along the axes, which
+        // the axis views alone carve to a square across, are cut to their outline from every
+        // corner (a model helicopter's skids and tail).
         std::vector<glm::dvec3> extra;
         if (o.hullViews >= 10)
-            for (int f = 0; f < 3; ++f)
+            for (int f = 0; f < (o.hullViews == 10 ? 4 : 3); ++f)
                 for (int k = 0; k < 4; ++k)
                 {
                     const double a = k & 1 ? -1 : 1, b = k & 2 ? -1 : 1;
-                    extra.push_back(glm::normalize(f == 0 ? glm::dvec3(a, b, 0) : f == 1 ? glm::dvec3(0, a, b) : glm::dvec3(a, 0, b)));
+                    extra.push_back(glm::normalize(f == 0   ? glm::dvec3(a, b, 0)
+                                                   : f == 1 ? glm::dvec3(0, a, b)
+                                                   : f == 2 ? glm::dvec3(a, 0, b)
+                                                            : glm::dvec3(a, b, a * b)));
                 }
         for (const glm::dvec3& d : extra)
         {
@@ -824,7 +832,7 @@ struct BakeJob
         const std::vector<double> discrepancy = measureViews(layout, plan, rendered, report);
         return buildAsset(layout, plan, std::move(rendered), std::move(behind), discrepancy, scene, asset, report, error);
     }
-    // Stage 4 (a ten-view hull): of the three families of diagonal views rendered, the one whose
+    // Stage 4 (a ten-view hull): of the four families of diagonal views rendered, the one whose
     // hull renders closest to the mesh.
     bool chooseDiagonals(const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered, const std::vector<Rendered>& behind,
                          const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report, std::string& error) const;
@@ -895,7 +903,7 @@ bool BakeJob::run(BakeLayout layout, ReliefAsset& asset, BakeReport& report, std
         else report.carried.push_back("what glass and culled sides cover: the hull's views again with them seen through");
     }
 
-    if (hull && o.hullViews == 10 && plan.size() == 18) return chooseDiagonals(plan, rendered, behind, scene, asset, report, error);
+    if (hull && o.hullViews == 10 && plan.size() == 22) return chooseDiagonals(plan, rendered, behind, scene, asset, report, error);
     return assemble(layout, plan, std::move(rendered), std::move(behind), scene, asset, report, error);
 }
 
@@ -1132,14 +1140,15 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
 bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::vector<Rendered>& rendered, const std::vector<Rendered>& behind,
                               const detail::BakeScene& scene, ReliefAsset& asset, BakeReport& report, std::string& error) const
 {
-    // The family of four diagonal views (about z, x or y) to keep with the six axis views: the one
-    // whose hull renders closest to the mesh. It follows the object, not an up axis: a model
+    // The family of four diagonal views (about z, x or y, or toward the corners) to keep with the
+    // six axis views: the one whose hull renders closest to the mesh. It follows the object, not an up axis: a model
     // turned on its side gets the same views turned with it.
-    const char* about[3] = {"z", "x", "y"};
-    double bestScore = -1.0;
+    const char* about[4] = {"about z", "about x", "about y", "toward the corners"};
+    double bestScore = -std::numeric_limits<double>::infinity(); // (a score can be negative: PSNR less coverage)
     int best = -1;
     std::string scores;
-    for (int f = 0; f < 3; ++f)
+    const BakeReport before = report; // each candidate's report from here (the best replaces `report`)
+    for (int f = 0; f < 4; ++f)
     {
         std::vector<PlannedView> p(plan.begin(), plan.begin() + 6);
         std::vector<Rendered> r(rendered.begin(), rendered.begin() + 6);
@@ -1152,18 +1161,18 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
             if (!behind.empty()) b.push_back(behind[std::size_t(k)]);
         }
         ReliefAsset candidate;
-        BakeReport candidateReport = report;
+        BakeReport candidateReport = before;
         if (!assemble(BakeLayout::Hull, p, std::move(r), std::move(b), scene, candidate, candidateReport, error)) return false;
-        progress(std::string("measure diagonals about ") + about[f], 0.8 + 0.03 * f);
+        progress(std::string("measure diagonals ") + about[f], 0.8 + 0.03 * f);
         const auto start = Clock::now();
         if (!measureAsset(context, node, candidate, o, candidateReport.fidelity, error)) return false;
         candidateReport.measured = true;
         candidateReport.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
         const double sc = score(candidateReport.fidelity);
         std::ostringstream t;
-        t << std::fixed << std::setprecision(1) << (f ? ", " : "") << "about " << about[f] << " " << sc << " dB";
+        t << std::fixed << std::setprecision(1) << (f ? ", " : "") << about[f] << " " << sc;
         scores += t.str();
-        if (sc > bestScore)
+        if (best < 0 || sc > bestScore)
         {
             bestScore = sc;
             best = f;
@@ -1171,8 +1180,8 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
             report = std::move(candidateReport);
         }
     }
-    report.leftOut.push_back(std::string("diagonal views but those about ") + about[best] +
-                             ": the hull with them renders closest to the mesh (mean PSNR over the 14 directions: " + scores + ")");
+    report.leftOut.push_back(std::string("diagonal views but those ") + about[best] +
+                             ": the hull with them renders closest to the mesh (score: the mean PSNR over the 14 directions less twice the mean coverage mismatch in percent; " + scores + ")");
     return true;
 }
 
@@ -1191,11 +1200,15 @@ bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asse
 }
 
 // One number to rank candidates: the mean over directions of the PSNR (capped, so that one
-// perfect direction does not outweigh the others).
+// perfect direction does not outweigh the others) less twice the mean coverage mismatch in
+// percent. The PSNR alone barely sees a silhouette a pixel too wide, which is what thin parts
+// show: of the diagonal views, the four toward the corners cut a model helicopter's skids and
+// tail to their outline from every corner (coverage mismatch 4.92 / 6.61% -> 3.21 / 4.97%, median
+// / worst direction) but scored 0.1 dB under those about x by PSNR alone.
 double score(const FidelitySummary& s)
 {
     double sum = 0.0;
-    for (const FidelityFigures& f : s.directions) sum += std::min(f.psnr, 60.0);
+    for (const FidelityFigures& f : s.directions) sum += std::min(f.psnr, 60.0) - 2.0 * 100.0 * f.coverageMismatch;
     return s.directions.empty() ? 0.0 : sum / double(s.directions.size());
 }
 
@@ -1335,8 +1348,8 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& options, ReliefAsset&
             cpu += c.report.cpuSeconds;
             measure += c.report.measureSeconds;
             std::ostringstream t;
-            t << bakeLayoutName(c.layout) << ": " << figures(c.report.fidelity, o) << ", mean " << std::fixed << std::setprecision(1)
-              << c.score << " dB, " << c.bytes << " bytes" << (c.bytes > o.byteBudget ? " (over the budget)" : "");
+            t << bakeLayoutName(c.layout) << ": " << figures(c.report.fidelity, o) << ", score " << std::fixed << std::setprecision(1)
+              << c.score << ", " << c.bytes << " bytes" << (c.bytes > o.byteBudget ? " (over the budget)" : "");
             lines.push_back(t.str());
         }
         asset = std::move(done[best].asset);
