@@ -138,6 +138,9 @@ TEST(BakeProgram, HelpListsTheOptionsAndAMisspeltOneIsRefusedByName)
     EXPECT_NE(said.find("--epsilon expects a number in [0, 1], got '-0.5'"), std::string::npos) << said;
     EXPECT_EQ(runCapturing(obj + " " + out + " --depth-res", said), 2);
     EXPECT_NE(said.find("--depth-res needs a value"), std::string::npos) << said;
+    // An option where a value should be is not taken for the value.
+    EXPECT_EQ(runCapturing(obj + " " + out + " --layout --quiet", said), 2);
+    EXPECT_NE(said.find("--layout needs a value, got the option --quiet"), std::string::npos) << said;
     EXPECT_TRUE(fs::is_empty(d.path / "out"));
     ASSERT_EQ(run(obj + " " + out + " --depth-res 8 --depth-res 32 --color-res 0 --layout box --quiet"), 0);
     osgRelief::ReliefAsset asset;

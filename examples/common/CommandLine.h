@@ -10,6 +10,7 @@
 #include <osg/ApplicationUsage>
 #include <osg/ArgumentParser>
 
+#include <algorithm>
 #include <cstdlib>
 #include <functional>
 #include <ostream>
@@ -69,6 +70,10 @@ public:
                 {
                     if (pos + 1 >= args.argc()) throw std::runtime_error(s.name + " needs a value");
                     v = args[pos + 1];
+                    // Another option where the value should be (`--markdown --quick`): the value
+                    // is missing, not a file named after the option.
+                    if (std::any_of(_specs.begin(), _specs.end(), [&](const Spec& o) { return o.name == v; }))
+                        throw std::runtime_error(s.name + " needs a value, got the option " + v);
                     args.remove(pos, 2);
                     given = true;
                 }
