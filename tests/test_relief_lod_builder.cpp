@@ -20,6 +20,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <sys/wait.h>
 #include <limits>
@@ -267,6 +268,46 @@ TEST(ReliefLODBuilder, BadScenesAreReportedAndTheRestGoesOn)
 }
 
 // Options choose the objects: a name pattern, a size range; a scene without transforms is one object.
+// The cache's key changes with every bake option that changes the asset (a bake without the
+// carve once read the carved one from the cache) and not with those that do not.
+TEST(ReliefLODBuilder, TheCacheKeyFollowsEveryOptionTheBakeDependsOn)
+{
+    osg::ref_ptr<osg::Node> node = archetype(0);
+    ReliefLODBuilderOptions base;
+    const std::uint64_t key = ReliefLODBuilder(base).contentKey(node.get());
+    std::vector<std::pair<std::string, std::function<void(BakeOptions&)>>> changes{
+        {"carve", [](BakeOptions& b) { b.carveResolution = 0; }},
+        {"measure", [](BakeOptions& b) { b.measure = false; }},
+        {"measure size", [](BakeOptions& b) { b.measureDiameter = 64; }},
+        {"measure samples", [](BakeOptions& b) { b.measureSupersample = 1; }},
+        {"byte budget", [](BakeOptions& b) { b.byteBudget = 1 << 20; }},
+        {"hull views", [](BakeOptions& b) { b.hullViews = 18; }},
+        {"depth", [](BakeOptions& b) { b.depthResolution = 256; }},
+        {"colour", [](BakeOptions& b) { b.colorResolution = 128; }},
+        {"epsilon", [](BakeOptions& b) { b.epsilon = 0.02; }},
+    };
+    for (const auto& [what, change] : changes)
+    {
+        ReliefLODBuilderOptions o = base;
+        change(o.bake);
+        EXPECT_NE(ReliefLODBuilder(o).contentKey(node.get()), key) << what;
+    }
+    ReliefLODBuilderOptions same = base;
+    same.bake.threads = 1;
+    same.bake.strict = true;
+    same.jobs = 1;
+    EXPECT_EQ(ReliefLODBuilder(same).contentKey(node.get()), key);
+    // The frustum's shape counts only for the frustum layout.
+    ReliefLODBuilderOptions f = base;
+    f.bake.layout = BakeLayout::Frustum;
+    const std::uint64_t frustum = ReliefLODBuilder(f).contentKey(node.get());
+    f.bake.frustum.height = 2.0;
+    EXPECT_NE(ReliefLODBuilder(f).contentKey(node.get()), frustum);
+    same.bake.frustum.height = 2.0;
+    EXPECT_EQ(ReliefLODBuilder(same).contentKey(node.get()), key);
+    EXPECT_NE(bakeOptionsKey(base.bakeOptions()).find("bake " + std::to_string(kBakeRevision)), std::string::npos);
+}
+
 TEST(ReliefLODBuilder, OptionsChooseTheObjects)
 {
     TempDir cache("osgrelief_builder_options");

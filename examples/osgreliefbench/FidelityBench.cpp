@@ -14,6 +14,7 @@
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefAsset>
 #include <osgRelief/ReliefImposter>
+#include <osgRelief/ReliefLODBuilder>
 #include <osgRelief/Version>
 
 #include <osg/ComputeBoundsVisitor>
@@ -243,6 +244,53 @@ std::string safeName(std::string s)
     return s;
 }
 
+// --assets: a model's bake under the run's options, kept as `<key>.relief` with its layout and bake
+// time beside it in `<key>.txt`; the key is ReliefLODBuilder's (the mesh and every bake option).
+std::string cachedBakePath(const FidelityBenchOptions& opt, osg::Node* mesh, const char* extension)
+{
+    ReliefLODBuilderOptions b;
+    b.bake = opt.bake;
+    b.threshold = 0.0; // the bake options as given
+    std::ostringstream name;
+    name << std::hex << std::setw(16) << std::setfill('0') << ReliefLODBuilder(b).contentKey(mesh) << extension;
+    return (std::filesystem::path(opt.assets) / name.str()).string();
+}
+
+bool readCachedBake(const FidelityBenchOptions& opt, osg::Node* mesh, ReliefAsset& asset, std::string& layout, double& bakeSeconds)
+{
+    const std::string path = cachedBakePath(opt, mesh, ".relief");
+    std::ifstream side(cachedBakePath(opt, mesh, ".txt"));
+    std::string error;
+    if (!std::filesystem::exists(path) || !(side >> bakeSeconds >> std::ws) || !std::getline(side, layout) || layout.empty()) return false;
+    if (!readReliefAsset(path, asset, error))
+    {
+        std::cerr << "osgreliefbench:   " << error << " (baked again)\n";
+        return false;
+    }
+    return true;
+}
+
+bool writeCachedBake(const FidelityBenchOptions& opt, osg::Node* mesh, const ReliefAsset& asset, const std::string& layout,
+                     double bakeSeconds, std::string& error)
+{
+    // The asset first (written to a temporary and renamed), its side file last: a side file
+    // always names a whole asset.
+    if (!writeReliefAsset(asset, cachedBakePath(opt, mesh, ".relief"), error)) return false;
+    const std::string side = cachedBakePath(opt, mesh, ".txt"), partial = side + ".part";
+    {
+        std::ofstream out(partial);
+        out << std::setprecision(6) << bakeSeconds << " " << layout << "\n";
+        if (!out.flush())
+        {
+            error = "cannot write " + partial;
+            return false;
+        }
+    }
+    std::error_code ec;
+    std::filesystem::rename(partial, side, ec);
+    if (ec) error = "cannot rename " + partial + " to " + side + ": " + ec.message();
+    return !ec;
+}
 }
 
 int runFidelity(const FidelityBenchOptions& opt)
@@ -284,13 +332,14 @@ int runFidelity(const FidelityBenchOptions& opt)
         std::cerr << "osgreliefbench: --fidelity: no models (give files, --corpus DIR, --archetypes N or --objects)\n";
         return 2;
     }
-    if (!opt.pictures.empty())
+    for (const auto& [option, dir] : {std::pair<const char*, std::string>{"--pictures", opt.pictures}, {"--assets", opt.assets}})
     {
+        if (dir.empty()) continue;
         std::error_code ec;
-        fs::create_directories(opt.pictures, ec);
-        if (ec || !fs::is_directory(opt.pictures))
+        fs::create_directories(dir, ec);
+        if (ec || !fs::is_directory(dir))
         {
-            std::cerr << "osgreliefbench: --pictures: cannot create " << opt.pictures << ": " << ec.message() << "\n";
+            std::cerr << "osgreliefbench: " << option << ": cannot create " << dir << ": " << ec.message() << "\n";
             return 1;
         }
     }
@@ -322,6 +371,7 @@ int runFidelity(const FidelityBenchOptions& opt)
     }
 
     std::vector<Result> results;
+    int reused = 0; // bakes read from --assets
     bool finite = true, selfCheck = true;
     std::string selfCheckText;
     for (std::size_t k = 0; k < models.size(); ++k)
@@ -340,18 +390,30 @@ int runFidelity(const FidelityBenchOptions& opt)
         }
         r.triangles = osgReliefScenes::countTriangles(*mesh);
         ReliefAsset asset;
-        BakeReport report;
-        const auto bakeStart = std::chrono::steady_clock::now();
-        if (!ReliefBaker(ctx.get()).bake(mesh.get(), opt.bake, asset, report, error))
+        std::string layout;
+        if (!opt.assets.empty() && readCachedBake(opt, mesh.get(), asset, layout, r.bakeSeconds))
         {
-            r.error = "bake failed: " + error;
-            std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
-            results.push_back(r);
-            continue;
+            ++reused;
+            std::cerr << "osgreliefbench:   " << r.model.name << ": the bake from " << opt.assets << "\n";
         }
-        r.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
+        else
+        {
+            BakeReport report;
+            const auto bakeStart = std::chrono::steady_clock::now();
+            if (!ReliefBaker(ctx.get()).bake(mesh.get(), opt.bake, asset, report, error))
+            {
+                r.error = "bake failed: " + error;
+                std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
+                results.push_back(r);
+                continue;
+            }
+            r.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
+            layout = report.layout;
+            if (!opt.assets.empty() && !writeCachedBake(opt, mesh.get(), asset, layout, r.bakeSeconds, error))
+                std::cerr << "osgreliefbench:   " << r.model.name << ": not kept in " << opt.assets << ": " << error << "\n";
+        }
         r.bytes = encodeReliefAsset(asset).size();
-        r.layout = report.layout + (asset.seeThrough ? " + see-through" : "");
+        r.layout = layout + (asset.seeThrough ? " + see-through" : "");
         r.views = int(asset.ownViewCount());
         osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
         if (!imposter->setAsset(asset, error))
@@ -430,6 +492,9 @@ int runFidelity(const FidelityBenchOptions& opt)
        << (opt.offGrid ? "6 axes and 8 diagonals turned by 23 degrees about z and 17 about x" : "6 axes, 8 diagonals") << "), "
        << opt.supersample << "x" << opt.supersample << " samples per pixel. Renderer: " << ctx->description()
        << ". Machine: " << osgReliefExamples::machineDescription() << ". osgRelief " << osgReliefGetVersion() << ".\n\n";
+    if (!opt.assets.empty())
+        md << "Bakes: " << reused << " of " << results.size() << " read from " << opt.assets
+           << " (their bake times are those of the run that baked them), the rest baked in this run and kept there.\n\n";
     int measured = 0;
     for (int size : opt.sizes)
     {

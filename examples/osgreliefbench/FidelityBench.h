@@ -22,8 +22,13 @@ struct FidelityBenchOptions
     osgRelief::BakeOptions bake;     ///< what the user gets by default, unless set
     std::string method = "maxmip";
     std::string markdown, csv, pictures;
-    bool allPictures = false;
-    bool debugViews = false;         ///< the imposter shows which view colours each pixel (ReliefImposter::setOutputView)        ///< a picture of every direction, not only the worst
+    /** A folder of bakes to reuse: each model's asset is read from `<assets>/<key>.relief` (the key
+      * ReliefLODBuilder's cache uses: the mesh, every bake option, the library and bake revision)
+      * when it is there, else baked and written there. For measuring imposter-only changes without
+      * baking again (and without the bake's run-to-run noise). Empty: bake every model. */
+    std::string assets;
+    bool allPictures = false;        ///< a picture of every direction, not only the worst
+    bool debugViews = false;         ///< the imposter shows which view colours each pixel (ReliefImposter::setOutputView)
     bool offGrid = false;            ///< the 14 directions turned off the axes (fidelityDirectionsOffGrid)
     bool check = false;              ///< exit 1 unless every figure is finite and the self-check holds
     /** Also the measure's own floor per model: the mesh at supersample x supersample against the

@@ -978,6 +978,8 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
              integer("--color-res", 1, 8192, opt.fid.bake.colorResolution));
     cl.value("--method", "<M>", "--fidelity: the imposter's method instead of the default", text(opt.fid.method));
     cl.value("--pictures", "<DIR>", "--fidelity: per model, its worst direction: mesh | imposter | difference x4", text(opt.fid.pictures));
+    cl.value("--assets", "<DIR>", "--fidelity: reuse the bakes kept in DIR (keyed by the mesh and every bake option), bake and keep the rest there",
+             text(opt.fid.assets));
     cl.flag("--all-pictures", "--fidelity, with --pictures: every direction", [&] { opt.fid.allPictures = true; });
     cl.flag("--debug-views", "--fidelity: the imposter shows which of its views colours each pixel", [&] { opt.fid.debugViews = true; });
     cl.flag("--floor", "--fidelity: also each mesh at S x S against itself at 2S x 2S samples (the measure's own floor)",

@@ -2,6 +2,7 @@
 #include <osgRelief/MinMaxPyramid>
 #include <osgRelief/ReliefImposter>
 #include <osgRelief/SafetyRadius>
+#include <osgRelief/Version>
 
 #include "BakeScene.h"
 #include "GlmOsg.h"
@@ -59,6 +60,26 @@ bool parseBakeLayout(const std::string& name, BakeLayout& layout)
             return true;
         }
     return false;
+}
+
+std::string bakeOptionsKey(const BakeOptions& b)
+{
+    std::ostringstream k;
+    k << std::setprecision(17) << "layout " << bakeLayoutName(b.layout) << " depth " << b.depthResolutionUsed() << " color " << b.colorResolution
+      << " normals " << b.normals << " epsilon " << b.epsilon << " hull " << b.hullViews << " carve " << (b.carves() ? b.carveResolution : 0)
+      << " methods";
+    for (Method m : b.methods) k << " " << methodName(m);
+    if (b.layout == BakeLayout::Frustum)
+    {
+        const FrustumSpec& f = b.frustum;
+        k << " frustum";
+        for (const glm::dvec3& v : {f.baseCentre, f.uEdge, f.vEdge, f.normal}) k << " " << v.x << " " << v.y << " " << v.z;
+        k << " " << f.apexDistance << " " << f.height;
+    }
+    // The measure decides what auto keeps, and the byte budget too.
+    k << " measure " << b.measure << " " << b.measureDiameter << " " << b.measureSupersample << " budget " << b.byteBudget;
+    k << " osgRelief " << osgReliefGetVersion() << " bake " << kBakeRevision << " asset " << kReliefAssetVersion;
+    return k.str();
 }
 
 std::string BakeReport::text() const

@@ -125,14 +125,7 @@ std::uint64_t ReliefLODBuilder::contentKey(osg::Node* node) const
         rw->writeNode(*node, bytes, o.get());
     }
     std::uint64_t h = fnv1a(bytes.str());
-    std::ostringstream opts;
-    const BakeOptions b = _options.bakeOptions();
-    const int depth = b.depthResolutionUsed();
-    opts << "layout " << bakeLayoutName(b.layout) << " depth " << depth << " color " << b.colorResolution << " normals " << b.normals
-         << " epsilon " << b.epsilon << " hull " << b.hullViews << " methods";
-    for (Method m : b.methods) opts << " " << methodName(m);
-    opts << " osgRelief " << osgReliefGetVersion() << " bake " << kBakeRevision << " asset " << kReliefAssetVersion;
-    return fnv1a(opts.str(), h);
+    return fnv1a(bakeOptionsKey(_options.bakeOptions()), h);
 }
 
 osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuilderReport& report, std::string& error)
