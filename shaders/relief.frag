@@ -658,6 +658,8 @@ vec4 fetchMaterial(int index, int texelIndex) { return texelFetch(osgRelief_mate
 struct Shaded { vec3 rgb; float alpha; };
 // Shading what lies behind a culled side (main()).
 bool gBehindCulled = false;
+// Whether shadeHit found the hit in an opening into a culled shell (drawn as nothing).
+bool gInOpening = false;
 
 // The colour of a surface point: its baked terms (albedo or texture colour, vertex colour,
 // material) lit as the mesh is (doc/design.md, "Shading"). n: the mesh's normal there (local);
@@ -977,11 +979,33 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
         ivec2 q = clamp(ivec2((vec2(top) + 0.5) / vec2(sz) * vec2(ssz)), ivec2(0), ssz - 1);
         float seen = texelFetch(osgRelief_surface, ivec3(q, owner), 0).r;
         float lowest = min(min(c00, c10), min(c01, c11)), sameSurface = twoTexelsDeep(owner);
-        if (seen > GROUND && abs(texel(top.x, top.y) - seen) <= sameSurface &&
-            texel(top.x, top.y) - lowest <= 0.5 * sameSurface * float(sz.x) / 16.0)
+        ivec2 low = c00 == lowest ? cell : c10 == lowest ? cell + ivec2(1, 0) : c01 == lowest ? cell + ivec2(0, 1) : cell + ivec2(1, 1);
+        bool deep = !(texel(top.x, top.y) - lowest <= 0.5 * sameSurface * float(sz.x) / 16.0);
+#if defined(OSGRELIEF_SEE_THROUGH) && defined(OSGRELIEF_MATERIALS)
+        // A deep cliff down to a side the owner sees culled: the owner looks through an opening
+        // into a one-sided shell (the gap round a teapot's lid), whose inside the mesh does not
+        // draw. Its walls are the hull's filling of the opening, not a surface: not drawn, and
+        // nothing behind them either (main()): the see-through views' solids hold the shell's
+        // inside under every side that faces them (the lid), and a cast on through them drew
+        // that inside, lit as if it faced the viewer.
+        if (deep && !gBehindCulled)
+        {
+            vec4 lowColor, lowVertexColor;
+            int lowMaterial;
+            bakedTerms((vec2(clamp(low, ivec2(0), sz - 1)) + 0.5) / vec2(sz), vec2(0.0), vec2(0.0), owner, lowColor, lowVertexColor, lowMaterial);
+            if (fetchMaterial(lowMaterial, 9).y > 0.5)
+            {
+                Shaded none;
+                gInOpening = true;
+                none.rgb = vec3(0.0);
+                none.alpha = 0.0;
+                return none;
+            }
+        }
+#endif
+        if (seen > GROUND && abs(texel(top.x, top.y) - seen) <= sameSurface && !deep)
         {
             layer = owner;
-            ivec2 low = c00 == lowest ? cell : c10 == lowest ? cell + ivec2(1, 0) : c01 == lowest ? cell + ivec2(0, 1) : cell + ivec2(1, 1);
             // One colour texel clear of the edge: the texel at the top itself mixes the wall with
             // what lies below the cliff.
             int clear = 1;
@@ -1234,7 +1258,7 @@ void main()
 #ifdef OSGRELIEF_HULL
     Shaded shaded = shadeHit(lo, ld, localHit, hit, owner, chosen, chosenError, localX, localY, noFootprint, noFootprint);
 #ifdef OSGRELIEF_SEE_THROUGH
-    if (shaded.alpha < 1.0)
+    if (shaded.alpha < 1.0 && !gInOpening)
     {
         // Glass: what lies behind it inside the object, blended under it as the mesh blends it.
         int behindOwner;

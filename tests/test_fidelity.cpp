@@ -165,6 +165,22 @@ Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128, BakeLayout layout
     return b;
 }
 
+// The mesh against the imposter at `diameter` px, 2 x 2 samples, from `directions` (empty: the
+// 14 of FidelityMeter), printed; the imposter's GL objects released from the meter afterwards.
+FidelitySummary measureAgainst(HeadlessContext* ctx, osg::Node* mesh, osg::Node* imposter, std::vector<osg::Vec3d> directions = {},
+                               int diameter = 160)
+{
+    FidelityOptions o;
+    o.diameter = diameter;
+    o.supersample = 2;
+    o.directions = std::move(directions);
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx, o);
+    const FidelitySummary s = meter->measure(mesh, imposter);
+    std::cout << s.text() << std::endl;
+    meter->release(imposter);
+    return s;
+}
+
 // The mesh's world-space triangle corners, centroids and edge midpoints.
 std::vector<glm::dvec3> meshPoints(osg::Node* node)
 {
@@ -843,15 +859,9 @@ TEST(Shading, TexturesAboveUnitZeroModulateAsFixedFunctionDoes)
     ss->setRenderingHint(osg::StateSet::TRANSPARENT_BIN);
     mesh->addDrawable(plate.get());
     Baked b = bake(ctx.get(), mesh.get(), 128);
-    FidelityOptions o;
-    o.diameter = 160;
-    o.supersample = 2;
-    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
-    const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
-    std::cout << s.text() << std::endl;
+    const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get());
     EXPECT_LT(s.worstCoverageMismatch, 0.05) << s.text();
     EXPECT_GT(s.medianPsnr, 35.0) << s.text();
-    meter->release(b.imposter.get());
 }
 
 // A blue glass: material alpha `alpha`, blended in the transparent bin.
@@ -881,17 +891,10 @@ TEST(Shading, WhatLiesBehindGlassShowsThroughIt)
     makeGlass(pane.get(), 0.6f);
     mesh->addDrawable(pane.get());
     Baked b = bake(ctx.get(), mesh.get(), 128);
-    FidelityOptions o;
-    o.diameter = 160;
-    o.supersample = 2;
     // Through the pane: head-on and at an angle (the box's near faces behind the glass).
-    o.directions = {osg::Vec3d(0, -1, 0), osg::Vec3d(0.5, -1, 0.4)};
-    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
-    const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
-    std::cout << s.text() << std::endl;
+    const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), {osg::Vec3d(0, -1, 0), osg::Vec3d(0.5, -1, 0.4)});
     EXPECT_LT(s.worstCoverageMismatch, 0.05) << s.text();
     EXPECT_GT(s.worstPsnr, 28.0) << s.text();
-    meter->release(b.imposter.get());
 }
 
 TEST(Shading, WhatGlassEnclosesShowsThroughIt)
@@ -977,18 +980,48 @@ TEST(Shading, UnderGlassACulledPartKeepsTheSidesItShows)
     Baked b = bake(ctx.get(), mesh.get(), 128);
     ASSERT_TRUE(b.imposter.valid());
     EXPECT_TRUE(b.asset.seeThrough) << b.report.text();
-    FidelityOptions o;
-    o.diameter = 160;
-    o.supersample = 2;
     // From above (from below the mesh shows the glass through the open box, which no view's
     // solid can hold: doc/design.md, Known limits).
-    o.directions = {osg::Vec3d(0, 0, 1), osg::Vec3d(0.4, -0.3, 1), osg::Vec3d(-1, 1, 1)};
-    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
-    const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
-    std::cout << s.text() << std::endl;
+    const FidelitySummary s =
+        measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), {osg::Vec3d(0, 0, 1), osg::Vec3d(0.4, -0.3, 1), osg::Vec3d(-1, 1, 1)});
     EXPECT_LT(s.worstCoverageMismatch, 0.03) << s.text();
     EXPECT_GT(s.worstPsnr, 28.0) << s.text();
-    meter->release(b.imposter.get());
+}
+
+TEST(Shading, AnOpeningIntoAOneSidedShellShowsWhatTheMeshShows)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A one-sided box (back faces culled, as a Collada teapot) with a square opening in its top,
+    // a lid sitting in the opening with a narrow gap round it. Through the gap the mesh shows its
+    // inside from behind, culled: nothing. The view from above sees the inside bottom through the
+    // gap, culled; the hull fills the gap's sides, which no view sees, and the imposter drew them
+    // lit, a bright ring round the lid (the corpus's teapots from above: 6.08% coverage mismatch,
+    // 30.7 dB).
+    osg::ref_ptr<osg::Geode> mesh = new osg::Geode;
+    osg::ref_ptr<osg::Geometry> shell = boxGeometry({0, 0, 0}, {1, 1, 0.6f}, true);
+    shell->setPrimitiveSet(0, new osg::DrawArrays(GL_TRIANGLES, 0, 6)); // the bottom
+    shell->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 12, 24));  // the sides; no top
+    std::vector<osg::ref_ptr<osg::Geometry>> parts{shell};
+    // The top round the opening, four slabs; the lid 0.03 inside them.
+    parts.push_back(boxGeometry({0, 0, 0.58f}, {1, 0.2f, 0.6f}, true));
+    parts.push_back(boxGeometry({0, 0.8f, 0.58f}, {1, 1, 0.6f}, true));
+    parts.push_back(boxGeometry({0, 0.2f, 0.58f}, {0.2f, 0.8f, 0.6f}, true));
+    parts.push_back(boxGeometry({0.8f, 0.2f, 0.58f}, {1, 0.8f, 0.6f}, true));
+    parts.push_back(boxGeometry({0.23f, 0.23f, 0.5f}, {0.77f, 0.77f, 0.64f}, true));
+    for (osg::Geometry* g : parts)
+    {
+        g->getOrCreateStateSet()->setAttributeAndModes(new osg::CullFace(osg::CullFace::BACK), osg::StateAttribute::ON);
+        mesh->addDrawable(g);
+    }
+    Baked b = bake(ctx.get(), mesh.get(), 128);
+    ASSERT_TRUE(b.imposter.valid());
+    const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(),
+                                             {osg::Vec3d(0, 0, 1), osg::Vec3d(0.3, -0.2, 1), osg::Vec3d(-1, 1, 1), osg::Vec3d(1, 0.4, 0.8)});
+    // 1.81% worst (from above, 5.28% before); from the diagonals the lid's sides, which no view
+    // sees either, go too (0.07 -> 0.31%).
+    EXPECT_LT(s.worstCoverageMismatch, 0.03) << s.text();
+    EXPECT_GT(s.medianPsnr, 28.0) << s.text();
 }
 
 TEST(Shading, AWindowsRevealTakesTheWallsColourNotThePanes)
@@ -1006,15 +1039,8 @@ TEST(Shading, AWindowsRevealTakesTheWallsColourNotThePanes)
     mesh->getOrCreateStateSet()->setAttributeAndModes(m.get());
     mesh->addChild(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(3)).get());
     Baked b = bake(ctx.get(), mesh.get(), 0); // the default bake: 512^2 heights, 256^2 colour
-    FidelityOptions o;
-    o.diameter = 200;
-    o.supersample = 2;
-    o.directions = {osg::Vec3d(1, 1, 1)};
-    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
-    const FidelitySummary s = meter->measure(mesh.get(), b.imposter.get());
-    std::cout << s.text() << std::endl;
+    const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), {osg::Vec3d(1, 1, 1)}, 200);
     EXPECT_GT(s.worstPsnr, 25.0) << s.text(); // 25.3 dB; 24.6 with the pane's colour
-    meter->release(b.imposter.get());
 }
 
 // A chair-like object: seat, back and four thin legs.

@@ -246,20 +246,22 @@ std::string safeName(std::string s)
 
 // --assets: a model's bake under the run's options, kept as `<key>.relief` with its layout and bake
 // time beside it in `<key>.txt`; the key is ReliefLODBuilder's (the mesh and every bake option).
-std::string cachedBakePath(const FidelityBenchOptions& opt, osg::Node* mesh, const char* extension)
+// Taken from the mesh as read, before the bake or a measure draws it (drawing changes what OSG
+// writes of it: the textures' images).
+std::string cachedBakeStem(const FidelityBenchOptions& opt, osg::Node* mesh)
 {
     ReliefLODBuilderOptions b;
     b.bake = opt.bake;
     b.threshold = 0.0; // the bake options as given
     std::ostringstream name;
-    name << std::hex << std::setw(16) << std::setfill('0') << ReliefLODBuilder(b).contentKey(mesh) << extension;
+    name << std::hex << std::setw(16) << std::setfill('0') << ReliefLODBuilder(b).contentKey(mesh);
     return (std::filesystem::path(opt.assets) / name.str()).string();
 }
 
-bool readCachedBake(const FidelityBenchOptions& opt, osg::Node* mesh, ReliefAsset& asset, std::string& layout, double& bakeSeconds)
+bool readCachedBake(const std::string& stem, ReliefAsset& asset, std::string& layout, double& bakeSeconds)
 {
-    const std::string path = cachedBakePath(opt, mesh, ".relief");
-    std::ifstream side(cachedBakePath(opt, mesh, ".txt"));
+    const std::string path = stem + ".relief";
+    std::ifstream side(stem + ".txt");
     std::string error;
     if (!std::filesystem::exists(path) || !(side >> bakeSeconds >> std::ws) || !std::getline(side, layout) || layout.empty()) return false;
     if (!readReliefAsset(path, asset, error))
@@ -270,13 +272,12 @@ bool readCachedBake(const FidelityBenchOptions& opt, osg::Node* mesh, ReliefAsse
     return true;
 }
 
-bool writeCachedBake(const FidelityBenchOptions& opt, osg::Node* mesh, const ReliefAsset& asset, const std::string& layout,
-                     double bakeSeconds, std::string& error)
+bool writeCachedBake(const std::string& stem, const ReliefAsset& asset, const std::string& layout, double bakeSeconds, std::string& error)
 {
     // The asset first (written to a temporary and renamed), its side file last: a side file
     // always names a whole asset.
-    if (!writeReliefAsset(asset, cachedBakePath(opt, mesh, ".relief"), error)) return false;
-    const std::string side = cachedBakePath(opt, mesh, ".txt"), partial = side + ".part";
+    if (!writeReliefAsset(asset, stem + ".relief", error)) return false;
+    const std::string side = stem + ".txt", partial = side + ".part";
     {
         std::ofstream out(partial);
         out << std::setprecision(6) << bakeSeconds << " " << layout << "\n";
@@ -391,7 +392,8 @@ int runFidelity(const FidelityBenchOptions& opt)
         r.triangles = osgReliefScenes::countTriangles(*mesh);
         ReliefAsset asset;
         std::string layout;
-        if (!opt.assets.empty() && readCachedBake(opt, mesh.get(), asset, layout, r.bakeSeconds))
+        const std::string stem = opt.assets.empty() ? std::string() : cachedBakeStem(opt, mesh.get());
+        if (!stem.empty() && readCachedBake(stem, asset, layout, r.bakeSeconds))
         {
             ++reused;
             std::cerr << "osgreliefbench:   " << r.model.name << ": the bake from " << opt.assets << "\n";
@@ -409,7 +411,7 @@ int runFidelity(const FidelityBenchOptions& opt)
             }
             r.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
             layout = report.layout;
-            if (!opt.assets.empty() && !writeCachedBake(opt, mesh.get(), asset, layout, r.bakeSeconds, error))
+            if (!stem.empty() && !writeCachedBake(stem, asset, layout, r.bakeSeconds, error))
                 std::cerr << "osgreliefbench:   " << r.model.name << ": not kept in " << opt.assets << ": " << error << "\n";
         }
         r.bytes = encodeReliefAsset(asset).size();

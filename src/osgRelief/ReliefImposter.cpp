@@ -529,6 +529,8 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         return false;
     }
     const bool hull = asset.combine == ReliefAsset::Combine::Intersection;
+    // Some part's culled side (ReliefMaterial::hidden): a hull looks through it.
+    const bool someHidden = std::any_of(asset.materials.begin(), asset.materials.end(), [](const ReliefMaterial& m) { return m.hidden; });
     if (hull)
         for (const ReliefView& v : asset.views)
             if (v.kind != ReliefProjection::Kind::Orthographic || v.heights.width() != asset.views[0].heights.width() ||
@@ -746,8 +748,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             if (_asset->seeThrough) ss->setDefine("OSGRELIEF_SEE_THROUGH_VIEWS");
             // ... of which those that look away from a ray cast the hull's own where the mesh culls
             // faces (relief.frag, castLayer).
-            if (_asset->seeThrough && std::any_of(_asset->materials.begin(), _asset->materials.end(), [](const ReliefMaterial& m) { return m.hidden; }))
-                ss->setDefine("OSGRELIEF_SEE_THROUGH_CULLED");
+            if (_asset->seeThrough && someHidden) ss->setDefine("OSGRELIEF_SEE_THROUGH_CULLED");
             if (!carves.empty())
             {
                 ss->setTextureAttribute(8, layered(carves, false, false).get());
@@ -782,7 +783,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         }
         // ... and past the sides of surfaces the mesh culls (doc/design.md, "Culled faces"); the
         // other layouts leave them out.
-        else if (hull && std::any_of(_asset->materials.begin(), _asset->materials.end(), [](const ReliefMaterial& m) { return m.hidden; }))
+        else if (hull && someHidden)
             ss->setDefine("OSGRELIEF_SEE_THROUGH");
         geode->setCullCallback(new ChooseFaces(v.worldToNormalized, v.inset, box->getBoundingBox(), inside.get()));
         centred->addChild(geode.get());
