@@ -982,13 +982,13 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
         ivec2 low = c00 == lowest ? cell : c10 == lowest ? cell + ivec2(1, 0) : c01 == lowest ? cell + ivec2(0, 1) : cell + ivec2(1, 1);
         bool deep = !(texel(top.x, top.y) - lowest <= 0.5 * sameSurface * float(sz.x) / 16.0);
 #if defined(OSGRELIEF_SEE_THROUGH) && defined(OSGRELIEF_MATERIALS)
-        // A deep cliff down to a side the owner sees culled: the owner looks through an opening
-        // into a one-sided shell (the gap round a teapot's lid), whose inside the mesh does not
-        // draw. Its walls are the hull's filling of the opening, not a surface: not drawn, and
-        // nothing behind them either (main()): the see-through views' solids hold the shell's
-        // inside under every side that faces them (the lid), and a cast on through them drew
-        // that inside, lit as if it faced the viewer.
-        if (deep && !gBehindCulled)
+        // A cliff down to a side the owner sees culled: the owner looks through an opening into a
+        // one-sided shell (the gap round a teapot's lid, an open motor can), whose inside the mesh
+        // does not draw. Its walls are the hull's filling of the opening, not a surface: not
+        // drawn, and nothing behind them either (main()): the see-through views' solids hold the
+        // shell's inside under every side that faces them (the lid), and a cast on through them
+        // drew that inside, lit as if it faced the viewer.
+        if (!gBehindCulled)
         {
             vec4 lowColor, lowVertexColor;
             int lowMaterial;
