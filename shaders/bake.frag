@@ -114,9 +114,13 @@ void main()
     t.rgb *= u.rgb;
     a *= u.a;
     if (osgRelief_alphaFunc != 0 && !passes(a)) discard;
-    // A blended surface below the threshold is seen through, not drawn.
-    if (osgRelief_blend && a < osgRelief_blendThreshold &&
-        !(osgRelief_keepFaintGlass && primary < 1.0 && a >= 1.0 / 255.0 && a >= primary * osgRelief_blendThreshold))
+    // A blended surface below the threshold is seen through, not drawn. An object all of glass
+    // keeps its faint glass (the threshold is then 1/255), but its textures' holes go all the
+    // same: where the part itself is opaque (a cut-out card, blended as AC3D's reader blends every
+    // texture with alpha) texels under half opacity are holes, as on any other object.
+    float threshold = primary < 1.0 ? osgRelief_blendThreshold : 0.5;
+    if (osgRelief_blend && a < threshold &&
+        !(osgRelief_keepFaintGlass && primary < 1.0 && a >= 1.0 / 255.0 && a >= primary * threshold))
         discard;
     // The normal as fixed function lights with it: not normalized (a zero one stays zero) unless
     // the mesh's state asks for it.

@@ -988,6 +988,54 @@ TEST(Shading, UnderGlassACulledPartKeepsTheSidesItShows)
     EXPECT_GT(s.worstPsnr, 28.0) << s.text();
 }
 
+TEST(Shading, ABlendedCutOutCardKeepsItsHoles)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A card of leaves, its texture's alpha 0 or 1 in blobs, blended (as OSG's AC3D reader draws
+    // every texture with alpha): the whole object is blended, which kept every texel over 1/255
+    // as a surface, for objects all of glass. So the texture's filtered edges round every hole
+    // (alpha under half, not covered in the mesh) were covered: here 5.24 -> 0.65% coverage
+    // mismatch face-on; a larger card at the default bake 2.40 -> 0.24%, with soft-edged
+    // leaves 61 -> 11% (median).
+    const int n = 64;
+    osg::ref_ptr<osg::Image> leaves = new osg::Image;
+    leaves->allocateImage(n, n, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x)
+        {
+            unsigned char* p = leaves->data(x, y);
+            const unsigned h = unsigned(x / 3) * 73856093u ^ unsigned(y / 3) * 19349663u;
+            p[0] = 70;
+            p[1] = 160;
+            p[2] = 40;
+            p[3] = ((h >> 3) & 3u) != 0 ? 255 : 0;
+        }
+    osg::ref_ptr<osg::Geometry> card = new osg::Geometry;
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
+    for (const osg::Vec3& c : {osg::Vec3(-1, -2, 0), osg::Vec3(1, -2, 0), osg::Vec3(1, 2, 0), osg::Vec3(-1, 2, 0)}) v->push_back(c);
+    osg::ref_ptr<osg::Vec2Array> t = new osg::Vec2Array;
+    for (const osg::Vec2& c : {osg::Vec2(0, 0), osg::Vec2(1, 0), osg::Vec2(1, 1), osg::Vec2(0, 1)}) t->push_back(c);
+    osg::ref_ptr<osg::Vec3Array> normal = new osg::Vec3Array;
+    normal->push_back(osg::Vec3(0, 0, 1));
+    card->setVertexArray(v.get());
+    card->setTexCoordArray(0, t.get());
+    card->setNormalArray(normal.get(), osg::Array::BIND_OVERALL);
+    card->addPrimitiveSet(new osg::DrawArrays(GL_QUADS, 0, 4));
+    osg::StateSet* ss = card->getOrCreateStateSet();
+    osg::ref_ptr<osg::Texture2D> texture = new osg::Texture2D(leaves.get());
+    texture->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR);
+    ss->setTextureAttributeAndModes(0, texture.get());
+    ss->setAttributeAndModes(new osg::BlendFunc(osg::BlendFunc::SRC_ALPHA, osg::BlendFunc::ONE_MINUS_SRC_ALPHA));
+    ss->setRenderingHint(osg::StateSet::TRANSPARENT_BIN);
+    osg::ref_ptr<osg::Geode> mesh = new osg::Geode;
+    mesh->addDrawable(card.get());
+    Baked b = bake(ctx.get(), mesh.get(), 256);
+    ASSERT_TRUE(b.imposter.valid());
+    const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), {osg::Vec3d(0, 0, 1), osg::Vec3d(0, 0, -1)});
+    EXPECT_LT(s.worstCoverageMismatch, 0.01) << s.text();
+}
+
 TEST(Shading, AnOpeningIntoAOneSidedShellShowsWhatTheMeshShows)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
