@@ -785,6 +785,23 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
 }
 
 // The baked colour terms of view `layer` at (u, v): texture colour, vertex colour, material.
+// The material index of view `layer`'s texel at (u, v): the alpha of the vertex colours, or the
+// R8 texture that holds the index alone; 0 where the asset keeps no indices (one material).
+int materialIndexAt(vec2 uv, int layer)
+{
+#if defined(OSGRELIEF_COLOR) && defined(OSGRELIEF_MATERIALS) && defined(OSGRELIEF_VERTEX_COLOR)
+    ivec3 sz = textureSize(osgRelief_vcolor, 0);
+    vec4 texel = texelFetch(osgRelief_vcolor, ivec3(clamp(ivec2(uv * vec2(sz.xy)), ivec2(0), sz.xy - 1), layer), 0);
+#ifdef OSGRELIEF_PER_VERTEX_COLOR
+    return int(texel.a * 255.0 + 0.5);
+#else
+    return int(texel.r * 255.0 + 0.5);
+#endif
+#else
+    return 0;
+#endif
+}
+
 void bakedTerms(vec2 uv, vec2 footprintX, vec2 footprintY, int layer, out vec4 texColor, out vec4 vertexColor, out int materialIndex)
 {
     texColor = vec4(1.0);
@@ -797,16 +814,13 @@ void bakedTerms(vec2 uv, vec2 footprintX, vec2 footprintY, int layer, out vec4 t
 #ifdef OSGRELIEF_MATERIALS
     texColor = color;
 #ifdef OSGRELIEF_VERTEX_COLOR
-    // The material index per texel (alpha), and the vertex colour (RGB) where parts have one per
-    // vertex; otherwise the part's one colour is its material's.
-    ivec3 sz = textureSize(osgRelief_vcolor, 0);
-    ivec2 p = clamp(ivec2(uv * vec2(sz.xy)), ivec2(0), sz.xy - 1);
+    // The material index per texel, and the vertex colour (RGB) where parts have one per vertex;
+    // otherwise the part's one colour is its material's.
+    materialIndex = materialIndexAt(uv, layer);
 #ifdef OSGRELIEF_PER_VERTEX_COLOR
-    materialIndex = int(texelFetch(osgRelief_vcolor, ivec3(p, layer), 0).a * 255.0 + 0.5);
     vec4 vc = textureGrad(osgRelief_vcolor, vec3(uv, float(layer)), footprintX, footprintY);
     vertexColor = sampled.a > 0.0 ? vec4(vc.rgb / sampled.a, 1.0) : vec4(1.0);
 #else
-    materialIndex = int(texelFetch(osgRelief_vcolor, ivec3(p, layer), 0).r * 255.0 + 0.5); // R8: the index alone
     vertexColor = fetchMaterial(materialIndex, 10);
 #endif
 #else
@@ -990,10 +1004,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
         // drew that inside, lit as if it faced the viewer.
         if (!gBehindCulled)
         {
-            vec4 lowColor, lowVertexColor;
-            int lowMaterial;
-            bakedTerms((vec2(clamp(low, ivec2(0), sz - 1)) + 0.5) / vec2(sz), vec2(0.0), vec2(0.0), owner, lowColor, lowVertexColor, lowMaterial);
-            if (fetchMaterial(lowMaterial, 9).y > 0.5)
+            if (fetchMaterial(materialIndexAt((vec2(clamp(low, ivec2(0), sz - 1)) + 0.5) / vec2(sz), owner), 9).y > 0.5)
             {
                 Shaded none;
                 gInOpening = true;

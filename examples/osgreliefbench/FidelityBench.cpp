@@ -277,20 +277,14 @@ bool writeCachedBake(const std::string& stem, const ReliefAsset& asset, const st
     // The asset first (written to a temporary and renamed), its side file last: a side file
     // always names a whole asset.
     if (!writeReliefAsset(asset, stem + ".relief", error)) return false;
-    const std::string side = stem + ".txt", partial = side + ".part";
+    std::ostringstream side;
+    side << std::setprecision(6) << bakeSeconds << " " << layout << "\n";
+    if (!osgReliefExamples::writeAtomically("osgreliefbench", stem + ".txt", side.str()))
     {
-        std::ofstream out(partial);
-        out << std::setprecision(6) << bakeSeconds << " " << layout << "\n";
-        if (!out.flush())
-        {
-            error = "cannot write " + partial;
-            return false;
-        }
+        error = "cannot write " + stem + ".txt";
+        return false;
     }
-    std::error_code ec;
-    std::filesystem::rename(partial, side, ec);
-    if (ec) error = "cannot rename " + partial + " to " + side + ": " + ec.message();
-    return !ec;
+    return true;
 }
 }
 
