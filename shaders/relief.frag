@@ -96,22 +96,45 @@ float texel(int i, int j)
     return texelFetch(osgRelief_height, ivec3(clamp(ivec2(i, j), ivec2(0), s - 1), gLayer), 0).r;
 }
 
+// The heights of texels (i, j), (i + 1, j), (i, j + 1) and (i + 1, j + 1), each clamped to the
+// field as texel() clamps, as x, y, z, w: one gather at the corner the four share (half a texel
+// from any texel centre, so its footprint is exactly them), else four fetches.
+vec4 corners(int i, int j)
+{
+#ifdef GL_ARB_texture_gather
+    vec4 g = textureGather(osgRelief_height, vec3(vec2(i + 1, j + 1) / vec2(fieldSize()), float(gLayer)));
+    return vec4(g.w, g.z, g.x, g.y); // a gather's order: (i, j + 1), (i + 1, j + 1), (i + 1, j), (i, j)
+#else
+    return vec4(texel(i, j), texel(i + 1, j), texel(i, j + 1), texel(i + 1, j + 1));
+#endif
+}
+
 #ifdef OSGRELIEF_CARVE
 // R8: per height texel, how many steps of carveStep below its height the nearest sample (the
 // largest w) in its square, one sample wider, lies (rounded down), 255 where the square holds
 // nothing (Quantize.h, carveCode).
 uniform sampler2DArray osgRelief_carve;
-float carveStep[LAYERS]; // one texel of each view's lateral size in its w (main sets them)
+// One texel of each view's lateral size in its w, the step its carve codes count (Quantize.h,
+// carveStep; the bake's own value, in double, so that the codes decode as they were made).
+uniform float osgRelief_carveStep[LAYERS];
 bool gCarve = true;     // false: the solids without their carve (main's last fallback cast)
 bool gCover = true;     // false: the carved solids without their cover (main's first fallback)
 
-// The carve of the texel whose square holds continuous texel coordinates p (texel i spans
-// x in [i - 0.5, i + 0.5]), clamped to the edge texels: the nearest the view sees there.
-float carveAt(vec2 p)
+// The carve of texel q (in the field) whose height h the caller has fetched already. A point's
+// carve is that of the texel whose square holds it (texel i spans x in [i - 0.5, i + 0.5]),
+// clamped to the edge texels (carveInCell).
+float carveOf(ivec2 q, float h)
 {
-    ivec3 q = ivec3(clamp(ivec2(floor(p + 0.5)), ivec2(0), fieldSize() - 1), gLayer);
-    float code = floor(texelFetch(osgRelief_carve, q, 0).r * 255.0 + 0.5);
-    return code > 254.0 ? 0.0 : max(0.0, texelFetch(osgRelief_height, q, 0).r - code * carveStep[gLayer]);
+    float code = floor(texelFetch(osgRelief_carve, ivec3(q, gLayer), 0).r * 255.0 + 0.5);
+    return code > 254.0 ? 0.0 : max(0.0, h - code * osgRelief_carveStep[gLayer]);
+}
+// The carve at p of the cell from texel (i, j) whose corner heights h (corners()) the caller
+// has: p's texel, the one whose square holds it clamped to the field, is one of those corners.
+float carveInCell(vec2 p, int i, int j, vec4 h)
+{
+    ivec2 q = clamp(ivec2(floor(p + 0.5)), ivec2(0), fieldSize() - 1);
+    ivec2 n = ivec2(q.x > i ? 1 : 0, q.y > j ? 1 : 0);
+    return carveOf(clamp(ivec2(i, j) + n, ivec2(0), fieldSize() - 1), n.y == 0 ? (n.x == 0 ? h.x : h.y) : (n.x == 0 ? h.z : h.w));
 }
 #endif
 
@@ -130,9 +153,11 @@ float sampleH(vec2 p)
     vec2 c = clamp(p, vec2(0.0), vec2(s - 1));
     int i = min(int(c.x), max(s.x - 2, 0)), j = min(int(c.y), max(s.y - 2, 0));
     vec2 f = c - vec2(i, j);
-    float a = mix(texel(i, j), texel(i + 1, j), f.x), b = mix(texel(i, j + 1), texel(i + 1, j + 1), f.x);
+    vec4 h = corners(i, j);
+    float a = mix(h.x, h.y, f.x), b = mix(h.z, h.w, f.x);
 #ifdef OSGRELIEF_CARVE
-    return gCarve ? min(mix(a, b, f.y), carveAt(p)) : mix(a, b, f.y);
+    if (!gCarve) return mix(a, b, f.y);
+    return min(mix(a, b, f.y), carveInCell(p, i, j, h));
 #else
     return mix(a, b, f.y);
 #endif
@@ -185,9 +210,8 @@ float coverEnter(float t, float t1, out vec2 across)
 #endif
 
 // First t in [ta, tb] at or below the bilinear patch of cell (cx, cy); INF if none.
-float bilinearFirstRoot(int cx, int cy, float ta, float tb)
+float bilinearRootOf(float h00, float h10, float h01, float h11, int cx, int cy, float ta, float tb)
 {
-    float h00 = texel(cx, cy), h10 = texel(cx + 1, cy), h01 = texel(cx, cy + 1), h11 = texel(cx + 1, cy + 1);
     float a = h10 - h00, b = h01 - h00, c = h00 - h10 - h01 + h11;
     vec3 p = at(ta);
     float fx = p.x - float(cx), fy = p.y - float(cy);
@@ -214,6 +238,12 @@ float bilinearFirstRoot(int cx, int cy, float ta, float tb)
     return INF;
 }
 
+float bilinearFirstRoot(int cx, int cy, float ta, float tb)
+{
+    vec4 h = corners(cx, cy);
+    return bilinearRootOf(h.x, h.y, h.z, h.w, cx, cy, ta, tb);
+}
+
 // First t in [ta, tb] at or below the surface in cell (cx, cy): the bilinear patch, and in a
 // carved hull also at or below the carve, which is constant in each quarter of the cell (the
 // four texels' squares meet at its midlines). The ray crosses the midlines at most once each,
@@ -223,19 +253,21 @@ float cellFirstRoot(int cx, int cy, float ta, float tb)
 {
 #ifdef OSGRELIEF_CARVE
     if (!gCarve) return bilinearFirstRoot(cx, cy, ta, tb);
+    // The corner heights once for the three pieces (each piece's carve is one corner's).
+    vec4 h = corners(cx, cy);
     float mx = crossingT(O.x, D.x, float(cx) + 0.5), my = crossingT(O.y, D.y, float(cy) + 0.5);
     float cuts[4] = float[4](ta, clamp(min(mx, my), ta, tb), clamp(max(mx, my), ta, tb), tb);
     for (int piece = 0; piece < 3; ++piece)
     {
         float a = cuts[piece], b = cuts[piece + 1];
         if (b < a) continue;
-        float c = carveAt(at(0.5 * (a + b)).xy);
+        float c = carveInCell(at(0.5 * (a + b)).xy, cx, cy, h);
         // w(t) = O.z + t D.z <= c; a level ray (D.z 0 or -0) is below everywhere or nowhere.
         if (D.z == 0.0) { if (at(a).z > c) continue; }
         else if (D.z < 0.0) a = max(a, (c - O.z) / D.z);
         else b = min(b, (c - O.z) / D.z);
         if (b < a) continue;
-        float r = bilinearFirstRoot(cx, cy, a, b);
+        float r = bilinearRootOf(h.x, h.y, h.z, h.w, cx, cy, a, b);
         if (r < INF) return r;
     }
     return INF;
@@ -513,10 +545,16 @@ int castLayer(int j, vec3 ld)
     return gBase + j;
 }
 bool gCoverMoved = false; // whether the last hullCast moved on through an empty sub-square
+// Where it first did: up to there the cast was the one without the cover, step for step, so a
+// cast without the cover may start there instead of at the entry (main's first fallback).
+float gCoverFrom = INF;
+int gCoverFromOwner = -1; // and the view that owned the cast there
+int gStartOwner = -1;     // a cast that resumes another: its owner at the start (-1: none)
 float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wall)
 {
     wall = vec3(0.0);
     gCoverMoved = false;
+    gCoverFrom = INF;
     ivec2 sz = fieldSize();
     int order[VIEWS];
     float steep[LAYERS];
@@ -531,7 +569,7 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wal
         while (q > 0 && steep[order[q - 1]] < steep[k]) { order[q] = order[q - 1]; --q; }
         order[q] = k;
     }
-    owner = order[0];
+    owner = gStartOwner >= 0 ? gStartOwner : order[0];
     float t = t0;
     int insideInARow = 0, q = 0;
     vec2 wallAcross = vec2(0.0); // the side the last cover advance crossed, (0, 0) if none
@@ -558,6 +596,7 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wal
         if (!(tc < INF)) return INF;
         if (tc > t)
         {
+            if (!gCoverMoved) { gCoverFrom = t; gCoverFromOwner = owner; }
             t = tc;
             owner = k;
             gCoverMoved = true;
@@ -1148,9 +1187,6 @@ float depthOf(vec3 localPoint)
 
 void main()
 {
-#ifdef OSGRELIEF_CARVE
-    for (int k = 0; k < LAYERS; ++k) carveStep[k] = 0.5 * twoTexelsDeep(k);
-#endif
     // The colour's filter footprint: derivatives of the entry point, taken here, before any
     // discard, in uniform control flow (the hit's own (u, v) jumps at every wall).
     vec3 localX = dFdx(osgRelief_local), localY = dFdy(osgRelief_local);
@@ -1194,6 +1230,8 @@ void main()
     // fins) a view that looks across sees the next fin within the whole tolerance.
     const float coverSeen = 0.25;
     bool exposed = gCoverMoved;
+    float coverFrom = gCoverFrom; // (INF without a cover advance)
+    int coverFromOwner = gCoverFromOwner;
     int chosen = chooseView(localHit, toEye, owner, wall, chosenError);
 #ifdef OSGRELIEF_CARVE
     if (!(chosenError <= (exposed ? coverSeen : 1.0)))
@@ -1216,7 +1254,11 @@ void main()
             gCarve = stage == 0;
             int fallbackOwner;
             vec3 fallbackWall;
-            float tf = hullCast(lo, ld, t0, t1, fallbackOwner, fallbackWall);
+            // Without the cover: the same cast up to where the cover first moved it on.
+            bool resume = stage == 0 && coverFrom < INF;
+            gStartOwner = resume ? coverFromOwner : -1;
+            float tf = hullCast(lo, ld, resume ? coverFrom : t0, t1, fallbackOwner, fallbackWall);
+            gStartOwner = -1;
             gCarve = true;
             gCover = true;
             if (!(tf < INF)) continue;

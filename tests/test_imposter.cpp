@@ -11,6 +11,9 @@
 
 #include <osg/MatrixTransform>
 #include <osgDB/FileUtils>
+#include <osgUtil/RenderStage>
+#include <osgUtil/SceneView>
+#include <osgViewer/Renderer>
 #include <osgViewer/Viewer>
 
 #include <filesystem>
@@ -450,4 +453,73 @@ TEST(ReliefImposter, AMillionUnitsFromTheOriginKeepsItsDetail)
     std::cout << "at 1e6 from the origin: " << covered << " covered, " << differ << " differ\n";
     EXPECT_GT(covered, 2000);
     EXPECT_LE(differ, covered / 200 + 2);
+}
+
+// Opaque imposters are drawn after the opaque meshes, nearest first, so that the depth test can
+// reject the ray casts of what lies behind (ReliefImposter::kOpaqueImposterBin).
+TEST(ReliefImposter, OpaqueImpostersAreDrawnAfterTheMeshesNearestFirst)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    const ReliefAsset asset = assetOf(osgReliefScenes::reference("grid", 32));
+    osg::ref_ptr<osg::Group> root = new osg::Group;
+    std::vector<osg::ref_ptr<ReliefImposter>> imposters;
+    // Four along the view direction, added far to near: a state-sorted bin would keep this order.
+    for (int k = 3; k >= 0; --k)
+    {
+        osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+        ASSERT_TRUE(imposter->setAsset(asset, error)) << error;
+        imposter->setOutputHit(true);
+        osg::ref_ptr<osg::MatrixTransform> placed = new osg::MatrixTransform(osg::Matrixd::translate(0.0, 1.5 * k, 0.0));
+        placed->addChild(imposter.get());
+        root->addChild(placed.get());
+        imposters.push_back(imposter);
+    }
+    osg::ref_ptr<osg::Geode> mesh = new osg::Geode; // an opaque mesh beside them, in the default bin
+    {
+        osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+        osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array;
+        v->push_back({-1.0f, 0.0f, 0.0f});
+        v->push_back({-0.2f, 0.0f, 0.0f});
+        v->push_back({-0.6f, 0.0f, 0.8f});
+        g->setVertexArray(v.get());
+        g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, 3));
+        mesh->addDrawable(g.get());
+        root->addChild(mesh.get());
+    }
+    const int w = 160, h = 120;
+    Renderer renderer(ctx.get(), root.get(), w, h);
+    const Frame& f = renderer.look(osg::Vec3d(0.5, -2.5, 1.6), osg::Vec3d(0.5, 3.0, 0.2), 0.1);
+    int covered = 0;
+    for (int py = 0; py < h; ++py)
+        for (int px = 0; px < w; ++px) covered += reinterpret_cast<const float*>(f.color->data(px, py))[3] > 0.5f;
+    EXPECT_GT(covered, 1000) << "the imposters must still be drawn";
+
+    auto* r = dynamic_cast<osgViewer::Renderer*>(renderer.viewer.getCamera()->getRenderer());
+    ASSERT_NE(r, nullptr);
+    osgUtil::RenderStage* stage = r->getSceneView(0)->getRenderStage();
+    ASSERT_NE(stage, nullptr);
+    const auto& bins = stage->getRenderBinList();
+    const auto it = bins.find(ReliefImposter::kOpaqueImposterBin);
+    ASSERT_NE(it, bins.end()) << "no render bin " << ReliefImposter::kOpaqueImposterBin;
+    osgUtil::RenderBin* bin = it->second.get();
+    EXPECT_EQ(bin->getSortMode(), osgUtil::RenderBin::SORT_FRONT_TO_BACK);
+    // Which imposter each leaf of the bin draws, in drawing order; the mesh is not among them.
+    std::vector<int> order;
+    float lastDepth = -1e30f;
+    for (const osgUtil::RenderLeaf* leaf : bin->getRenderLeafList())
+    {
+        EXPECT_GE(leaf->_depth, lastDepth);
+        lastDepth = leaf->_depth;
+        int which = -1;
+        for (const osg::NodePath& p : leaf->getDrawable()->getParentalNodePaths())
+            for (osg::Node* n : p)
+                for (std::size_t k = 0; k < imposters.size(); ++k)
+                    if (n == imposters[k].get()) which = int(k);
+        ASSERT_GE(which, 0) << "a leaf of the imposters' bin that belongs to no imposter";
+        if (order.empty() || order.back() != which) order.push_back(which);
+    }
+    // imposters[3] is the nearest (k = 0), imposters[0] the farthest.
+    EXPECT_EQ(order, (std::vector<int>{3, 2, 1, 0}));
 }

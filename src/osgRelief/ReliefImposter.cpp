@@ -13,6 +13,7 @@
 #include <osg/BlendFunc>
 #include <osg/Texture2DArray>
 #include <osgUtil/CullVisitor>
+#include <osgUtil/RenderBin>
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/MatrixTransform>
@@ -31,8 +32,17 @@
 #include <mutex>
 
 namespace osgRelief {
-
 namespace {
+// The render bin of opaque imposters: osgUtil's RenderBin sorted front to back, registered once
+// when the library loads.
+struct FrontToBackBinRegistration
+{
+    FrontToBackBinRegistration()
+    {
+        osgUtil::RenderBin::addRenderBinPrototype(ReliefImposter::kFrontToBackBinName,
+                                                  new osgUtil::RenderBin(osgUtil::RenderBin::SORT_FRONT_TO_BACK));
+    }
+} frontToBackBinRegistration;
 
 // A texture array with two OSG 3.6 faults worked around. Its images carry their own mipmap
 // chains: OSG allocates such levels with glTexImage3D after glTexStorage3D has made the texture
@@ -628,6 +638,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         osg::StateSet* ss = geode->getOrCreateStateSet();
         const int W = first.heights.width(), H = first.heights.height();
         std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces, carves, covers;
+        std::vector<float> carveSteps; // each carved view's carve step (relief.frag's osgRelief_carveStep)
         osg::ref_ptr<osg::Uniform> rows = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelRow", detail::kPyramidLevelCap);
         int levels = 1;
         // Vertex colours in any view: every view's vertex-colour layer is RGBA8.
@@ -697,6 +708,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                 image->setInternalTextureFormat(GL_R8);
                 std::copy(view.carve.begin(), view.carve.end(), image->data());
                 carves.push_back(image);
+                carveSteps.push_back(float(detail::carveStep(view.projection(), W)));
             }
             if (hull && !view.cover.empty())
             {
@@ -754,6 +766,9 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
                 ss->setTextureAttribute(8, layered(carves, false, false).get());
                 ss->addUniform(new osg::Uniform("osgRelief_carve", 8));
                 ss->setDefine("OSGRELIEF_CARVE");
+                osg::ref_ptr<osg::Uniform> steps = new osg::Uniform(osg::Uniform::FLOAT, "osgRelief_carveStep", int(carveSteps.size()));
+                for (std::size_t q = 0; q < carveSteps.size(); ++q) steps->setElement(unsigned(q), carveSteps[q]);
+                ss->addUniform(steps.get());
             }
             if (!covers.empty())
             {
@@ -781,10 +796,16 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             // A hull continues past glass to what lies behind it (doc/design.md, Shading).
             if (hull) ss->setDefine("OSGRELIEF_SEE_THROUGH");
         }
-        // ... and past the sides of surfaces the mesh culls (doc/design.md, "Culled faces"); the
-        // other layouts leave them out.
-        else if (hull && someHidden)
-            ss->setDefine("OSGRELIEF_SEE_THROUGH");
+        else
+        {
+            // Opaque imposters after the opaque meshes, nearest first: a ray cast costs far more
+            // than a mesh's fragment, and the depth test can reject what lies behind before it
+            // is cast (doc/design.md, "Drawing order").
+            ss->setRenderBinDetails(kOpaqueImposterBin, kFrontToBackBinName);
+            // ... and past the sides of surfaces the mesh culls (doc/design.md, "Culled faces");
+            // the other layouts leave them out.
+            if (hull && someHidden) ss->setDefine("OSGRELIEF_SEE_THROUGH");
+        }
         geode->setCullCallback(new ChooseFaces(v.worldToNormalized, v.inset, box->getBoundingBox(), inside.get()));
         centred->addChild(geode.get());
     }
