@@ -11,6 +11,7 @@
 #include <osg/Material>
 #include <osg/MatrixTransform>
 #include <osg/ShapeDrawable>
+#include <osg/Texture2D>
 #include <osgDB/ReadFile>
 #include <osgDB/Registry>
 #include <osgDB/WriteFile>
@@ -306,6 +307,28 @@ TEST(ReliefLODBuilder, TheCacheKeyFollowsEveryOptionTheBakeDependsOn)
     same.bake.frustum.height = 2.0;
     EXPECT_EQ(ReliefLODBuilder(same).contentKey(node.get()), key);
     EXPECT_NE(bakeOptionsKey(base.bakeOptions()).find("bake " + std::to_string(kBakeRevision)), std::string::npos);
+}
+
+// osg::Texture2D records its size when first applied, and the osgb writer writes it: a scene
+// drawn before it is built must still key as it did when read (the cache would miss otherwise).
+TEST(ReliefLODBuilder, TheCacheKeyIsTheSameBeforeAndAfterTheSceneIsDrawn)
+{
+    osg::ref_ptr<osg::Node> node = archetype(0);
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    image->allocateImage(8, 8, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+    std::fill(image->data(), image->data() + image->getTotalSizeInBytes(), std::uint8_t(200));
+    osg::ref_ptr<osg::Texture2D> texture = new osg::Texture2D(image.get());
+    node->getOrCreateStateSet()->setTextureAttributeAndModes(0, texture.get());
+    const ReliefLODBuilder builder{ReliefLODBuilderOptions()};
+    const std::uint64_t read = builder.contentKey(node.get());
+    texture->setTextureSize(8, 8); // what Texture2D::apply does on the first draw
+    EXPECT_EQ(builder.contentKey(node.get()), read);
+    EXPECT_EQ(texture->getTextureWidth(), 8) << "the key must put the texture's size back";
+    EXPECT_EQ(texture->getTextureHeight(), 8);
+    // The pixels still count.
+    image->data()[0] = 10;
+    image->dirty();
+    EXPECT_NE(builder.contentKey(node.get()), read);
 }
 
 TEST(ReliefLODBuilder, OptionsChooseTheObjects)

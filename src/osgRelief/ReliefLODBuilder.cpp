@@ -13,9 +13,16 @@
 #include <osg/ProxyNode>
 #include <osg/Transform>
 #include <osg/TriangleFunctor>
+#include <osg/Texture1D>
+#include <osg/Texture2D>
+#include <osg/Texture2DArray>
+#include <osg/Texture3D>
+#include <osg/TextureCubeMap>
+#include <osg/TextureRectangle>
 #include <osgDB/Registry>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -86,6 +93,47 @@ struct Placement
     bool grouped = false;            ///< node is a new group of all of parent's children
 };
 
+// The sizes OSG's textures record once they are first applied (osg::Texture2D::apply sets
+// TextureWidth and TextureHeight), which the osgb writer writes: zeroed while the key's bytes
+// are written, then put back, so that a scene drawn before it is built keys as it did when read.
+class TextureSizes : public osg::NodeVisitor
+{
+public:
+    TextureSizes() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+    void apply(osg::Node& n) override
+    {
+        hold(n.getStateSet());
+        traverse(n);
+    }
+    void apply(osg::Drawable& d) override { hold(d.getStateSet()); }
+    ~TextureSizes() override
+    {
+        for (auto& [texture, size] : _held) set(texture.get(), size[0], size[1], size[2]);
+    }
+
+private:
+    void hold(osg::StateSet* ss)
+    {
+        if (!ss) return;
+        for (const osg::StateSet::AttributeList& unit : ss->getTextureAttributeList())
+            for (const auto& entry : unit)
+                if (auto* t = dynamic_cast<osg::Texture*>(entry.second.first.get()); t && !_held.count(t))
+                {
+                    _held[t] = {t->getTextureWidth(), t->getTextureHeight(), t->getTextureDepth()};
+                    set(t, 0, 0, 0);
+                }
+    }
+    static void set(osg::Texture* t, int w, int h, int d)
+    {
+        if (auto* t1 = dynamic_cast<osg::Texture1D*>(t)) t1->setTextureWidth(w);
+        else if (auto* t2 = dynamic_cast<osg::Texture2D*>(t)) t2->setTextureSize(w, h);
+        else if (auto* a = dynamic_cast<osg::Texture2DArray*>(t)) a->setTextureSize(w, h, d);
+        else if (auto* t3 = dynamic_cast<osg::Texture3D*>(t)) t3->setTextureSize(w, h, d);
+        else if (auto* r = dynamic_cast<osg::TextureRectangle*>(t)) r->setTextureSize(w, h);
+        else if (auto* c = dynamic_cast<osg::TextureCubeMap*>(t)) c->setTextureSize(w, h);
+    }
+    std::map<osg::ref_ptr<osg::Texture>, std::array<int, 3>> _held;
+};
 }
 
 std::string ReliefLODBuilderReport::text() const
@@ -122,6 +170,8 @@ std::uint64_t ReliefLODBuilder::contentKey(osg::Node* node) const
     if (rw && node)
     {
         osg::ref_ptr<osgDB::Options> o = new osgDB::Options("WriteImageHint=IncludeData");
+        TextureSizes sizes; // (put back when it goes)
+        node->accept(sizes);
         rw->writeNode(*node, bytes, o.get());
     }
     std::uint64_t h = fnv1a(bytes.str());
