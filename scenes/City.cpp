@@ -466,12 +466,12 @@ bool buildCity(const CityOptions& o, City& city, std::string& error)
     bake.colorResolution = o.colorResolution;
     bake.methods = {osgRelief::Method::MaxMip};
     bake.layout = o.layout;
+    bake.hullViews = o.hullViews;
+    bake.carveResolution = o.carveResolution;
     bake.threads = 1;
     auto cachePath = [&](const Archetype& a) {
         std::ostringstream key;
-        key << a.params.key() << " " << osgRelief::bakeLayoutName(bake.layout) << " depth" << bake.depthResolution << " colour"
-            << bake.colorResolution << " osgRelief " << osgReliefGetVersion() << " bake " << osgRelief::kBakeRevision
-            << " asset " << osgRelief::kReliefAssetVersion;
+        key << a.params.key() << " " << osgRelief::bakeOptionsKey(bake);
         std::ostringstream name;
         name << "archetype" << std::setw(3) << std::setfill('0') << a.params.index << "-" << std::hex << std::setw(16) << fnv1a(key.str())
              << ".relief";

@@ -109,6 +109,8 @@ struct CityOptions
       * to the box see each facade head-on, and they draw in about 0.7 of the depth hull's time at
       * about 1 dB less (doc/design.md, "The city"); hull, cube6 and box for comparison. */
     osgRelief::BakeLayout layout = osgRelief::BakeLayout::Box6;
+    int hullViews = 10;     ///< layout hull: 6, 10 or 18 views (osgRelief::BakeOptions::hullViews)
+    int carveResolution = 512; ///< layout hull: the carve from this depth resolution up, 0 never (BakeOptions::carveResolution)
     std::string cacheDir;   ///< where bakes are kept between runs ("" = none)
     int jobs = 0;           ///< bake threads (0 = one per core)
     double threshold = 200.0;

@@ -115,6 +115,14 @@ public:
                                      "'");
         return int(x);
     }
+    /** A depth hull's view count: 6, 10 or 18 (osgRelief::BakeOptions::hullViews), or
+      * std::runtime_error naming the option. */
+    static int hullViews(const std::string& name, const std::string& v)
+    {
+        const int n = integer(name, v, 6, 18);
+        if (n != 6 && n != 10 && n != 18) throw std::runtime_error(name + " expects 6, 10 or 18, got '" + v + "'");
+        return n;
+    }
     /** A number in [lo, hi], or std::runtime_error naming the option. */
     static double number(const std::string& name, const std::string& v, double lo, double hi)
     {

@@ -99,11 +99,7 @@ int main(int argc, char** argv)
                  f.height = n[13];
                  frustumGiven = true;
              });
-    cl.value("--hull-views", "<N>", "6 (the box's faces), 10 (and the best four diagonals; default) or 18", [&](const std::string& v) {
-        options.hullViews = CommandLine::integer("--hull-views", v, 6, 18);
-        if (options.hullViews != 6 && options.hullViews != 10 && options.hullViews != 18)
-            throw std::runtime_error("--hull-views expects 6, 10 or 18, got '" + v + "'");
-    });
+    cl.value("--hull-views", "<N>", "6 (the box's faces), 10 (and the best four diagonals; default) or 18", [&](const std::string& v) { options.hullViews = CommandLine::hullViews("--hull-views", v); });
     cl.flag("--no-carve", "hull: no carve and no cover (thin parts then widen by their bilinear support; 7.8 MB less GPU texture at 512^2)",
             [&] { options.carveResolution = 0; });
     cl.flag("--no-normals", "bake no normals (lighting off)", [&] { options.normals = false; });

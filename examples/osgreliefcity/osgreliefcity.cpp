@@ -75,6 +75,7 @@ struct Settings
     int frames = 60, width = 1280, height = 720, maxTiles = 0, supersample = 2, memoryCycles = 0, views = 1;
     double maxGrowth = -1.0;
     std::string out = "city.png", pathFile, mode = "auto", markdown, csv, exportFile, writePathFile;
+    std::string picturesDir; ///< --bench: the worst automatic frame per sampling, beside its mesh frame
     osgRelief::Method method = osgRelief::Method::MaxMip;
     std::string sceneFile;               ///< a scene to open instead of the procedural city
     bool wrap = true;                    ///< wrap a file scene's objects when it has no ReliefLODs
@@ -119,6 +120,10 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
                      throw std::runtime_error("--layout expects auto, hull, box6, cube6 or box, got '" + v + "'");
                  s.layoutGiven = true;
              });
+    cl.value("--hull-views", "<N>", "--layout hull: 6 (the box's faces), 10 (default: and four diagonals) or 18 views",
+             [&](const std::string& v) { s.city.hullViews = CommandLine::hullViews("--hull-views", v); });
+    cl.flag("--no-carve", "--layout hull and a scene's objects: no carve and no cover (cheaper to draw, thin parts wider)",
+            [&] { s.city.carveResolution = 0; });
     cl.value("--depth-res", "<N>", "height texels per view side (default 128; a scene's objects: sized for --threshold, 512 at 200 px)", [&](const std::string& v) {
         s.city.depthResolution = CommandLine::integer("--depth-res", v, 2, 8192);
         s.depthResGiven = true;
@@ -166,6 +171,10 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
             [&] { s.headless = true; });
     cl.value("--frames", "<N>", "frames (default 60)", integer("--frames", 1, 100000, s.frames));
     cl.value("--out", "<FILE.png>", "the last frame (default city.png)", text(s.out));
+    cl.value("--pictures", "<DIR>",
+             "--bench: write the frame where automatic differs most from always-mesh, per sampling, as mesh | auto | difference "
+             "(x4) PNGs into DIR",
+             text(s.picturesDir));
     cl.value("--path", "<FILE>", "an osg::AnimationPath (osgviewer's 'z' recording) to follow", text(s.pathFile));
     cl.value("--width", "<W>", "headless width (default 1280)", integer("--width", 16, 16384, s.width));
     cl.value("--height", "<H>", "headless height (default 720)", integer("--height", 16, 16384, s.height));
@@ -487,6 +496,22 @@ void compare(const std::vector<unsigned char>& a, const std::vector<unsigned cha
     mismatch = double(differ) / double(n);
 }
 
+// Three frames of w x h side by side: a, b and their absolute difference amplified four times.
+std::vector<unsigned char> sideBySide(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b, int w, int h)
+{
+    std::vector<unsigned char> out(std::size_t(3) * w * h * 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c)
+            {
+                const std::size_t i = (std::size_t(y) * w + x) * 3 + c, row = std::size_t(y) * 3 * w;
+                out[(row + x) * 3 + c] = a[i];
+                out[(row + w + x) * 3 + c] = b[i];
+                out[(row + 2 * w + x) * 3 + c] = static_cast<unsigned char>(std::min(255, 4 * std::abs(int(a[i]) - int(b[i]))));
+            }
+    return out;
+}
+
 double psnr(double mse) { return mse > 0.0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : std::numeric_limits<double>::infinity(); }
 
 std::string machine() { return osgReliefExamples::machineDescription(); }
@@ -680,6 +705,8 @@ int runBench(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::Headl
         // Sizes in output pixels: ReliefLOD divides the projected size by the LOD scale.
         h.viewer().getCamera()->setLODScale(float(n));
         std::vector<std::vector<unsigned char>> meshImages;
+        double worstMse = -1.0;
+        std::vector<unsigned char> worstPicture;
         // Always-mesh first: its frames are the reference.
         for (const std::string mode : {"mesh", "auto", "imposter"})
         {
@@ -706,11 +733,24 @@ int runBench(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::Headl
                     r.mse += mse / double(path.size());
                     r.mismatch += mismatch / double(path.size());
                     r.worstPsnr = std::min(r.worstPsnr, psnr(mse));
+                    if (mode == "auto" && !s.picturesDir.empty() && mse > worstMse)
+                    {
+                        worstMse = mse;
+                        worstPicture = sideBySide(meshImages[k], image, s.width, s.height);
+                    }
                 }
                 if (mode == "auto" && k + 1 == path.size()) last = image;
             }
             std::cerr << "  " << mode << ", " << n << "x" << n << " samples: " << path.size() << " frames done\n";
             rows.push_back(r);
+        }
+        if (!worstPicture.empty())
+        {
+            const std::string file =
+                (std::filesystem::path(s.picturesDir) / ("auto-worst-" + std::to_string(n) + "x" + std::to_string(n) + ".png")).string();
+            if (!osgReliefExamples::writePng("osgreliefcity", file, 3 * s.width, s.height, 3, worstPicture)) return 1;
+            std::cerr << "  wrote " << file << " (mesh | auto | difference x4, " << std::fixed << std::setprecision(1) << psnr(worstMse)
+                      << " dB)\n";
         }
     }
     ReliefLOD::setGlobalOverride(ReliefLOD::Override::Automatic);
@@ -1018,6 +1058,8 @@ bool loadScene(const Settings& s, Shown& shown, std::string& error)
         if (s.layoutGiven) o.bake.layout = s.city.layout;
         if (s.depthResGiven) o.bake.depthResolution = s.city.depthResolution;
         if (s.colorResGiven) o.bake.colorResolution = s.city.colorResolution;
+        o.bake.hullViews = s.city.hullViews;
+        o.bake.carveResolution = s.city.carveResolution;
         o.bake.progress = nullptr;
         o.minTriangles = s.minTriangles;
         o.cacheDir = s.city.cacheDir;
@@ -1173,6 +1215,12 @@ int main(int argc, char** argv)
     Settings s;
     std::string error;
     if (!parse(argc, argv, s, error)) return fail(error, 2);
+    if (!s.picturesDir.empty()) // before any bake
+    {
+        std::error_code ec;
+        std::filesystem::create_directories(s.picturesDir, ec);
+        if (ec) return fail("--pictures " + s.picturesDir + ": cannot create the directory: " + ec.message());
+    }
     if (!s.headless && !std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY"))
     {
         std::cerr << "osgreliefcity: no display; rendering headless (--headless)\n";

@@ -70,6 +70,11 @@ int main(int argc, char** argv)
              [&](const std::string& v) { o.bake.depthResolution = CommandLine::integer("--depth-res", v, 2, 8192); });
     cl.value("--color-res", "<N>", "colour texels per side (default 256)",
              [&](const std::string& v) { o.bake.colorResolution = CommandLine::integer("--color-res", v, 0, 8192); });
+    cl.value("--hull-views", "<N>", "hull: 6 (the box's faces), 10 (and the best four diagonals; default) or 18", [&](const std::string& v) { o.bake.hullViews = CommandLine::hullViews("--hull-views", v); });
+    cl.flag("--no-carve",
+            "hull: no carve and no cover (thin parts then widen by their bilinear support; the imposters draw in about a quarter of "
+            "the time on llvmpipe, doc/city.md)",
+            [&] { o.bake.carveResolution = 0; });
     cl.flag("--no-measure", "no rendered fidelity verdict per object (auto measures its candidates in any case)", [&] { o.bake.measure = false; });
     cl.flag("--quiet", "no progress output", [&] { quiet = true; });
     std::vector<std::string> positional;
