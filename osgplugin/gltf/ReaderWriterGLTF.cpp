@@ -121,7 +121,7 @@ bool checkGlb(const unsigned char* data, std::size_t size, std::string& error)
 // glb (its container checked first) or JSON from bytes in memory; external files relative to
 // baseDir.
 bool loadModel(const unsigned char* data, std::size_t size, bool glb, const std::string& baseDir, tinygltf::Model& model,
-               std::string& error, std::string& warn)
+               std::string& warn, std::string& error)
 {
     if (glb && !checkGlb(data, size, error)) return false;
     if (size > 0xffffffffu)
@@ -442,11 +442,11 @@ private:
     void applyMaterial(osg::Geometry& g, const tinygltf::Material& m, const std::string& where)
     {
         const std::vector<double>& f = m.pbrMetallicRoughness.baseColorFactor;
-        osg::Vec4 colour(1, 1, 1, 1);
-        if (f.size() == 4) colour.set(float(f[0]), float(f[1]), float(f[2]), float(f[3]));
+        osg::Vec4 color(1, 1, 1, 1);
+        if (f.size() == 4) color.set(float(f[0]), float(f[1]), float(f[2]), float(f[3]));
         osg::ref_ptr<osg::Material> om = new osg::Material;
-        om->setDiffuse(osg::Material::FRONT_AND_BACK, colour);
-        om->setAmbient(osg::Material::FRONT_AND_BACK, colour * 0.2f);
+        om->setDiffuse(osg::Material::FRONT_AND_BACK, color);
+        om->setAmbient(osg::Material::FRONT_AND_BACK, color * 0.2f);
         osg::StateSet* ss = g.getOrCreateStateSet();
         ss->setAttribute(om.get());
         if (m.doubleSided) ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
@@ -513,7 +513,7 @@ public:
             std::ifstream in(path, std::ios::binary);
             const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
             if (!in.good() && !in.eof()) return ReadResult(path + ": cannot be read");
-            ok = loadModel(bytes.data(), bytes.size(), true, osgDB::getFilePath(path), model, err, warn);
+            ok = loadModel(bytes.data(), bytes.size(), true, osgDB::getFilePath(path), model, warn, err);
         }
         else
             ok = makeLoader().LoadASCIIFromFile(&model, &err, &warn, path);
@@ -543,7 +543,7 @@ osg::ref_ptr<osg::Node> osgReliefGltfFromMemory(const unsigned char* data, std::
     tinygltf::Model model;
     std::string warn;
     const bool glb = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
-    if (!loadModel(data, size, glb, "", model, error, warn)) return nullptr;
+    if (!loadModel(data, size, glb, "", model, warn, error)) return nullptr;
     try
     {
         return Converter(model).scene();

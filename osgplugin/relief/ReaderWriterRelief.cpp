@@ -47,12 +47,12 @@ bool bakeOptions(const osgDB::Options* options, osgRelief::BakeOptions& bake, st
             (layout == "frustum" ? " (a frustum needs its 14 numbers: use osgreliefbake --layout frustum --frustum F)" : "");
         return false;
     }
-    double depth = bake.depthResolution, colour = bake.colorResolution;
-    if (!numberOption(options, "depthRes", depth, error) || !numberOption(options, "colorRes", colour, error) ||
+    double depth = bake.depthResolution, color = bake.colorResolution;
+    if (!numberOption(options, "depthRes", depth, error) || !numberOption(options, "colorRes", color, error) ||
         !numberOption(options, "epsilon", bake.epsilon, error))
         return false;
     bake.depthResolution = int(depth);
-    bake.colorResolution = int(colour);
+    bake.colorResolution = int(color);
     return true;
 }
 
@@ -228,19 +228,19 @@ public:
                     OSG_NOTICE << "osgdb_relief: cached the bake in " << path << std::endl;
                 }
             }
-            osg::ref_ptr<osg::Node> node = makeNode(asset, path, options, error, mesh.get());
+            osg::ref_ptr<osg::Node> node = makeNode(asset, path, options, mesh.get(), error);
             return node ? ReadResult(node.get()) : ReadResult(error);
         }
         if (path.empty()) return ReadResult::FILE_NOT_FOUND;
         osg::ref_ptr<osg::Node> node;
-        if (haveAsset) node = makeNode(asset, path, options, error, nullptr);
+        if (haveAsset) node = makeNode(asset, path, options, nullptr, error);
         else if (!osgRelief::readReliefAsset(path, asset, error))
         {
             // Damaged views (a truncated copy, a flipped bit): the header may still name the mesh.
             std::string ignored;
             if (osgRelief::readReliefAssetHeader(path, asset, ignored)) node = meshInstead(asset, path, options, error);
         }
-        else node = makeNode(asset, path, options, error, nullptr);
+        else node = makeNode(asset, path, options, nullptr, error);
         return node ? ReadResult(node.get()) : ReadResult(error);
     }
 
@@ -290,7 +290,7 @@ private:
     // imposter with imposterOnly or when the asset names no source. `mesh`, when given, is the
     // model just baked, used directly instead of paging it in again.
     osg::ref_ptr<osg::Node> makeNode(const osgRelief::ReliefAsset& asset, const std::string& path, const Options* options,
-                                     std::string& error, osg::Node* mesh) const
+                                     osg::Node* mesh, std::string& error) const
     {
         osg::ref_ptr<osgRelief::ReliefImposter> imposter = new osgRelief::ReliefImposter;
         const std::string method = option(options, "method");

@@ -65,11 +65,11 @@ public:
         if (scenePath.empty()) return ReadResult(file + ": the scene " + sceneName + " is not found");
         osgRelief::ReliefLODBuilderOptions o;
         std::string error;
-        double minTriangles = o.minTriangles, jobs = 0, depth = o.bake.depthResolution, colour = o.bake.colorResolution;
+        double minTriangles = o.minTriangles, jobs = 0, depth = o.bake.depthResolution, color = o.bake.colorResolution;
         if (!number(options, "minTriangles", 0, 1e9, minTriangles, error) || !number(options, "minRadius", 0, 1e30, o.minRadius, error) ||
             !number(options, "maxRadius", 0, 1e30, o.maxRadius, error) || !number(options, "jobs", 1, 256, jobs, error) ||
             !number(options, "threshold", 0, 1e6, o.threshold, error) || !number(options, "depthRes", 2, 8192, depth, error) ||
-            !number(options, "colorRes", 0, 8192, colour, error))
+            !number(options, "colorRes", 0, 8192, color, error))
             return ReadResult(file + ": " + error);
         const std::string layout = option(options, "layout");
         if (!layout.empty() && (!osgRelief::parseBakeLayout(layout, o.bake.layout) || o.bake.layout == osgRelief::BakeLayout::Frustum))
@@ -77,7 +77,7 @@ public:
         o.minTriangles = unsigned(minTriangles);
         o.jobs = int(jobs);
         o.bake.depthResolution = int(depth);
-        o.bake.colorResolution = int(colour);
+        o.bake.colorResolution = int(color);
         o.bake.measure = option(options, "noMeasure").empty();
         o.namePattern = option(options, "name");
         const std::string cache = option(options, "cache");

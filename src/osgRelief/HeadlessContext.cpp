@@ -104,8 +104,22 @@ std::vector<Candidate> candidateDisplays(std::string& notes)
 
 }
 
+// HeadlessContext's EGL plumbing (a friend: it reads the display and config), for the windows.
+struct HeadlessContextEGL
+{
+    // A new context like the given one's, current-able with makeCurrent(c, context); null if
+    // EGL refuses another context.
+    static void* createSiblingContext(const HeadlessContext& c);
+    static bool makeCurrent(const HeadlessContext& c, void* context);
+    static void destroyContext(const HeadlessContext& c, void* context);
+    // A window object for OSG with a GL context of its own on the display (same version and
+    // profile), so each viewer starts from default GL state. OSG files GL objects by context
+    // id and recycles ids; a new window forgets deletions an earlier one left queued under
+    // its id. Null if EGL refuses another context.
+    static osg::ref_ptr<osgViewer::GraphicsWindow> createWindow(const HeadlessContext& c, int width, int height);
+};
+
 // The window OSG sees: every makeCurrent is the real eglMakeCurrent, with its real result.
-// (A friend of HeadlessContext, whose EGL plumbing is private.)
 class EGLWindow : public osgViewer::GraphicsWindowEmbedded
 {
 public:
@@ -118,13 +132,13 @@ public:
     }
     ~EGLWindow() override
     {
-        if (_gl) _context->destroyContext(_gl);
+        if (_gl) HeadlessContextEGL::destroyContext(*_context, _gl);
     }
 
     bool valid() const override { return _context.valid() && _gl; }
     bool realizeImplementation() override { return true; }
     bool isRealizedImplementation() const override { return true; }
-    bool makeCurrentImplementation() override { return _context->makeCurrent(_gl); }
+    bool makeCurrentImplementation() override { return HeadlessContextEGL::makeCurrent(*_context, _gl); }
     bool releaseContextImplementation() override { return _context->release(); }
     void swapBuffersImplementation() override {}
     void closeImplementation() override {}
@@ -264,17 +278,17 @@ bool HeadlessContext::release() const
     return eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT) == EGL_TRUE;
 }
 
-void* HeadlessContext::createSiblingContext() const
+void* HeadlessContextEGL::createSiblingContext(const HeadlessContext& c)
 {
     const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
-                              _requestedMajor,
+                              c._requestedMajor,
                               EGL_CONTEXT_MINOR_VERSION,
-                              _requestedMinor,
+                              c._requestedMinor,
                               EGL_CONTEXT_OPENGL_PROFILE_MASK,
                               EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT,
                               EGL_NONE};
     eglBindAPI(EGL_OPENGL_API);
-    EGLContext ctx = eglCreateContext(static_cast<EGLDisplay>(_display), static_cast<EGLConfig>(_config), EGL_NO_CONTEXT, attribs);
+    EGLContext ctx = eglCreateContext(static_cast<EGLDisplay>(c._display), static_cast<EGLConfig>(c._config), EGL_NO_CONTEXT, attribs);
     if (ctx == EGL_NO_CONTEXT)
     {
         OSG_WARN << "osgRelief::HeadlessContext: eglCreateContext for a window failed (" << eglErrorName(eglGetError()) << ")" << std::endl;
@@ -283,21 +297,21 @@ void* HeadlessContext::createSiblingContext() const
     return ctx;
 }
 
-bool HeadlessContext::makeCurrent(void* context) const
+bool HeadlessContextEGL::makeCurrent(const HeadlessContext& c, void* context)
 {
-    return eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE, static_cast<EGLContext>(context)) == EGL_TRUE;
+    return eglMakeCurrent(static_cast<EGLDisplay>(c._display), EGL_NO_SURFACE, EGL_NO_SURFACE, static_cast<EGLContext>(context)) == EGL_TRUE;
 }
 
-void HeadlessContext::destroyContext(void* context) const
+void HeadlessContextEGL::destroyContext(const HeadlessContext& c, void* context)
 {
     if (eglGetCurrentContext() == static_cast<EGLContext>(context))
-        eglMakeCurrent(static_cast<EGLDisplay>(_display), EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    eglDestroyContext(static_cast<EGLDisplay>(_display), static_cast<EGLContext>(context));
+        eglMakeCurrent(static_cast<EGLDisplay>(c._display), EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    eglDestroyContext(static_cast<EGLDisplay>(c._display), static_cast<EGLContext>(context));
 }
 
 std::string HeadlessContext::description() const { return _renderer + ", OpenGL " + _version + " (EGL " + _platform + ")"; }
 
-osg::ref_ptr<osgViewer::GraphicsWindow> HeadlessContext::createWindow(int width, int height)
+osg::ref_ptr<osgViewer::GraphicsWindow> HeadlessContextEGL::createWindow(const HeadlessContext& c, int width, int height)
 {
     osg::ref_ptr<osg::GraphicsContext::Traits> traits = new osg::GraphicsContext::Traits;
     traits->x = 0;
@@ -307,14 +321,14 @@ osg::ref_ptr<osgViewer::GraphicsWindow> HeadlessContext::createWindow(int width,
     traits->windowDecoration = false;
     traits->doubleBuffer = false;
     traits->pbuffer = true;
-    void* gl = createSiblingContext();
+    void* gl = createSiblingContext(c);
     if (!gl) return nullptr;
-    return new EGLWindow(traits.get(), this, gl);
+    return new EGLWindow(traits.get(), &c, gl);
 }
 
 bool HeadlessContext::setUpCamera(osg::Camera& camera, int width, int height)
 {
-    osg::ref_ptr<osgViewer::GraphicsWindow> window = createWindow(width, height);
+    osg::ref_ptr<osgViewer::GraphicsWindow> window = HeadlessContextEGL::createWindow(*this, width, height);
     if (!window) return false;
     camera.setGraphicsContext(window.get());
     camera.setViewport(0, 0, width, height);

@@ -1186,7 +1186,7 @@ struct AssetParser
     }
 };
 
-bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& result, std::string& error, bool headerOnly)
+bool parse(const std::uint8_t* data, std::size_t size, const std::string& name, bool headerOnly, ReliefAsset& result, std::string& error)
 {
     AssetParser parser(data, size, name, headerOnly, error);
     return parser.run(result);
@@ -1213,12 +1213,12 @@ bool readFile(const std::string& path, std::vector<std::uint8_t>& bytes, std::st
 
 bool parseReliefAsset(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& asset, std::string& error)
 {
-    return parse(data, size, name, asset, error, false);
+    return parse(data, size, name, false, asset, error);
 }
 
 bool parseReliefAssetHeader(const std::uint8_t* data, std::size_t size, const std::string& name, ReliefAsset& asset, std::string& error)
 {
-    return parse(data, size, name, asset, error, true);
+    return parse(data, size, name, true, asset, error);
 }
 
 bool readReliefAsset(const std::string& path, ReliefAsset& asset, std::string& error)
