@@ -286,19 +286,12 @@ bool writeCachedBake(const std::string& stem, const ReliefAsset& asset, const st
     }
     return true;
 }
-}
 
-int runFidelity(const FidelityBenchOptions& opt)
+// The models --fidelity measures (files, the corpus, the city's archetypes, the own objects),
+// in order: 0, or the exit code after saying why there are none.
+int fidelityModels(const FidelityBenchOptions& opt, std::vector<Model>& models)
 {
     namespace fs = std::filesystem;
-    const auto start = std::chrono::steady_clock::now();
-    Method method;
-    if (!parseMethod(opt.method, method))
-    {
-        std::cerr << "osgreliefbench: --method: unknown method '" << opt.method << "'\n";
-        return 2;
-    }
-    std::vector<Model> models;
     std::string error;
     if (!opt.corpus.empty() && opt.corpusIfPresent && !fs::exists(fs::path(opt.corpus) / "manifest.tsv"))
         std::cerr << "osgreliefbench: --corpus: " << opt.corpus << " holds no corpus (./run.sh corpus fetches it); measuring without it\n";
@@ -327,172 +320,150 @@ int runFidelity(const FidelityBenchOptions& opt)
         std::cerr << "osgreliefbench: --fidelity: no models (give files, --corpus DIR, --archetypes N or --objects)\n";
         return 2;
     }
-    for (const auto& [option, dir] : {std::pair<const char*, std::string>{"--pictures", opt.pictures}, {"--assets", opt.assets}})
-    {
-        if (dir.empty()) continue;
-        std::error_code ec;
-        fs::create_directories(dir, ec);
-        if (ec || !fs::is_directory(dir))
-        {
-            std::cerr << "osgreliefbench: " << option << ": cannot create " << dir << ": " << ec.message() << "\n";
-            return 1;
-        }
-    }
+    return 0;
+}
 
-    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
-    if (!ctx)
-    {
-        std::cerr << "osgreliefbench: " << error << "\n";
-        return 1;
-    }
-    std::map<int, osg::ref_ptr<FidelityMeter>> meters;
-    for (int size : opt.sizes)
-    {
-        FidelityOptions fo;
-        fo.diameter = size;
-        fo.supersample = opt.supersample;
-        fo.lights = opt.lights;
-        if (opt.offGrid) fo.directions = fidelityDirectionsOffGrid();
-        meters[size] = new FidelityMeter(ctx.get(), fo);
-    }
-    const int mainSize = std::find(opt.sizes.begin(), opt.sizes.end(), 200) != opt.sizes.end() ? 200 : opt.sizes.front();
-    osg::ref_ptr<FidelityMeter> finer; // --floor: the main size at twice the samples
-    if (opt.floor)
-    {
-        FidelityOptions fo = meters[mainSize]->options();
-        fo.supersample = 2 * opt.supersample;
-        fo.depth = false;
-        finer = new FidelityMeter(ctx.get(), fo);
-    }
-
-    std::vector<Result> results;
-    int reused = 0; // bakes read from --assets
+// What the measure of every model shares, and what it learns on the way.
+struct FidelityRun
+{
+    FidelityRun(const FidelityBenchOptions& o, Method m, osg::ref_ptr<HeadlessContext> c) : opt(o), method(m), ctx(std::move(c)) {}
+    const FidelityBenchOptions& opt;
+    Method method;
+    osg::ref_ptr<HeadlessContext> ctx;
+    std::map<int, osg::ref_ptr<FidelityMeter>> meters; ///< per --sizes diameter
+    int mainSize = 200;                                ///< the size of the table, the pictures and the floor
+    osg::ref_ptr<FidelityMeter> finer;                 ///< --floor: the main size at twice the samples
+    int reused = 0;                                    ///< bakes read from --assets
     bool finite = true, selfCheck = true;
     std::string selfCheckText;
-    for (std::size_t k = 0; k < models.size(); ++k)
-    {
-        Result r;
-        r.model = models[k];
-        std::cerr << "osgreliefbench: fidelity " << k + 1 << "/" << models.size() << ": " << r.model.name << " (" << r.model.category
-                  << ")\n";
-        osg::ref_ptr<osg::Node> mesh = r.model.generated.valid() ? r.model.generated : osgDB::readRefNodeFile(r.model.path);
-        if (!mesh)
-        {
-            r.error = "cannot read " + r.model.path;
-            std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
-            results.push_back(r);
-            continue;
-        }
-        r.triangles = osgReliefScenes::countTriangles(*mesh);
-        ReliefAsset asset;
-        std::string layout;
-        const std::string stem = opt.assets.empty() ? std::string() : cachedBakeStem(opt, mesh.get());
-        if (!stem.empty() && readCachedBake(stem, asset, layout, r.bakeSeconds))
-        {
-            ++reused;
-            std::cerr << "osgreliefbench:   " << r.model.name << ": the bake from " << opt.assets << "\n";
-        }
-        else
-        {
-            BakeReport report;
-            const auto bakeStart = std::chrono::steady_clock::now();
-            if (!ReliefBaker(ctx.get()).bake(mesh.get(), opt.bake, asset, report, error))
-            {
-                r.error = "bake failed: " + error;
-                std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
-                results.push_back(r);
-                continue;
-            }
-            r.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
-            layout = report.layout;
-            if (!stem.empty() && !writeCachedBake(stem, asset, layout, r.bakeSeconds, error))
-                std::cerr << "osgreliefbench:   " << r.model.name << ": not kept in " << opt.assets << ": " << error << "\n";
-        }
-        r.bytes = encodeReliefAsset(asset).size();
-        r.layout = layout + (asset.seeThrough ? " + see-through" : "");
-        r.views = int(asset.ownViewCount());
-        osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
-        if (!imposter->setAsset(asset, error))
-        {
-            r.error = "imposter: " + error;
-            std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
-            results.push_back(r);
-            continue;
-        }
-        r.gpuBytes = imposter->getTextureBytes();
-        if (!opt.pictures.empty() && opt.allPictures && asset.combine == ReliefAsset::Combine::Intersection)
-            writeHullSlices((fs::path(opt.pictures) / (safeName(r.model.name) + "_hull_slices.png")).string(), asset);
-        imposter->setMethod(method);
-        imposter->setOutputView(opt.debugViews);
-        if (opt.check && k == 0)
-        {
-            // The measure itself: the mesh against itself must be exact.
-            const FidelitySummary self = meters[mainSize]->measure(mesh.get(), mesh.get());
-            selfCheck = self.worstCoverageMismatch == 0.0 && std::isinf(self.worstPsnr);
-            selfCheckText = "self-check (" + r.model.name + " against itself, 14 directions): coverage mismatch " +
-                num(100.0 * self.worstCoverageMismatch, 4) + "% worst, PSNR " + num(self.worstPsnr, 1) + " dB worst";
-        }
-        if (finer.valid())
-        {
-            // The floor: the mesh sampled S x S against the mesh sampled 2S x 2S.
-            FidelityMeter& coarse = *meters[mainSize];
-            const osg::BoundingSphere bs = FidelityMeter::frame(mesh.get());
-            const std::vector<osg::Vec3d> dirs = coarse.options().directions.empty() ? fidelityDirections() : coarse.options().directions;
-            std::vector<FidelityImage> fine;
-            for (const osg::Vec3d& d : dirs) fine.push_back(finer->shoot(mesh.get(), bs, d));
-            finer->release(mesh.get());
-            for (std::size_t k = 0; k < dirs.size(); ++k)
-            {
-                FidelityFigures f = FidelityMeter::compare(fine[k], coarse.shoot(mesh.get(), bs, dirs[k]), 2.0 * bs.radius());
-                f.direction = dirs[k];
-                r.floor.directions.push_back(f);
-            }
-            // (Not released on `coarse`: its measure below draws the mesh again and releases it at its
-            // end; a node released on a meter and then drawn by it again crashed llvmpipe.)
-            r.floor.summarise();
-            std::cerr << "osgreliefbench:   " << r.model.name << ": floor (the mesh at " << opt.supersample << "x" << opt.supersample
-                      << " against " << 2 * opt.supersample << "x" << 2 * opt.supersample << "): " << r.floor.text() << "\n";
-        }
-        for (int size : opt.sizes)
-        {
-            std::vector<std::pair<FidelityImage, FidelityImage>> images;
-            const FidelitySummary s = meters[size]->measure(mesh.get(), imposter.get(), &images);
-            for (const FidelityFigures& f : s.directions)
-                finite = finite && (std::isfinite(f.psnr) || f.psnr > 0) && std::isfinite(f.coverageMismatch) && std::isfinite(f.p99) &&
-                    std::isfinite(f.depthError);
-            r.bySize[size] = s;
-            if (!opt.pictures.empty() && size == mainSize && !images.empty())
-            {
-                const std::string png = (fs::path(opt.pictures) / (safeName(r.model.name) + ".png")).string();
-                writeWorstPicture(png, images[s.worstDirection].first, images[s.worstDirection].second,
-                                  2.0 * FidelityMeter::frame(mesh.get()).radius());
-                if (opt.allPictures)
-                    for (std::size_t d = 0; d < images.size(); ++d)
-                        writeWorstPicture((fs::path(opt.pictures) /
-                                           (safeName(r.model.name) + "_" + safeName(directionName(s.directions[d].direction)) + ".png"))
-                                              .string(),
-                                          images[d].first, images[d].second, 2.0 * FidelityMeter::frame(mesh.get()).radius());
-            }
-        }
-        const FidelitySummary& m = r.bySize[mainSize];
-        std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.layout << ", " << m.text() << ", bake " << num(r.bakeSeconds, 1)
-                  << " s\n";
-        results.push_back(std::move(r));
-    }
+};
 
-    // Aggregates over models, per size.
+// One model: read (or take) the mesh, bake it (or read its bake from --assets), measure its
+// imposter at every size, write its pictures. A failure is the Result's error.
+Result measureModel(FidelityRun& run, const Model& model, bool first)
+{
+    namespace fs = std::filesystem;
+    std::string error;
+    Result r;
+    r.model = model;
+    osg::ref_ptr<osg::Node> mesh = r.model.generated.valid() ? r.model.generated : osgDB::readRefNodeFile(r.model.path);
+    if (!mesh)
+    {
+        r.error = "cannot read " + r.model.path;
+        std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
+        return r;
+    }
+    r.triangles = osgReliefScenes::countTriangles(*mesh);
+    ReliefAsset asset;
+    std::string layout;
+    const std::string stem = run.opt.assets.empty() ? std::string() : cachedBakeStem(run.opt, mesh.get());
+    if (!stem.empty() && readCachedBake(stem, asset, layout, r.bakeSeconds))
+    {
+        ++run.reused;
+        std::cerr << "osgreliefbench:   " << r.model.name << ": the bake from " << run.opt.assets << "\n";
+    }
+    else
+    {
+        BakeReport report;
+        const auto bakeStart = std::chrono::steady_clock::now();
+        if (!ReliefBaker(run.ctx.get()).bake(mesh.get(), run.opt.bake, asset, report, error))
+        {
+            r.error = "bake failed: " + error;
+            std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
+            return r;
+        }
+        r.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
+        layout = report.layout;
+        if (!stem.empty() && !writeCachedBake(stem, asset, layout, r.bakeSeconds, error))
+            std::cerr << "osgreliefbench:   " << r.model.name << ": not kept in " << run.opt.assets << ": " << error << "\n";
+    }
+    r.bytes = encodeReliefAsset(asset).size();
+    r.layout = layout + (asset.seeThrough ? " + see-through" : "");
+    r.views = int(asset.ownViewCount());
+    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+    if (!imposter->setAsset(asset, error))
+    {
+        r.error = "imposter: " + error;
+        std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
+        return r;
+    }
+    r.gpuBytes = imposter->getTextureBytes();
+    if (!run.opt.pictures.empty() && run.opt.allPictures && asset.combine == ReliefAsset::Combine::Intersection)
+        writeHullSlices((fs::path(run.opt.pictures) / (safeName(r.model.name) + "_hull_slices.png")).string(), asset);
+    imposter->setMethod(run.method);
+    imposter->setOutputView(run.opt.debugViews);
+    if (run.finer.valid())
+    {
+        // The floor: the mesh sampled S x S against the mesh sampled 2S x 2S.
+        FidelityMeter& coarse = *run.meters[run.mainSize];
+        const osg::BoundingSphere bs = FidelityMeter::frame(mesh.get());
+        const std::vector<osg::Vec3d> dirs = coarse.options().directions.empty() ? fidelityDirections() : coarse.options().directions;
+        std::vector<FidelityImage> fine;
+        for (const osg::Vec3d& d : dirs) fine.push_back(run.finer->shoot(mesh.get(), bs, d));
+        run.finer->release(mesh.get());
+        for (std::size_t k = 0; k < dirs.size(); ++k)
+        {
+            FidelityFigures f = FidelityMeter::compare(fine[k], coarse.shoot(mesh.get(), bs, dirs[k]), 2.0 * bs.radius());
+            f.direction = dirs[k];
+            r.floor.directions.push_back(f);
+        }
+        // (Not released on `coarse`: its measure below draws the mesh again and releases it at its
+        // end; a node released on a meter and then drawn by it again crashed llvmpipe.)
+        r.floor.summarise();
+        std::cerr << "osgreliefbench:   " << r.model.name << ": floor (the mesh at " << run.opt.supersample << "x" << run.opt.supersample
+                  << " against " << 2 * run.opt.supersample << "x" << 2 * run.opt.supersample << "): " << r.floor.text() << "\n";
+    }
+    for (int size : run.opt.sizes)
+    {
+        std::vector<std::pair<FidelityImage, FidelityImage>> images;
+        const FidelitySummary s = run.meters[size]->measure(mesh.get(), imposter.get(), &images);
+        for (const FidelityFigures& f : s.directions)
+            run.finite = run.finite && (std::isfinite(f.psnr) || f.psnr > 0) && std::isfinite(f.coverageMismatch) && std::isfinite(f.p99) &&
+                std::isfinite(f.depthError);
+        r.bySize[size] = s;
+        if (!run.opt.pictures.empty() && size == run.mainSize && !images.empty())
+        {
+            const std::string png = (fs::path(run.opt.pictures) / (safeName(r.model.name) + ".png")).string();
+            writeWorstPicture(png, images[s.worstDirection].first, images[s.worstDirection].second,
+                              2.0 * FidelityMeter::frame(mesh.get()).radius());
+            if (run.opt.allPictures)
+                for (std::size_t d = 0; d < images.size(); ++d)
+                    writeWorstPicture((fs::path(run.opt.pictures) /
+                                       (safeName(r.model.name) + "_" + safeName(directionName(s.directions[d].direction)) + ".png"))
+                                          .string(),
+                                      images[d].first, images[d].second, 2.0 * FidelityMeter::frame(mesh.get()).radius());
+        }
+    }
+    if (run.opt.check && first)
+    {
+        // The measure itself: the mesh against itself must be exact. Last: the measure releases
+        // the mesh's GL objects on its meter, and a node released on a meter and then drawn by
+        // it again crashes llvmpipe.
+        const FidelitySummary self = run.meters[run.mainSize]->measure(mesh.get(), mesh.get());
+        run.selfCheck = self.worstCoverageMismatch == 0.0 && std::isinf(self.worstPsnr);
+        run.selfCheckText = "self-check (" + r.model.name + " against itself, 14 directions): coverage mismatch " +
+            num(100.0 * self.worstCoverageMismatch, 4) + "% worst, PSNR " + num(self.worstPsnr, 1) + " dB worst";
+    }
+    const FidelitySummary& m = r.bySize[run.mainSize];
+    std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.layout << ", " << m.text() << ", bake " << num(r.bakeSeconds, 1)
+              << " s\n";
+    return r;
+}
+
+// The report: the aggregates per size against the targets, the table per model, the floor.
+std::string fidelityMarkdown(const FidelityRun& run, const std::vector<Result>& results)
+{
     std::ostringstream md;
-    md << "Fidelity: the default bake (" << bakeLayoutName(opt.bake.layout) << ", " << opt.bake.depthResolutionUsed() << "^2 heights, "
-       << opt.bake.colorResolution << "^2 colour) of each model, drawn by " << opt.method << ", against its mesh; the same camera and "
-       << "lights (" << fidelityLightsName(opt.lights) << "), the bounding sphere D px across, 14 directions ("
-       << (opt.offGrid ? "6 axes and 8 diagonals turned by 23 degrees about z and 17 about x" : "6 axes, 8 diagonals") << "), "
-       << opt.supersample << "x" << opt.supersample << " samples per pixel. Renderer: " << ctx->description()
+    md << "Fidelity: the default bake (" << bakeLayoutName(run.opt.bake.layout) << ", " << run.opt.bake.depthResolutionUsed() << "^2 heights, "
+       << run.opt.bake.colorResolution << "^2 colour) of each model, drawn by " << run.opt.method << ", against its mesh; the same camera and "
+       << "lights (" << fidelityLightsName(run.opt.lights) << "), the bounding sphere D px across, 14 directions ("
+       << (run.opt.offGrid ? "6 axes and 8 diagonals turned by 23 degrees about z and 17 about x" : "6 axes, 8 diagonals") << "), "
+       << run.opt.supersample << "x" << run.opt.supersample << " samples per pixel. Renderer: " << run.ctx->description()
        << ". Machine: " << osgReliefExamples::machineDescription() << ". osgRelief " << osgReliefGetVersion() << ".\n\n";
-    if (!opt.assets.empty())
-        md << "Bakes: " << reused << " of " << results.size() << " read from " << opt.assets
+    if (!run.opt.assets.empty())
+        md << "Bakes: " << run.reused << " of " << results.size() << " read from " << run.opt.assets
            << " (their bake times are those of the run that baked them), the rest baked in this run and kept there.\n\n";
-    int measured = 0;
-    for (int size : opt.sizes)
+    for (int size : run.opt.sizes)
     {
         std::vector<double> psnr, cov;
         int over25 = 0, over5 = 0, n = 0;
@@ -506,7 +477,6 @@ int runFidelity(const FidelityBenchOptions& opt)
             over25 += it->second.medianPsnr >= 25.0;
             over5 += it->second.worstCoverageMismatch > 0.05;
         }
-        measured = std::max(measured, n);
         const double mp = median(psnr), mc = median(cov), share = n ? double(over25) / n : 0.0;
         md << "D = " << size << " px, " << n << " models (" << (results.size() - std::size_t(n)) << " failed):\n"
            << "- median over models of the per-model median PSNR: " << num(mp, 1)
@@ -518,8 +488,8 @@ int runFidelity(const FidelityBenchOptions& opt)
            << "- models with a direction above 5% coverage mismatch: " << over5 << " (target 0: " << (over5 == 0 ? "met" : "NOT met")
            << ")\n\n";
     }
-    if (!selfCheckText.empty()) md << selfCheckText << (selfCheck ? " (as it must be)" : " (WRONG: the measure is broken)") << "\n\n";
-    md << "Per model at D = " << mainSize << " px: PSNR over the union of covered pixels (median / worst direction), coverage "
+    if (!run.selfCheckText.empty()) md << run.selfCheckText << (run.selfCheck ? " (as it must be)" : " (WRONG: the measure is broken)") << "\n\n";
+    md << "Per model at D = " << run.mainSize << " px: PSNR over the union of covered pixels (median / worst direction), coverage "
        << "mismatch over the union (median / worst), 99th-percentile difference (0-255, median), depth error (mean, % of the "
        << "bounding-box diagonal, median), PSNR over the pixels both cover fully (shading and colour alone, median), the share "
        << "of the squared error on partly covered pixels (silhouettes, median).\n\n"
@@ -528,7 +498,7 @@ int runFidelity(const FidelityBenchOptions& opt)
     for (const Result& r : results)
     {
         md << "| " << r.model.name << " | " << r.model.category << " | ";
-        auto it = r.bySize.find(mainSize);
+        auto it = r.bySize.find(run.mainSize);
         if (!r.error.empty() || it == r.bySize.end())
         {
             md << r.triangles << " | failed: " << r.error << " | | | | | | | | | | |\n";
@@ -541,17 +511,17 @@ int runFidelity(const FidelityBenchOptions& opt)
            << " | " << num(s.medianInteriorPsnr, 1) << " | " << num(100.0 * s.medianEdgeShare, 0) << " | "
            << directionName(s.directions[s.worstDirection].direction) << " |\n";
     }
-    if (finer.valid())
+    if (run.finer.valid())
     {
-        md << "\nThe measure's floor at D = " << mainSize << " px (--floor): each mesh at " << opt.supersample << "x" << opt.supersample
-           << " samples against itself at " << 2 * opt.supersample << "x" << 2 * opt.supersample
+        md << "\nThe measure's floor at D = " << run.mainSize << " px (--floor): each mesh at " << run.opt.supersample << "x" << run.opt.supersample
+           << " samples against itself at " << 2 * run.opt.supersample << "x" << 2 * run.opt.supersample
            << ", coverage mismatch % and PSNR dB (median / worst direction): what sampling alone gives, beside the imposter's "
            << "coverage mismatch %.\n\n"
            << "| model | floor coverage mismatch % | floor PSNR dB | imposter's coverage mismatch % |\n|---|---|---|---|\n";
         for (const Result& r : results)
         {
             if (r.floor.directions.empty()) continue;
-            auto it = r.bySize.find(mainSize);
+            auto it = r.bySize.find(run.mainSize);
             md << "| " << r.model.name << " | " << num(100.0 * r.floor.medianCoverageMismatch, 2) << " / "
                << num(100.0 * r.floor.worstCoverageMismatch, 2) << " | " << num(r.floor.medianPsnr, 1) << " / " << num(r.floor.worstPsnr, 1)
                << " | "
@@ -560,23 +530,91 @@ int runFidelity(const FidelityBenchOptions& opt)
                << " |\n";
         }
     }
-    md << "\nWhole run: " << num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) << " s.\n";
-    std::cout << md.str() << std::flush;
-    if (!opt.markdown.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.markdown, md.str())) return 1;
-    if (!opt.csv.empty())
+    return md.str();
+}
+
+// Every figure, a row per model, size and direction.
+std::string fidelityCsv(const std::vector<Result>& results)
+{
+    std::ostringstream csv;
+    csv << "model,category,triangles,layout,views,bake_s,asset_bytes,gpu_bytes,diameter_px,direction,dx,dy,dz,coverage_mismatch,psnr_db,p99,depth_error,interior_psnr_db,edge_share\n";
+    for (const Result& r : results)
+        for (const auto& [size, s] : r.bySize)
+            for (const FidelityFigures& f : s.directions)
+                csv << r.model.name << "," << r.model.category << "," << r.triangles << "," << r.layout << "," << r.views << ","
+                    << num(r.bakeSeconds, 3) << "," << r.bytes << "," << r.gpuBytes << "," << size << "," << directionName(f.direction) << ","
+                    << num(f.direction.x(), 4) << "," << num(f.direction.y(), 4) << "," << num(f.direction.z(), 4) << ","
+                    << num(f.coverageMismatch, 6) << "," << num(f.psnr, 3) << "," << num(f.p99, 1) << "," << num(f.depthError, 6) << ","
+                    << num(f.interiorPsnr, 3) << "," << num(f.edgeShare, 4) << "\n";
+    return csv.str();
+}
+
+}
+
+int runFidelity(const FidelityBenchOptions& opt)
+{
+    namespace fs = std::filesystem;
+    const auto start = std::chrono::steady_clock::now();
+    Method method;
+    if (!parseMethod(opt.method, method))
     {
-        std::ostringstream csv;
-        csv << "model,category,triangles,layout,views,bake_s,asset_bytes,gpu_bytes,diameter_px,direction,dx,dy,dz,coverage_mismatch,psnr_db,p99,depth_error,interior_psnr_db,edge_share\n";
-        for (const Result& r : results)
-            for (const auto& [size, s] : r.bySize)
-                for (const FidelityFigures& f : s.directions)
-                    csv << r.model.name << "," << r.model.category << "," << r.triangles << "," << r.layout << "," << r.views << ","
-                        << num(r.bakeSeconds, 3) << "," << r.bytes << "," << r.gpuBytes << "," << size << "," << directionName(f.direction) << ","
-                        << num(f.direction.x(), 4) << "," << num(f.direction.y(), 4) << "," << num(f.direction.z(), 4) << ","
-                        << num(f.coverageMismatch, 6) << "," << num(f.psnr, 3) << "," << num(f.p99, 1) << "," << num(f.depthError, 6) << ","
-                        << num(f.interiorPsnr, 3) << "," << num(f.edgeShare, 4) << "\n";
-        if (!osgReliefExamples::writeAtomically("osgreliefbench", opt.csv, csv.str())) return 1;
+        std::cerr << "osgreliefbench: --method: unknown method '" << opt.method << "'\n";
+        return 2;
     }
+    std::vector<Model> models;
+    if (const int rc = fidelityModels(opt, models)) return rc;
+    std::string error;
+    for (const auto& [option, dir] : {std::pair<const char*, std::string>{"--pictures", opt.pictures}, {"--assets", opt.assets}})
+    {
+        if (dir.empty()) continue;
+        std::error_code ec;
+        fs::create_directories(dir, ec);
+        if (ec || !fs::is_directory(dir))
+        {
+            std::cerr << "osgreliefbench: " << option << ": cannot create " << dir << ": " << ec.message() << "\n";
+            return 1;
+        }
+    }
+
+    FidelityRun run(opt, method, HeadlessContext::create(error));
+    if (!run.ctx)
+    {
+        std::cerr << "osgreliefbench: " << error << "\n";
+        return 1;
+    }
+    for (int size : opt.sizes)
+    {
+        FidelityOptions fo;
+        fo.diameter = size;
+        fo.supersample = opt.supersample;
+        fo.lights = opt.lights;
+        if (opt.offGrid) fo.directions = fidelityDirectionsOffGrid();
+        run.meters[size] = new FidelityMeter(run.ctx.get(), fo);
+    }
+    run.mainSize = std::find(opt.sizes.begin(), opt.sizes.end(), 200) != opt.sizes.end() ? 200 : opt.sizes.front();
+    if (opt.floor)
+    {
+        FidelityOptions fo = run.meters[run.mainSize]->options();
+        fo.supersample = 2 * opt.supersample;
+        fo.depth = false;
+        run.finer = new FidelityMeter(run.ctx.get(), fo);
+    }
+
+    std::vector<Result> results;
+    for (std::size_t k = 0; k < models.size(); ++k)
+    {
+        std::cerr << "osgreliefbench: fidelity " << k + 1 << "/" << models.size() << ": " << models[k].name << " (" << models[k].category
+                  << ")\n";
+        results.push_back(measureModel(run, models[k], k == 0));
+    }
+    int measured = 0;
+    for (int size : opt.sizes)
+        measured = std::max(measured, int(std::count_if(results.begin(), results.end(), [&](const Result& r) { return r.bySize.count(size) > 0; })));
+    std::string md = fidelityMarkdown(run, results);
+    md += "\nWhole run: " + num(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0) + " s.\n";
+    std::cout << md << std::flush;
+    if (!opt.markdown.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.markdown, md)) return 1;
+    if (!opt.csv.empty() && !osgReliefExamples::writeAtomically("osgreliefbench", opt.csv, fidelityCsv(results))) return 1;
     if (opt.check)
     {
         if (measured == 0)
@@ -584,14 +622,14 @@ int runFidelity(const FidelityBenchOptions& opt)
             std::cerr << "osgreliefbench: --check: no model was measured\n";
             return 1;
         }
-        if (!finite)
+        if (!run.finite)
         {
             std::cerr << "osgreliefbench: --check: a figure is not finite\n";
             return 1;
         }
-        if (!selfCheck)
+        if (!run.selfCheck)
         {
-            std::cerr << "osgreliefbench: --check: " << selfCheckText << "\n";
+            std::cerr << "osgreliefbench: --check: " << run.selfCheckText << "\n";
             return 1;
         }
         std::cerr << "osgreliefbench: --check: " << measured << " models measured, every figure finite, the self-check exact\n";
