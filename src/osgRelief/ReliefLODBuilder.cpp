@@ -178,71 +178,274 @@ std::uint64_t ReliefLODBuilder::contentKey(osg::Node* node) const
     return fnv1a(bakeOptionsKey(_options.bakeOptions()), h);
 }
 
-osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuilderReport& report, std::string& error)
+namespace {
+
+// One build(): its stages and what they share. 1. find the objects (placements), 2. one bake
+// per content key, 3. bake or read each, 4. wrap every placement in a ReliefLOD.
+class BuildPass
 {
-    namespace fs = std::filesystem;
-    const auto start = std::chrono::steady_clock::now();
-    report = ReliefLODBuilderReport();
-    const ReliefLODBuilderOptions& o = _options;
-    if (!scene)
+public:
+    BuildPass(const ReliefLODBuilder& b, const ReliefLODBuilderOptions& options, ReliefLODBuilderReport& r)
+        : builder(b), o(options), report(r)
     {
-        error = "ReliefLODBuilder: no scene";
-        return nullptr;
-    }
-    if (o.shardCount < 1 || o.shardIndex < 0 || o.shardIndex >= o.shardCount)
-    {
-        error = "ReliefLODBuilder: shard " + std::to_string(o.shardIndex + 1) + "/" + std::to_string(o.shardCount) + " is not one of 1.." +
-                std::to_string(std::max(1, o.shardCount));
-        return nullptr;
-    }
-    if (o.shardCount > 1 && o.cacheDir.empty())
-    {
-        error = "ReliefLODBuilder: a shard bakes into the cache, and no cache folder is given";
-        return nullptr;
-    }
-    if (!o.cacheDir.empty())
-    {
-        std::error_code ec;
-        fs::create_directories(o.cacheDir, ec);
-        std::string why;
-        if (ec || !fs::is_directory(o.cacheDir) || !checkReliefAssetTarget((fs::path(o.cacheDir) / "probe.relief").string(), why))
-        {
-            error = "ReliefLODBuilder: cache folder " + o.cacheDir + ": " + (ec ? ec.message() : why.empty() ? "not a folder" : why);
-            return nullptr;
-        }
-    }
-    std::regex pattern;
-    if (!o.namePattern.empty())
-    {
-        try
-        {
-            pattern = std::regex(o.namePattern, std::regex::ECMAScript);
-        }
-        catch (const std::regex_error& e)
-        {
-            error = "ReliefLODBuilder: name pattern '" + o.namePattern + "': " + e.what();
-            return nullptr;
-        }
     }
 
-    // 1. Find the objects: the first qualifying node on each path from the root.
-    std::map<osg::Node*, unsigned> triangles;
-    auto trianglesOf = [&](osg::Node* n) {
+    // The options a build cannot go on with, by name; the cache folder made and probed.
+    bool checkOptions(std::string& error)
+    {
+        namespace fs = std::filesystem;
+        if (o.shardCount < 1 || o.shardIndex < 0 || o.shardIndex >= o.shardCount)
+        {
+            error = "ReliefLODBuilder: shard " + std::to_string(o.shardIndex + 1) + "/" + std::to_string(o.shardCount) + " is not one of 1.." +
+                    std::to_string(std::max(1, o.shardCount));
+            return false;
+        }
+        if (o.shardCount > 1 && o.cacheDir.empty())
+        {
+            error = "ReliefLODBuilder: a shard bakes into the cache, and no cache folder is given";
+            return false;
+        }
+        if (!o.cacheDir.empty())
+        {
+            std::error_code ec;
+            fs::create_directories(o.cacheDir, ec);
+            std::string why;
+            if (ec || !fs::is_directory(o.cacheDir) || !checkReliefAssetTarget((fs::path(o.cacheDir) / "probe.relief").string(), why))
+            {
+                error = "ReliefLODBuilder: cache folder " + o.cacheDir + ": " + (ec ? ec.message() : why.empty() ? "not a folder" : why);
+                return false;
+            }
+        }
+        if (!o.namePattern.empty())
+        {
+            try
+            {
+                pattern = std::regex(o.namePattern, std::regex::ECMAScript);
+            }
+            catch (const std::regex_error& e)
+            {
+                error = "ReliefLODBuilder: name pattern '" + o.namePattern + "': " + e.what();
+                return false;
+            }
+        }
+        return true;
+    }
+
+    // 1. The first qualifying node on each path from the root.
+    void findObjects(osg::Node* scene)
+    {
+        findCycles(scene);
+        anyTransform = placesWithTransforms(scene);
+        visit(scene, nullptr, 0);
+    }
+
+    // 2. One bake per content key: shared nodes, and equal geometry in different nodes. Shards
+    // split the keys in sorted order, so every machine agrees on who bakes what.
+    void groupByContent()
+    {
+        for (const Placement& p : placements)
+        {
+            auto k = keyOf.find(p.node.get());
+            if (k == keyOf.end()) k = keyOf.emplace(p.node.get(), builder.contentKey(p.node.get())).first;
+            auto u = uniques.find(k->second);
+            if (u == uniques.end())
+            {
+                ReliefLODBuilderReport::Object obj;
+                obj.name = nodeLabel(p.node.get(), p.parent.get());
+                obj.key = k->second;
+                obj.triangles = trianglesOf(p.node.get());
+                obj.radius = p.node->getBound().radius();
+                report.objects.push_back(obj);
+                u = uniques.emplace(k->second, Unique{p.node, report.objects.size() - 1, nullptr}).first;
+                order.push_back(k->second);
+            }
+            ++report.objects[u->second.reportIndex].placements;
+        }
+        std::vector<std::uint64_t> sorted = order;
+        std::sort(sorted.begin(), sorted.end());
+        for (std::size_t k = 0; k < sorted.size(); ++k)
+            if (int(k % std::size_t(o.shardCount)) == o.shardIndex) mine.insert(sorted[k]);
+    }
+
+    // 3. Bake (or read) each unique object, on as many threads as asked, each with its own context.
+    bool bakeAll(std::string& error)
+    {
+        namespace fs = std::filesystem;
+        std::atomic<std::size_t> next{0};
+        std::atomic<int> done{0}, cachedCount{0};
+        std::mutex mutex;
+        std::string contextError;
+        auto worker = [&] {
+            osg::ref_ptr<HeadlessContext> context;
+            for (std::size_t i = next++; i < order.size(); i = next++)
+            {
+                Unique& u = uniques[order[i]];
+                ReliefLODBuilderReport::Object result;
+                {
+                    std::lock_guard<std::mutex> lock(mutex);
+                    result = report.objects[u.reportIndex];
+                }
+                const bool ours = mine.count(order[i]) > 0;
+                if (o.shardCount > 1 && !ours)
+                {
+                    // Another shard's: not read, not baked.
+                    result.note = "another shard's";
+                    const int d = ++done;
+                    std::lock_guard<std::mutex> lock(mutex);
+                    report.objects[u.reportIndex] = result;
+                    if (o.progress) o.progress(d, int(order.size()), cachedCount.load());
+                    continue;
+                }
+                const std::string path = o.cacheDir.empty() ? std::string() : (fs::path(o.cacheDir) / (hex(order[i]) + ".relief")).string();
+                ReliefAsset asset;
+                std::string err;
+                bool have = !path.empty() && fs::exists(path) && readReliefAsset(path, asset, err);
+                if (!have && !path.empty() && fs::exists(path))
+                    OSG_WARN << "osgRelief::ReliefLODBuilder: cached bake " << path << " is unusable (" << err << "); baking again" << std::endl;
+                result.cached = have;
+                if (!have && ours)
+                {
+                    if (!context)
+                    {
+                        std::string why;
+                        context = HeadlessContext::create(why);
+                        if (!context)
+                        {
+                            std::lock_guard<std::mutex> lock(mutex);
+                            if (contextError.empty()) contextError = why;
+                            return;
+                        }
+                    }
+                    BakeOptions bo = o.bakeOptions();
+                    bo.threads = 1;
+                    bo.progress = nullptr;
+                    BakeReport br;
+                    const auto t0 = std::chrono::steady_clock::now();
+                    osg::ref_ptr<osg::Node> mesh = u.node;
+                    if (ReliefBaker(context.get()).bake(mesh.get(), bo, asset, br, err))
+                    {
+                        have = true;
+                        result.baked = true;
+                        result.layout = br.layout;
+                        if (br.poor) result.note = br.verdict;
+                        if (!path.empty() && !writeReliefAsset(asset, path, err))
+                            OSG_WARN << "osgRelief::ReliefLODBuilder: " << result.name << ": bake not cached: " << err << std::endl;
+                    }
+                    else
+                    {
+                        result.failed = true;
+                        result.note = "bake failed: " + err;
+                    }
+                    result.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                }
+                else if (!have)
+                    result.note = "another shard's";
+                if (have && o.shardCount == 1)
+                {
+                    osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
+                    if (imposter->setAsset(asset, err))
+                    {
+                        imposter->setName(result.name + " imposter");
+                        u.imposter = imposter;
+                        result.wrapped = true;
+                        if (result.layout.empty()) result.layout = asset.combine == ReliefAsset::Combine::Intersection ? "hull" : "";
+                    }
+                    else
+                    {
+                        result.failed = true;
+                        result.note = "imposter refused the asset: " + err;
+                    }
+                }
+                cachedCount += result.cached;
+                const int d = ++done;
+                std::lock_guard<std::mutex> lock(mutex);
+                report.objects[u.reportIndex] = result;
+                if (o.progress) o.progress(d, int(order.size()), cachedCount.load());
+            }
+        };
+        const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
+        const int jobs = std::max(1, std::min(int(order.size()), o.jobs > 0 ? o.jobs : hw));
+        std::vector<std::thread> threads;
+        for (int t = 1; t < jobs; ++t) threads.emplace_back(worker);
+        worker();
+        for (std::thread& t : threads) t.join();
+        if (!contextError.empty() && done.load() < int(order.size()))
+        {
+            error = "ReliefLODBuilder: " + contextError;
+            return false;
+        }
+        return true;
+    }
+
+    // 4. Wrap every placement of a baked object in a ReliefLOD of its own; the new root.
+    osg::ref_ptr<osg::Node> wrap(osg::Node* scene)
+    {
+        osg::ref_ptr<osg::Node> root = scene;
+        for (const Placement& p : placements)
+        {
+            const Unique& u = uniques[keyOf[p.node.get()]];
+            ++report.placements;
+            if (!u.imposter) continue;
+            osg::ref_ptr<ReliefLOD> lod = new ReliefLOD;
+            lod->setName(p.node->getName());
+            lod->setThreshold(o.threshold);
+            lod->addChild(p.node.get());
+            lod->addChild(u.imposter.get());
+            if (!p.parent)
+            {
+                root = lod;
+                continue;
+            }
+            if (p.grouped)
+            {
+                p.parent->removeChildren(0, p.parent->getNumChildren());
+                p.parent->addChild(lod.get());
+                continue;
+            }
+            // The first slot of this parent that still holds the node (a node may sit twice under
+            // one parent: each is a placement of its own).
+            for (unsigned k = 0; k < p.parent->getNumChildren(); ++k)
+                if (p.parent->getChild(k) == p.node.get())
+                {
+                    p.parent->setChild(k, lod.get());
+                    break;
+                }
+        }
+        for (const ReliefLODBuilderReport::Object& obj : report.objects)
+        {
+            report.cached += obj.cached;
+            report.baked += obj.baked;
+            report.failed += obj.failed;
+        }
+        return root;
+    }
+
+private:
+    enum class Verdict { Object, Descend, Leave };
+    struct Unique
+    {
+        osg::ref_ptr<osg::Node> node;
+        std::size_t reportIndex = 0;
+        osg::ref_ptr<ReliefImposter> imposter;
+    };
+
+    unsigned trianglesOf(osg::Node* n)
+    {
         auto found = triangles.find(n);
         if (found != triangles.end()) return found->second;
         TriangleCounter c;
         n->accept(c);
         return triangles[n] = c.count;
-    };
-    std::vector<Placement> placements;
-    std::set<osg::Node*> onPath;
-    std::set<std::pair<osg::Node*, std::string>> said;
-    auto leave = [&](osg::Node* n, osg::Node* parent, const std::string& why) {
+    }
+
+    void leave(osg::Node* n, osg::Node* parent, const std::string& why)
+    {
         if (said.insert({n, why}).second) report.leftAsMesh.push_back(nodeLabel(n, parent) + ": " + why);
-    };
+    }
+
     // Nodes whose subgraph holds a cycle: never measured (a bound or a visitor would not end),
     // only searched, and the cycle itself is reported where the walk meets it again.
-    std::set<osg::Node*> cyclic;
+    void findCycles(osg::Node* scene)
     {
         std::map<osg::Node*, int> state; // 1: on the path, 2: done
         std::function<bool(osg::Node*, int)> scan = [&](osg::Node* n, int depth) -> bool {
@@ -260,8 +463,9 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
         };
         scan(scene, 0);
     }
+
     // Does the scene place anything with transforms? Without any, the whole scene is one object.
-    bool anyTransform = false;
+    static bool placesWithTransforms(osg::Node* scene)
     {
         struct Find : osg::NodeVisitor
         {
@@ -277,12 +481,13 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
             }
         } find;
         scene->accept(find);
-        anyTransform = find.found;
+        return find.found;
     }
+
     // Whether `node` (hanging from `parent`, or the children of a transform grouped) is an object
     // by the options; says why not where it is not worth searching further.
-    enum class Verdict { Object, Descend, Leave };
-    auto judge = [&](osg::Node* node, osg::Node* label, osg::Node* parent) {
+    Verdict judge(osg::Node* node, osg::Node* label, osg::Node* parent)
+    {
         const osg::BoundingSphere b = node->getBound();
         if (!b.valid()) return Verdict::Leave; // empty: nothing to bake
         if (!finiteSphere(b))
@@ -305,13 +510,15 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
             return Verdict::Leave;
         }
         return Verdict::Object;
-    };
+    }
+
     // A transform that places a collection rather than one thing: a room of furniture, a block of
     // buildings. Its parts (its children, through plain groups) are spread out, the whole at least
     // twice as wide as the widest part, and two or more of them would be objects on their own:
     // each becomes its own ReliefLOD. A car's body and wheels, a building and its roof tanks,
     // overlap and stay one object.
-    auto isCollection = [&](osg::Transform* t) {
+    bool isCollection(osg::Transform* t)
+    {
         std::vector<osg::Node*> parts;
         std::function<void(osg::Group*, int)> collect = [&](osg::Group* g, int depth) {
             for (unsigned k = 0; k < g->getNumChildren(); ++k)
@@ -337,8 +544,10 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
             if (trianglesOf(p) >= std::max(1u, o.minTriangles)) ++worthOne;
         }
         return worthOne >= 2 && whole.valid() && whole.radius() > 2.0 * widest;
-    };
-    std::function<void(osg::Node*, osg::Group*, int)> visit = [&](osg::Node* n, osg::Group* parent, int depth) {
+    }
+
+    void visit(osg::Node* n, osg::Group* parent, int depth)
+    {
         if (!n) return;
         if (onPath.count(n))
         {
@@ -406,187 +615,40 @@ osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuild
             return;
         }
         descend();
-    };
-    visit(scene, nullptr, 0);
+    }
 
-    // 2. One bake per content key: shared nodes, and equal geometry in different nodes.
-    struct Unique
-    {
-        osg::ref_ptr<osg::Node> node;
-        std::size_t reportIndex = 0;
-        osg::ref_ptr<ReliefImposter> imposter;
-    };
+    const ReliefLODBuilder& builder;
+    const ReliefLODBuilderOptions& o;
+    ReliefLODBuilderReport& report;
+    std::regex pattern; ///< o.namePattern, compiled by checkOptions
+    std::map<osg::Node*, unsigned> triangles;
+    std::vector<Placement> placements;
+    std::set<osg::Node*> onPath, cyclic;
+    std::set<std::pair<osg::Node*, std::string>> said;
+    bool anyTransform = false;
     std::map<osg::Node*, std::uint64_t> keyOf;
     std::map<std::uint64_t, Unique> uniques;
-    std::vector<std::uint64_t> order;
-    for (const Placement& p : placements)
-    {
-        auto k = keyOf.find(p.node.get());
-        if (k == keyOf.end()) k = keyOf.emplace(p.node.get(), contentKey(p.node.get())).first;
-        auto u = uniques.find(k->second);
-        if (u == uniques.end())
-        {
-            ReliefLODBuilderReport::Object obj;
-            obj.name = nodeLabel(p.node.get(), p.parent.get());
-            obj.key = k->second;
-            obj.triangles = trianglesOf(p.node.get());
-            obj.radius = p.node->getBound().radius();
-            report.objects.push_back(obj);
-            u = uniques.emplace(k->second, Unique{p.node, report.objects.size() - 1, nullptr}).first;
-            order.push_back(k->second);
-        }
-        ++report.objects[u->second.reportIndex].placements;
-    }
-    // Shards split the keys in sorted order, so every machine agrees on who bakes what.
-    std::vector<std::uint64_t> sorted = order;
-    std::sort(sorted.begin(), sorted.end());
-    std::set<std::uint64_t> mine;
-    for (std::size_t k = 0; k < sorted.size(); ++k)
-        if (int(k % std::size_t(o.shardCount)) == o.shardIndex) mine.insert(sorted[k]);
+    std::vector<std::uint64_t> order; ///< the content keys in the order first met
+    std::set<std::uint64_t> mine;     ///< the keys this shard bakes
+};
 
-    // 3. Bake (or read) each unique object, on as many threads as asked, each with its own context.
-    std::atomic<std::size_t> next{0};
-    std::atomic<int> done{0}, cachedCount{0};
-    std::mutex mutex;
-    std::string contextError;
-    auto worker = [&] {
-        osg::ref_ptr<HeadlessContext> context;
-        for (std::size_t i = next++; i < order.size(); i = next++)
-        {
-            Unique& u = uniques[order[i]];
-            ReliefLODBuilderReport::Object result;
-            {
-                std::lock_guard<std::mutex> lock(mutex);
-                result = report.objects[u.reportIndex];
-            }
-            const bool ours = mine.count(order[i]) > 0;
-            if (o.shardCount > 1 && !ours)
-            {
-                // Another shard's: not read, not baked.
-                result.note = "another shard's";
-                const int d = ++done;
-                std::lock_guard<std::mutex> lock(mutex);
-                report.objects[u.reportIndex] = result;
-                if (o.progress) o.progress(d, int(order.size()), cachedCount.load());
-                continue;
-            }
-            const std::string path = o.cacheDir.empty() ? std::string() : (fs::path(o.cacheDir) / (hex(order[i]) + ".relief")).string();
-            ReliefAsset asset;
-            std::string err;
-            bool have = !path.empty() && fs::exists(path) && readReliefAsset(path, asset, err);
-            if (!have && !path.empty() && fs::exists(path))
-                OSG_WARN << "osgRelief::ReliefLODBuilder: cached bake " << path << " is unusable (" << err << "); baking again" << std::endl;
-            result.cached = have;
-            if (!have && ours)
-            {
-                if (!context)
-                {
-                    std::string why;
-                    context = HeadlessContext::create(why);
-                    if (!context)
-                    {
-                        std::lock_guard<std::mutex> lock(mutex);
-                        if (contextError.empty()) contextError = why;
-                        return;
-                    }
-                }
-                BakeOptions bo = o.bakeOptions();
-                bo.threads = 1;
-                bo.progress = nullptr;
-                BakeReport br;
-                const auto t0 = std::chrono::steady_clock::now();
-                osg::ref_ptr<osg::Node> mesh = u.node;
-                if (ReliefBaker(context.get()).bake(mesh.get(), bo, asset, br, err))
-                {
-                    have = true;
-                    result.baked = true;
-                    result.layout = br.layout;
-                    if (br.poor) result.note = br.verdict;
-                    if (!path.empty() && !writeReliefAsset(asset, path, err))
-                        OSG_WARN << "osgRelief::ReliefLODBuilder: " << result.name << ": bake not cached: " << err << std::endl;
-                }
-                else
-                {
-                    result.failed = true;
-                    result.note = "bake failed: " + err;
-                }
-                result.bakeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            }
-            else if (!have)
-                result.note = "another shard's";
-            if (have && o.shardCount == 1)
-            {
-                osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
-                if (imposter->setAsset(asset, err))
-                {
-                    imposter->setName(result.name + " imposter");
-                    u.imposter = imposter;
-                    result.wrapped = true;
-                    if (result.layout.empty()) result.layout = asset.combine == ReliefAsset::Combine::Intersection ? "hull" : "";
-                }
-                else
-                {
-                    result.failed = true;
-                    result.note = "imposter refused the asset: " + err;
-                }
-            }
-            cachedCount += result.cached;
-            const int d = ++done;
-            std::lock_guard<std::mutex> lock(mutex);
-            report.objects[u.reportIndex] = result;
-            if (o.progress) o.progress(d, int(order.size()), cachedCount.load());
-        }
-    };
-    const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
-    const int jobs = std::max(1, std::min(int(order.size()), o.jobs > 0 ? o.jobs : hw));
-    std::vector<std::thread> threads;
-    for (int t = 1; t < jobs; ++t) threads.emplace_back(worker);
-    worker();
-    for (std::thread& t : threads) t.join();
-    if (!contextError.empty() && done.load() < int(order.size()))
+}
+
+osg::ref_ptr<osg::Node> ReliefLODBuilder::build(osg::Node* scene, ReliefLODBuilderReport& report, std::string& error)
+{
+    const auto start = std::chrono::steady_clock::now();
+    report = ReliefLODBuilderReport();
+    if (!scene)
     {
-        error = "ReliefLODBuilder: " + contextError;
+        error = "ReliefLODBuilder: no scene";
         return nullptr;
     }
-
-    // 4. Wrap every placement of a baked object in a ReliefLOD of its own.
-    osg::ref_ptr<osg::Node> root = scene;
-    for (const Placement& p : placements)
-    {
-        const Unique& u = uniques[keyOf[p.node.get()]];
-        ++report.placements;
-        if (!u.imposter) continue;
-        osg::ref_ptr<ReliefLOD> lod = new ReliefLOD;
-        lod->setName(p.node->getName());
-        lod->setThreshold(o.threshold);
-        lod->addChild(p.node.get());
-        lod->addChild(u.imposter.get());
-        if (!p.parent)
-        {
-            root = lod;
-            continue;
-        }
-        if (p.grouped)
-        {
-            p.parent->removeChildren(0, p.parent->getNumChildren());
-            p.parent->addChild(lod.get());
-            continue;
-        }
-        // The first slot of this parent that still holds the node (a node may sit twice under
-        // one parent: each is a placement of its own).
-        for (unsigned k = 0; k < p.parent->getNumChildren(); ++k)
-            if (p.parent->getChild(k) == p.node.get())
-            {
-                p.parent->setChild(k, lod.get());
-                break;
-            }
-    }
-    for (const ReliefLODBuilderReport::Object& obj : report.objects)
-    {
-        report.cached += obj.cached;
-        report.baked += obj.baked;
-        report.failed += obj.failed;
-    }
+    BuildPass pass(*this, _options, report);
+    if (!pass.checkOptions(error)) return nullptr;
+    pass.findObjects(scene);
+    pass.groupByContent();
+    if (!pass.bakeAll(error)) return nullptr;
+    osg::ref_ptr<osg::Node> root = pass.wrap(scene);
     report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return root;
 }
