@@ -531,6 +531,127 @@ ReliefImposter::ReliefImposter(const ReliefImposter& other, const osg::CopyOp& c
 
 ReliefImposter::~ReliefImposter() = default;
 
+namespace {
+
+// Whether a depth hull's views can be drawn as one: orthographic, of one size, with the same
+// parts and a surface each.
+bool hullViewsAgree(const ReliefAsset& asset)
+{
+    for (const ReliefView& v : asset.views)
+        if (v.kind != ReliefProjection::Kind::Orthographic || v.heights.width() != asset.views[0].heights.width() ||
+            v.heights.height() != asset.views[0].heights.height() || v.colorWidth != asset.views[0].colorWidth ||
+            v.colorHeight != asset.views[0].colorHeight || v.normals.empty() != asset.views[0].normals.empty() ||
+            v.colorRGBA.empty() != asset.views[0].colorRGBA.empty() ||
+            v.surface.size() != std::size_t(normalWidth(v)) * normalHeight(v) || normalWidth(v) != normalWidth(asset.views[0]) ||
+            normalHeight(v) != normalHeight(asset.views[0]) || v.vertexColorIndex.empty() != asset.views[0].vertexColorIndex.empty() ||
+            v.materialIndex.empty() != asset.views[0].materialIndex.empty() || v.carve.empty() != asset.views[0].carve.empty() ||
+            (!v.carve.empty() && v.carve.size() != v.heights.size()) || v.cover.empty() != asset.views[0].cover.empty() ||
+            (!v.cover.empty() && (v.cover.size() != v.heights.size() || v.carve.empty())))
+            return false;
+    return true;
+}
+
+// The texture layers of a drawable's views (one per view), as the shader reads them.
+struct ViewLayers
+{
+    std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces, carves, covers;
+    std::vector<float> carveSteps; ///< each carved view's carve step (relief.frag's osgRelief_carveStep)
+    osg::ref_ptr<osg::Uniform> rows = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelRow", detail::kPyramidLevelCap);
+    int levels = 1;
+    bool perVertexColor = false; ///< vertex colours in any view: every view's vertex-colour layer is RGBA8
+};
+
+ViewLayers viewLayers(const ReliefAsset& asset, const std::vector<std::size_t>& group, bool hull)
+{
+    ViewLayers out;
+    const ReliefView& first = asset.views[group.front()];
+    const int W = first.heights.width(), H = first.heights.height();
+    out.perVertexColor = std::any_of(group.begin(), group.end(), [&](std::size_t k) { return !asset.views[k].vertexColorIndex.empty(); });
+    for (std::size_t k : group)
+    {
+        const ReliefView& view = asset.views[k];
+        // The heights as drawn: 16-bit, rounded up as the file stores them; the pyramid is
+        // built from these, so that its maxima bound exactly what the rays meet.
+        const std::vector<std::uint16_t> h16 = unorm16(view.heights.data(), true);
+        out.heights.push_back(unorm16Image(W, H, h16));
+        // (Data a view does not have costs one texel.)
+        out.radii.push_back(view.radius.empty() ? floatImage(1, 1, {}) : floatImage(W, H, packedRadius(view)));
+        // Maxmip: the pyramid's levels 1 up stacked in one column (the same layout for every
+        // view of one size); level 0, the max of each cell's four corners, is read from the
+        // heights themselves (relief.frag's pyramidMax), which saves two thirds of the atlas.
+        Heightfield drawn(W, H);
+        for (std::size_t t = 0; t < h16.size(); ++t) drawn.data()[t] = float(h16[t]) / 65535.0f;
+        const MinMaxPyramid pyramid(drawn);
+        const int used = std::min(pyramid.levels(), detail::kPyramidLevelCap);
+        const int width = used > 1 ? pyramid.nodesX(1) : 1;
+        int column = 0;
+        std::vector<int> y0(static_cast<std::size_t>(used), 0);
+        for (int l = 1; l < used; column += pyramid.nodesY(l), ++l) y0[std::size_t(l)] = column;
+        const int height = std::max(1, column);
+        for (int l = 0; l < used; ++l) out.rows->setElement(unsigned(l), y0[std::size_t(l)]);
+        std::vector<std::uint16_t> atlas(std::size_t(width) * height, 0);
+        for (int l = 1; l < used; ++l)
+            for (int j = 0; j < pyramid.nodesY(l); ++j)
+                for (int i = 0; i < pyramid.nodesX(l); ++i)
+                    atlas[std::size_t(j + y0[std::size_t(l)]) * width + i] = std::uint16_t(std::lround(double(pyramid.maxAt(l, i, j)) * 65535.0));
+        out.pyramids.push_back(unorm16Image(width, height, atlas));
+        out.levels = used;
+        out.normals.push_back(normalImage(view));
+        out.colors.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.colorRGBA, 204));
+        if (!view.vertexColorIndex.empty()) out.vcolors.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.vertexColorIndex, 0));
+        else if (!view.materialIndex.empty() && view.materialIndex.size() * 4 == view.colorRGBA.size() && out.perVertexColor)
+        {
+            // Material indices beside views with vertex colours: white vertex colour
+            // (premultiplied by the colour's coverage), the index in alpha, as theirs.
+            std::vector<std::uint8_t> expanded(view.colorRGBA.size());
+            for (std::size_t t = 0; t < view.materialIndex.size(); ++t)
+            {
+                for (int k = 0; k < 3; ++k) expanded[4 * t + k] = view.colorRGBA[4 * t + 3];
+                expanded[4 * t + 3] = view.materialIndex[t];
+            }
+            out.vcolors.push_back(rgbaImage(view.colorWidth, view.colorHeight, expanded, 0));
+        }
+        else if (!view.materialIndex.empty() && view.materialIndex.size() * 4 == view.colorRGBA.size())
+        {
+            // Material indices alone: R8, fetched at their texel (a quarter of RGBA8 and no
+            // mipmaps; the shader reads red where there is no per-vertex colour).
+            osg::ref_ptr<osg::Image> image = new osg::Image;
+            image->allocateImage(view.colorWidth, view.colorHeight, 1, GL_RED, GL_UNSIGNED_BYTE);
+            image->setInternalTextureFormat(GL_R8);
+            std::copy(view.materialIndex.begin(), view.materialIndex.end(), image->data());
+            out.vcolors.push_back(image);
+        }
+        else out.vcolors.push_back(rgbaImage(1, 1, {}, 0));
+        if (hull) out.surfaces.push_back(unorm16Image(normalWidth(view), normalHeight(view), unorm16(view.surface, false)));
+        if (hull && !view.carve.empty())
+        {
+            // The carve: R8 as stored, fetched at its texel.
+            osg::ref_ptr<osg::Image> image = new osg::Image;
+            image->allocateImage(W, H, 1, GL_RED, GL_UNSIGNED_BYTE);
+            image->setInternalTextureFormat(GL_R8);
+            std::copy(view.carve.begin(), view.carve.end(), image->data());
+            out.carves.push_back(image);
+            out.carveSteps.push_back(float(detail::carveStep(view.projection(), W)));
+        }
+        if (hull && !view.cover.empty())
+        {
+            // The cover: each texel's 16 bits as RG8 (low byte red), fetched at its texel.
+            osg::ref_ptr<osg::Image> image = new osg::Image;
+            image->allocateImage(W, H, 1, GL_RG, GL_UNSIGNED_BYTE);
+            image->setInternalTextureFormat(GL_RG8);
+            for (std::size_t t = 0; t < view.cover.size(); ++t)
+            {
+                image->data()[2 * t] = std::uint8_t(view.cover[t] & 0xffu);
+                image->data()[2 * t + 1] = std::uint8_t(view.cover[t] >> 8);
+            }
+            out.covers.push_back(image);
+        }
+    }
+    return out;
+}
+
+}
+
 bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* options, std::string& error)
 {
     if (asset.views.empty())
@@ -541,22 +662,11 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
     const bool hull = asset.combine == ReliefAsset::Combine::Intersection;
     // Some part's culled side (ReliefMaterial::hidden): a hull looks through it.
     const bool someHidden = std::any_of(asset.materials.begin(), asset.materials.end(), [](const ReliefMaterial& m) { return m.hidden; });
-    if (hull)
-        for (const ReliefView& v : asset.views)
-            if (v.kind != ReliefProjection::Kind::Orthographic || v.heights.width() != asset.views[0].heights.width() ||
-                v.heights.height() != asset.views[0].heights.height() || v.colorWidth != asset.views[0].colorWidth ||
-                v.colorHeight != asset.views[0].colorHeight || v.normals.empty() != asset.views[0].normals.empty() ||
-                v.colorRGBA.empty() != asset.views[0].colorRGBA.empty() ||
-                v.surface.size() != std::size_t(normalWidth(v)) * normalHeight(v) || normalWidth(v) != normalWidth(asset.views[0]) ||
-                normalHeight(v) != normalHeight(asset.views[0]) || v.vertexColorIndex.empty() != asset.views[0].vertexColorIndex.empty() ||
-                v.materialIndex.empty() != asset.views[0].materialIndex.empty() || v.carve.empty() != asset.views[0].carve.empty() ||
-                (!v.carve.empty() && v.carve.size() != v.heights.size()) || v.cover.empty() != asset.views[0].cover.empty() ||
-                (!v.cover.empty() && (v.cover.size() != v.heights.size() || v.carve.empty())))
-            {
-                error =
-                    "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
-                return false;
-            }
+    if (hull && !hullViewsAgree(asset))
+    {
+        error = "osgRelief::ReliefImposter: a depth hull's views must be orthographic, of one size, with the same parts and a surface each";
+        return false;
+    }
     const std::size_t hullViews = asset.ownViewCount();
     if (hull && hullViews > 18)
     {
@@ -636,110 +746,24 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         box->setDrawCallback(new DrawIfLinked(_shaderFailures));
         geode->addDrawable(box.get());
         osg::StateSet* ss = geode->getOrCreateStateSet();
-        const int W = first.heights.width(), H = first.heights.height();
-        std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces, carves, covers;
-        std::vector<float> carveSteps; // each carved view's carve step (relief.frag's osgRelief_carveStep)
-        osg::ref_ptr<osg::Uniform> rows = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelRow", detail::kPyramidLevelCap);
-        int levels = 1;
-        // Vertex colours in any view: every view's vertex-colour layer is RGBA8.
-        const bool perVertexColor =
-            std::any_of(group.begin(), group.end(), [&](std::size_t k) { return !_asset->views[k].vertexColorIndex.empty(); });
-        for (std::size_t k : group)
-        {
-            const ReliefView& view = _asset->views[k];
-            // The heights as drawn: 16-bit, rounded up as the file stores them; the pyramid is
-            // built from these, so that its maxima bound exactly what the rays meet.
-            const std::vector<std::uint16_t> h16 = unorm16(view.heights.data(), true);
-            heights.push_back(unorm16Image(W, H, h16));
-            // (Data a view does not have costs one texel.)
-            radii.push_back(view.radius.empty() ? floatImage(1, 1, {}) : floatImage(W, H, packedRadius(view)));
-            // Maxmip: the pyramid's levels 1 up stacked in one column (the same layout for every
-            // view of one size); level 0, the max of each cell's four corners, is read from the
-            // heights themselves (relief.frag's pyramidMax), which saves two thirds of the atlas.
-            Heightfield drawn(W, H);
-            for (std::size_t t = 0; t < h16.size(); ++t) drawn.data()[t] = float(h16[t]) / 65535.0f;
-            const MinMaxPyramid pyramid(drawn);
-            const int used = std::min(pyramid.levels(), detail::kPyramidLevelCap);
-            const int width = used > 1 ? pyramid.nodesX(1) : 1;
-            int column = 0;
-            std::vector<int> y0(static_cast<std::size_t>(used), 0);
-            for (int l = 1; l < used; column += pyramid.nodesY(l), ++l) y0[std::size_t(l)] = column;
-            const int height = std::max(1, column);
-            for (int l = 0; l < used; ++l) rows->setElement(unsigned(l), y0[std::size_t(l)]);
-            std::vector<std::uint16_t> atlas(std::size_t(width) * height, 0);
-            for (int l = 1; l < used; ++l)
-                for (int j = 0; j < pyramid.nodesY(l); ++j)
-                    for (int i = 0; i < pyramid.nodesX(l); ++i)
-                        atlas[std::size_t(j + y0[std::size_t(l)]) * width + i] = std::uint16_t(std::lround(double(pyramid.maxAt(l, i, j)) * 65535.0));
-            pyramids.push_back(unorm16Image(width, height, atlas));
-            levels = used;
-            normals.push_back(normalImage(view));
-            colors.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.colorRGBA, 204));
-            if (!view.vertexColorIndex.empty()) vcolors.push_back(rgbaImage(view.colorWidth, view.colorHeight, view.vertexColorIndex, 0));
-            else if (!view.materialIndex.empty() && view.materialIndex.size() * 4 == view.colorRGBA.size() && perVertexColor)
-            {
-                // Material indices beside views with vertex colours: white vertex colour
-                // (premultiplied by the colour's coverage), the index in alpha, as theirs.
-                std::vector<std::uint8_t> expanded(view.colorRGBA.size());
-                for (std::size_t t = 0; t < view.materialIndex.size(); ++t)
-                {
-                    for (int k = 0; k < 3; ++k) expanded[4 * t + k] = view.colorRGBA[4 * t + 3];
-                    expanded[4 * t + 3] = view.materialIndex[t];
-                }
-                vcolors.push_back(rgbaImage(view.colorWidth, view.colorHeight, expanded, 0));
-            }
-            else if (!view.materialIndex.empty() && view.materialIndex.size() * 4 == view.colorRGBA.size())
-            {
-                // Material indices alone: R8, fetched at their texel (a quarter of RGBA8 and no
-                // mipmaps; the shader reads red where there is no per-vertex colour).
-                osg::ref_ptr<osg::Image> image = new osg::Image;
-                image->allocateImage(view.colorWidth, view.colorHeight, 1, GL_RED, GL_UNSIGNED_BYTE);
-                image->setInternalTextureFormat(GL_R8);
-                std::copy(view.materialIndex.begin(), view.materialIndex.end(), image->data());
-                vcolors.push_back(image);
-            }
-            else vcolors.push_back(rgbaImage(1, 1, {}, 0));
-            if (hull) surfaces.push_back(unorm16Image(normalWidth(view), normalHeight(view), unorm16(view.surface, false)));
-            if (hull && !view.carve.empty())
-            {
-                // The carve: R8 as stored, fetched at its texel.
-                osg::ref_ptr<osg::Image> image = new osg::Image;
-                image->allocateImage(W, H, 1, GL_RED, GL_UNSIGNED_BYTE);
-                image->setInternalTextureFormat(GL_R8);
-                std::copy(view.carve.begin(), view.carve.end(), image->data());
-                carves.push_back(image);
-                carveSteps.push_back(float(detail::carveStep(view.projection(), W)));
-            }
-            if (hull && !view.cover.empty())
-            {
-                // The cover: each texel's 16 bits as RG8 (low byte red), fetched at its texel.
-                osg::ref_ptr<osg::Image> image = new osg::Image;
-                image->allocateImage(W, H, 1, GL_RG, GL_UNSIGNED_BYTE);
-                image->setInternalTextureFormat(GL_RG8);
-                for (std::size_t t = 0; t < view.cover.size(); ++t)
-                {
-                    image->data()[2 * t] = std::uint8_t(view.cover[t] & 0xffu);
-                    image->data()[2 * t + 1] = std::uint8_t(view.cover[t] >> 8);
-                }
-                covers.push_back(image);
-            }
-        }
-        ss->setTextureAttribute(0, layered(heights, false, false).get());
+        ViewLayers layers = viewLayers(*_asset, group, hull);
+        const bool perVertexColor = layers.perVertexColor;
+        ss->setTextureAttribute(0, layered(layers.heights, false, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_height", 0));
-        ss->setTextureAttribute(1, layered(radii, false, false).get());
+        ss->setTextureAttribute(1, layered(layers.radii, false, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_radius", 1));
-        ss->setTextureAttribute(2, layered(pyramids, false, false).get());
+        ss->setTextureAttribute(2, layered(layers.pyramids, false, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_pyramid", 2));
-        ss->addUniform(rows.get());
-        ss->addUniform(new osg::Uniform("osgRelief_levels", levels));
-        ss->setTextureAttribute(3, layered(normals, true, false).get());
+        ss->addUniform(layers.rows.get());
+        ss->addUniform(new osg::Uniform("osgRelief_levels", layers.levels));
+        ss->setTextureAttribute(3, layered(layers.normals, true, false).get());
         ss->addUniform(new osg::Uniform("osgRelief_normals", 3));
         if (!first.normals.empty()) ss->setDefine("OSGRELIEF_NORMALS");
         // Colour is mipmapped (generated by GL): distant imposters average their colour instead
         // of aliasing. RGB is premultiplied by coverage (alpha), so averaging mixes only covered texels.
-        ss->setTextureAttribute(4, layered(colors, true, true).get());
+        ss->setTextureAttribute(4, layered(layers.colors, true, true).get());
         ss->addUniform(new osg::Uniform("osgRelief_color", 4));
-        ss->setTextureAttribute(5, layered(vcolors, perVertexColor, perVertexColor && vcolors[0]->s() > 1).get());
+        ss->setTextureAttribute(5, layered(layers.vcolors, perVertexColor, perVertexColor && layers.vcolors[0]->s() > 1).get());
         ss->addUniform(new osg::Uniform("osgRelief_vcolor", 5));
         if (!first.colorRGBA.empty()) ss->setDefine("OSGRELIEF_COLOR");
         if (!first.colorRGBA.empty() && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_MATERIALS");
@@ -752,7 +776,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         ss->addUniform(new osg::Uniform("osgRelief_toLocal", detail::toOsgf(glm::inverse(v.worldToNormalized))));
         if (hull)
         {
-            ss->setTextureAttribute(6, layered(surfaces, false, false).get());
+            ss->setTextureAttribute(6, layered(layers.surfaces, false, false).get());
             ss->addUniform(new osg::Uniform("osgRelief_surface", 6));
             ss->setDefine("OSGRELIEF_HULL", std::to_string(hullViews));
             // The see-through views follow the hull's in every array and layer (doc/design.md,
@@ -761,18 +785,18 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             // ... of which those that look away from a ray cast the hull's own where the mesh culls
             // faces (relief.frag, castLayer).
             if (_asset->seeThrough && someHidden) ss->setDefine("OSGRELIEF_SEE_THROUGH_CULLED");
-            if (!carves.empty())
+            if (!layers.carves.empty())
             {
-                ss->setTextureAttribute(8, layered(carves, false, false).get());
+                ss->setTextureAttribute(8, layered(layers.carves, false, false).get());
                 ss->addUniform(new osg::Uniform("osgRelief_carve", 8));
                 ss->setDefine("OSGRELIEF_CARVE");
-                osg::ref_ptr<osg::Uniform> steps = new osg::Uniform(osg::Uniform::FLOAT, "osgRelief_carveStep", int(carveSteps.size()));
-                for (std::size_t q = 0; q < carveSteps.size(); ++q) steps->setElement(unsigned(q), carveSteps[q]);
+                osg::ref_ptr<osg::Uniform> steps = new osg::Uniform(osg::Uniform::FLOAT, "osgRelief_carveStep", int(layers.carveSteps.size()));
+                for (std::size_t q = 0; q < layers.carveSteps.size(); ++q) steps->setElement(unsigned(q), layers.carveSteps[q]);
                 ss->addUniform(steps.get());
             }
-            if (!covers.empty())
+            if (!layers.covers.empty())
             {
-                ss->setTextureAttribute(9, layered(covers, false, false).get());
+                ss->setTextureAttribute(9, layered(layers.covers, false, false).get());
                 ss->addUniform(new osg::Uniform("osgRelief_cover", 9));
                 ss->setDefine("OSGRELIEF_COVER");
             }
