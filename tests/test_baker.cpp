@@ -434,6 +434,48 @@ TEST(Baker, TheDefaultResolutionFollowsTheSwitchSize)
     EXPECT_NE(error.find("switchDiameter -1"), std::string::npos) << error;
 }
 
+// The bake's own measure (auto's choice, the verdict) renders at the switch size, within [32, 400]
+// pixels, unless one is given: the verdict names the size it measured at; a bad size is refused
+// by name.
+TEST(Baker, TheMeasureRendersAtTheSwitchSize)
+{
+    BakeOptions o;
+    EXPECT_EQ(o.measureDiameter, 0);
+    EXPECT_EQ(o.measureDiameterUsed(), 200);
+    o.switchDiameter = 90.0;
+    EXPECT_EQ(o.measureDiameterUsed(), 90);
+    o.switchDiameter = 5000.0;
+    EXPECT_EQ(o.measureDiameterUsed(), 400);
+    o.switchDiameter = 3.0;
+    EXPECT_EQ(o.measureDiameterUsed(), 32);
+    o.measureDiameter = 64;
+    EXPECT_EQ(o.measureDiameterUsed(), 64);
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    Mesh box;
+    box.box({0, 0, 0}, {1, 1, 1});
+    o = BakeOptions();
+    o.layout = BakeLayout::Box;
+    o.depthResolution = 32;
+    o.colorResolution = 16;
+    for (const auto& [diameter, text] : {std::pair<double, const char*>{120.0, "120 px"}, {200.0, "200 px"}})
+    {
+        o.switchDiameter = diameter;
+        ReliefAsset asset;
+        BakeReport report;
+        std::string error;
+        ASSERT_TRUE(ReliefBaker(ctx.get()).bake(box.node().get(), o, asset, report, error)) << error;
+        EXPECT_NE(report.verdict.find(text), std::string::npos) << report.verdict;
+    }
+    EXPECT_NE(bakeOptionsKey(o), [&] { BakeOptions b = o; b.measureDiameter = 64; return bakeOptionsKey(b); }());
+    o.measureDiameter = 4;
+    ReliefAsset asset;
+    BakeReport report;
+    std::string error;
+    EXPECT_FALSE(ReliefBaker(ctx.get()).bake(box.node().get(), o, asset, report, error));
+    EXPECT_NE(error.find("measureDiameter 4"), std::string::npos) << error;
+}
+
 TEST(Baker, Box6FitsTheSixFrustaToTheBoundingBox)
 {
     std::string error;

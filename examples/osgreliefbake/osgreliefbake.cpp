@@ -106,6 +106,10 @@ int main(int argc, char** argv)
     cl.flag("--quantize8", "store heights and normals in 8 bits (default: heights 16, normals 8)", [&] { write.quantize8 = true; });
     cl.flag("--float32", "store heights and normals as 32-bit floats", [&] { write.float32 = true; });
     cl.flag("--no-measure", "do not render the bake against the mesh for a verdict (auto always does)", [&] { options.measure = false; });
+    cl.value("--measure-size", "<PX>", "pixels across the bounding sphere in the renders that measure the bake against the mesh (default: the --switch-size, within 32..400)",
+             [&](const std::string& v) { options.measureDiameter = CommandLine::integer("--measure-size", v, 8, 4096); });
+    cl.value("--measure-samples", "<S>", "S x S samples per pixel in those renders (default 2)",
+             [&](const std::string& v) { options.measureSupersample = CommandLine::integer("--measure-samples", v, 1, 8); });
     cl.flag("--strict", "fail (exit 3, nothing written) when the verdict is poor: worst direction over 2% coverage mismatch or under 25 dB",
             [&] { options.strict = true; });
     cl.value("--threads", "<N>", "threads for the CPU precompute (default: all)",

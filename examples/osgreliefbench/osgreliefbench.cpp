@@ -977,6 +977,10 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
     cl.value("--color-res", "<N>", "--fidelity: colour texels per side instead of the default",
              integer("--color-res", 1, 8192, opt.fid.bake.colorResolution));
     cl.value("--method", "<M>", "--fidelity: the imposter's method instead of the default", text(opt.fid.method));
+    cl.value("--measure-size", "<PX>", "--fidelity: the bake's own measure (auto's choice, the verdict) at PX pixels across instead of the switch size (200)",
+             integer("--measure-size", 8, 4096, opt.fid.bake.measureDiameter));
+    cl.value("--measure-samples", "<S>", "--fidelity: the bake's own measure with S x S samples instead of 2",
+             integer("--measure-samples", 1, 8, opt.fid.bake.measureSupersample));
     cl.value("--pictures", "<DIR>", "--fidelity: per model, its worst direction: mesh | imposter | difference x4", text(opt.fid.pictures));
     cl.value("--assets", "<DIR>", "--fidelity: reuse the bakes kept in DIR (keyed by the mesh and every bake option), bake and keep the rest there",
              text(opt.fid.assets));

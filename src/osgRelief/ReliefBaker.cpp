@@ -77,7 +77,7 @@ std::string bakeOptionsKey(const BakeOptions& b)
         k << " " << f.apexDistance << " " << f.height;
     }
     // The measure decides what auto keeps, and the byte budget too.
-    k << " measure " << b.measure << " " << b.measureDiameter << " " << b.measureSupersample << " budget " << b.byteBudget;
+    k << " measure " << b.measure << " " << b.measureDiameterUsed() << " " << b.measureSupersample << " budget " << b.byteBudget;
     k << " osgRelief " << osgReliefGetVersion() << " bake " << kBakeRevision << " asset " << kReliefAssetVersion;
     return k.str();
 }
@@ -1212,7 +1212,7 @@ bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asse
     osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
     if (!imposter->setAsset(asset, error)) return false;
     FidelityOptions fo;
-    fo.diameter = o.measureDiameter;
+    fo.diameter = o.measureDiameterUsed();
     fo.supersample = o.measureSupersample;
     fo.depth = false;
     osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx, fo);
@@ -1236,7 +1236,7 @@ double score(const FidelitySummary& s)
 std::string figures(const FidelitySummary& s, const BakeOptions& o)
 {
     std::ostringstream t;
-    t << s.text() << " (" << s.directions.size() << " directions, " << o.measureDiameter << " px, " << o.measureSupersample << "x"
+    t << s.text() << " (" << s.directions.size() << " directions, " << o.measureDiameterUsed() << " px, " << o.measureSupersample << "x"
       << o.measureSupersample << " samples)";
     return t.str();
 }
@@ -1270,8 +1270,8 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& options, ReliefAsset&
     if (o.colorResolution < 0 || o.colorResolution > 8192)
         return fail("colorResolution " + std::to_string(o.colorResolution) + " is out of range [0, 8192]");
     if (!(o.epsilon >= 0.0 && o.epsilon <= 1.0)) return fail("epsilon " + std::to_string(o.epsilon) + " is out of range [0, 1]");
-    if (o.measureDiameter < 8 || o.measureDiameter > 4096)
-        return fail("measureDiameter " + std::to_string(o.measureDiameter) + " is out of range [8, 4096]");
+    if (o.measureDiameter != 0 && (o.measureDiameter < 8 || o.measureDiameter > 4096))
+        return fail("measureDiameter " + std::to_string(o.measureDiameter) + " is out of range [8, 4096] (or 0: the switch size)");
     if (o.measureSupersample < 1 || o.measureSupersample > 8)
         return fail("measureSupersample " + std::to_string(o.measureSupersample) + " is out of range [1, 8]");
 
