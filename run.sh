@@ -135,10 +135,17 @@ case "$cmd" in
     # sanitizers by the other bake tests. So is the city bake's cache test (64 s here): the paged
     # city's test and the builder's bake and reuse the same cache code. malloc_context_size=8: shorter allocation
     # stacks in reports, a faster allocator (Mesa allocates a lot); CI's time limit counts.
+    refused='HeadlessContext.ForcedPlatformIsHonouredOrExplained|HeadlessContext.AContextBelowTheNeededVersionIsRefusedWithAReason'
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0:malloc_context_size=8 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E '^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase|ImageError.ImpostersMatchTheirMeshes|CityBake.BakesEachArchetypeOnceAndReusesTheCache)$' \
+      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E "^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase|ImageError.ImpostersMatchTheirMeshes|CityBake.BakesEachArchetypeOnceAndReusesTheCache|$refused)\$" \
         --output-on-failure -j "$JOBS" --repeat until-pass:2
+    # The two tests whose context Mesa refuses, without leak checking: Mesa 22.3.6-1+deb12u2's
+    # swrast driver leaks 128 bytes when it refuses a context, and the driver is unloaded before
+    # the leak check, so no suppression can name it. Memory errors are still checked.
+    ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:intercept_tls_get_addr=0:malloc_context_size=8 \
+      UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --test-dir "$SAN_DIR" -R "^($refused)\$" --output-on-failure
     # libFuzzer (clang) on the .relief and glTF readers, FUZZ_SECONDS each (default 30), from
     # the seed corpus those tests wrote and the past crashes in fuzz/regressions.
     PACKAGES=(clang libclang-rt-14-dev)
