@@ -485,6 +485,40 @@ TEST(ReliefLOD, OneSwitchSphereHoweverItWasBuilt)
     EXPECT_FLOAT_EQ(plain->getBound().radius(), plain->getChild(0)->getBound().radius());
 }
 
+// A geode that counts how often its bound is computed.
+struct CountingGeode : osg::Geode
+{
+    mutable int computed = 0;
+    osg::BoundingSphere computeBound() const override
+    {
+        ++computed;
+        return osg::Geode::computeBound();
+    }
+};
+
+TEST(ReliefLOD, ItsBoundSettlesTheChildrensBoundsSoNoCullThreadComputesThem)
+{
+    std::string error;
+    osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);
+    ASSERT_TRUE(ctx.valid()) << error;
+    osg::ref_ptr<ReliefLOD> l = bakedLod(ctx.get(), 100.0);
+    ASSERT_TRUE(l.valid());
+    auto* imposter = dynamic_cast<ReliefImposter*>(l->getChild(1));
+    ASSERT_NE(imposter, nullptr);
+    osg::ref_ptr<CountingGeode> mesh = new CountingGeode, inImposter = new CountingGeode;
+    mesh->addDrawable(new osg::ShapeDrawable(new osg::Sphere(osg::Vec3(), 1.0f)));
+    inImposter->addDrawable(new osg::ShapeDrawable(new osg::Sphere(osg::Vec3(), 1.0f)));
+    l->setChild(0, mesh.get());
+    imposter->addChild(inImposter.get());
+    l->getBound();
+    // The LOD's sphere is the imposter's baked box, yet both children's bounds were computed with it
+    // (before the fix the mesh's waited for the first cull, where two camera threads raced on it).
+    EXPECT_EQ(mesh->computed, 1);
+    EXPECT_EQ(inImposter->computed, 1);
+    EXPECT_FLOAT_EQ(l->getBound().radius(), imposter->getBound().radius());
+    EXPECT_EQ(mesh->computed, 1) << "computed once, then kept";
+}
+
 TEST(ReliefLOD, TheDefaultOptimizerKeepsWhatIsDrawnAndPicked)
 {
     std::string error;

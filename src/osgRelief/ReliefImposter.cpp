@@ -881,10 +881,13 @@ void ReliefImposter::traverse(osg::NodeVisitor& nv)
 
 osg::BoundingSphere ReliefImposter::computeBound() const
 {
-    if (!_asset) return osg::Group::computeBound();
+    // The children's union first, so that their bounds are settled here and not lazily by
+    // concurrent cull threads (see ReliefLOD::computeBound).
+    const osg::BoundingSphere all = osg::Group::computeBound();
+    if (!_asset) return all;
     const glm::dvec3 lo = _asset->boundsMin, hi = _asset->boundsMax;
     osg::BoundingBox box(osg::Vec3(float(lo.x), float(lo.y), float(lo.z)), osg::Vec3(float(hi.x), float(hi.y), float(hi.z)));
-    return box.valid() ? osg::BoundingSphere(box) : osg::Group::computeBound();
+    return box.valid() ? osg::BoundingSphere(box) : all;
 }
 
 void ReliefImposter::setCrossFade(float fraction)

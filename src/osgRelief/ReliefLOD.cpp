@@ -221,9 +221,13 @@ std::size_t detail::ReliefLODAccess::camerasRemembered(const ReliefLOD& lod)
 
 osg::BoundingSphere ReliefLOD::computeBound() const
 {
+    // The union first, as osg::Group: it settles every child's bound (the mesh's too) here, where
+    // bounds are computed, so that no cull thread computes a child's lazily while another camera's
+    // reads it (two views racing on a shared mesh's bound).
+    const osg::BoundingSphere all = osg::Group::computeBound();
     const ReliefImposter* relief = getNumChildren() > 1 ? dynamic_cast<const ReliefImposter*>(getChild(1)) : nullptr;
     if (relief && relief->getAsset()) return relief->getBound();
-    return osg::Group::computeBound();
+    return all;
 }
 
 void ReliefLOD::traverse(osg::NodeVisitor& nv)
