@@ -279,6 +279,40 @@ TEST(Fidelity, AMeshAgainstItselfIsExact)
     EXPECT_LT(d.medianPsnr, 30.0);
 }
 
+TEST(Fidelity, AReferenceShotOnceMeasuresCandidatesAsAFreshMeasureDoes)
+{
+    // The bake's own measure shoots the mesh once and compares every candidate with it.
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    FidelityOptions o;
+    o.diameter = 64;
+    o.supersample = 2;
+    osg::ref_ptr<osg::Node> candidates[2] = {geode(boxGeometry({0, 0, 0}, {2.2f, 1, 0.5f}, true).get()),
+                                             geode(boxGeometry({0.1f, 0, 0}, {2, 1.1f, 0.4f}, true).get())};
+    FidelitySummary fresh[2];
+    for (int k = 0; k < 2; ++k)
+    {
+        osg::ref_ptr<osg::Node> mesh = geode(boxGeometry({0, 0, 0}, {2, 1, 0.5f}, true).get());
+        fresh[k] = osg::ref_ptr<FidelityMeter>(new FidelityMeter(ctx.get(), o))->measure(mesh.get(), candidates[k].get());
+    }
+    osg::ref_ptr<osg::Node> mesh = geode(boxGeometry({0, 0, 0}, {2, 1, 0.5f}, true).get());
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    const FidelityReference reference = meter->shootReference(mesh.get());
+    ASSERT_EQ(reference.images.size(), 14u);
+    for (int k = 0; k < 2; ++k)
+    {
+        const FidelitySummary s = meter->measure(reference, candidates[k].get());
+        ASSERT_EQ(s.directions.size(), fresh[k].directions.size());
+        for (std::size_t d = 0; d < s.directions.size(); ++d)
+        {
+            EXPECT_EQ(s.directions[d].coverageMismatch, fresh[k].directions[d].coverageMismatch) << k << " " << d;
+            EXPECT_EQ(s.directions[d].psnr, fresh[k].directions[d].psnr) << k << " " << d;
+            EXPECT_EQ(s.directions[d].depthError, fresh[k].directions[d].depthError) << k << " " << d;
+        }
+        EXPECT_GT(s.worstCoverageMismatch, 0.02) << "the candidates differ from the mesh";
+    }
+}
+
 TEST(Fidelity, CoverageIsWhatAViewerSeesNotWhatWritesDepth)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();

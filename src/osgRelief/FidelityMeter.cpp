@@ -342,23 +342,56 @@ FidelityFigures FidelityMeter::compare(const FidelityImage& ref, const FidelityI
     return f;
 }
 
-FidelitySummary FidelityMeter::measure(osg::Node* reference, osg::Node* other, std::vector<std::pair<FidelityImage, FidelityImage>>* images)
+FidelityReference FidelityMeter::shootReference(osg::Node* reference)
 {
-    const osg::BoundingSphere bs = frame(reference);
-    const double diagonal = 2.0 * bs.radius();
+    FidelityReference r = shootAll(reference);
+    release(reference);
+    return r;
+}
+
+FidelityReference FidelityMeter::shootAll(osg::Node* reference)
+{
+    FidelityReference r;
+    r.sphere = frame(reference);
+    for (const osg::Vec3d& dir : _options.directions) r.images.push_back(shoot(reference, r.sphere, dir));
+    return r;
+}
+
+FidelitySummary FidelityMeter::compareAll(const FidelityReference& reference, osg::Node* other,
+                                          std::vector<std::pair<FidelityImage, FidelityImage>>* images)
+{
+    const double diagonal = 2.0 * reference.sphere.radius();
     FidelitySummary s;
     if (images) images->clear();
-    for (const osg::Vec3d& dir : _options.directions)
+    const std::size_t n = std::min(reference.images.size(), _options.directions.size());
+    for (std::size_t k = 0; k < n; ++k)
     {
-        FidelityImage a = shoot(reference, bs, dir), b = shoot(other, bs, dir);
-        FidelityFigures f = compare(a, b, diagonal);
+        const osg::Vec3d& dir = _options.directions[k];
+        FidelityImage b = shoot(other, reference.sphere, dir);
+        FidelityFigures f = compare(reference.images[k], b, diagonal);
         f.direction = dir;
         s.directions.push_back(f);
-        if (images) images->emplace_back(std::move(a), std::move(b));
+        if (images) images->emplace_back(reference.images[k], std::move(b));
     }
-    release(reference);
-    release(other);
     s.summarise();
+    return s;
+}
+
+FidelitySummary FidelityMeter::measure(const FidelityReference& reference, osg::Node* other,
+                                       std::vector<std::pair<FidelityImage, FidelityImage>>* images)
+{
+    FidelitySummary s = compareAll(reference, other, images);
+    release(other);
+    return s;
+}
+
+FidelitySummary FidelityMeter::measure(osg::Node* reference, osg::Node* other, std::vector<std::pair<FidelityImage, FidelityImage>>* images)
+{
+    // Released after both are drawn: a node released on a meter and then drawn by it again (the
+    // mesh against itself) crashed llvmpipe.
+    FidelitySummary s = compareAll(shootAll(reference), other, images);
+    release(other);
+    if (other != reference) release(reference);
     return s;
 }
 

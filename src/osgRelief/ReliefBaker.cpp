@@ -604,8 +604,22 @@ std::vector<glm::dvec3> meshSamples(const std::vector<glm::dvec3>& corners)
     return s;
 }
 
-bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out,
-                  std::string& error);
+// The bake's own measure (auto's choice, the diagonals', the verdict): one meter and the mesh's
+// images shot once per bake, each candidate rendered against them (an auto hull bake measures
+// five candidates; the mesh used to be drawn and the meter's viewers made for every one).
+class MeshMeasure
+{
+public:
+    MeshMeasure(HeadlessContext* ctx, osg::Node* mesh, const BakeOptions& o) : _ctx(ctx), _mesh(mesh), _o(o) {}
+    bool measure(const ReliefAsset& asset, FidelitySummary& out, std::string& error);
+
+private:
+    HeadlessContext* _ctx;
+    osg::Node* _mesh;
+    const BakeOptions& _o;
+    osg::ref_ptr<FidelityMeter> _meter;
+    FidelityReference _reference;
+};
 double score(const FidelitySummary& s);
 
 // Stage 1 of a bake: renders views of the prepared scene, heights (depth) and normals in one
@@ -830,6 +844,7 @@ struct BakeJob
     const std::vector<glm::dvec3>& corners;
     osg::BoundingBox bb;
     std::size_t dropped;
+    std::shared_ptr<MeshMeasure> meshMeasure; // (shared: the job is const, its measure keeps the mesh's images)
 
     void progress(const std::string& stage, double f) const
     {
@@ -1169,6 +1184,7 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
     int best = -1;
     std::string scores;
     const BakeReport before = report; // each candidate's report from here (the best replaces `report`)
+    double familiesSeconds = 0.0;     // measuring all four (the report counts them all)
     for (int f = 0; f < 4; ++f)
     {
         std::vector<PlannedView> p(plan.begin(), plan.begin() + 6);
@@ -1186,9 +1202,11 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
         if (!assemble(BakeLayout::Hull, p, std::move(r), std::move(b), scene, candidate, candidateReport, error)) return false;
         progress(std::string("measure diagonals ") + about[f], 0.8 + 0.03 * f);
         const auto start = Clock::now();
-        if (!measureAsset(context, node, candidate, o, candidateReport.fidelity, error)) return false;
+        if (!meshMeasure->measure(candidate, candidateReport.fidelity, error)) return false;
         candidateReport.measured = true;
-        candidateReport.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+        const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+        candidateReport.measureSeconds += seconds;
+        familiesSeconds += seconds;
         const double sc = score(candidateReport.fidelity);
         std::ostringstream t;
         t << std::fixed << std::setprecision(1) << (f ? ", " : "") << about[f] << " " << sc;
@@ -1201,22 +1219,26 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
             report = std::move(candidateReport);
         }
     }
+    report.measureSeconds = before.measureSeconds + familiesSeconds;
     report.leftOut.push_back(std::string("diagonal views but those ") + about[best] +
                              ": the hull with them renders closest to the mesh (score: the mean PSNR over the 14 directions less twice the mean coverage mismatch in percent; " + scores + ")");
     return true;
 }
 
-bool measureAsset(HeadlessContext* ctx, osg::Node* mesh, const ReliefAsset& asset, const BakeOptions& o, FidelitySummary& out,
-                  std::string& error)
+bool MeshMeasure::measure(const ReliefAsset& asset, FidelitySummary& out, std::string& error)
 {
     osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
     if (!imposter->setAsset(asset, error)) return false;
-    FidelityOptions fo;
-    fo.diameter = o.measureDiameterUsed();
-    fo.supersample = o.measureSupersample;
-    fo.depth = false;
-    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx, fo);
-    out = meter->measure(mesh, imposter.get());
+    if (!_meter)
+    {
+        FidelityOptions fo;
+        fo.diameter = _o.measureDiameterUsed();
+        fo.supersample = _o.measureSupersample;
+        fo.depth = false;
+        _meter = new FidelityMeter(_ctx, fo);
+        _reference = _meter->shootReference(_mesh);
+    }
+    out = _meter->measure(_reference, imposter.get());
     return true;
 }
 
@@ -1296,7 +1318,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& options, ReliefAsset&
         return fail(dropped ? "all " + std::to_string(dropped) + " triangles have NaN or infinite vertices" : "the node has no triangles");
     osg::BoundingBox bb;
     for (const glm::dvec3& v : corners) bb.expandBy(detail::toOsg(v));
-    const BakeJob job{_context.get(), node, o, corners, bb, dropped};
+    const BakeJob job{_context.get(), node, o, corners, bb, dropped, std::make_shared<MeshMeasure>(_context.get(), node, o)};
 
     report = BakeReport();
     report.renderer = _context->description();
@@ -1311,7 +1333,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& options, ReliefAsset&
         {
             job.progress("measure against the mesh", 0.9);
             const auto start = Clock::now();
-            if (!measureAsset(_context.get(), node, asset, o, report.fidelity, error)) return fail(error);
+            if (!job.meshMeasure->measure(asset, report.fidelity, error)) return fail(error);
             report.measured = true;
             report.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
         }
@@ -1343,7 +1365,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& options, ReliefAsset&
             {
                 job.progress(std::string("measure ") + bakeLayoutName(l), 0.9);
                 const auto start = Clock::now();
-                if (!measureAsset(_context.get(), node, c.asset, o, c.report.fidelity, e)) return fail(e);
+                if (!job.meshMeasure->measure(c.asset, c.report.fidelity, e)) return fail(e);
                 c.report.measured = true;
                 c.report.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
             }
