@@ -79,12 +79,14 @@ struct Plane
     double at(double x, double y) const { return gx * x + gy * y; }
 };
 
-// Bounds of the residual surface over a rectangle of texel coordinates. A bilinear patch minus
-// a plane is still bilinear, hence linear along each axis: over a sub-rectangle of one cell its
-// extremes are at the sub-rectangle's corners. Small regions get exact bounds that way, large
-// ones the pyramid's (looser) ones.
-void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane& plane, double x0, double x1,
-                 double y0, double y1, double& lo, double& hi)
+// Bounds of the residual surface over a rectangle of texel coordinates, for each of N planes
+// (the flat one and a block's own slope share their regions: one pass over the heights serves
+// both). A bilinear patch minus a plane is still bilinear, hence linear along each axis: over a
+// sub-rectangle of one cell its extremes are at the sub-rectangle's corners. Small regions get
+// exact bounds that way, large ones the pyramid's (looser) ones.
+template <int N>
+void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane (&plane)[N], double x0, double x1,
+                 double y0, double y1, double (&lo)[N], double (&hi)[N])
 {
     x0 = std::clamp(x0, -1.0, double(f.width()));
     x1 = std::clamp(x1, -1.0, double(f.width()));
@@ -96,13 +98,19 @@ void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane& pl
     {
         float l, h;
         pyr.bound(x0, x1, y0, y1, l, h);
-        const double p0 = plane.at(x0, y0), p1 = plane.at(x1, y0), p2 = plane.at(x0, y1), p3 = plane.at(x1, y1);
-        lo = l - std::max({p0, p1, p2, p3});
-        hi = h - std::min({p0, p1, p2, p3});
+        for (int n = 0; n < N; ++n)
+        {
+            const double p0 = plane[n].at(x0, y0), p1 = plane[n].at(x1, y0), p2 = plane[n].at(x0, y1), p3 = plane[n].at(x1, y1);
+            lo[n] = l - std::max({p0, p1, p2, p3});
+            hi[n] = h - std::min({p0, p1, p2, p3});
+        }
         return;
     }
-    lo = 2.0;
-    hi = -1.0;
+    for (int n = 0; n < N; ++n)
+    {
+        lo[n] = 2.0;
+        hi[n] = -1.0;
+    }
     if (x0 == std::floor(x0) && x1 == std::floor(x1))
     {
         // Whole cells across (the walks' stretches are whole texels): neighbouring cells share
@@ -116,14 +124,24 @@ void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane& pl
             const double Y0 = cy + ay, Y1 = cy + by;
             const float* row0 = data + std::size_t(std::clamp(cy, 0, H - 1)) * W;
             const float* row1 = data + std::size_t(std::clamp(cy + 1, 0, H - 1)) * W;
-            const double p0 = plane.gy * Y0, p1 = plane.gy * Y1;
+            double p0[N], p1[N];
+            for (int n = 0; n < N; ++n)
+            {
+                p0[n] = plane[n].gy * Y0;
+                p1[n] = plane[n].gy * Y1;
+            }
             for (int x = cx0; x <= last; ++x)
             {
                 const int xc = std::clamp(x, 0, W - 1);
-                const double h0 = row0[xc], d = row1[xc] - h0, px = plane.gx * x;
-                const double v0 = h0 + d * ay - (px + p0), v1 = h0 + d * by - (px + p1);
-                lo = std::min(std::min(lo, v0), v1);
-                hi = std::max(std::max(hi, v0), v1);
+                const double h0 = row0[xc], d = row1[xc] - h0;
+                const double s0 = h0 + d * ay, s1 = h0 + d * by;
+                for (int n = 0; n < N; ++n)
+                {
+                    const double px = plane[n].gx * x;
+                    const double v0 = s0 - (px + p0[n]), v1 = s1 - (px + p1[n]);
+                    lo[n] = std::min(std::min(lo[n], v0), v1);
+                    hi[n] = std::max(std::max(hi[n], v0), v1);
+                }
             }
         }
         return;
@@ -139,12 +157,13 @@ void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane& pl
             const double e0 = h00 + (h10 - h00) * ax, e1 = h00 + (h10 - h00) * bx;
             const double f0 = h01 + (h11 - h01) * ax, f1 = h01 + (h11 - h01) * bx;
             const double X0 = cx + ax, X1 = cx + bx, Y0 = cy + ay, Y1 = cy + by;
-            for (double v : {e0 + (f0 - e0) * ay - plane.at(X0, Y0), e0 + (f0 - e0) * by - plane.at(X0, Y1),
-                             e1 + (f1 - e1) * ay - plane.at(X1, Y0), e1 + (f1 - e1) * by - plane.at(X1, Y1)})
-            {
-                lo = std::min(lo, v);
-                hi = std::max(hi, v);
-            }
+            for (int n = 0; n < N; ++n)
+                for (double v : {e0 + (f0 - e0) * ay - plane[n].at(X0, Y0), e0 + (f0 - e0) * by - plane[n].at(X0, Y1),
+                                 e1 + (f1 - e1) * ay - plane[n].at(X1, Y0), e1 + (f1 - e1) * by - plane[n].at(X1, Y1)})
+                {
+                    lo[n] = std::min(lo[n], v);
+                    hi[n] = std::max(hi[n], v);
+                }
         }
 }
 
@@ -175,44 +194,75 @@ struct Walk
     Bin bins[kMaxBins];
 };
 
-// x-major radius valid for every texel of the block [i0, i1] x [j0, j1]: the rays start anywhere
-// on those texels' centreline segments, so each bin's region spans the whole block. All wedges
-// walk in lockstep, bin by bin, so the first violation anywhere ends the work.
-int radiusXMajor(const Heightfield& f, const MinMaxPyramid& pyr, const Plane& plane, int i0, int i1, int j0,
-                 int j1, double eps, int maxRadius, int wedges)
+// x-major radius valid for every texel of the block [i0, i1] x [j0, j1] against each of N
+// reference planes (each radius valid on its own): the rays start anywhere on those texels'
+// centreline segments, so each bin's region spans the whole block. All wedges walk in lockstep,
+// bin by bin, so a plane's first violation anywhere ends its work; the bins' regions are the
+// same for every plane, bounded in one pass.
+template <int N>
+void radiusXMajor(const Heightfield& f, const MinMaxPyramid& pyr, const Plane (&plane)[N], int i0, int i1, int j0,
+                  int j1, double eps, int maxRadius, int wedges, int (&radius)[N])
 {
-    const double P = lowestStart(f, plane, i0, i1, j0, j1);
-    Walk walks[2 * 64];
-    const int nWalks = 2 * wedges;
-    for (int w = 0; w < nWalks; ++w)
+    double P[N];
+    bool open[N];
+    int stillOpen = N;
+    for (int n = 0; n < N; ++n)
     {
-        const int k = w / 2;
-        walks[w].dir = w % 2 == 0 ? 1 : -1;
-        walks[w].mLo = -1.0 + 2.0 * k / wedges;
-        walks[w].mHi = -1.0 + 2.0 * (k + 1) / wedges;
+        P[n] = lowestStart(f, plane[n], i0, i1, j0, j1);
+        open[n] = true;
+        radius[n] = maxRadius;
     }
-    for (int sLo = 0, bin = 0; sLo < maxRadius; ++bin)
-    {
-        const int sHi = std::min(sLo + binLength(sLo), maxRadius);
+    Walk walks[N][2 * 64];
+    const int nWalks = 2 * wedges;
+    for (int n = 0; n < N; ++n)
         for (int w = 0; w < nWalks; ++w)
         {
-            Walk& wk = walks[w];
-            const double x0 = wk.dir > 0 ? i0 + sLo : i0 - sHi, x1 = wk.dir > 0 ? i1 + sHi : i1 - sLo;
-            const double y0 = j0 - 0.5 + std::min(wk.mLo * sLo, wk.mLo * sHi);
-            const double y1 = j1 + 0.5 + std::max(wk.mHi * sLo, wk.mHi * sHi);
-            double lo, hi;
+            const int k = w / 2;
+            walks[n][w].dir = w % 2 == 0 ? 1 : -1;
+            walks[n][w].mLo = -1.0 + 2.0 * k / wedges;
+            walks[n][w].mHi = -1.0 + 2.0 * (k + 1) / wedges;
+        }
+    for (int sLo = 0, bin = 0; sLo < maxRadius && stillOpen > 0; ++bin)
+    {
+        const int sHi = std::min(sLo + binLength(sLo), maxRadius);
+        for (int w = 0; w < nWalks && stillOpen > 0; ++w)
+        {
+            const Walk& shape = walks[0][w];
+            const double x0 = shape.dir > 0 ? i0 + sLo : i0 - sHi, x1 = shape.dir > 0 ? i1 + sHi : i1 - sLo;
+            const double y0 = j0 - 0.5 + std::min(shape.mLo * sLo, shape.mLo * sHi);
+            const double y1 = j1 + 0.5 + std::max(shape.mHi * sLo, shape.mHi * sHi);
+            double lo[N], hi[N];
             regionBound(f, pyr, plane, x0, x1, y0, y1, lo, hi);
-            const double B = lo;
-            wk.bins[bin] = Bin{hi - eps, double(sLo), double(sHi)};
-            wk.count = bin + 1;
-            wk.maxA = std::max(wk.maxA, wk.bins[bin].A);
-            if (wk.maxA > std::min(P, B))
-                for (int a = 0; a <= bin; ++a)
-                    if (violates(wk.bins[a], B, sLo, sHi, P, a == bin)) return sLo;
+            for (int n = 0; n < N; ++n)
+            {
+                if (!open[n]) continue;
+                Walk& wk = walks[n][w];
+                const double B = lo[n];
+                wk.bins[bin] = Bin{hi[n] - eps, double(sLo), double(sHi)};
+                wk.count = bin + 1;
+                wk.maxA = std::max(wk.maxA, wk.bins[bin].A);
+                if (wk.maxA > std::min(P[n], B))
+                    for (int a = 0; a <= bin; ++a)
+                        if (violates(wk.bins[a], B, sLo, sHi, P[n], a == bin))
+                        {
+                            radius[n] = sLo;
+                            open[n] = false;
+                            --stillOpen;
+                            break;
+                        }
+            }
         }
         sLo = sHi;
     }
-    return maxRadius;
+}
+
+int radiusXMajor(const Heightfield& f, const MinMaxPyramid& pyr, const Plane& plane, int i0, int i1, int j0, int j1, double eps,
+                 int maxRadius, int wedges)
+{
+    const Plane planes[1] = {plane};
+    int r[1];
+    radiusXMajor(f, pyr, planes, i0, i1, j0, j1, eps, maxRadius, wedges, r);
+    return r[0];
 }
 
 // x-major radii of every texel of f, into out (row-major, f's size). Blocks of up to 32 x 32
@@ -228,12 +278,22 @@ void computeXMajor(const Heightfield& f, const SafetyRadiusParams& params, std::
     constexpr int kTop = 32;
     // The block's radius at epsilon (flat and own-slope references; both valid, keep the larger).
     auto blockRadius = [&](int i0, int i1, int j0, int j1, int flatAtEpsilon) {
-        int r = flatAtEpsilon >= 0 ? flatAtEpsilon
-                                   : radiusXMajor(f, pyr, Plane(), i0, i1, j0, j1, params.epsilon, params.maxRadius, params.wedges);
         const int jc = (j0 + j1) / 2, ic = (i0 + i1) / 2;
         const Plane slope{(f.clampedAt(i1 + 1, jc) - f.clampedAt(i0 - 1, jc)) / (i1 - i0 + 2.0),
                           (f.clampedAt(ic, j1 + 1) - f.clampedAt(ic, j0 - 1)) / (j1 - j0 + 2.0)};
-        if (r < params.maxRadius && (slope.gx != 0.0 || slope.gy != 0.0))
+        const bool sloped = slope.gx != 0.0 || slope.gy != 0.0;
+        if (flatAtEpsilon < 0 && sloped)
+        {
+            // Both references in one walk (the same regions); the slope's counts only where the
+            // flat one stops short of the largest radius, as it did when walked on its own.
+            const Plane both[2] = {Plane(), slope};
+            int r[2];
+            radiusXMajor(f, pyr, both, i0, i1, j0, j1, params.epsilon, params.maxRadius, params.wedges, r);
+            return r[0] < params.maxRadius ? std::max(r[0], r[1]) : r[0];
+        }
+        int r = flatAtEpsilon >= 0 ? flatAtEpsilon
+                                   : radiusXMajor(f, pyr, Plane(), i0, i1, j0, j1, params.epsilon, params.maxRadius, params.wedges);
+        if (r < params.maxRadius && sloped)
             r = std::max(r, radiusXMajor(f, pyr, slope, i0, i1, j0, j1, params.epsilon, params.maxRadius, params.wedges));
         return r;
     };
