@@ -81,12 +81,12 @@ struct Plane
 
 // Bounds of the residual surface over a rectangle of texel coordinates, for each of N planes
 // (the flat one and a block's own slope share their regions: one pass over the heights serves
-// both). A bilinear patch minus a plane is still bilinear, hence linear along each axis: over a
+// both; `active`: the planes still walked, the others' bounds are not wanted). A bilinear patch minus a plane is still bilinear, hence linear along each axis: over a
 // sub-rectangle of one cell its extremes are at the sub-rectangle's corners. Small regions get
 // exact bounds that way, large ones the pyramid's (looser) ones.
 template <int N>
-void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane (&plane)[N], double x0, double x1,
-                 double y0, double y1, double (&lo)[N], double (&hi)[N])
+void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane (&plane)[N], const bool (&active)[N], double x0,
+                 double x1, double y0, double y1, double (&lo)[N], double (&hi)[N])
 {
     x0 = std::clamp(x0, -1.0, double(f.width()));
     x1 = std::clamp(x1, -1.0, double(f.width()));
@@ -137,6 +137,7 @@ void regionBound(const Heightfield& f, const MinMaxPyramid& pyr, const Plane (&p
                 const double s0 = h0 + d * ay, s1 = h0 + d * by;
                 for (int n = 0; n < N; ++n)
                 {
+                    if (!active[n]) continue;
                     const double px = plane[n].gx * x;
                     const double v0 = s0 - (px + p0[n]), v1 = s1 - (px + p1[n]);
                     lo[n] = std::min(std::min(lo[n], v0), v1);
@@ -232,7 +233,7 @@ void radiusXMajor(const Heightfield& f, const MinMaxPyramid& pyr, const Plane (&
             const double y0 = j0 - 0.5 + std::min(shape.mLo * sLo, shape.mLo * sHi);
             const double y1 = j1 + 0.5 + std::max(shape.mHi * sLo, shape.mHi * sHi);
             double lo[N], hi[N];
-            regionBound(f, pyr, plane, x0, x1, y0, y1, lo, hi);
+            regionBound(f, pyr, plane, open, x0, x1, y0, y1, lo, hi);
             for (int n = 0; n < N; ++n)
             {
                 if (!open[n]) continue;
