@@ -826,6 +826,11 @@ std::string cpuMarkdown(const Options& opt, const CpuPlan& plan, const CpuResult
                 md << "- safety radius " << p.heightfield << " " << res << "^2, e=0: " << fmt(p.seconds, 3) << " s on " << p.threads
                    << " threads (target < " << limit << " s: " << (p.seconds < limit ? "met" : "not met") << ")\n";
             }
+    // The loose epsilon at 1024^2: at most 10 s on 2 cores (the cost issue's target).
+    for (const PrecomputeRow& p : precompute)
+        if (p.resolution == 1024 && p.epsilon == looseEps && looseEps > 0.0)
+            md << "- safety radius " << p.heightfield << " 1024^2, e=" << looseEps << ": " << fmt(p.seconds, 3) << " s on " << p.threads
+               << " threads (target <= 10 s on 2: " << (p.seconds <= 10.0 ? "met" : "not met") << ")\n";
 
     md << "\nSafety-radius precompute (seconds, " << threads << " threads):\n\n| heightfield | res | e=0 | e=" << looseEps
        << " | mean radius e=0 | mean radius e=" << looseEps << " |\n|---|---|---|---|---|---|\n";
