@@ -602,6 +602,9 @@ int runViews(Shown& shown, osg::Node* scene, const Settings& s, osgRelief::Headl
         views.push_back(view);
         images.push_back(image);
     }
+    // Every bound settled here, before the cull threads start: two of them finding a node's bound
+    // dirty would both compute it (osg::Node::getBound is lazy and unguarded).
+    scene->getBound();
     viewer.realize();
     std::cout << "renderer: " << ctx->description() << "\n";
     const auto start = std::chrono::steady_clock::now();
