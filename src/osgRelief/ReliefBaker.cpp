@@ -611,7 +611,9 @@ class MeshMeasure
 {
 public:
     MeshMeasure(HeadlessContext* ctx, osg::Node* mesh, const BakeOptions& o) : _ctx(ctx), _mesh(mesh), _o(o) {}
-    bool measure(const ReliefAsset& asset, FidelitySummary& out, std::string& error);
+    /** The asset against the mesh into `report` (its fidelity, measured, and the seconds added to
+      * measureSeconds). */
+    bool measure(const ReliefAsset& asset, BakeReport& report, std::string& error);
 
 private:
     HeadlessContext* _ctx;
@@ -1201,12 +1203,8 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
         BakeReport candidateReport = before;
         if (!assemble(BakeLayout::Hull, p, std::move(r), std::move(b), scene, candidate, candidateReport, error)) return false;
         progress(std::string("measure diagonals ") + about[f], 0.8 + 0.03 * f);
-        const auto start = Clock::now();
-        if (!meshMeasure->measure(candidate, candidateReport.fidelity, error)) return false;
-        candidateReport.measured = true;
-        const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-        candidateReport.measureSeconds += seconds;
-        familiesSeconds += seconds;
+        if (!meshMeasure->measure(candidate, candidateReport, error)) return false;
+        familiesSeconds += candidateReport.measureSeconds - before.measureSeconds;
         const double sc = score(candidateReport.fidelity);
         std::ostringstream t;
         t << std::fixed << std::setprecision(1) << (f ? ", " : "") << about[f] << " " << sc;
@@ -1225,8 +1223,9 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
     return true;
 }
 
-bool MeshMeasure::measure(const ReliefAsset& asset, FidelitySummary& out, std::string& error)
+bool MeshMeasure::measure(const ReliefAsset& asset, BakeReport& report, std::string& error)
 {
+    const auto start = Clock::now();
     osg::ref_ptr<ReliefImposter> imposter = new ReliefImposter;
     if (!imposter->setAsset(asset, error)) return false;
     if (!_meter)
@@ -1238,7 +1237,9 @@ bool MeshMeasure::measure(const ReliefAsset& asset, FidelitySummary& out, std::s
         _meter = new FidelityMeter(_ctx, fo);
         _reference = _meter->shootReference(_mesh);
     }
-    out = _meter->measure(_reference, imposter.get());
+    report.fidelity = _meter->measure(_reference, imposter.get());
+    report.measured = true;
+    report.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
     return true;
 }
 
@@ -1332,10 +1333,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& options, ReliefAsset&
         if (o.measure && !report.measured)
         {
             job.progress("measure against the mesh", 0.9);
-            const auto start = Clock::now();
-            if (!job.meshMeasure->measure(asset, report.fidelity, error)) return fail(error);
-            report.measured = true;
-            report.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+            if (!job.meshMeasure->measure(asset, report, error)) return fail(error);
         }
     }
     else
@@ -1364,10 +1362,7 @@ bool ReliefBaker::bake(osg::Node* node, const BakeOptions& options, ReliefAsset&
             if (!c.report.measured) // (a hull choosing its diagonals has measured itself)
             {
                 job.progress(std::string("measure ") + bakeLayoutName(l), 0.9);
-                const auto start = Clock::now();
-                if (!job.meshMeasure->measure(c.asset, c.report.fidelity, e)) return fail(e);
-                c.report.measured = true;
-                c.report.measureSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+                if (!job.meshMeasure->measure(c.asset, c.report, e)) return fail(e);
             }
             c.bytes = encodeReliefAsset(c.asset).size();
             c.score = score(c.report.fidelity);

@@ -121,6 +121,17 @@ osg::ref_ptr<osg::Image> unorm16Image(int w, int h, const std::vector<std::uint1
     return image;
 }
 
+// Bytes as R8 (unsigned normalized), fetched at their texel: material indices, carve codes.
+osg::ref_ptr<osg::Image> r8Image(int w, int h, const std::vector<std::uint8_t>& values)
+{
+    osg::ref_ptr<osg::Image> image = new osg::Image;
+    image->allocateImage(w, h, 1, GL_RED, GL_UNSIGNED_BYTE);
+    image->setInternalTextureFormat(GL_R8);
+    std::fill(image->data(), image->data() + std::size_t(w) * h, std::uint8_t(0));
+    std::copy(values.begin(), values.begin() + std::ptrdiff_t(std::min(values.size(), std::size_t(w) * h)), image->data());
+    return image;
+}
+
 std::vector<std::uint16_t> unorm16(const std::vector<float>& values, bool up)
 {
     std::vector<std::uint16_t> q(values.size());
@@ -615,22 +626,14 @@ ViewLayers viewLayers(const ReliefAsset& asset, const std::vector<std::size_t>& 
         {
             // Material indices alone: R8, fetched at their texel (a quarter of RGBA8 and no
             // mipmaps; the shader reads red where there is no per-vertex colour).
-            osg::ref_ptr<osg::Image> image = new osg::Image;
-            image->allocateImage(view.colorWidth, view.colorHeight, 1, GL_RED, GL_UNSIGNED_BYTE);
-            image->setInternalTextureFormat(GL_R8);
-            std::copy(view.materialIndex.begin(), view.materialIndex.end(), image->data());
-            out.vcolors.push_back(image);
+            out.vcolors.push_back(r8Image(view.colorWidth, view.colorHeight, view.materialIndex));
         }
         else out.vcolors.push_back(rgbaImage(1, 1, {}, 0));
         if (hull) out.surfaces.push_back(unorm16Image(normalWidth(view), normalHeight(view), unorm16(view.surface, false)));
         if (hull && !view.carve.empty())
         {
             // The carve: R8 as stored, fetched at its texel.
-            osg::ref_ptr<osg::Image> image = new osg::Image;
-            image->allocateImage(W, H, 1, GL_RED, GL_UNSIGNED_BYTE);
-            image->setInternalTextureFormat(GL_R8);
-            std::copy(view.carve.begin(), view.carve.end(), image->data());
-            out.carves.push_back(image);
+            out.carves.push_back(r8Image(W, H, view.carve));
             out.carveSteps.push_back(float(detail::carveStep(view.projection(), W)));
         }
         if (hull && !view.cover.empty())

@@ -185,13 +185,18 @@ double lowestStart(const Heightfield& f, const Plane& plane, int i0, int i1, int
 
 constexpr int kMaxBins = 40;
 
-// One wedge of directions in one sense along x: the bins it has walked so far.
-struct Walk
+// One wedge of directions in one sense along x: slopes dy/dx in [mLo, mHi].
+struct Wedge
 {
     int dir;
     double mLo, mHi;
-    int count = 0;
-    double maxA = -std::numeric_limits<double>::infinity();
+};
+
+// A wedge's walk against one reference plane: the bins so far, and their largest A. (No
+// initializers: a call sets up only the walks it uses, a few of the 2 x 64 x N it has room for.)
+struct Walk
+{
+    double maxA;
     Bin bins[kMaxBins];
 };
 
@@ -213,22 +218,21 @@ void radiusXMajor(const Heightfield& f, const MinMaxPyramid& pyr, const Plane (&
         open[n] = true;
         radius[n] = maxRadius;
     }
-    Walk walks[N][2 * 64];
     const int nWalks = 2 * wedges;
-    for (int n = 0; n < N; ++n)
-        for (int w = 0; w < nWalks; ++w)
-        {
-            const int k = w / 2;
-            walks[n][w].dir = w % 2 == 0 ? 1 : -1;
-            walks[n][w].mLo = -1.0 + 2.0 * k / wedges;
-            walks[n][w].mHi = -1.0 + 2.0 * (k + 1) / wedges;
-        }
+    Wedge wedge[2 * 64];
+    Walk walks[N][2 * 64];
+    for (int w = 0; w < nWalks; ++w)
+    {
+        const int k = w / 2;
+        wedge[w] = Wedge{w % 2 == 0 ? 1 : -1, -1.0 + 2.0 * k / wedges, -1.0 + 2.0 * (k + 1) / wedges};
+        for (int n = 0; n < N; ++n) walks[n][w].maxA = -std::numeric_limits<double>::infinity();
+    }
     for (int sLo = 0, bin = 0; sLo < maxRadius && stillOpen > 0; ++bin)
     {
         const int sHi = std::min(sLo + binLength(sLo), maxRadius);
         for (int w = 0; w < nWalks && stillOpen > 0; ++w)
         {
-            const Walk& shape = walks[0][w];
+            const Wedge& shape = wedge[w];
             const double x0 = shape.dir > 0 ? i0 + sLo : i0 - sHi, x1 = shape.dir > 0 ? i1 + sHi : i1 - sLo;
             const double y0 = j0 - 0.5 + std::min(shape.mLo * sLo, shape.mLo * sHi);
             const double y1 = j1 + 0.5 + std::max(shape.mHi * sLo, shape.mHi * sHi);
@@ -240,7 +244,6 @@ void radiusXMajor(const Heightfield& f, const MinMaxPyramid& pyr, const Plane (&
                 Walk& wk = walks[n][w];
                 const double B = lo[n];
                 wk.bins[bin] = Bin{hi[n] - eps, double(sLo), double(sHi)};
-                wk.count = bin + 1;
                 wk.maxA = std::max(wk.maxA, wk.bins[bin].A);
                 if (wk.maxA > std::min(P[n], B))
                     for (int a = 0; a <= bin; ++a)
