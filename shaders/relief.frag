@@ -974,6 +974,34 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
     ivec2 sz = fieldSize();
 #ifdef OSGRELIEF_HULL
     bool hullNormal = !(chosenError <= 1.0);
+#ifdef OSGRELIEF_NORMALS
+    // No view sees the hit, and the owner saw the back of a surface there (the mesh's normal in
+    // the texel faces away from it; a back the mesh draws), which faces away from the viewer
+    // too: the viewer looks at that back as the owner did (into a building with no floor, the
+    // underside of its roof; the inside of an open shell), and the mesh draws it lit as its
+    // front, facing away: dark, or as its back where the light model is two-sided. The owner's
+    // own terms there say so. The hull's normal faces the viewer and lit it as a front, in the
+    // nearest view's colour (the wall outside: bright patches under a city archetype, 23.0 ->
+    // 26.0 dB from below). Where the owner saw a front (a hollow between fruit that the hull
+    // fills), the rule below stays: the mesh shows something else there, lit.
+    if (hullNormal)
+    {
+        ivec2 nsz = textureSize(osgRelief_normals, 0).xy;
+        ivec2 q = clamp(ivec2(viewPoint(owner, localHit).xy * vec2(nsz)), ivec2(0), nsz - 1);
+        vec3 ownerNormal = texelFetch(osgRelief_normals, ivec3(q, owner), 0).xyz;
+        vec3 ownerAxis = (osgRelief_viewToLocal[owner] * vec4(0.0, 0.0, 1.0, 0.0)).xyz;
+        bool drawn = true; // a back the mesh culls is not (an opening into a one-sided shell: below)
+#ifdef OSGRELIEF_MATERIALS
+        drawn = !(fetchMaterial(materialIndexAt((vec2(q) + 0.5) / vec2(nsz), owner), 9).y > 0.5);
+#endif
+        if (drawn && texelFetch(osgRelief_surface, ivec3(q, owner), 0).r > GROUND && dot(ownerNormal, ld) > 0.0 &&
+            dot(ownerNormal, ownerAxis) < 0.0)
+        {
+            hullNormal = false;
+            chosen = owner;
+        }
+    }
+#endif
 #ifdef OSGRELIEF_OUTPUT_VIEW
     // debug: which view gives the terms (+x red, -x dark red, +y green, -y dark green, +z blue,
     // -z dark blue), white where none sees the hit and the owner's are taken.

@@ -1106,6 +1106,17 @@ TEST(Shading, AnOpeningIntoAOneSidedShellShowsWhatTheMeshShows)
     EXPECT_GT(s.medianPsnr, 28.0) << s.text();
 }
 
+// City archetype k under a colour-mode material, lit as the city lights it.
+static osg::ref_ptr<osg::Node> archetypeMesh(int k)
+{
+    osg::ref_ptr<osg::Group> mesh = new osg::Group;
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setColorMode(osg::Material::AMBIENT_AND_DIFFUSE);
+    mesh->getOrCreateStateSet()->setAttributeAndModes(m.get());
+    mesh->addChild(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(k)).get());
+    return mesh;
+}
+
 TEST(Shading, AWindowsRevealTakesTheWallsColourNotThePanes)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
@@ -1115,14 +1126,25 @@ TEST(Shading, AWindowsRevealTakesTheWallsColourNotThePanes)
     // edge-on or not at all: the hull's wall there is a cliff of the view facing the wall. The
     // mesh draws the reveal in the wall's colour; the imposter used to take the pane's, which the
     // nearest view sees beyond the cliff, and every window looked too big and too dark.
-    osg::ref_ptr<osg::Group> mesh = new osg::Group;
-    osg::ref_ptr<osg::Material> m = new osg::Material;
-    m->setColorMode(osg::Material::AMBIENT_AND_DIFFUSE);
-    mesh->getOrCreateStateSet()->setAttributeAndModes(m.get());
-    mesh->addChild(osgReliefScenes::buildArchetypeMesh(osgReliefScenes::archetypeParams(3)).get());
+    osg::ref_ptr<osg::Node> mesh = archetypeMesh(3);
     Baked b = bake(ctx.get(), mesh.get(), 0); // the default bake: 512^2 heights, 256^2 colour
     const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), {osg::Vec3d(1, 1, 1)}, 200);
     EXPECT_GT(s.worstPsnr, 25.0) << s.text(); // 25.3 dB; 24.6 with the pane's colour
+}
+
+TEST(Shading, FromBelowAFloorlessBuildingShowsTheBackOfItsRoof)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A city tower has no floor: from below the viewer looks into it, at the insides of its walls
+    // and the underside of a roof, backs the mesh lights as fronts facing away (dark). The hull
+    // there is the bottom view's surface, the roof, where no view sees the hit within its
+    // tolerance; it was lit with the hull's own normal (facing the viewer) in the nearest side
+    // view's colour, the wall outside: bright patches across the open bottom.
+    osg::ref_ptr<osg::Node> mesh = archetypeMesh(0);
+    Baked b = bake(ctx.get(), mesh.get(), 0); // the default bake: 512^2 heights, 256^2 colour
+    const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), {osg::Vec3d(1, 1, -1), osg::Vec3d(-1, -1, -1)}, 200);
+    EXPECT_GT(s.worstPsnr, 23.0) << s.text(); // 24.0 dB; 21.9 lit as before
 }
 
 // A chair-like object: seat, back and four thin legs.
