@@ -1142,9 +1142,19 @@ TEST(Shading, FromBelowAFloorlessBuildingShowsTheBackOfItsRoof)
     // tolerance; it was lit with the hull's own normal (facing the viewer) in the nearest side
     // view's colour, the wall outside: bright patches across the open bottom.
     osg::ref_ptr<osg::Node> mesh = archetypeMesh(0);
-    Baked b = bake(ctx.get(), mesh.get(), 0); // the default bake: 512^2 heights, 256^2 colour
+    // Six views at the default resolutions (512^2 heights, 256^2 colour): the diagonals' choice
+    // measures four families and would take most of the test's time.
+    BakeOptions o;
+    o.layout = BakeLayout::Hull;
+    o.hullViews = 6;
+    o.measure = false;
+    Baked b;
+    std::string error;
+    ASSERT_TRUE(ReliefBaker(ctx.get()).bake(mesh.get(), o, b.asset, b.report, error)) << error;
+    b.imposter = new ReliefImposter;
+    ASSERT_TRUE(b.imposter->setAsset(b.asset, error)) << error;
     const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), {osg::Vec3d(1, 1, -1), osg::Vec3d(-1, -1, -1)}, 200);
-    EXPECT_GT(s.worstPsnr, 23.0) << s.text(); // 24.0 dB; 21.9 lit as before
+    EXPECT_GT(s.worstPsnr, 21.3) << s.text(); // 22.3 dB; 20.2 lit as before (the default 10 views: 24.0, 21.9)
 }
 
 // A chair-like object: seat, back and four thin legs.
