@@ -841,6 +841,17 @@ int materialIndexAt(vec2 uv, int layer)
 #endif
 }
 
+// Whether view `layer`'s texel at (u, v) saw the side of a surface the mesh culls
+// (ReliefMaterial::hidden); false without materials.
+bool culledAt(vec2 uv, int layer)
+{
+#ifdef OSGRELIEF_MATERIALS
+    return fetchMaterial(materialIndexAt(uv, layer), 9).y > 0.5;
+#else
+    return false;
+#endif
+}
+
 void bakedTerms(vec2 uv, vec2 footprintX, vec2 footprintY, int layer, out vec4 texColor, out vec4 vertexColor, out int materialIndex)
 {
     texColor = vec4(1.0);
@@ -990,12 +1001,9 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
         ivec2 q = clamp(ivec2(viewPoint(owner, localHit).xy * vec2(nsz)), ivec2(0), nsz - 1);
         vec3 ownerNormal = texelFetch(osgRelief_normals, ivec3(q, owner), 0).xyz;
         vec3 ownerAxis = (osgRelief_viewToLocal[owner] * vec4(0.0, 0.0, 1.0, 0.0)).xyz;
-        bool drawn = true; // a back the mesh culls is not (an opening into a one-sided shell: below)
-#ifdef OSGRELIEF_MATERIALS
-        drawn = !(fetchMaterial(materialIndexAt((vec2(q) + 0.5) / vec2(nsz), owner), 9).y > 0.5);
-#endif
-        if (drawn && texelFetch(osgRelief_surface, ivec3(q, owner), 0).r > GROUND && dot(ownerNormal, ld) > 0.0 &&
-            dot(ownerNormal, ownerAxis) < 0.0)
+        // (A back the mesh culls is not drawn: an opening into a one-sided shell, below.)
+        if (texelFetch(osgRelief_surface, ivec3(q, owner), 0).r > GROUND && dot(ownerNormal, ld) > 0.0 &&
+            dot(ownerNormal, ownerAxis) < 0.0 && !culledAt((vec2(q) + 0.5) / vec2(nsz), owner))
         {
             hullNormal = false;
             chosen = owner;
@@ -1071,7 +1079,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
         // drew that inside, lit as if it faced the viewer.
         if (!gBehindCulled)
         {
-            if (fetchMaterial(materialIndexAt((vec2(clamp(low, ivec2(0), sz - 1)) + 0.5) / vec2(sz), owner), 9).y > 0.5)
+            if (culledAt((vec2(clamp(low, ivec2(0), sz - 1)) + 0.5) / vec2(sz), owner))
             {
                 Shaded none;
                 gInOpening = true;

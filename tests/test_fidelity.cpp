@@ -143,6 +143,18 @@ struct Baked
     BakeReport report;
 };
 
+// A bake with these options, unmeasured, and its imposter.
+Baked bake(HeadlessContext* ctx, osg::Node* mesh, BakeOptions o)
+{
+    o.measure = false;
+    Baked b;
+    std::string error;
+    EXPECT_TRUE(ReliefBaker(ctx).bake(mesh, o, b.asset, b.report, error)) << error;
+    b.imposter = new ReliefImposter;
+    EXPECT_TRUE(b.imposter->setAsset(b.asset, error)) << error;
+    return b;
+}
+
 // A hull bake (or another layout's) at n^2 (heights and colour), or at the default resolutions
 // for n = 0.
 Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128, BakeLayout layout = BakeLayout::Hull,
@@ -156,13 +168,7 @@ Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128, BakeLayout layout
         o.depthResolution = n;
         o.colorResolution = n;
     }
-    o.measure = false;
-    Baked b;
-    std::string error;
-    EXPECT_TRUE(ReliefBaker(ctx).bake(mesh, o, b.asset, b.report, error)) << error;
-    b.imposter = new ReliefImposter;
-    EXPECT_TRUE(b.imposter->setAsset(b.asset, error)) << error;
-    return b;
+    return bake(ctx, mesh, o);
 }
 
 // The mesh against the imposter at `diameter` px, 2 x 2 samples, from `directions` (empty: the
@@ -1147,12 +1153,8 @@ TEST(Shading, FromBelowAFloorlessBuildingShowsTheBackOfItsRoof)
     BakeOptions o;
     o.layout = BakeLayout::Hull;
     o.hullViews = 6;
-    o.measure = false;
-    Baked b;
-    std::string error;
-    ASSERT_TRUE(ReliefBaker(ctx.get()).bake(mesh.get(), o, b.asset, b.report, error)) << error;
-    b.imposter = new ReliefImposter;
-    ASSERT_TRUE(b.imposter->setAsset(b.asset, error)) << error;
+    Baked b = bake(ctx.get(), mesh.get(), o);
+    ASSERT_TRUE(b.imposter.valid());
     const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), {osg::Vec3d(1, 1, -1), osg::Vec3d(-1, -1, -1)}, 200);
     EXPECT_GT(s.worstPsnr, 21.3) << s.text(); // 22.3 dB; 20.2 lit as before (the default 10 views: 24.0, 21.9)
 }
