@@ -160,6 +160,9 @@ endif()
 
 # The internal headers (not installed) that a test reads private state through.
 target_include_directories(test_relief_lod PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
+# The library hides its internals; the loop's test compiles the same source.
+target_include_directories(test_safety_radius PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
+target_sources(test_safety_radius PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief/Parallel.cpp)
 
 # The programs' command lines (examples/common/CommandLine.h): a misspelt option is refused by
 # name with exit 2, a bad value with what was expected, and --help lists the options.

@@ -7,11 +7,14 @@
 #include <osgRelief/MinMaxPyramid>
 #include <osgRelief/SafetyRadius>
 
+#include "Parallel.h"
 #include "ReferenceHeightfields.h"
 
 #include <gtest/gtest.h>
 
 #include <random>
+#include <thread>
+#include <vector>
 
 using namespace osgRelief;
 
@@ -198,6 +201,23 @@ TEST(SafetyRadius, SameResultOnAnyThreadCountAndReportsProgress)
     EXPECT_EQ(one.data(), three.data());
     EXPECT_GT(calls, 2);
     EXPECT_DOUBLE_EQ(last, 1.0);
+}
+
+// Progress is reported from the calling thread, so the loop must give that thread work: with
+// more workers than items the spawned ones could otherwise take every item (a CI machine saw
+// only the final 1.0 reported for a 96^2 field on 3 threads).
+TEST(SafetyRadius, TheCallingThreadAlwaysRunsTheFirstItem)
+{
+    const std::thread::id caller = std::this_thread::get_id();
+    for (int round = 0; round < 50; ++round)
+    {
+        std::vector<std::thread::id> ran(3);
+        osgRelief::detail::parallelFor(3, 8, [&](int i) { ran[std::size_t(i)] = std::this_thread::get_id(); });
+        ASSERT_EQ(ran[0], caller) << "round " << round;
+    }
+    int calls = 0;
+    osgRelief::detail::parallelFor(0, 4, [&](int) { ++calls; });
+    EXPECT_EQ(calls, 0);
 }
 
 TEST(Robust, BothZeroRadiusPoliciesAndExactnessAtEpsilonZero)

@@ -22,12 +22,15 @@ void parallelFor(int count, int threads, const std::function<void(int)>& body)
         for (int i = 0; i < count; ++i) body(i);
         return;
     }
-    std::atomic<int> next{0};
+    // The caller claims item 0 before any worker starts, so whatever it reports from its own
+    // thread (progress) is reported at least once mid-loop, however the workers are scheduled.
+    std::atomic<int> next{1};
     auto worker = [&] {
         for (int i; (i = next.fetch_add(1)) < count;) body(i);
     };
     std::vector<std::thread> pool;
     for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+    body(0);
     worker();
     for (std::thread& t : pool) t.join();
 }

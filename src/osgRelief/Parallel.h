@@ -10,7 +10,8 @@ namespace detail {
 /** Number of worker threads for `requested` (0 = all hardware threads). */
 int resolveThreads(int requested);
 
-/** Calls body(i) for i in [0, count) on `threads` threads, in chunks taken in order. */
+/** Calls body(i) for i in [0, count) on `threads` threads, in chunks taken in order; the
+ *  calling thread always runs body(0). */
 void parallelFor(int count, int threads, const std::function<void(int)>& body);
 
 }
