@@ -444,7 +444,12 @@ TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
     for (const Case& c : cases)
     {
         osg::ref_ptr<osg::Node> mesh = c.mesh();
-        Baked b = bake(ctx.get(), mesh.get(), c.resolution);
+        // A box needs no diagonal views: the six axis views hold it (a third of the bake time;
+        // the shading is what is tested).
+        BakeOptions bo;
+        bo.hullViews = 6;
+        if (c.resolution > 0) bo.depthResolution = bo.colorResolution = c.resolution;
+        Baked b = bake(ctx.get(), mesh.get(), bo);
         ASSERT_TRUE(b.imposter.valid()) << c.name;
         FidelityOptions o;
         o.diameter = 96;
