@@ -35,7 +35,7 @@ PACKAGES=(
   unzip parallel
 )
 
-log() { printf '==> %s\n' "$*"; }
+log() { printf '==> %s %s\n' "$(date +%T)" "$*"; }
 
 install_packages() {
   local missing=()
@@ -133,12 +133,19 @@ case "$cmd" in
     # material case and the image-error test of the imposters against their meshes (100 s and 76 s
     # here): they check what llvmpipe draws, and the bake code they run is run under the
     # sanitizers by the other bake tests. So is the city bake's cache test (64 s here): the paged
-    # city's test and the builder's bake and reuse the same cache code. malloc_context_size=8: shorter allocation
-    # stacks in reports, a faster allocator (Mesa allocates a lot); CI's time limit counts.
+    # city's test and the builder's bake and reuse the same cache code. So are six more image
+    # tests of 40-90 s each under the sanitizers, each beside a shorter one that runs the same bake
+    # code: the window's reveal and the glass enclosure (what lies behind glass), the culled side
+    # seen through (a culled part under glass), cut-out cards edge-on (a blended cut-out card), the
+    # cover's shading (the hull that holds every part) and auto's choice (a poor bake that says
+    # so): CI's whole run must stay under 30 minutes.
+    # malloc_context_size=8: shorter allocation stacks in reports, a faster allocator (Mesa
+    # allocates a lot); CI's time limit counts.
     refused='HeadlessContext.ForcedPlatformIsHonouredOrExplained|HeadlessContext.AContextBelowTheNeededVersionIsRefusedWithAReason'
+    covered='Shading.AWindowsRevealTakesTheWallsColourNotThePanes|Shading.WhatGlassEnclosesShowsThroughIt|Hull.TheSideOfASurfaceTheMeshCullsIsSeenThrough|Hull.CutOutCardsSeenEdgeOnStayWhole|Hull.WhatTheCoverOpensIsShadedFromAViewThatSeesIt|Baker.AutoKeepsTheCandidateWithTheBestRenderedErrorWithinTheBudget'
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0:malloc_context_size=8 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E "^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase|ImageError.ImpostersMatchTheirMeshes|CityBake.BakesEachArchetypeOnceAndReusesTheCache|$refused)\$" \
+      ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E "^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase|ImageError.ImpostersMatchTheirMeshes|CityBake.BakesEachArchetypeOnceAndReusesTheCache|$covered|$refused)\$" \
         --output-on-failure -j "$JOBS" --repeat until-pass:2
     # The two tests whose context Mesa refuses, without leak checking: Mesa 22.3.6-1+deb12u2's
     # swrast driver leaks 128 bytes when it refuses a context, and the driver is unloaded before
