@@ -155,6 +155,16 @@ Baked bake(HeadlessContext* ctx, osg::Node* mesh, BakeOptions o)
     return b;
 }
 
+// A hull of `views` views at n^2 (heights and colour), or at the default resolutions for n = 0.
+BakeOptions hullOptions(int views, int n = 0)
+{
+    BakeOptions o;
+    o.layout = BakeLayout::Hull;
+    o.hullViews = views;
+    if (n > 0) o.depthResolution = o.colorResolution = n;
+    return o;
+}
+
 // A hull bake (or another layout's) at n^2 (heights and colour), or at the default resolutions
 // for n = 0.
 Baked bake(HeadlessContext* ctx, osg::Node* mesh, int n = 128, BakeLayout layout = BakeLayout::Hull,
@@ -446,10 +456,7 @@ TEST(Shading, ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase)
         osg::ref_ptr<osg::Node> mesh = c.mesh();
         // A box needs no diagonal views: the six axis views hold it (a third of the bake time;
         // the shading is what is tested).
-        BakeOptions bo;
-        bo.hullViews = 6;
-        if (c.resolution > 0) bo.depthResolution = bo.colorResolution = c.resolution;
-        Baked b = bake(ctx.get(), mesh.get(), bo);
+        Baked b = bake(ctx.get(), mesh.get(), hullOptions(6, c.resolution));
         ASSERT_TRUE(b.imposter.valid()) << c.name;
         FidelityOptions o;
         o.diameter = 96;
@@ -1155,10 +1162,7 @@ TEST(Shading, FromBelowAFloorlessBuildingShowsTheBackOfItsRoof)
     osg::ref_ptr<osg::Node> mesh = archetypeMesh(0);
     // Six views at the default resolutions (512^2 heights, 256^2 colour): the diagonals' choice
     // measures four families and would take most of the test's time.
-    BakeOptions o;
-    o.layout = BakeLayout::Hull;
-    o.hullViews = 6;
-    Baked b = bake(ctx.get(), mesh.get(), o);
+    Baked b = bake(ctx.get(), mesh.get(), hullOptions(6));
     ASSERT_TRUE(b.imposter.valid());
     const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), {osg::Vec3d(1, 1, -1), osg::Vec3d(-1, -1, -1)}, 200);
     EXPECT_GT(s.worstPsnr, 21.3) << s.text(); // 22.3 dB; 20.2 lit as before (the default 10 views: 24.0, 21.9)
