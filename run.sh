@@ -99,8 +99,8 @@ case "$cmd" in
     install_packages
     configure_and_build
     # The fidelity corpus for bench_fidelity_quick: fetched once and cached. Without the
-    # registry the test measures the city's archetypes alone, and says so.
-    fetch_corpus || log "corpus: not fetched; bench_fidelity_quick measures the archetypes alone"
+    # registry the test measures a city archetype instead, and says so.
+    fetch_corpus || log "corpus: not fetched; bench_fidelity_quick measures a city archetype instead"
     log "ctest"
     ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
     ;;

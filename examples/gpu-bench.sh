@@ -7,8 +7,8 @@
 #                                  method, 800x600, beside the mesh
 #   osgreliefbench --report        every method against the mesh on a subset (terrain and car,
 #                                  32^2..256^2, 45 degrees), Fig. 12
-#   osgreliefbench --fidelity --quick   imposter against mesh on a few corpus models (the archetypes
-#                                  alone without CORPUS=dir), 14 directions
+#   osgreliefbench --fidelity --quick   imposter against mesh on a few corpus models (an archetype
+#                                  without CORPUS=dir), 14 directions
 #   osgreliefcity --bench          the city at 1920x1080, automatic against always-mesh and always-
 #                                  imposter, and the same with --big (10,000 buildings)
 # --quick: small sizes and few frames, to check the script itself on a CPU rasterizer.

@@ -141,8 +141,8 @@ set_tests_properties(city_memory_cycles PROPERTIES LABELS gl TIMEOUT 600 DEPENDS
 
 if(OSGRELIEF_BUILD_BENCHMARKS)
 # Fidelity, quick: three corpus models spread over the catalogues (./run.sh test fetches the
-# corpus; without it, said, the archetype alone) and one archetype, at 2x2 samples, and the
-# mesh against itself exact; every figure finite.
+# corpus; without it, said, one city archetype instead), at 2x2 samples, and the mesh against
+# itself exact; every figure finite.
 add_test(NAME bench_fidelity_quick
          COMMAND osgreliefbench --fidelity --quick --floor --corpus ${PROJECT_BINARY_DIR}/corpus --check
                  --markdown ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.md --csv ${CMAKE_CURRENT_BINARY_DIR}/bench_fidelity_quick.csv

@@ -40,6 +40,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -940,7 +941,7 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
     // Common
     cl.flag(
         "--quick",
-        "--cpu: 32^2 and 64^2 at 45 degrees, every 16th pixel; --fidelity: three corpus models (if there) and one archetype, 2x2 samples",
+        "--cpu: 32^2 and 64^2 at 45 degrees, every 16th pixel; --fidelity: three corpus models (one city archetype if there is no corpus), 2x2 samples",
         [&] { opt.quick = true; });
     cl.flag("--check", "exit 1 unless every figure is finite and in range", [&] { opt.check = true; });
     cl.value("--csv", "<FILE>", "--cpu: one row per heightfield, resolution, angle, method, epsilon; --report, --fidelity: their tables",
@@ -1075,7 +1076,10 @@ int main(int argc, char** argv)
         {
             if (f.limit == 0) f.limit = 3;
             f.corpusIfPresent = true;
-            if (f.archetypes == 0) f.archetypes = 1;
+            // A city archetype stands in where there is no corpus (the city's own tests measure
+            // the archetypes; its bake is the longest of the four, 70 s of CI's time).
+            const bool corpus = !f.corpus.empty() && std::filesystem::exists(std::filesystem::path(f.corpus) / "manifest.tsv");
+            if (f.archetypes == 0 && !corpus) f.archetypes = 1;
             f.supersample = std::min(f.supersample, 2);
         }
         try
