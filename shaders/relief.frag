@@ -651,6 +651,27 @@ vec3 viewSurfaceNormal(int k, vec3 localPoint)
 // side lit; the material terms already hold the vertex colour where the colour mode puts it.
 struct Material { vec4 emission, ambient, diffuse, specular; float shininess; };
 
+// The length of the mesh's normal in the texels at the hit (shadeHit), 1 where the baked normal
+// is a vertex's own or the vertices' agree. The bake keeps the normal as the rasterizer
+// interpolates it across a triangle, unnormalized: where the vertex normals disagree (a box whose
+// corners the reader smoothed, a curve coarser than its triangles) it is shorter, and the mesh,
+// lit per vertex, shows there the interpolation of the vertices' highlights: lower and wider
+// than one highlight at the mean normal (doc/design.md, "Highlights where the vertex normals
+// disagree").
+float gNormalSpread = 1.0;
+
+// The highlight of normals that agree to `gNormalSpread` = a (Toksvig, "Mipmapping normal
+// maps", 2005): the exponent s lowered to s' = s a / (a + s (1 - a)), the lobe scaled by
+// (1 + s') / (1 + s) so that it keeps its energy, around the mean normal (nh / a); a = 1 gives
+// fixed function's pow(nh, s).
+float highlight(float nh, float s)
+{
+    float a = clamp(gNormalSpread, 1e-3, 1.0);
+    if (a >= 1.0) return pow(nh, s);
+    float s2 = s * a / (a + s * (1.0 - a));
+    return (1.0 + s2) / (1.0 + s) * pow(min(nh / a, 1.0), s2);
+}
+
 void lightPoint(vec3 n, vec3 eyePos, Material m, out vec4 primary, out vec3 specularSum)
 {
     vec3 c = m.emission.rgb + gl_LightModel.ambient.rgb * m.ambient.rgb;
@@ -684,7 +705,7 @@ void lightPoint(vec3 n, vec3 eyePos, Material m, out vec4 primary, out vec3 spec
         {
             term += nl * gl_LightSource[i].diffuse.rgb * m.diffuse.rgb;
             float nh = max(dot(n, normalize(L + toEye)), 0.0);
-            float f = m.shininess > 0.0 ? pow(nh, m.shininess) : 1.0;
+            float f = m.shininess > 0.0 ? highlight(nh, m.shininess) : 1.0;
             specularSum += attenuation * f * gl_LightSource[i].specular.rgb * m.specular.rgb;
         }
         c += attenuation * term;
@@ -983,6 +1004,7 @@ int chooseView(vec3 localHit, vec3 toEye, int owner, vec3 wall, out float chosen
 Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen, float chosenError, vec3 localX, vec3 localY, vec2 entryFootprintX, vec2 entryFootprintY)
 {
     ivec2 sz = fieldSize();
+    gNormalSpread = 1.0;
 #ifdef OSGRELIEF_HULL
     bool hullNormal = !(chosenError <= 1.0);
 #ifdef OSGRELIEF_NORMALS
@@ -1128,7 +1150,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
         ivec2 cn = ivec2(floor(pn));
         vec2 fn = pn - vec2(cn);
         vec3 sum = vec3(0.0);
-        float weight = 0.0;
+        float weight = 0.0, lengths = 0.0;
         int coverSource = normalCoverSource(nsz);
         for (int j = 0; j < 2; ++j)
             for (int i = 0; i < 2; ++i)
@@ -1137,11 +1159,17 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
                 float w = (i == 1 ? fn.x : 1.0 - fn.x) * (j == 1 ? fn.y : 1.0 - fn.y);
                 if (w > 0.0 && normalCovered(q, layer, coverSource))
                 {
-                    sum += w * texelFetch(osgRelief_normals, ivec3(q, layer), 0).xyz;
+                    vec3 nq = texelFetch(osgRelief_normals, ivec3(q, layer), 0).xyz;
+                    sum += w * nq;
                     weight += w;
+                    lengths += w * length(nq);
                 }
             }
         if (weight > 0.0) nLocal = sum / weight;
+        // The texels' own lengths: the blend of texels across a crease (a fin's side and top)
+        // shortens the normal too, but there the mesh shows each face's own highlight. (A unit
+        // normal stored in 8-bit components is up to about 1% off in length.)
+        if (weight > 0.0) gNormalSpread = min(1.0, lengths / weight + 0.01);
     }
 #endif
     vec4 texColor, vertexColor;

@@ -500,6 +500,68 @@ TEST(Shading, TwoSidedLightingGivesTheBackItsOwnMaterial)
     for (const FidelityFigures& f : s.directions) EXPECT_GE(f.interiorPsnr, 40.0) << "from z " << f.direction.z();
 }
 
+// A ball of `segments` x `segments / 2` quads with one normal per vertex (the sphere's), as a
+// reader smooths a coarse model: fixed function lights it per vertex, so a highlight spreads
+// over the quads around the vertex that catches it, fading across them.
+osg::ref_ptr<osg::Geometry> coarseBall(int segments, float radius)
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array, n = new osg::Vec3Array;
+    const int rings = segments / 2;
+    for (int j = 0; j <= rings; ++j)
+        for (int i = 0; i <= segments; ++i)
+        {
+            const double theta = osg::PI * double(j) / rings, phi = 2.0 * osg::PI * double(i) / segments;
+            const osg::Vec3 d(float(std::sin(theta) * std::cos(phi)), float(std::sin(theta) * std::sin(phi)), float(std::cos(theta)));
+            v->push_back(d * radius);
+            n->push_back(d);
+        }
+    osg::ref_ptr<osg::DrawElementsUInt> tris = new osg::DrawElementsUInt(GL_TRIANGLES);
+    for (int j = 0; j < rings; ++j)
+        for (int i = 0; i < segments; ++i)
+        {
+            const unsigned a = unsigned(j * (segments + 1) + i), b = a + 1, c = a + unsigned(segments + 1), d = c + 1;
+            for (unsigned k : {a, c, b, b, c, d}) tris->push_back(k);
+        }
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(v.get());
+    g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(tris.get());
+    return g;
+}
+
+TEST(Shading, AHighlightWhereTheVertexNormalsDisagreeIsSpreadAsTheMeshSpreadsIt)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A shiny coarse ball. Inside each quad the baked normal is the interpolation of its
+    // corners' and shorter than theirs; lit per pixel at full shininess it gave one small bright
+    // spot where the mesh shows a dimmer highlight spread over the quads around it.
+    osg::ref_ptr<osg::Geometry> g = coarseBall(12, 1.0f);
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setAmbient(osg::Material::FRONT_AND_BACK, osg::Vec4(0.2f, 0.1f, 0.1f, 1));
+    m->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.5f, 0.25f, 0.2f, 1));
+    m->setSpecular(osg::Material::FRONT_AND_BACK, osg::Vec4(0.9f, 0.9f, 0.9f, 1));
+    m->setShininess(osg::Material::FRONT_AND_BACK, 64.0f);
+    g->getOrCreateStateSet()->setAttribute(m.get());
+    osg::ref_ptr<osg::Group> mesh = new osg::Group;
+    mesh->addChild(geode(g.get()).get());
+    Baked b = bake(ctx.get(), mesh.get(), hullOptions(6, 256));
+    ASSERT_TRUE(b.imposter.valid());
+    const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(),
+                                             {osg::Vec3d(0, 0, 1), osg::Vec3d(1, 0, 0), osg::Vec3d(1, -1, 1), osg::Vec3d(-1, 1, -1)}, 160);
+    double worst = std::numeric_limits<double>::infinity();
+    for (const FidelityFigures& f : s.directions)
+    {
+        std::cout << "from " << f.direction << ": " << f.interiorPsnr << " dB where both cover\n";
+        worst = std::min(worst, f.interiorPsnr);
+    }
+    // 19.1 dB from the axes and 30.9 from the diagonals; one highlight at the mean normal gave
+    // 16.3 and 28.5. What is left is Gouraud's own: the mesh fades a vertex's highlight linearly
+    // across the quads around it, where the vertex normals agree as well as anywhere.
+    EXPECT_GT(worst, 18.0) << s.text();
+    EXPECT_GT(s.medianInteriorPsnr, 24.0) << s.text();
+}
+
 TEST(Hull, HoldsEveryPartOfTheMeshAndCarvesWhatTheViewsSeeThrough)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
@@ -700,7 +762,13 @@ TEST(Hull, WhatTheCoverOpensIsShadedFromAViewThatSeesIt)
     // two-texel tolerance, so what the cover exposes counts as seen only within a quarter of it
     // (else the hit of the solids without the cover shades the pixel).
     osg::ref_ptr<osg::Geode> radiator = new osg::Geode;
-    radiator->getOrCreateStateSet()->setAttribute(material().get());
+    // Matte: what is measured is which view shades the hits, not highlights. (A fin a texel thick
+    // has texels whose box-filtered normal is short, the mean of its top and sides; the imposter
+    // widens the highlight there as where vertex normals disagree, while the mesh shows each
+    // face's own: doc/design.md, "Highlights where the vertex normals disagree".)
+    osg::ref_ptr<osg::Material> matte = material();
+    matte->setSpecular(osg::Material::FRONT_AND_BACK, osg::Vec4(0, 0, 0, 1));
+    radiator->getOrCreateStateSet()->setAttribute(matte.get());
     radiator->addDrawable(boxGeometry({0, 0, 0}, {1.2f, 0.3f, 0.3f}, false).get());
     const float texel = 1.2f / 128;
     for (int k = 0; k < 40; ++k)
