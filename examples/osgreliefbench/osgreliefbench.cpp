@@ -988,7 +988,8 @@ void declareOptions(osgReliefExamples::CommandLine& cl, Options& opt)
     cl.value("--measure-samples", "<S>", "--fidelity: the bake's own measure with S x S samples instead of 2",
              integer("--measure-samples", 1, 8, opt.fid.bake.measureSupersample));
     cl.value("--pictures", "<DIR>", "--fidelity: per model, its worst direction: mesh | imposter | difference x4", text(opt.fid.pictures));
-    cl.value("--assets", "<DIR>", "--fidelity: reuse the bakes kept in DIR (keyed by the mesh and every bake option), bake and keep the rest there",
+    cl.value("--assets", "<DIR>", "--fidelity: reuse the bakes kept in DIR (keyed by the mesh as read, its texture paths included, every bake option, the "
+             "library version and the bake revision, kBakeRevision), bake and keep the rest there",
              text(opt.fid.assets));
     cl.flag("--all-pictures", "--fidelity, with --pictures: every direction", [&] { opt.fid.allPictures = true; });
     cl.flag("--debug-views", "--fidelity: the imposter shows which of its views colours each pixel", [&] { opt.fid.debugViews = true; });
