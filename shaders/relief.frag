@@ -1165,11 +1165,14 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
                     lengths += w * length(nq);
                 }
             }
-        if (weight > 0.0) nLocal = sum / weight;
-        // The texels' own lengths: the blend of texels across a crease (a fin's side and top)
-        // shortens the normal too, but there the mesh shows each face's own highlight. (A unit
-        // normal stored in 8-bit components is up to about 1% off in length.)
-        if (weight > 0.0) gNormalSpread = min(1.0, lengths / weight + 0.01);
+        // The spread: the texels' own lengths, not the blend's (blending texels across a crease,
+        // a fin's side and top, shortens the normal too, where the mesh shows each face's own
+        // highlight). A unit normal stored in 8-bit components is up to about 1% off in length.
+        if (weight > 0.0)
+        {
+            nLocal = sum / weight;
+            gNormalSpread = min(1.0, lengths / weight + 0.01);
+        }
     }
 #endif
     vec4 texColor, vertexColor;
