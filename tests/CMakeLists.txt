@@ -162,6 +162,8 @@ endif()
 target_include_directories(test_relief_lod PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
 # The library hides its internals; the loop's test compiles the same source.
 target_include_directories(test_safety_radius PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
+# The octahedral encoding of the vertex normals (Quantize.h, inline) is tested with the format.
+target_include_directories(test_relief_asset PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
 target_sources(test_safety_radius PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief/Parallel.cpp)
 
 # The programs' command lines (examples/common/CommandLine.h): a misspelt option is refused by

@@ -1,11 +1,14 @@
 // The .relief asset: bit-exact round trip, atomic writes, and a clear error for every malformed file.
 #include <osgRelief/ReliefAsset>
+#include "Quantize.h"
 
 #include <gtest/gtest.h>
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -519,6 +522,27 @@ std::vector<std::uint8_t> asVersion(const std::vector<std::uint8_t>& bytes, std:
 }
 std::vector<std::uint8_t> asVersion3(const std::vector<std::uint8_t>& bytes) { return asVersion(bytes, 3); }
 
+// A covered hull whose views name per colour texel a triangle's three vertex normals and its
+// barycentric weights (random; a few texels none).
+ReliefAsset vertexNormalAsset()
+{
+    ReliefAsset a = coveredAsset();
+    std::mt19937 rng(89);
+    for (ReliefView& v : a.views)
+    {
+        v.vertexNormals.resize(v.colorRGBA.size() * 2);
+        for (std::size_t t = 0; t < v.vertexNormals.size() / 8; ++t)
+        {
+            std::uint8_t* o = &v.vertexNormals[8 * t];
+            for (int k = 0; k < 6; ++k) o[k] = std::uint8_t(rng() & 0xffu);
+            o[6] = std::uint8_t(rng() % 256);
+            o[7] = std::uint8_t(rng() % (256 - o[6]));
+            if (t % 7 == 3) o[6] = o[7] = 255;
+        }
+    }
+    return a;
+}
+
 }
 
 TEST(ReliefAsset, DeflatedFilesAreLossless)
@@ -816,6 +840,94 @@ TEST(ReliefAsset, ADiskFullWhileWritingLeavesTheOldFileAndNoTemporary)
 
 // Seeds for fuzz/fuzz_relief (./run.sh sanitize runs it on them): valid assets and the broken
 // variants the tests above describe, in <build>/fuzz-corpus/relief.
+TEST(ReliefAsset, TheVertexNormalsRoundTripInVersion8AndVersion7FilesStillRead)
+{
+    // Version 8 keeps every view's vertex normals, byte for byte.
+    const ReliefAsset a = vertexNormalAsset();
+    ASSERT_EQ(validateReliefAsset(a), "");
+    const std::vector<std::uint8_t> z = encodeReliefAsset(a);
+    ASSERT_EQ(z[8], 8);
+    ReliefAsset back;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "lit.relief", back, error)) << error;
+    for (std::size_t k = 0; k < a.views.size(); ++k) EXPECT_EQ(back.views[k].vertexNormals, a.views[k].vertexNormals);
+    ASSERT_FALSE(back.views[0].vertexNormals.empty());
+    EXPECT_EQ(encodeReliefAsset(back), z);
+    // A version 7 file (none) reads as before and writes back unchanged but for the version.
+    const std::vector<std::uint8_t> v7 = asVersion(encodeReliefAsset(coveredAsset()), 7);
+    ReliefAsset fromV7;
+    ASSERT_TRUE(parseReliefAsset(v7.data(), v7.size(), "v7.relief", fromV7, error)) << error;
+    EXPECT_TRUE(fromV7.views[0].vertexNormals.empty());
+    EXPECT_EQ(encodeReliefAsset(fromV7), encodeReliefAsset(coveredAsset()));
+    // Vertex normals in a version 7 file are refused, naming the file and the parts.
+    const std::vector<std::uint8_t> bad7 = asVersion(z, 7);
+    ReliefAsset bad;
+    EXPECT_FALSE(parseReliefAsset(bad7.data(), bad7.size(), "bad7.relief", bad, error));
+    EXPECT_NE(error.find("bad7.relief"), std::string::npos) << error;
+    EXPECT_NE(error.find("unknown parts"), std::string::npos) << error;
+    // Version 2 holds none.
+    const std::vector<std::uint8_t> v2 = encodeReliefAsset(a, plain());
+    ASSERT_TRUE(parseReliefAsset(v2.data(), v2.size(), "v2.relief", back, error)) << error;
+    EXPECT_TRUE(back.views[0].vertexNormals.empty());
+    // The baker's word that it checked the vertex normals (ASET flag bit 6) round-trips, and
+    // version 7 does not know it.
+    ReliefAsset checked = coveredAsset();
+    checked.vertexNormalsChecked = true;
+    const std::vector<std::uint8_t> c8 = encodeReliefAsset(checked);
+    ASSERT_TRUE(parseReliefAsset(c8.data(), c8.size(), "checked.relief", back, error)) << error;
+    EXPECT_TRUE(back.vertexNormalsChecked);
+    ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "lit.relief", back, error)) << error;
+    EXPECT_FALSE(back.vertexNormalsChecked);
+    const std::vector<std::uint8_t> c7 = asVersion(c8, 7);
+    EXPECT_FALSE(parseReliefAsset(c7.data(), c7.size(), "c7.relief", back, error));
+    EXPECT_NE(error.find("c7.relief: asset header (ASET): unknown flags"), std::string::npos) << error;
+    // The wrong size is refused before writing (nothing written), and when read.
+    TempDir dir;
+    ReliefAsset wrong = a;
+    wrong.views[1].vertexNormals.pop_back();
+    EXPECT_NE(validateReliefAsset(wrong).find("view 1 vertex normals: 191 bytes, not 8 per colour texel (24 texels)"), std::string::npos)
+        << validateReliefAsset(wrong);
+    EXPECT_FALSE(writeReliefAsset(wrong, (dir.path / "wrong.relief").string(), error));
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "wrong.relief"));
+    const std::vector<std::uint8_t> wrongBytes = encodeReliefAsset(wrong);
+    EXPECT_FALSE(parseReliefAsset(wrongBytes.data(), wrongBytes.size(), "wrong.relief", bad, error));
+    EXPECT_NE(error.find("wrong.relief: view 1 vertex normals (VNRM)"), std::string::npos) << error;
+    // Without colour, they have no texels to go with.
+    ReliefAsset colourless = a;
+    for (ReliefView& v : colourless.views) v.colorRGBA.clear(), v.materialIndex.clear(), v.vertexColorIndex.clear();
+    EXPECT_FALSE(validateReliefAsset(colourless).empty());
+}
+
+TEST(ReliefAsset, OctahedralNormalsDecodeWithinADegree)
+{
+    // Every direction (a Fibonacci sphere, the poles and the axes) back within a degree; a
+    // decoded direction encodes back to itself.
+    std::vector<glm::vec3> dirs = {{0, 0, 1}, {0, 0, -1}, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0.577f, -0.577f, -0.577f}};
+    for (int i = 0; i < 2000; ++i)
+    {
+        const double z = 1.0 - 2.0 * (i + 0.5) / 2000.0, r = std::sqrt(1.0 - z * z), phi = 2.39996322972865332 * i;
+        dirs.push_back(glm::vec3(float(r * std::cos(phi)), float(r * std::sin(phi)), float(z)));
+    }
+    double worst = 0.0;
+    for (const glm::vec3& d : dirs)
+    {
+        std::uint8_t e[2];
+        detail::octahedral8(d, e);
+        const glm::vec3 back = detail::octahedralDecode(e[0], e[1]);
+        worst = std::max(worst, std::acos(std::clamp(double(glm::dot(back, glm::normalize(d))), -1.0, 1.0)) * 180.0 / M_PI);
+        // (Codes on the fold's edge that stand for one direction may encode back to the other.)
+        std::uint8_t again[2];
+        detail::octahedral8(back, again);
+        EXPECT_LT(glm::length(detail::octahedralDecode(again[0], again[1]) - back), 1e-5f) << int(e[0]) << " " << int(e[1]);
+    }
+    std::cout << "octahedral 8-bit: worst " << worst << " degrees over " << dirs.size() << " directions\n";
+    EXPECT_LT(worst, 1.0);
+    // A zero vector: +z, not NaN.
+    std::uint8_t e[2];
+    detail::octahedral8(glm::vec3(0.0f), e);
+    EXPECT_GT(detail::octahedralDecode(e[0], e[1]).z, 0.99f);
+}
+
 TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
 {
     const fs::path dir = fs::path(OSGRELIEF_CORPUS_DIR) / "relief";
@@ -838,6 +950,7 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
     put("hull-carved.relief", encodeReliefAsset(carvedAsset()));
     put("hull-covered.relief", encodeReliefAsset(coveredAsset()));
     put("lights.relief", encodeReliefAsset(litAsset()));
+    put("vertex-normals.relief", encodeReliefAsset(vertexNormalAsset()));
     ReliefAsset glass = hullAsset();
     for (std::size_t k = 0, n = glass.views.size(); k < n; ++k) glass.views.push_back(glass.views[k]);
     glass.seeThrough = true;
@@ -971,7 +1084,7 @@ TEST(ReliefAsset, TheSeeThroughViewsRoundTripInVersion7AndAreChecked)
     a.seeThrough = true;
     ASSERT_EQ(validateReliefAsset(a), "");
     const std::vector<std::uint8_t> z = encodeReliefAsset(a);
-    ASSERT_EQ(z[8], 7);
+    ASSERT_EQ(z[8], kReliefAssetVersion);
     ReliefAsset back;
     std::string error;
     ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "glass.relief", back, error)) << error;

@@ -76,6 +76,38 @@ inline bool coveredAt(const std::uint16_t* cover, int w, int h, double u, double
 /** A normal component as 8-bit signed normalized (OpenGL's decode: max(c / 127, -1)). */
 inline std::int8_t normalSnorm8(float n) { return std::int8_t(std::lround(std::clamp(n, -1.0f, 1.0f) * 127.0f)); }
 
+/** A direction as two octahedral components (Meyer et al., "On floating-point normal vectors",
+  * 2010), each 8-bit unsigned normalized: the direction over its L1 norm, the lower half folded
+  * over the diagonals. A zero vector gives +z. relief.frag's octahedralDecode is the inverse (to
+  * about a degree). */
+inline void octahedral8(const glm::vec3& n, std::uint8_t out[2])
+{
+    const float l1 = std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z);
+    float x = l1 > 0.0f ? n.x / l1 : 0.0f, y = l1 > 0.0f ? n.y / l1 : 0.0f;
+    if (l1 > 0.0f && n.z < 0.0f)
+    {
+        const float fx = (1.0f - std::fabs(y)) * (x >= 0.0f ? 1.0f : -1.0f), fy = (1.0f - std::fabs(x)) * (y >= 0.0f ? 1.0f : -1.0f);
+        x = fx;
+        y = fy;
+    }
+    out[0] = std::uint8_t(std::lround(std::clamp(x * 0.5f + 0.5f, 0.0f, 1.0f) * 255.0f));
+    out[1] = std::uint8_t(std::lround(std::clamp(y * 0.5f + 0.5f, 0.0f, 1.0f) * 255.0f));
+}
+
+/** The unit direction two octahedral components stand for (as relief.frag decodes them). */
+inline glm::vec3 octahedralDecode(std::uint8_t a, std::uint8_t b)
+{
+    const float x = float(a) / 255.0f * 2.0f - 1.0f, y = float(b) / 255.0f * 2.0f - 1.0f;
+    glm::vec3 n(x, y, 1.0f - std::fabs(x) - std::fabs(y));
+    if (n.z < 0.0f)
+    {
+        const float fx = (1.0f - std::fabs(y)) * (x >= 0.0f ? 1.0f : -1.0f), fy = (1.0f - std::fabs(x)) * (y >= 0.0f ? 1.0f : -1.0f);
+        n.x = fx;
+        n.y = fy;
+    }
+    return glm::normalize(n);
+}
+
 }
 }
 

@@ -25,7 +25,8 @@ namespace osgRelief {
 //   "OSGRLF\r\n", u32 version, then chunks: 4-byte tag, u32 length, payload.
 //   ASET  u32 flags (bit 0: 8-bit heights, surfaces and normals; bit 1: the views intersect, a
 //         depth hull; bit 2: 16-bit heights and surfaces; bit 3: 8-bit normals; bit 5, version 7:
-//         the second half of the hull's views is its see-through views),
+//         the second half of the hull's views is its see-through views; bit 6, version 8: the
+//         vertex normals were checked, ReliefAsset::vertexNormalsChecked),
 //         source (u32 length + bytes), f64 x3 bounds min, f64 x3 bounds max, u32 method count,
 //         u8 methods
 //   MATL  u32 count, per material: u8 inherit, u8 colour mode, u8 lighting, u8 texture, u8 flags
@@ -34,7 +35,7 @@ namespace osgRelief {
 //   VIEW  u32 index, u32 kind, f64 x16 world-to-normalized (column-major), u32 width, u32 height,
 //         f64 texel size, f64 max discrepancy, f64 radius epsilon, f64 inset, u32 parts (1 normals,
 //         2 radius, 4 colour, 8 surface, 16 vertex colour, 32 material index, 64 carve (version 4),
-//         128 cover (version 5)),
+//         128 cover (version 5), 256 vertex normals (version 8)),
 //         u32 colour width,
 //         u32 colour height,
 //         u32 normal width, u32 normal height (normals and surface; 0 = the height resolution)
@@ -50,6 +51,10 @@ namespace osgRelief {
 //         height, 255 empty) at the height resolution; version 4 and later
 //   COVR  u32 index, u16 cover (each height texel's 4 x 4 sub-squares that hold anything, bit
 //         4 b + a) at the height resolution; version 5 and later, only with CARV
+//   VNRM  u32 index, per colour texel 8 bytes: the three vertex normals of the triangle the texel
+//         shows, octahedral u8 x2 each, then u8 x2 its barycentric weights of the first two
+//         (the third is 255 minus both); 255, 255: none (a line, or no triangle); version 8 and
+//         later, only with COLR
 //   LITE  u32 count (1 to 8), per light: u8 number (GL_LIGHT0 + it), f32 x4 ambient, diffuse,
 //         specular, f64 x4 position, f32 x3 spot direction, f32 constant, linear and quadratic
 //         attenuation, spot exponent, spot cutoff; version 6 and later, the mesh's own lights
@@ -65,17 +70,19 @@ namespace osgRelief {
 // after another. Planar faces give runs of zeros; deflate takes the rest.
 // Version 4 is version 3 with the CARV part (parts bit 64) allowed; its inflated content says 4
 // too. Version 5 is version 4 with the COVR part (parts bit 128) allowed. Version 6 is version 5
-// with the LITE chunk and MATL flag bit 1 allowed. Version 7 (written by default) is version 6
-// with ASET flag bit 5 allowed.
+// with the LITE chunk and MATL flag bit 1 allowed. Version 7 is version 6
+// with ASET flag bit 5 allowed. Version 8 (written by default) is version 7 with the VNRM part
+// (parts bit 256) allowed.
 namespace {
 
 const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
-constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u, kBehindGlass = 32u;
+constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u, kBehindGlass = 32u,
+                        kNormalsChecked = 64u;
 constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4, kVersionCover = 5, kVersionLights = 6,
-                        kVersionBehindGlass = 7; ///< the first deflated version; with CARV; with COVR; with LITE; with ASET bit 5
+                        kVersionBehindGlass = 7, kVersionVertexNormals = 8; ///< the first deflated version; with CARV; with COVR; with LITE; with ASET bit 5; with VNRM
 constexpr std::size_t kMaxLights = 8;
 constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u,
-                        kHasCarve = 64u, kHasCover = 128u;
+                        kHasCarve = 64u, kHasCover = 128u, kHasVertexNormals = 256u;
 constexpr std::uint32_t kMaxMaterials = 256;
 constexpr std::uint32_t kMaxSize = 16384;
 constexpr std::uint32_t kMaxSource = 4096;
@@ -169,6 +176,7 @@ bool partLayout(const std::string& tag, const ReliefView& v, int depthSize, int 
     else if (tag == "MIDX") l = {cw, ch, 1, 1};
     else if (tag == "CARV") l = {hw, hh, 1, 1};
     else if (tag == "COVR") l = {hw, hh, 1, 2};
+    else if (tag == "VNRM") l = {cw, ch, 8, 1};
     else return false;
     return true;
 }
@@ -381,7 +389,7 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
     {
         const std::size_t c = w.begin("ASET");
         w.u32(storage | (asset.combine == ReliefAsset::Combine::Intersection ? kIntersection : 0u) | (filtered ? kFiltered : 0u) |
-              (filtered && asset.seeThrough ? kBehindGlass : 0u));
+              (filtered && asset.seeThrough ? kBehindGlass : 0u) | (filtered && asset.vertexNormalsChecked ? kNormalsChecked : 0u));
         w.u32(std::uint32_t(asset.source.size()));
         w.bytes(asset.source.data(), asset.source.size());
         for (int k = 0; k < 3; ++k) w.f64(asset.boundsMin[k]);
@@ -419,7 +427,7 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
             (v.colorRGBA.empty() ? 0u : kHasColor) | (v.surface.empty() ? 0u : kHasSurface) |
             (v.colorRGBA.empty() || v.vertexColorIndex.empty() ? 0u : kHasVertexColor) |
             (v.colorRGBA.empty() || v.materialIndex.empty() ? 0u : kHasMaterialIndex) | (filtered && !v.carve.empty() ? kHasCarve : 0u) |
-            (filtered && !v.cover.empty() ? kHasCover : 0u);
+            (filtered && !v.cover.empty() ? kHasCover : 0u) | (filtered && !v.colorRGBA.empty() && !v.vertexNormals.empty() ? kHasVertexNormals : 0u);
         std::size_t c = w.begin("VIEW");
         w.u32(i);
         w.u32(v.kind == ReliefProjection::Kind::Orthographic ? 0u : 1u);
@@ -515,6 +523,13 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
             }
             endPart("COVR", c);
         }
+        if (parts & kHasVertexNormals)
+        {
+            c = w.begin("VNRM");
+            w.u32(i);
+            w.bytes(v.vertexNormals.data(), v.vertexNormals.size());
+            endPart("VNRM", c);
+        }
     }
     if (filtered && !asset.lights.empty())
     {
@@ -584,7 +599,7 @@ struct AssetParser
     struct Parts
     {
         bool view = false, heights = false, normals = false, radius = false, color = false, surface = false, vertexColor = false,
-             materialIndex = false, carve = false, cover = false;
+             materialIndex = false, carve = false, cover = false, vertexNormals = false;
         std::uint32_t flags = 0;
     };
     std::vector<Parts> seen;
@@ -668,7 +683,7 @@ struct AssetParser
             }
             else if (tag == "VIEW" || tag == "HGHT" || tag == "NORM" || tag == "RADI" || tag == "COLR" ||
                      (version >= 2 && (tag == "SURF" || tag == "VCOL" || tag == "MIDX")) || (version >= kVersionCarve && tag == "CARV") ||
-                     (version >= kVersionCover && tag == "COVR"))
+                     (version >= kVersionCover && tag == "COVR") || (version >= kVersionVertexNormals && tag == "VNRM"))
             {
                 r.field = "chunk '" + tag + "'";
                 const std::uint32_t index = r.u32("view index");
@@ -798,7 +813,8 @@ struct AssetParser
         const std::uint32_t known = version == 1 ? kQuantized
             : version == 2                       ? kQuantized | kIntersection | kHeights16 | kNormals8
             : version < kVersionBehindGlass      ? kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered
-                                                 : kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass;
+            : version < kVersionVertexNormals    ? kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass
+                                                 : kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass | kNormalsChecked;
         if (flags & ~known)
             r.fail("unknown flags 0x" + std::to_string(flags));
         else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8)))
@@ -811,6 +827,7 @@ struct AssetParser
         filtered = flags & kFiltered;
         asset.combine = flags & kIntersection ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
         asset.seeThrough = flags & kBehindGlass;
+        asset.vertexNormalsChecked = flags & kNormalsChecked;
         const std::uint32_t n = r.u32("source length");
         if (n > kMaxSource) r.fail("source path is " + std::to_string(n) + " bytes, more than " + std::to_string(kMaxSource));
         if (r.need(n, "source path"))
@@ -963,10 +980,11 @@ struct AssetParser
             else if (parts &
                      ~(version == 1 ? kHasNormals | kHasRadius | kHasColor
                                     : kHasNormals | kHasRadius | kHasColor | kHasSurface | kHasVertexColor | kHasMaterialIndex |
-                                          (version >= kVersionCarve ? kHasCarve : 0u) | (version >= kVersionCover ? kHasCover : 0u)))
+                                          (version >= kVersionCarve ? kHasCarve : 0u) | (version >= kVersionCover ? kHasCover : 0u) |
+                                          (version >= kVersionVertexNormals ? kHasVertexNormals : 0u)))
                 r.fail("unknown parts 0x" + std::to_string(parts));
-            else if ((parts & (kHasVertexColor | kHasMaterialIndex)) && !(parts & kHasColor))
-                r.fail("vertex colour or material index without the colour part");
+            else if ((parts & (kHasVertexColor | kHasMaterialIndex | kHasVertexNormals)) && !(parts & kHasColor))
+                r.fail("vertex colour, material index or vertex normals without the colour part");
             else if ((parts & kHasVertexColor) && (parts & kHasMaterialIndex))
                 r.fail("both vertex colour and material index (at most one)");
             else if ((parts & kHasColor) && (cw < 1 || ch < 1 || cw > kMaxSize || ch > kMaxSize))
@@ -1107,6 +1125,15 @@ struct AssetParser
                 for (std::size_t t = 0; t < texels && r.error.empty(); ++t) v.cover[t] = r.u16("cover");
             }
         }
+        else if (tag == "VNRM")
+        {
+            if (!claim(r, index, ps, &Parts::vertexNormals, kHasVertexNormals, "vertex normals (VNRM)", "vertex normals")) return false;
+            if (expectSized(std::size_t(v.colorWidth) * v.colorHeight * 8, v.colorWidth, v.colorHeight, "u8 x8"))
+            {
+                v.vertexNormals.assign(r.p + r.at, r.p + r.n);
+                r.at = r.n;
+            }
+        }
         else if (tag == "MIDX")
         {
             if (!claim(r, index, ps, &Parts::materialIndex, kHasMaterialIndex, "material index (MIDX)", "material index")) return false;
@@ -1163,6 +1190,7 @@ struct AssetParser
             if ((ps.flags & kHasMaterialIndex) && !ps.materialIndex) return fail(viewField(index, "material index (MIDX)") + ": missing");
             if ((ps.flags & kHasCarve) && !ps.carve) return fail(viewField(index, "carve (CARV)") + ": missing");
             if ((ps.flags & kHasCover) && !ps.cover) return fail(viewField(index, "cover (COVR)") + ": missing");
+            if ((ps.flags & kHasVertexNormals) && !ps.vertexNormals) return fail(viewField(index, "vertex normals (VNRM)") + ": missing");
             if ((ps.flags & kHasCover) && !(ps.flags & kHasCarve))
                 return fail(viewField(index, "cover (COVR)") + ": present without a carve (CARV), which it goes with");
             for (std::uint8_t m : asset.views[i].materialIndex)
@@ -1361,6 +1389,9 @@ std::string validateReliefAsset(const ReliefAsset& asset)
         if (!v.materialIndex.empty() && v.materialIndex.size() * 4 != v.colorRGBA.size())
             return refuse("material index: " + std::to_string(v.materialIndex.size()) + " bytes, not one per colour texel");
         if (!v.materialIndex.empty() && !v.vertexColorIndex.empty()) return refuse("both vertex colour and material index (at most one)");
+        if (!v.vertexNormals.empty() && v.vertexNormals.size() != v.colorRGBA.size() * 2)
+            return refuse("vertex normals: " + std::to_string(v.vertexNormals.size()) + " bytes, not 8 per colour texel (" +
+                          std::to_string(v.colorRGBA.size() / 4) + " texels)");
         if (!v.vertexColorIndex.empty() && v.vertexColorIndex.size() != v.colorRGBA.size())
             return refuse("vertex colour: " + std::to_string(v.vertexColorIndex.size()) + " bytes, not the colour's " +
                           std::to_string(v.colorRGBA.size()));
