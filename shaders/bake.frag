@@ -41,6 +41,11 @@ varying vec4 osgRelief_thinAxis;
 varying vec3 osgRelief_thinAt;
 varying vec4 osgRelief_thinTc01;
 varying vec2 osgRelief_thinTc2;
+#ifndef OSGRELIEF_THIN_PASS
+// The vertex-normal pass (2): bake_vertex.geom's, or bake.vert's for lines and points.
+varying vec3 osgRelief_n0, osgRelief_n1, osgRelief_n2;
+varying vec2 osgRelief_bary;
+#endif
 const int THIN_SAMPLES = 16;
 float thinAlpha()
 {
@@ -128,6 +133,22 @@ void main()
     if (osgRelief_normalize && length(n) > 0.0) n = normalize(n);
     if (osgRelief_pass == 0)
         gl_FragData[0] = vec4(n, 1.0);
+#ifndef OSGRELIEF_THIN_PASS
+    else if (osgRelief_pass == 2)
+    {
+        // Fixed function normalizes each vertex's normal (GL_NORMALIZE), not the interpolation.
+        vec3 n0 = osgRelief_n0, n1 = osgRelief_n1, n2 = osgRelief_n2;
+        if (osgRelief_normalize)
+        {
+            if (length(n0) > 0.0) n0 = normalize(n0);
+            if (length(n1) > 0.0) n1 = normalize(n1);
+            if (length(n2) > 0.0) n2 = normalize(n2);
+        }
+        gl_FragData[0] = vec4(n0, osgRelief_bary.x);
+        gl_FragData[1] = vec4(n1, osgRelief_bary.y);
+        gl_FragData[2] = vec4(n2, 1.0);
+    }
+#endif
     else
     {
         gl_FragData[0] = vec4(t.rgb, 1.0);

@@ -13,6 +13,10 @@ varying vec4 osgRelief_thinAxis;
 varying vec3 osgRelief_thinAt;
 varying vec4 osgRelief_thinTc01;
 varying vec2 osgRelief_thinTc2;
+// Written by bake_vertex.geom in the vertex-normal pass (the triangle's three vertex normals and
+// the barycentric weights of the first two); here, lines and points: no triangle (weights -1).
+varying vec3 osgRelief_n0, osgRelief_n1, osgRelief_n2;
+varying vec2 osgRelief_bary;
 void main()
 {
     osgRelief_n = gl_NormalMatrix * gl_Normal;
@@ -27,5 +31,7 @@ void main()
     osgRelief_thinAt = vec3(0.0);
     osgRelief_thinTc01 = vec4(0.0);
     osgRelief_thinTc2 = vec2(0.0);
+    osgRelief_n0 = osgRelief_n1 = osgRelief_n2 = osgRelief_n;
+    osgRelief_bary = vec2(-1.0);
     gl_Position = ftransform();
 }

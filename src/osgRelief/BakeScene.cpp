@@ -126,14 +126,11 @@ bool lineEnds(osg::Geometry& g)
     return !ends.empty();
 }
 
-// The thin pass's copy (bake_thin.geom takes triangles): the cut-out geometries alone (tagged
-// osgRelief_cutOut), their polygons as one list of triangles, split as GL splits them (from the
-// first corner), without their lines and points (the lines-and-points pass draws those).
-bool cutOutTriangles(osg::Geometry& g)
+// A geometry's polygons as one list of triangles, split as GL splits them (from the first corner),
+// without its lines and points: what the passes through a geometry stage draw (it takes
+// triangles). False when none is left.
+bool asTriangles(osg::Geometry& g)
 {
-    const osg::Uniform* tag = g.getStateSet() ? g.getStateSet()->getUniform("osgRelief_cutOut") : nullptr;
-    bool cutOut = false;
-    if (!tag || !tag->get(cutOut) || !cutOut) return false;
     std::vector<unsigned> triangles;
     osg::TriangleIndexFunctor<CollectFiniteTriangles> f;
     f.v = dynamic_cast<const osg::Vec3Array*>(g.getVertexArray());
@@ -145,6 +142,58 @@ bool cutOutTriangles(osg::Geometry& g)
     g.addPrimitiveSet(new osg::DrawElementsUInt(GL_TRIANGLES, triangles.begin(), triangles.end()));
     return true;
 }
+
+// The thin pass's copy (bake_thin.geom): the cut-out geometries alone (tagged osgRelief_cutOut),
+// as triangles (the lines-and-points pass draws their lines and points).
+bool cutOutTriangles(osg::Geometry& g)
+{
+    const osg::Uniform* tag = g.getStateSet() ? g.getStateSet()->getUniform("osgRelief_cutOut") : nullptr;
+    bool cutOut = false;
+    if (!tag || !tag->get(cutOut) || !cutOut) return false;
+    return asTriangles(g);
+}
+
+// The vertex-normal pass's copies (BakeScene::triangleGraph, lineGraph): every geometry as
+// triangles (bake_vertex.geom), and its lines and points alone.
+bool linesAndPoints(osg::Geometry& g)
+{
+    osg::Geometry::PrimitiveSetList kept;
+    for (unsigned p = 0; p < g.getNumPrimitiveSets(); ++p)
+        if (lineMode(g.getPrimitiveSet(p)->getMode()) || g.getPrimitiveSet(p)->getMode() == GL_POINTS) kept.push_back(g.getPrimitiveSet(p));
+    g.setPrimitiveSetList(kept);
+    return !kept.empty();
+}
+
+// Whether some triangle of the scene has vertex normals that differ by more than about 2.5
+// degrees (or in length): per-vertex lighting then differs from lighting the interpolated normal.
+class VertexNormalsDiffer : public osg::NodeVisitor
+{
+public:
+    VertexNormalsDiffer() : osg::NodeVisitor(TRAVERSE_ALL_CHILDREN) {}
+    bool found = false;
+    void apply(osg::Geometry& g) override
+    {
+        if (found) return;
+        const osg::Vec3Array* n = dynamic_cast<const osg::Vec3Array*>(g.getNormalArray());
+        const osg::Vec3Array* v = dynamic_cast<const osg::Vec3Array*>(g.getVertexArray());
+        if (!n || !v || n->getBinding() != osg::Array::BIND_PER_VERTEX || n->size() < v->size()) return;
+        std::vector<unsigned> triangles;
+        osg::TriangleIndexFunctor<CollectFiniteTriangles> f;
+        f.v = v;
+        f.out = &triangles;
+        g.accept(f);
+        for (std::size_t t = 0; t + 2 < triangles.size() && !found; t += 3)
+        {
+            const osg::Vec3& a = (*n)[triangles[t]];
+            for (int k = 1; k < 3 && !found; ++k)
+            {
+                const osg::Vec3& b = (*n)[triangles[t + k]];
+                const float la = a.length(), lb = b.length();
+                found = !(la > 0.0f && lb > 0.0f) || std::fabs(la - lb) > 0.01f * la || (a * b) < 0.999f * la * lb;
+            }
+        }
+    }
+};
 
 // What OSG's State would have in force for a drawable: the state sets from the root down, where
 // a value marked OVERRIDE keeps its place against those below it unless they are PROTECTED.
@@ -472,6 +521,13 @@ BakeScene prepareBakeScene(osg::Node* node, bool dropNonFinite)
     // where the tagging saw what they draw.
     if (tag.lines) s.lineEnds = passCopy(s.graph.get(), lineEnds);
     if (s.cutOuts) s.thinGraph = passCopy(s.graph.get(), cutOutTriangles);
+    VertexNormalsDiffer differ;
+    s.graph->accept(differ);
+    if (differ.found)
+    {
+        s.triangleGraph = passCopy(s.graph.get(), asTriangles);
+        s.lineGraph = passCopy(s.graph.get(), linesAndPoints);
+    }
     return s;
 }
 
@@ -484,21 +540,37 @@ osg::ref_ptr<osg::Program> bakeProgram()
     return p;
 }
 
-osg::ref_ptr<osg::Program> bakeThinProgram()
+namespace {
+// bake.vert with its outputs renamed to what a geometry stage reads (it writes the originals),
+// that stage, and bake.frag with `define` after its first line (none where empty).
+osg::ref_ptr<osg::Program> bakeGeometryProgram(const char* name, const char* geometry, const char* define)
 {
-    // bake.vert with its outputs renamed to what bake_thin.geom reads (it writes the originals).
-    static const std::regex outputs("\\bosgRelief_(n|c|tc|tc1|tc2|tc3|thin|thinAxis|thinAt|thinTc01|thinTc2)\\b");
+    static const std::regex outputs("\\bosgRelief_(n|c|tc|tc1|tc2|tc3|thin|thinAxis|thinAt|thinTc01|thinTc2|n0|n1|n2|bary)\\b");
     const std::string vertex = std::regex_replace(shaderSource("bake.vert"), outputs, "osgReliefV_$1");
     osg::ref_ptr<osg::Program> p = new osg::Program;
-    p->setName("osgRelief_bakeThin");
+    p->setName(name);
     p->addShader(new osg::Shader(osg::Shader::VERTEX, vertex));
-    p->addShader(new osg::Shader(osg::Shader::GEOMETRY, shaderSource("bake_thin.geom")));
-    // bake.frag told it draws lines and points made by the geometry stage, which have no side.
+    p->addShader(new osg::Shader(osg::Shader::GEOMETRY, shaderSource(geometry)));
     std::string fragment = shaderSource("bake.frag");
-    const std::size_t line = fragment.find('\n');
-    fragment.insert(line == std::string::npos ? fragment.size() : line + 1, "#define OSGRELIEF_THIN_PASS 1\n");
+    if (*define)
+    {
+        const std::size_t line = fragment.find('\n');
+        fragment.insert(line == std::string::npos ? fragment.size() : line + 1, std::string(define) + "\n");
+    }
     p->addShader(new osg::Shader(osg::Shader::FRAGMENT, fragment));
     return p;
+}
+}
+
+osg::ref_ptr<osg::Program> bakeThinProgram()
+{
+    // bake.frag told it draws lines and points made by the geometry stage, which have no side.
+    return bakeGeometryProgram("osgRelief_bakeThin", "bake_thin.geom", "#define OSGRELIEF_THIN_PASS 1");
+}
+
+osg::ref_ptr<osg::Program> bakeVertexNormalsProgram()
+{
+    return bakeGeometryProgram("osgRelief_bakeVertexNormals", "bake_vertex.geom", "");
 }
 
 }

@@ -31,6 +31,13 @@ struct BakeScene
     /** What the points pass also draws: the geometries that draw lines, their vertices as
       * points (a line seen end-on draws nothing); null where nothing draws lines. */
     osg::ref_ptr<osg::Node> lineEnds;
+    /** What the colour pass draws again for the vertex normals (bakeVertexNormalsProgram):
+      * `graph`'s polygons as one list of triangles per geometry; and `graph`'s lines and points
+      * alone, drawn with bakeProgram (they name no triangle). Made only where some triangle's
+      * vertex normals disagree (else null): the mesh is then lit per vertex in a way per-pixel
+      * lighting of the interpolated normal is not (doc/design.md, "Lit as the mesh is lit, per
+      * vertex"). */
+    osg::ref_ptr<osg::Node> triangleGraph, lineGraph;
     bool cutOuts = false; ///< some drawable is a cut-out
     bool culledFaces = false; ///< some drawable culls faces (GL_CULL_FACE): hidden twins of materials
 };
@@ -52,6 +59,12 @@ osg::ref_ptr<osg::Program> bakeProgram();
   * under two samples across; their texture alpha is the largest along the line of their points
   * in the sample. */
 osg::ref_ptr<osg::Program> bakeThinProgram();
+
+/** The bake shader of the vertex-normal pass (BakeScene::triangleGraph, osgRelief_pass 2): bakeProgram's
+  * with a geometry stage (shaders/bake_vertex.geom) that hands each fragment its triangle's three
+  * vertex normals (targets 0 to 2, xyz) and its barycentric weights of the first two (targets 0
+  * and 1, w); target 2's w is 1 where a triangle was drawn. */
+osg::ref_ptr<osg::Program> bakeVertexNormalsProgram();
 
 }
 }

@@ -384,6 +384,9 @@ struct Rendered
     std::vector<std::uint16_t> cover; ///< hull views with a carve: each height texel's 4 x 4 covered sub-squares
     std::vector<glm::vec3> normals;
     std::vector<std::uint8_t> rgba, vci;
+    /** 8 bytes per colour texel (ReliefView::vertexNormals), or empty. */
+    std::vector<std::uint8_t> vertexNormals;
+    std::size_t vertexNormalTexels = 0; ///< texels of vertexNormals that name a triangle
     int colorRes = 0;
     int normalRes = 0; ///< normals and surface: 0 at the height resolution, else at this one
     int borderTexels = 0; ///< texels of the zero border that had geometry
@@ -440,6 +443,70 @@ void boxFilterColor(const std::uint8_t* color, const std::uint8_t* vci, const fl
             if (outNormals && covered) (*outNormals)[t] = nsum / float(covered);
             if (outSurface) (*outSurface)[t] = far;
         }
+}
+
+// The vertex-normal pass's samples (n s x n s; three RGBA32F targets: the vertex normals, the
+// first two barycentric weights in w of the first two, 1 in w of the third where a triangle was
+// drawn) to 8 bytes per texel (ReliefView::vertexNormals): the triangle that covers most of the
+// texel's samples, its weights the mean over those samples (at their centroid: the texel's
+// centre where it covers the whole texel); 255, 255 where no triangle covers any, or where one of
+// the triangle's normals is not of unit length (a zero one, where the reader smoothed a degenerate
+// triangle; a scaled mesh without GL_NORMALIZE, lit in proportion): the octahedral code holds a
+// direction only, and the imposter lights that texel from `normals`, which keep the length.
+// Returns how many texels name a triangle.
+std::size_t reduceVertexNormals(const float* a, const float* b, const float* c, int n, int s, std::vector<std::uint8_t>& out)
+{
+    std::size_t named = 0;
+    const int S = n * s;
+    out.assign(std::size_t(n) * n * 8, 0);
+    struct Group { std::size_t first; int count; double b0, b1; };
+    std::vector<Group> groups;
+    auto sameTriangle = [&](std::size_t p, std::size_t q) {
+        for (const float* f : {a, b, c})
+            for (int k = 0; k < 3; ++k)
+                if (std::fabs(f[4 * p + k] - f[4 * q + k]) > 1e-4f) return false;
+        return true;
+    };
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+        {
+            groups.clear();
+            for (int y = 0; y < s; ++y)
+                for (int x = 0; x < s; ++x)
+                {
+                    const std::size_t q = std::size_t(j * s + y) * S + i * s + x;
+                    if (!(c[4 * q + 3] > 0.5f) || !(a[4 * q + 3] >= -0.5f)) continue; // nothing, or a line or point
+                    auto g = std::find_if(groups.begin(), groups.end(), [&](const Group& e) { return sameTriangle(e.first, q); });
+                    if (g == groups.end()) groups.push_back({q, 1, a[4 * q + 3], b[4 * q + 3]});
+                    else
+                    {
+                        ++g->count;
+                        g->b0 += a[4 * q + 3];
+                        g->b1 += b[4 * q + 3];
+                    }
+                }
+            std::uint8_t* o = &out[(std::size_t(j) * n + i) * 8];
+            o[6] = o[7] = 255;
+            if (groups.empty()) continue;
+            const Group& g = *std::max_element(groups.begin(), groups.end(), [](const Group& x, const Group& y) { return x.count < y.count; });
+            bool unit = true;
+            for (const float* f : {a, b, c})
+            {
+                const std::size_t q = 4 * g.first;
+                unit = unit && std::fabs(std::sqrt(f[q] * f[q] + f[q + 1] * f[q + 1] + f[q + 2] * f[q + 2]) - 1.0f) <= 0.03f;
+            }
+            if (!unit) continue;
+            ++named;
+            for (int v = 0; v < 3; ++v)
+            {
+                const float* f = v == 0 ? a : v == 1 ? b : c;
+                detail::octahedral8(glm::vec3(f[4 * g.first], f[4 * g.first + 1], f[4 * g.first + 2]), o + 2 * v);
+            }
+            const double b0 = std::clamp(g.b0 / g.count, 0.0, 1.0), b1 = std::clamp(g.b1 / g.count, 0.0, 1.0 - b0);
+            o[6] = std::uint8_t(std::lround(b0 * 255.0));
+            o[7] = std::uint8_t(std::min<long>(std::lround(b1 * 255.0), 255 - o[6]));
+        }
+    return named;
 }
 
 // From a height pass rendered at s x s samples per texel (fill, lines and points, so that no
@@ -641,6 +708,17 @@ public:
         _program = detail::bakeProgram();
         // Blended parts below half opacity are seen through; an object all of glass keeps them.
         _blendThreshold = scene.allBlended ? 1.0f / 255.0f : 0.5f;
+        // The vertex-normal pass: the triangles through a geometry stage, lines and points without.
+        if (scene.triangleGraph.valid() && _o.normals && _o.colorResolution > 0)
+        {
+            _vertexNormals = new osg::Group;
+            osg::ref_ptr<osg::Group> triangles = new osg::Group;
+            triangles->getOrCreateStateSet()->setAttributeAndModes(detail::bakeVertexNormalsProgram().get(),
+                                                                   osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE | osg::StateAttribute::PROTECTED);
+            triangles->addChild(scene.triangleGraph.get());
+            _vertexNormals->addChild(triangles.get());
+            if (scene.lineGraph.valid()) _vertexNormals->addChild(scene.lineGraph.get());
+        }
         // The height pass of a hull view again as lines and points: parts thinner than a sample
         // still reach the depth buffer.
         _lines = new osg::Group;
@@ -692,6 +770,11 @@ public:
             setPassProjection(*p.colorCam, M);
             p.colorCam->setNodeMask(withColor ? ~0u : 0u);
         }
+        if (p.vertexCam.valid())
+        {
+            setPassProjection(*p.vertexCam, M);
+            p.vertexCam->setNodeMask(withColor ? ~0u : 0u);
+        }
         p.viewer.frame();
         osg::Image* depth = p.depth.get();
         osg::Image* normals = p.normals.get(); // null where the colour pass gives the normals
@@ -731,6 +814,10 @@ public:
                            reinterpret_cast<const float*>(colorDepth->data()), r.colorRes, cs, r.rgba, r.vci,
                            _o.normals ? &r.normals : nullptr, view.hull ? &r.surface : nullptr);
             r.normalRes = r.colorRes;
+            if (p.vertexCam.valid())
+                r.vertexNormalTexels =
+                    reduceVertexNormals(reinterpret_cast<const float*>(p.vertexA->data()), reinterpret_cast<const float*>(p.vertexB->data()),
+                                        reinterpret_cast<const float*>(p.vertexC->data()), r.colorRes, cs, r.vertexNormals);
         }
         return true;
     }
@@ -740,8 +827,8 @@ private:
     {
         osgViewer::Viewer viewer;
         osg::ref_ptr<osg::Group> root = new osg::Group;
-        osg::ref_ptr<osg::Camera> heightCam, colorCam;
-        osg::ref_ptr<osg::Image> depth, normals, color, vci, colorNormals, colorDepth;
+        osg::ref_ptr<osg::Camera> heightCam, colorCam, vertexCam;
+        osg::ref_ptr<osg::Image> depth, normals, color, vci, colorNormals, colorDepth, vertexA, vertexB, vertexC;
         int S = 0, cr = 0;
         bool hull = false;
     };
@@ -815,6 +902,29 @@ private:
             p.colorCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_keepFaintGlass", _keepFaintGlass));
             p.colorCam->addChild(_graph.get());
             p.root->addChild(p.colorCam.get());
+            if (_vertexNormals.valid())
+            {
+                // The vertex normals at the colour pass's samples, with the same discards.
+                p.vertexCam = passCamera(M, cr, cr);
+                for (osg::ref_ptr<osg::Image>* image : {&p.vertexA, &p.vertexB, &p.vertexC})
+                {
+                    *image = new osg::Image;
+                    (*image)->allocateImage(cr, cr, 1, GL_RGBA, GL_FLOAT);
+                    (*image)->setInternalTextureFormat(GL_RGBA32F_ARB);
+                }
+                p.vertexCam->attach(osg::Camera::COLOR_BUFFER0, p.vertexA.get());
+                p.vertexCam->attach(osg::Camera::COLOR_BUFFER1, p.vertexB.get());
+                p.vertexCam->attach(osg::Camera::COLOR_BUFFER2, p.vertexC.get());
+                p.vertexCam->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT32F);
+                osg::StateSet* vs = p.vertexCam->getOrCreateStateSet();
+                vs->setAttributeAndModes(_program.get(), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+                vs->addUniform(new osg::Uniform("osgRelief_pass", 2));
+                vs->addUniform(new osg::Uniform("osgRelief_blendThreshold", _blendThreshold));
+                vs->addUniform(new osg::Uniform("osgRelief_seeThroughPass", _seeThrough));
+                vs->addUniform(new osg::Uniform("osgRelief_keepFaintGlass", _keepFaintGlass));
+                p.vertexCam->addChild(_vertexNormals.get());
+                p.root->addChild(p.vertexCam.get());
+            }
         }
         p.viewer.setSceneData(p.root.get());
         p.viewer.realize();
@@ -834,6 +944,7 @@ private:
     float _blendThreshold = 0.5f;
     osg::ref_ptr<osg::Group> _lines, _points, _thinLines, _thinPoints;
     osg::ref_ptr<osg::Program> _thinProgram;
+    osg::ref_ptr<osg::Group> _vertexNormals; ///< what the vertex-normal pass draws, or null
     std::unique_ptr<Passes> _passes;
 };
 
@@ -1069,6 +1180,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
 {
     const bool hull = layout == BakeLayout::Hull;
     const auto precomputeStart = Clock::now();
+    std::size_t vertexNormalTexels = 0;
     asset = ReliefAsset();
     asset.boundsMin = {bb.xMin(), bb.yMin(), bb.zMin()};
     asset.boundsMax = {bb.xMax(), bb.yMax(), bb.zMax()};
@@ -1141,6 +1253,8 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         }
         v.colorWidth = v.colorHeight = r.colorRes;
         v.colorRGBA = std::move(r.rgba);
+        if (!r.vertexNormals.empty() && r.vertexNormals.size() == v.colorRGBA.size() * 2) v.vertexNormals = std::move(r.vertexNormals);
+        vertexNormalTexels += r.vertexNormalTexels;
         if (keepVci) v.vertexColorIndex = std::move(r.vci);
         if (keepIndex)
         {
@@ -1160,10 +1274,17 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         rv.maxDiscrepancy = v.maxDiscrepancy;
         rv.coverage = coverage;
         rv.bytes = v.heights.size() * 4 + v.surface.size() * 4 + v.carve.size() + v.cover.size() * 2 + v.normals.size() * 12 + v.radius.size() + v.colorRGBA.size() +
-            v.vertexColorIndex.size() + v.materialIndex.size();
+            v.vertexColorIndex.size() + v.materialIndex.size() + v.vertexNormals.size();
         report.views.push_back(rv);
         asset.views.push_back(std::move(v));
     }
+    // None named (every vertex normal scaled, as in a scaled mesh without GL_NORMALIZE): the
+    // interpolated normals alone, which hold the length.
+    if (vertexNormalTexels == 0)
+        for (ReliefView& v : asset.views) v.vertexNormals.clear();
+    // Checked: either no triangle's vertex normals disagree, or every view keeps them.
+    asset.vertexNormalsChecked = !scene.triangleGraph.valid() ||
+        std::all_of(asset.views.begin(), asset.views.end(), [](const ReliefView& v) { return !v.vertexNormals.empty(); });
     report.cpuSeconds += std::chrono::duration<double>(Clock::now() - precomputeStart).count();
     bool anything = false;
     for (const BakeReport::View& v : report.views) anything = anything || v.coverage > 0.0;
