@@ -138,12 +138,13 @@ case "$cmd" in
     # code: the window's reveal and the glass enclosure (what lies behind glass), the culled side
     # seen through (a culled part under glass), cut-out cards edge-on (a blended cut-out card), the
     # cover's shading (the hull that holds every part) and auto's choice (a poor bake that says
-    # so); and the highlight of a coarse ball, a shader's figure on a bake the two-sided lighting
-    # test's code makes: CI's whole run must stay under 30 minutes.
+    # so); and the highlight of a coarse ball lit per vertex, a shader's figure on a bake whose
+    # code (the vertex-normal pass included) the smoothed box's test runs: CI's whole run must
+    # stay under 30 minutes.
     # malloc_context_size=8: shorter allocation stacks in reports, a faster allocator (Mesa
     # allocates a lot); CI's time limit counts.
     refused='HeadlessContext.ForcedPlatformIsHonouredOrExplained|HeadlessContext.AContextBelowTheNeededVersionIsRefusedWithAReason'
-    covered='Shading.AWindowsRevealTakesTheWallsColourNotThePanes|Shading.WhatGlassEnclosesShowsThroughIt|Hull.TheSideOfASurfaceTheMeshCullsIsSeenThrough|Hull.CutOutCardsSeenEdgeOnStayWhole|Hull.WhatTheCoverOpensIsShadedFromAViewThatSeesIt|Baker.AutoKeepsTheCandidateWithTheBestRenderedErrorWithinTheBudget|Shading.AHighlightWhereTheVertexNormalsDisagreeIsSpreadAsTheMeshSpreadsIt'
+    covered='Shading.AWindowsRevealTakesTheWallsColourNotThePanes|Shading.WhatGlassEnclosesShowsThroughIt|Hull.TheSideOfASurfaceTheMeshCullsIsSeenThrough|Hull.CutOutCardsSeenEdgeOnStayWhole|Hull.WhatTheCoverOpensIsShadedFromAViewThatSeesIt|Baker.AutoKeepsTheCandidateWithTheBestRenderedErrorWithinTheBudget|Shading.AHighlightWhereTheVertexNormalsDisagreeIsLitPerVertexAsTheMeshIs'
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:intercept_tls_get_addr=0:malloc_context_size=8 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       ctest --test-dir "$SAN_DIR" -L 'unit|gl' -E "^(city_memory_cycles|Shading.ImpostersOfBoxesLookLikeTheirMeshesForEachMaterialCase|ImageError.ImpostersMatchTheirMeshes|CityBake.BakesEachArchetypeOnceAndReusesTheCache|$covered|$refused)\$" \

@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE, OSGRELIEF_COVER, OSGRELIEF_SEE_THROUGH_VIEWS, OSGRELIEF_SEE_THROUGH_CULLED)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE, OSGRELIEF_COVER, OSGRELIEF_SEE_THROUGH_VIEWS, OSGRELIEF_SEE_THROUGH_CULLED, OSGRELIEF_VERTEX_NORMALS, OSGRELIEF_NORMALS_AGREE)
 // Level 0 of the max pyramid is read from the heights, four texels in one gather where it exists.
 #extension GL_ARB_texture_gather : enable
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
@@ -60,6 +60,11 @@ uniform bool osgRelief_clampZeroRadius;
 uniform sampler2DArray osgRelief_normals;  // RGBA8 snorm: world (= local) normals as the mesh has them, (0,0,0) where none
 uniform sampler2DArray osgRelief_color;    // RGBA8: texture 0's colour (with materials) or the albedo, RGB premultiplied by coverage
 uniform sampler2DArray osgRelief_vcolor;   // RGBA8: vertex colour (RGB, premultiplied by coverage), material index (A); R8: the index alone
+#ifdef OSGRELIEF_VERTEX_NORMALS
+// RGBA8, two texels per colour texel: the three vertex normals of the triangle the texel shows
+// (octahedral), then the barycentric weights of the first two; 255, 255: none (ReliefView::vertexNormals).
+uniform sampler2DArray osgRelief_vertexNormals;
+#endif
 uniform sampler2D osgRelief_materials;     // RGBA32F, 9 texels per material (row)
 uniform float osgRelief_inset;        // rays keep to u, v in [inset, 1 - inset]
 uniform float osgRelief_fade;         // cross-fade: the fraction of pixels the imposter keeps
@@ -656,9 +661,71 @@ struct Material { vec4 emission, ambient, diffuse, specular; float shininess; };
 // interpolates it across a triangle, unnormalized: where the vertex normals disagree (a box whose
 // corners the reader smoothed, a curve coarser than its triangles) it is shorter, and the mesh,
 // lit per vertex, shows there the interpolation of the vertices' highlights: lower and wider
-// than one highlight at the mean normal (doc/design.md, "Highlights where the vertex normals
-// disagree").
+// than one highlight at the mean normal (doc/design.md, "Lit as the mesh is lit, per vertex":
+// for assets without the vertex normals).
 float gNormalSpread = 1.0;
+
+// Lit per vertex (doc/design.md, "Lit as the mesh is lit, per vertex"): the vertex normals of the
+// triangles at the hit (local, unit) and their weights (the texels' bilinear weights times their
+// barycentric ones, summing to 1), equal normals merged; gVertexCount 0: light the blended normal.
+const int VERTEX_NORMALS = 12;
+vec3 gVertexNormal[VERTEX_NORMALS];
+float gVertexWeight[VERTEX_NORMALS];
+int gVertexCount = 0;
+
+#ifdef OSGRELIEF_VERTEX_NORMALS
+// The unit direction of two octahedral components (Quantize.h, octahedral8).
+vec3 octahedralDecode(vec2 e)
+{
+    vec2 f = e * 2.0 - 1.0;
+    vec3 n = vec3(f, 1.0 - abs(f.x) - abs(f.y));
+    if (n.z < 0.0)
+    {
+        vec2 s = vec2(f.x >= 0.0 ? 1.0 : -1.0, f.y >= 0.0 ? 1.0 : -1.0);
+        n.xy = (1.0 - abs(f.yx)) * s;
+    }
+    return normalize(n);
+}
+
+// Adds normal n with weight w to the list, merged with an equal one.
+void addVertexNormal(vec3 n, float w)
+{
+    if (!(w > 0.0)) return;
+    for (int k = 0; k < VERTEX_NORMALS; ++k)
+    {
+        if (k >= gVertexCount) break;
+        if (all(equal(gVertexNormal[k], n)))
+        {
+            gVertexWeight[k] += w;
+            return;
+        }
+    }
+    if (gVertexCount < VERTEX_NORMALS)
+    {
+        gVertexNormal[gVertexCount] = n;
+        gVertexWeight[gVertexCount] = w;
+        ++gVertexCount;
+    }
+}
+
+// Texel q's triangle (of layer `layer`, at the normal resolution nsz) with bilinear weight w, or
+// false where it names none. (A texel that two faces share names the one that covers most of it;
+// lighting it from the texel's mean normal instead where the two disagree measured the same on
+// the corpus, 28 models: +1.69 against +1.62 dB a direction.)
+bool addVertexNormals(ivec2 q, ivec2 nsz, int layer, float w)
+{
+    ivec2 vsz = textureSize(osgRelief_vertexNormals, 0).xy / ivec2(2, 1);
+    ivec2 p = clamp(ivec2((vec2(q) + 0.5) / vec2(nsz) * vec2(vsz)), ivec2(0), vsz - 1);
+    vec4 a = texelFetch(osgRelief_vertexNormals, ivec3(2 * p.x, p.y, layer), 0);
+    vec4 b = texelFetch(osgRelief_vertexNormals, ivec3(2 * p.x + 1, p.y, layer), 0);
+    if (b.z > 0.999 && b.w > 0.999) return false;
+    float b0 = b.z, b1 = b.w, b2 = max(1.0 - b0 - b1, 0.0);
+    addVertexNormal(octahedralDecode(a.xy), w * b0);
+    addVertexNormal(octahedralDecode(a.zw), w * b1);
+    addVertexNormal(octahedralDecode(b.xy), w * b2);
+    return true;
+}
+#endif
 
 // The highlight of normals that agree to `gNormalSpread` = a (Toksvig, "Mipmapping normal
 // maps", 2005): the exponent s lowered to s' = s a / (a + s (1 - a)), the lobe scaled by
@@ -730,7 +797,9 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
     vec4 eyePos4 = gl_ModelViewMatrix * vec4(localHit, 1.0);
     vec3 eyePos = eyePos4.xyz / eyePos4.w;
     vec3 n = gl_NormalMatrix * nLocal; // not normalized: as fixed function does without GL_NORMALIZE
-    if (flipToViewer && dot(n, -eyePos) < 0.0) n = -n;
+    float side = 1.0; // the turns below, for the vertex normals too
+    if (flipToViewer && dot(n, -eyePos) < 0.0) side = -side;
+    n *= side;
 #ifdef OSGRELIEF_MATERIALS
     vec4 f0 = fetchMaterial(materialIndex, 0); // (inherit, colour mode, lighting, texture)
     bool inherit = f0.x > 0.5;
@@ -749,7 +818,11 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
 #endif
     bool twoSided = (osgRelief_lightModel & 1) != 0;
     bool back = twoSided && dot(n, -eyePos) < 0.0;
-    if (back) n = -n;
+    if (back)
+    {
+        n = -n;
+        side = -side;
+    }
     vec4 c;
     vec3 secondary = vec3(0.0);
     bool lightingOn = lighting == 1 || (lighting == 0 && osgRelief_lighting != 0);
@@ -807,19 +880,28 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
             if (colorMode == 3) m.specular = vertexColor;
             if (colorMode == 4) m.emission = vertexColor;
         }
-        vec4 primary;
-        vec3 specularSum;
-        lightPoint(n, eyePos, m, primary, specularSum);
-        if (lit < 1.0 && (osgRelief_lightMask & 1) != 0)
-        {
-            // Self-shadow: light 0's diffuse taken back out where its light is blocked.
-            vec3 L0 = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz) : normalize(gl_LightSource[0].position.xyz - eyePos);
-            primary.rgb -= (1.0 - lit) * max(dot(n, L0), 0.0) * gl_LightSource[0].diffuse.rgb * m.diffuse.rgb;
-        }
         // GL_SEPARATE_SPECULAR_COLOR adds the specular after texturing.
         bool separate = (osgRelief_lightModel & 4) != 0;
-        c = vec4(clamp(primary.rgb + (separate ? vec3(0.0) : specularSum), 0.0, 1.0), primary.a);
-        if (separate) secondary = clamp(specularSum, 0.0, 1.0);
+        vec3 L0 = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz) : normalize(gl_LightSource[0].position.xyz - eyePos);
+        // Per vertex where the texels name their triangles' vertex normals: each one lit and
+        // clamped as fixed function lights a vertex, the colours mixed by the weights as it
+        // interpolates them; else the blended normal lit once.
+        int count = max(gVertexCount, 1);
+        c = vec4(0.0);
+        for (int k = 0; k < VERTEX_NORMALS; ++k)
+        {
+            if (k >= count) break;
+            vec3 nk = gVertexCount > 0 ? side * (gl_NormalMatrix * gVertexNormal[k]) : n;
+            float wk = gVertexCount > 0 ? gVertexWeight[k] : 1.0;
+            vec4 primary;
+            vec3 specularSum;
+            lightPoint(nk, eyePos, m, primary, specularSum);
+            // Self-shadow: light 0's diffuse taken back out where its light is blocked.
+            if (lit < 1.0 && (osgRelief_lightMask & 1) != 0)
+                primary.rgb -= (1.0 - lit) * max(dot(nk, L0), 0.0) * gl_LightSource[0].diffuse.rgb * m.diffuse.rgb;
+            c += wk * vec4(clamp(primary.rgb + (separate ? vec3(0.0) : specularSum), 0.0, 1.0), primary.a);
+            if (separate) secondary += wk * clamp(specularSum, 0.0, 1.0);
+        }
     }
     // Texture 0 by its mode (1 modulate, 2 replace, 3 decal: opaque textures replace, 4 blend with
     // a black environment colour, 5 add); the albedo of version 1 assets is in vertexColour.
@@ -1005,6 +1087,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
 {
     ivec2 sz = fieldSize();
     gNormalSpread = 1.0;
+    gVertexCount = 0;
 #ifdef OSGRELIEF_HULL
     bool hullNormal = !(chosenError <= 1.0);
 #ifdef OSGRELIEF_NORMALS
@@ -1163,6 +1246,10 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
                     sum += w * nq;
                     weight += w;
                     lengths += w * length(nq);
+#ifdef OSGRELIEF_VERTEX_NORMALS
+                    // A texel that names no triangle (a line's) keeps its own normal.
+                    if (!addVertexNormals(q, nsz, layer, w)) addVertexNormal(nq, w);
+#endif
                 }
             }
         // The spread: the texels' own lengths, not the blend's (blending texels across a crease,
@@ -1172,7 +1259,22 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
         {
             nLocal = sum / weight;
             gNormalSpread = min(1.0, lengths / weight + 0.01);
+#ifdef OSGRELIEF_VERTEX_NORMALS
+            // The vertices' own normals: each highlight is fixed function's own.
+            for (int k = 0; k < VERTEX_NORMALS; ++k)
+            {
+                if (k >= gVertexCount) break;
+                gVertexWeight[k] /= weight;
+            }
+            gNormalSpread = 1.0;
+#endif
+#ifdef OSGRELIEF_NORMALS_AGREE
+            // The baker found every triangle's vertex normals in agreement: a short normal here
+            // is faces averaged across a crease, each lit with its own highlight.
+            gNormalSpread = 1.0;
+#endif
         }
+        else gVertexCount = 0;
     }
 #endif
     vec4 texColor, vertexColor;

@@ -500,6 +500,18 @@ TEST(Shading, TwoSidedLightingGivesTheBackItsOwnMaterial)
     for (const FidelityFigures& f : s.directions) EXPECT_GE(f.interiorPsnr, 40.0) << "from z " << f.direction.z();
 }
 
+// The PSNR where both cover from each direction, printed; the worst of them.
+double worstInterior(const FidelitySummary& s)
+{
+    double worst = std::numeric_limits<double>::infinity();
+    for (const FidelityFigures& f : s.directions)
+    {
+        std::cout << "from " << f.direction << ": " << f.interiorPsnr << " dB where both cover\n";
+        worst = std::min(worst, f.interiorPsnr);
+    }
+    return worst;
+}
+
 // A ball of `segments` x `segments / 2` quads with one normal per vertex (the sphere's), as a
 // reader smooths a coarse model: fixed function lights it per vertex, so a highlight spreads
 // over the quads around the vertex that catches it, fading across them.
@@ -529,13 +541,16 @@ osg::ref_ptr<osg::Geometry> coarseBall(int segments, float radius)
     return g;
 }
 
-TEST(Shading, AHighlightWhereTheVertexNormalsDisagreeIsSpreadAsTheMeshSpreadsIt)
+TEST(Shading, AHighlightWhereTheVertexNormalsDisagreeIsLitPerVertexAsTheMeshIs)
 {
     osg::ref_ptr<HeadlessContext> ctx = context();
     ASSERT_TRUE(ctx.valid());
-    // A shiny coarse ball. Inside each quad the baked normal is the interpolation of its
-    // corners' and shorter than theirs; lit per pixel at full shininess it gave one small bright
-    // spot where the mesh shows a dimmer highlight spread over the quads around it.
+    // A shiny coarse ball: fixed function lights each vertex and mixes the colours across the
+    // quads, so a highlight spreads over the quads around the vertex that catches it, fading
+    // linearly. Lit per pixel from the interpolated normal it was one small bright spot (16.3 dB
+    // from the axes); with Toksvig's spread, 19.1 from the axes and 30.9 from the diagonals. The
+    // baked vertex normals light it as the mesh is lit (doc/design.md, "Lit as the mesh is lit,
+    // per vertex"): 50.8 / 54.6 dB from the axes, 46.6 / 50.6 from the diagonals here.
     osg::ref_ptr<osg::Geometry> g = coarseBall(12, 1.0f);
     osg::ref_ptr<osg::Material> m = new osg::Material;
     m->setAmbient(osg::Material::FRONT_AND_BACK, osg::Vec4(0.2f, 0.1f, 0.1f, 1));
@@ -547,19 +562,68 @@ TEST(Shading, AHighlightWhereTheVertexNormalsDisagreeIsSpreadAsTheMeshSpreadsIt)
     mesh->addChild(geode(g.get()).get());
     Baked b = bake(ctx.get(), mesh.get(), hullOptions(6, 256));
     ASSERT_TRUE(b.imposter.valid());
+    ASSERT_FALSE(b.asset.views[0].vertexNormals.empty()) << "the ball's vertex normals disagree: the bake keeps them";
     const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(),
                                              {osg::Vec3d(0, 0, 1), osg::Vec3d(1, 0, 0), osg::Vec3d(1, -1, 1), osg::Vec3d(-1, 1, -1)}, 160);
-    double worst = std::numeric_limits<double>::infinity();
-    for (const FidelityFigures& f : s.directions)
+    const double worst = worstInterior(s);
+    EXPECT_GT(worst, 40.0) << s.text();
+    EXPECT_GT(s.medianInteriorPsnr, 44.0) << s.text();
+}
+
+// A box whose eight corners each have one normal, the mean of its three faces' (as OSG's OBJ
+// reader smooths a model that has none, and as 45 of the corpus's 70 OBJ models are): every face
+// is lit from normals tilted by 55 degrees, and the mesh shows it in bands along its triangles'
+// diagonals, clamped where a corner faces away from the light.
+osg::ref_ptr<osg::Geometry> smoothedBox(const osg::Vec3& lo, const osg::Vec3& hi)
+{
+    osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array, n = new osg::Vec3Array;
+    for (int k = 0; k < 8; ++k)
     {
-        std::cout << "from " << f.direction << ": " << f.interiorPsnr << " dB where both cover\n";
-        worst = std::min(worst, f.interiorPsnr);
+        const osg::Vec3 p((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(), (k & 4) ? hi.z() : lo.z());
+        v->push_back(p);
+        osg::Vec3 d((k & 1) ? 1.0f : -1.0f, (k & 2) ? 1.0f : -1.0f, (k & 4) ? 1.0f : -1.0f);
+        d.normalize();
+        n->push_back(d);
     }
-    // 19.1 dB from the axes and 30.9 from the diagonals; one highlight at the mean normal gave
-    // 16.3 and 28.5. What is left is Gouraud's own: the mesh fades a vertex's highlight linearly
-    // across the quads around it, where the vertex normals agree as well as anywhere.
-    EXPECT_GT(worst, 18.0) << s.text();
-    EXPECT_GT(s.medianInteriorPsnr, 24.0) << s.text();
+    // Each face as two triangles, counter-clockwise from outside.
+    const unsigned faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    osg::ref_ptr<osg::DrawElementsUInt> tris = new osg::DrawElementsUInt(GL_TRIANGLES);
+    for (const auto& f : faces)
+        for (unsigned k : {f[0], f[1], f[2], f[0], f[2], f[3]}) tris->push_back(k);
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setVertexArray(v.get());
+    g->setNormalArray(n.get(), osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(tris.get());
+    return g;
+}
+
+TEST(Shading, ABoxWhoseCornersWereSmoothedIsLitInTheMeshsBands)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A cupboard-like box with a mildly shiny material, from six directions (axes and diagonals,
+    // below too).
+    osg::ref_ptr<osg::Geometry> g = smoothedBox({0, 0, 0}, {1.0f, 0.6f, 1.6f});
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.7f, 0.55f, 0.4f, 1));
+    m->setSpecular(osg::Material::FRONT_AND_BACK, osg::Vec4(0.4f, 0.4f, 0.4f, 1));
+    m->setShininess(osg::Material::FRONT_AND_BACK, 24.0f);
+    g->getOrCreateStateSet()->setAttribute(m.get());
+    osg::ref_ptr<osg::Group> mesh = new osg::Group;
+    mesh->addChild(geode(g.get()).get());
+    Baked b = bake(ctx.get(), mesh.get(), hullOptions(6, 256));
+    ASSERT_TRUE(b.imposter.valid());
+    ASSERT_FALSE(b.asset.views[0].vertexNormals.empty());
+    const FidelitySummary s = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(),
+                                             {osg::Vec3d(1, 0, 0), osg::Vec3d(0, -1, 0), osg::Vec3d(0, 0, -1), osg::Vec3d(1, -1, 1),
+                                              osg::Vec3d(-1, 1, 1), osg::Vec3d(-1, -1, -1)},
+                                             160);
+    const double worst = worstInterior(s);
+    // 56.2 / 56.1 / 50.6 dB from the axes, 57.1 / 58.0 / 54.7 from the diagonals here; the
+    // interpolated normal lit per pixel gave 31.4 / 31.5 / 31.5 and 16.5 / 17.6 / 14.8 (a corner
+    // that faces away from the light darkens the mesh's triangle toward it, clamped per vertex).
+    EXPECT_GT(worst, 45.0) << s.text();
+    EXPECT_GT(s.medianInteriorPsnr, 50.0) << s.text();
 }
 
 TEST(Hull, HoldsEveryPartOfTheMeshAndCarvesWhatTheViewsSeeThrough)
@@ -765,7 +829,8 @@ TEST(Hull, WhatTheCoverOpensIsShadedFromAViewThatSeesIt)
     // Matte: what is measured is which view shades the hits, not highlights. (A fin a texel thick
     // has texels whose box-filtered normal is short, the mean of its top and sides; the imposter
     // widens the highlight there as where vertex normals disagree, while the mesh shows each
-    // face's own: doc/design.md, "Highlights where the vertex normals disagree".)
+    // face's own: doc/design.md, "Lit as the mesh is lit, per vertex"; its box's normals agree,
+    // so the bake keeps no vertex normals.)
     osg::ref_ptr<osg::Material> matte = material();
     matte->setSpecular(osg::Material::FRONT_AND_BACK, osg::Vec4(0, 0, 0, 1));
     radiator->getOrCreateStateSet()->setAttribute(matte.get());

@@ -565,7 +565,7 @@ bool hullViewsAgree(const ReliefAsset& asset)
 // The texture layers of a drawable's views (one per view), as the shader reads them.
 struct ViewLayers
 {
-    std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces, carves, covers;
+    std::vector<osg::ref_ptr<osg::Image>> heights, radii, pyramids, normals, colors, vcolors, surfaces, carves, covers, vertexNormals;
     std::vector<float> carveSteps; ///< each carved view's carve step (relief.frag's osgRelief_carveStep)
     osg::ref_ptr<osg::Uniform> rows = new osg::Uniform(osg::Uniform::INT, "osgRelief_levelRow", detail::kPyramidLevelCap);
     int levels = 1;
@@ -578,6 +578,9 @@ ViewLayers viewLayers(const ReliefAsset& asset, const std::vector<std::size_t>& 
     const ReliefView& first = asset.views[group.front()];
     const int W = first.heights.width(), H = first.heights.height();
     out.perVertexColor = std::any_of(group.begin(), group.end(), [&](std::size_t k) { return !asset.views[k].vertexColorIndex.empty(); });
+    const bool anyVertexNormals = std::any_of(group.begin(), group.end(), [&](std::size_t k) {
+        return !asset.views[k].vertexNormals.empty() && !asset.views[k].normals.empty() && !asset.materials.empty();
+    });
     for (std::size_t k : group)
     {
         const ReliefView& view = asset.views[k];
@@ -629,6 +632,25 @@ ViewLayers viewLayers(const ReliefAsset& asset, const std::vector<std::size_t>& 
             out.vcolors.push_back(r8Image(view.colorWidth, view.colorHeight, view.materialIndex));
         }
         else out.vcolors.push_back(rgbaImage(1, 1, {}, 0));
+        if (anyVertexNormals)
+        {
+            // The vertex normals: two RGBA8 texels per colour texel (the three normals' octahedral
+            // components, then the two weights), fetched at their texel; a view without them
+            // says "none" everywhere (weights 255, 255).
+            const int cw = std::max(1, first.colorWidth), ch = std::max(1, first.colorHeight);
+            osg::ref_ptr<osg::Image> image = new osg::Image;
+            image->allocateImage(2 * cw, ch, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+            image->setInternalTextureFormat(GL_RGBA8);
+            if (view.vertexNormals.size() == std::size_t(cw) * ch * 8 && view.colorWidth == cw && view.colorHeight == ch)
+                std::copy(view.vertexNormals.begin(), view.vertexNormals.end(), image->data());
+            else
+                for (std::size_t t = 0; t < std::size_t(cw) * ch; ++t)
+                {
+                    std::fill(image->data() + 8 * t, image->data() + 8 * t + 6, std::uint8_t(128));
+                    image->data()[8 * t + 6] = image->data()[8 * t + 7] = 255;
+                }
+            out.vertexNormals.push_back(image);
+        }
         if (hull) out.surfaces.push_back(unorm16Image(normalWidth(view), normalHeight(view), unorm16(view.surface, false)));
         if (hull && !view.carve.empty())
         {
@@ -773,6 +795,16 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         if ((!first.vertexColorIndex.empty() || !first.materialIndex.empty()) && !_asset->materials.empty())
             ss->setDefine("OSGRELIEF_VERTEX_COLOR");
         if (perVertexColor && !_asset->materials.empty()) ss->setDefine("OSGRELIEF_PER_VERTEX_COLOR");
+        if (!layers.vertexNormals.empty() && !first.colorRGBA.empty())
+        {
+            // Lit per vertex as the mesh is (doc/design.md, "Lit as the mesh is lit, per vertex").
+            ss->setTextureAttribute(10, layered(layers.vertexNormals, false, false).get());
+            ss->addUniform(new osg::Uniform("osgRelief_vertexNormals", 10));
+            ss->setDefine("OSGRELIEF_VERTEX_NORMALS");
+        }
+        // Without them, where the baker checked: the triangles' vertex normals agree, and a short
+        // baked normal is a crease averaged in a texel, lit as its faces are (no spread).
+        else if (_asset->vertexNormalsChecked) ss->setDefine("OSGRELIEF_NORMALS_AGREE");
         if (v.kind == ReliefProjection::Kind::Perspective) ss->setDefine("OSGRELIEF_PERSPECTIVE_VIEW");
         ss->addUniform(new osg::Uniform("osgRelief_inset", float(v.inset)));
         ss->addUniform(new osg::Uniform("osgRelief_toNormalized", detail::toOsgf(v.worldToNormalized)));
