@@ -708,13 +708,12 @@ void addVertexNormal(vec3 n, float w)
     }
 }
 
-// Texel q's triangle (of layer `layer`, at the normal resolution nsz) with bilinear weight w, or
-// false where it names none. (A texel that two faces share names the one that covers most of it;
+// Texel q's triangle (of layer `layer`, at the normal resolution nsz; vsz the vertex normals'
+// size in colour texels) with bilinear weight w, or false where it names none. (A texel that two faces share names the one that covers most of it;
 // lighting it from the texel's mean normal instead where the two disagree measured the same on
 // the corpus, 28 models: +1.69 against +1.62 dB a direction.)
-bool addVertexNormals(ivec2 q, ivec2 nsz, int layer, float w)
+bool addVertexNormals(ivec2 q, ivec2 nsz, ivec2 vsz, int layer, float w)
 {
-    ivec2 vsz = textureSize(osgRelief_vertexNormals, 0).xy / ivec2(2, 1);
     ivec2 p = clamp(ivec2((vec2(q) + 0.5) / vec2(nsz) * vec2(vsz)), ivec2(0), vsz - 1);
     vec4 a = texelFetch(osgRelief_vertexNormals, ivec3(2 * p.x, p.y, layer), 0);
     vec4 b = texelFetch(osgRelief_vertexNormals, ivec3(2 * p.x + 1, p.y, layer), 0);
@@ -882,7 +881,6 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
         }
         // GL_SEPARATE_SPECULAR_COLOR adds the specular after texturing.
         bool separate = (osgRelief_lightModel & 4) != 0;
-        vec3 L0 = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz) : normalize(gl_LightSource[0].position.xyz - eyePos);
         // Per vertex where the texels name their triangles' vertex normals: each one lit and
         // clamped as fixed function lights a vertex, the colours mixed by the weights as it
         // interpolates them; else the blended normal lit once.
@@ -898,7 +896,10 @@ Shaded shade(vec3 localHit, vec3 nLocal, vec4 texColor, vec4 vertexColor, int ma
             lightPoint(nk, eyePos, m, primary, specularSum);
             // Self-shadow: light 0's diffuse taken back out where its light is blocked.
             if (lit < 1.0 && (osgRelief_lightMask & 1) != 0)
+            {
+                vec3 L0 = gl_LightSource[0].position.w == 0.0 ? normalize(gl_LightSource[0].position.xyz) : normalize(gl_LightSource[0].position.xyz - eyePos);
                 primary.rgb -= (1.0 - lit) * max(dot(nk, L0), 0.0) * gl_LightSource[0].diffuse.rgb * m.diffuse.rgb;
+            }
             c += wk * vec4(clamp(primary.rgb + (separate ? vec3(0.0) : specularSum), 0.0, 1.0), primary.a);
             if (separate) secondary += wk * clamp(specularSum, 0.0, 1.0);
         }
@@ -1235,6 +1236,9 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
         vec3 sum = vec3(0.0);
         float weight = 0.0, lengths = 0.0;
         int coverSource = normalCoverSource(nsz);
+#ifdef OSGRELIEF_VERTEX_NORMALS
+        ivec2 vsz = textureSize(osgRelief_vertexNormals, 0).xy / ivec2(2, 1);
+#endif
         for (int j = 0; j < 2; ++j)
             for (int i = 0; i < 2; ++i)
             {
@@ -1248,7 +1252,7 @@ Shaded shadeHit(vec3 lo, vec3 ld, vec3 localHit, vec3 hit, int owner, int chosen
                     lengths += w * length(nq);
 #ifdef OSGRELIEF_VERTEX_NORMALS
                     // A texel that names no triangle (a line's) keeps its own normal.
-                    if (!addVertexNormals(q, nsz, layer, w)) addVertexNormal(nq, w);
+                    if (!addVertexNormals(q, nsz, vsz, layer, w)) addVertexNormal(nq, w);
 #endif
                 }
             }
