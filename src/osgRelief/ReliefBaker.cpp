@@ -1330,6 +1330,14 @@ bool BakeJob::chooseDiagonals(const std::vector<PlannedView>& plan, const std::v
         std::ostringstream t;
         t << std::fixed << std::setprecision(1) << (f ? ", " : "") << about[f] << " " << sc;
         scores += t.str();
+        if (osg::isNotifyEnabled(osg::INFO))
+        {
+            std::ostringstream d;
+            d << std::fixed << std::setprecision(2);
+            for (const FidelityFigures& fig : candidateReport.fidelity.directions)
+                d << " " << fig.psnr << "/" << 100.0 * fig.coverageMismatch;
+            OSG_INFO << "osgRelief::ReliefBaker: diagonals " << about[f] << ", score " << sc << ", PSNR dB / coverage mismatch % by direction:" << d.str() << std::endl;
+        }
         if (best < 0 || sc > bestScore)
         {
             bestScore = sc;
