@@ -164,6 +164,7 @@ target_include_directories(test_relief_lod PRIVATE ${PROJECT_SOURCE_DIR}/src/osg
 target_include_directories(test_safety_radius PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
 # The octahedral encoding of the vertex normals (Quantize.h, inline) is tested with the format.
 target_include_directories(test_relief_asset PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
+target_include_directories(test_fidelity PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief)
 target_sources(test_safety_radius PRIVATE ${PROJECT_SOURCE_DIR}/src/osgRelief/Parallel.cpp)
 
 # The programs' command lines (examples/common/CommandLine.h): a misspelt option is refused by

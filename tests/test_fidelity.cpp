@@ -2,6 +2,7 @@
 // lit as fixed function lights their meshes for each material case, the depth hull holding every
 // part of a mesh, and a mesh drawing the same pixels after an imposter as alone.
 #include "City.h"
+#include "Quantize.h"
 
 #include <osgRelief/FidelityMeter>
 #include <osgRelief/HeadlessContext>
@@ -568,6 +569,69 @@ TEST(Shading, AHighlightWhereTheVertexNormalsDisagreeIsLitPerVertexAsTheMeshIs)
     const double worst = worstInterior(s);
     EXPECT_GT(worst, 40.0) << s.text();
     EXPECT_GT(s.medianInteriorPsnr, 44.0) << s.text();
+}
+
+TEST(Shading, AShinyBallWithZeroVertexNormalsIsLitPerVertexAsTheMeshIs)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // OSG's OBJ reader, smoothing faces modelled on both sides with shared vertices, gives those
+    // vertices zero normals, the faces' cancelled (261 of a shiny can's 389 in the corpus): fixed
+    // function lights such a vertex with the emission and ambient terms only and mixes it dark
+    // into its triangles. A black shiny ball with every other
+    // vertex's normal zero: the mesh's highlights are linear bands fading to those vertices.
+    osg::ref_ptr<osg::Geometry> g = coarseBall(12, 1.0f);
+    auto* normals = static_cast<osg::Vec3Array*>(g->getNormalArray());
+    for (std::size_t k = 0; k < normals->size(); k += 2) (*normals)[k] = osg::Vec3(0, 0, 0);
+    osg::ref_ptr<osg::Material> m = new osg::Material;
+    m->setAmbient(osg::Material::FRONT_AND_BACK, osg::Vec4(0.1f, 0.1f, 0.1f, 1));
+    m->setDiffuse(osg::Material::FRONT_AND_BACK, osg::Vec4(0.05f, 0.05f, 0.05f, 1));
+    m->setSpecular(osg::Material::FRONT_AND_BACK, osg::Vec4(0.9f, 0.9f, 0.9f, 1));
+    m->setShininess(osg::Material::FRONT_AND_BACK, 32.0f);
+    g->getOrCreateStateSet()->setAttribute(m.get());
+    osg::ref_ptr<osg::Group> mesh = new osg::Group;
+    mesh->addChild(geode(g.get()).get());
+    Baked b = bake(ctx.get(), mesh.get(), hullOptions(6, 256));
+    ASSERT_TRUE(b.imposter.valid());
+    ASSERT_TRUE(b.asset.zeroNormalCode);
+    // The triangles with zero normals are kept, their zero normals in the code set aside for them.
+    std::size_t named = 0, zeros = 0;
+    for (const ReliefView& v : b.asset.views)
+        for (std::size_t t = 0; 8 * t + 7 < v.vertexNormals.size(); ++t)
+        {
+            const std::uint8_t* o = &v.vertexNormals[8 * t];
+            if (o[6] == 255 && o[7] == 255) continue;
+            ++named;
+            for (int k = 0; k < 3; ++k)
+                zeros += o[2 * k] == detail::kZeroNormalCode[0] && o[2 * k + 1] == detail::kZeroNormalCode[1];
+        }
+    EXPECT_GT(named, 0u);
+    EXPECT_GT(zeros, named / 2) << "every triangle has a vertex of zero normal";
+    // Against the asset as the baker coded it before: those texels named no triangle and were
+    // lit from the interpolated normal, shortened toward the zero vertices (a highlight a third
+    // as wide as the mesh's).
+    ReliefAsset before = b.asset;
+    before.zeroNormalCode = false;
+    for (ReliefView& v : before.views)
+        for (std::size_t t = 0; 8 * t + 7 < v.vertexNormals.size(); ++t)
+        {
+            std::uint8_t* o = &v.vertexNormals[8 * t];
+            bool zero = false;
+            for (int k = 0; k < 3; ++k) zero = zero || (o[2 * k] == detail::kZeroNormalCode[0] && o[2 * k + 1] == detail::kZeroNormalCode[1]);
+            if (zero) o[6] = o[7] = 255;
+        }
+    osg::ref_ptr<ReliefImposter> old = new ReliefImposter;
+    std::string error;
+    ASSERT_TRUE(old->setAsset(before, error)) << error;
+    const std::vector<osg::Vec3d> directions = {osg::Vec3d(0, 0, 1), osg::Vec3d(1, 0, 0), osg::Vec3d(1, -1, 1), osg::Vec3d(-1, 1, -1)};
+    const FidelitySummary now = measureAgainst(ctx.get(), mesh.get(), b.imposter.get(), directions, 160);
+    const FidelitySummary then = measureAgainst(ctx.get(), mesh.get(), old.get(), directions, 160);
+    const double worstNow = worstInterior(now), worstThen = worstInterior(then);
+    std::cout << "zero normals coded: worst " << worstNow << " dB, median " << now.medianInteriorPsnr << " dB; lit from the interpolated normal: worst "
+              << worstThen << " dB, median " << then.medianInteriorPsnr << " dB\n";
+    // 39.8 dB at worst / 48.9 median here, against 14.0 / 19.9.
+    EXPECT_GT(worstNow, 35.0) << now.text();
+    EXPECT_GT(worstNow, worstThen + 10.0) << now.text() << then.text();
 }
 
 // A box whose eight corners each have one normal, the mean of its three faces' (as OSG's OBJ

@@ -842,11 +842,11 @@ TEST(ReliefAsset, ADiskFullWhileWritingLeavesTheOldFileAndNoTemporary)
 // variants the tests above describe, in <build>/fuzz-corpus/relief.
 TEST(ReliefAsset, TheVertexNormalsRoundTripInVersion8AndVersion7FilesStillRead)
 {
-    // Version 8 keeps every view's vertex normals, byte for byte.
+    // Versions 8 and up keep every view's vertex normals, byte for byte.
     const ReliefAsset a = vertexNormalAsset();
     ASSERT_EQ(validateReliefAsset(a), "");
     const std::vector<std::uint8_t> z = encodeReliefAsset(a);
-    ASSERT_EQ(z[8], 8);
+    ASSERT_EQ(z[8], kReliefAssetVersion);
     ReliefAsset back;
     std::string error;
     ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "lit.relief", back, error)) << error;
@@ -881,6 +881,20 @@ TEST(ReliefAsset, TheVertexNormalsRoundTripInVersion8AndVersion7FilesStillRead)
     const std::vector<std::uint8_t> c7 = asVersion(c8, 7);
     EXPECT_FALSE(parseReliefAsset(c7.data(), c7.size(), "c7.relief", back, error));
     EXPECT_NE(error.find("c7.relief: asset header (ASET): unknown flags"), std::string::npos) << error;
+    // And that the code (0, 255) is a zero normal (bit 7, version 9): round-trips, unknown to
+    // version 8, whose files read as without it.
+    ReliefAsset zeroCoded = coveredAsset();
+    zeroCoded.zeroNormalCode = true;
+    const std::vector<std::uint8_t> z9 = encodeReliefAsset(zeroCoded);
+    ASSERT_TRUE(parseReliefAsset(z9.data(), z9.size(), "zero.relief", back, error)) << error;
+    EXPECT_TRUE(back.zeroNormalCode);
+    const std::vector<std::uint8_t> z8 = asVersion(z9, 8);
+    EXPECT_FALSE(parseReliefAsset(z8.data(), z8.size(), "z8.relief", back, error));
+    EXPECT_NE(error.find("z8.relief: asset header (ASET): unknown flags"), std::string::npos) << error;
+    const std::vector<std::uint8_t> v8 = asVersion(c8, 8);
+    ASSERT_TRUE(parseReliefAsset(v8.data(), v8.size(), "v8.relief", back, error)) << error;
+    EXPECT_TRUE(back.vertexNormalsChecked);
+    EXPECT_FALSE(back.zeroNormalCode);
     // The wrong size is refused before writing (nothing written), and when read.
     TempDir dir;
     ReliefAsset wrong = a;
@@ -926,6 +940,19 @@ TEST(ReliefAsset, OctahedralNormalsDecodeWithinADegree)
     std::uint8_t e[2];
     detail::octahedral8(glm::vec3(0.0f), e);
     EXPECT_GT(detail::octahedralDecode(e[0], e[1]).z, 0.99f);
+    // ... and, as a vertex normal, the code kept for it, which no direction gets (those next to
+    // -z that would, toward -x and +y, get (255, 255), -z itself).
+    detail::octahedralOrZero8(glm::vec3(0.0f), e);
+    EXPECT_EQ(e[0], detail::kZeroNormalCode[0]);
+    EXPECT_EQ(e[1], detail::kZeroNormalCode[1]);
+    dirs.push_back(glm::vec3(-0.001f, 0.0005f, -1.0f));
+    dirs.push_back(glm::vec3(-1e-6f, 0.0f, -1.0f));
+    for (const glm::vec3& d : dirs)
+    {
+        detail::octahedralOrZero8(d, e);
+        EXPECT_FALSE(e[0] == detail::kZeroNormalCode[0] && e[1] == detail::kZeroNormalCode[1]) << d.x << " " << d.y << " " << d.z;
+        EXPECT_GT(glm::dot(detail::octahedralDecode(e[0], e[1]), glm::normalize(d)), 0.999f) << d.x << " " << d.y << " " << d.z;
+    }
 }
 
 TEST(ReliefAsset, WritesTheFuzzSeedCorpus)

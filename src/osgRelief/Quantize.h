@@ -80,6 +80,10 @@ inline std::int8_t normalSnorm8(float n) { return std::int8_t(std::lround(std::c
   * 2010), each 8-bit unsigned normalized: the direction over its L1 norm, the lower half folded
   * over the diagonals. A zero vector gives +z. relief.frag's octahedralDecode is the inverse (to
   * about a degree). */
+/** The octahedral code that stands for the zero vector where the asset says so
+  * (ReliefAsset::zeroNormalCode): one of the four codes of -z, which octahedral8 never gives. */
+constexpr std::uint8_t kZeroNormalCode[2] = {0, 255};
+
 inline void octahedral8(const glm::vec3& n, std::uint8_t out[2])
 {
     const float l1 = std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z);
@@ -92,6 +96,21 @@ inline void octahedral8(const glm::vec3& n, std::uint8_t out[2])
     }
     out[0] = std::uint8_t(std::lround(std::clamp(x * 0.5f + 0.5f, 0.0f, 1.0f) * 255.0f));
     out[1] = std::uint8_t(std::lround(std::clamp(y * 0.5f + 0.5f, 0.0f, 1.0f) * 255.0f));
+    // (0, 255) is kept for the zero vector (octahedralOrZero8); it stands for -z, as (255, 255) does.
+    if (out[0] == kZeroNormalCode[0] && out[1] == kZeroNormalCode[1]) out[0] = 255;
+}
+
+/** A vertex normal as octahedral8 codes, or kZeroNormalCode where it is the zero vector (a
+  * reader's smoothing of faces modelled on both sides, whose normals cancel at their shared
+  * vertices: fixed function lights that vertex with its emission and ambient terms only). */
+inline void octahedralOrZero8(const glm::vec3& n, std::uint8_t out[2])
+{
+    if (n == glm::vec3(0.0f))
+    {
+        out[0] = kZeroNormalCode[0];
+        out[1] = kZeroNormalCode[1];
+    }
+    else octahedral8(n, out);
 }
 
 /** The unit direction two octahedral components stand for (as relief.frag decodes them). */

@@ -26,7 +26,8 @@ namespace osgRelief {
 //   ASET  u32 flags (bit 0: 8-bit heights, surfaces and normals; bit 1: the views intersect, a
 //         depth hull; bit 2: 16-bit heights and surfaces; bit 3: 8-bit normals; bit 5, version 7:
 //         the second half of the hull's views is its see-through views; bit 6, version 8: the
-//         vertex normals were checked, ReliefAsset::vertexNormalsChecked),
+//         vertex normals were checked, ReliefAsset::vertexNormalsChecked; bit 7, version 9: the
+//         vertex normals' code (0, 255) is a zero normal, ReliefAsset::zeroNormalCode),
 //         source (u32 length + bytes), f64 x3 bounds min, f64 x3 bounds max, u32 method count,
 //         u8 methods
 //   MATL  u32 count, per material: u8 inherit, u8 colour mode, u8 lighting, u8 texture, u8 flags
@@ -77,9 +78,9 @@ namespace {
 
 const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
 constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u, kBehindGlass = 32u,
-                        kNormalsChecked = 64u;
+                        kNormalsChecked = 64u, kZeroNormals = 128u;
 constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4, kVersionCover = 5, kVersionLights = 6,
-                        kVersionBehindGlass = 7, kVersionVertexNormals = 8; ///< the first deflated version; with CARV; with COVR; with LITE; with ASET bit 5; with VNRM
+                        kVersionBehindGlass = 7, kVersionVertexNormals = 8, kVersionZeroNormals = 9; ///< the first deflated version; with CARV; with COVR; with LITE; with ASET bit 5; with VNRM; with ASET bit 7
 constexpr std::size_t kMaxLights = 8;
 constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u,
                         kHasCarve = 64u, kHasCover = 128u, kHasVertexNormals = 256u;
@@ -389,7 +390,8 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
     {
         const std::size_t c = w.begin("ASET");
         w.u32(storage | (asset.combine == ReliefAsset::Combine::Intersection ? kIntersection : 0u) | (filtered ? kFiltered : 0u) |
-              (filtered && asset.seeThrough ? kBehindGlass : 0u) | (filtered && asset.vertexNormalsChecked ? kNormalsChecked : 0u));
+              (filtered && asset.seeThrough ? kBehindGlass : 0u) | (filtered && asset.vertexNormalsChecked ? kNormalsChecked : 0u) |
+              (filtered && asset.zeroNormalCode ? kZeroNormals : 0u));
         w.u32(std::uint32_t(asset.source.size()));
         w.bytes(asset.source.data(), asset.source.size());
         for (int k = 0; k < 3; ++k) w.f64(asset.boundsMin[k]);
@@ -814,7 +816,8 @@ struct AssetParser
             : version == 2                       ? kQuantized | kIntersection | kHeights16 | kNormals8
             : version < kVersionBehindGlass      ? kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered
             : version < kVersionVertexNormals    ? kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass
-                                                 : kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass | kNormalsChecked;
+            : version < kVersionZeroNormals      ? kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass | kNormalsChecked
+                                                 : kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass | kNormalsChecked | kZeroNormals;
         if (flags & ~known)
             r.fail("unknown flags 0x" + std::to_string(flags));
         else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8)))
@@ -828,6 +831,7 @@ struct AssetParser
         asset.combine = flags & kIntersection ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
         asset.seeThrough = flags & kBehindGlass;
         asset.vertexNormalsChecked = flags & kNormalsChecked;
+        asset.zeroNormalCode = flags & kZeroNormals;
         const std::uint32_t n = r.u32("source length");
         if (n > kMaxSource) r.fail("source path is " + std::to_string(n) + " bytes, more than " + std::to_string(kMaxSource));
         if (r.need(n, "source path"))

@@ -450,9 +450,14 @@ void boxFilterColor(const std::uint8_t* color, const std::uint8_t* vci, const fl
 // drawn) to 8 bytes per texel (ReliefView::vertexNormals): the triangle that covers most of the
 // texel's samples, its weights the mean over those samples (at their centroid: the texel's
 // centre where it covers the whole texel); 255, 255 where no triangle covers any, or where one of
-// the triangle's normals is not of unit length (a zero one, where the reader smoothed a degenerate
-// triangle; a scaled mesh without GL_NORMALIZE, lit in proportion): the octahedral code holds a
-// direction only, and the imposter lights that texel from `normals`, which keep the length.
+// the triangle's normals is neither of unit length nor zero (a scaled mesh without GL_NORMALIZE,
+// lit in proportion): the octahedral code holds a direction only, and the imposter lights that
+// texel from `normals`, which keep the length. A zero normal (OSG's OBJ reader, smoothing a model
+// without normals, sums the faces' at each vertex, and faces modelled on both sides with shared
+// vertices cancel: 261 of a shiny can's 389) gets its own code
+// (detail::kZeroNormalCode, ReliefAsset::zeroNormalCode): fixed function lights that vertex with
+// the emission and ambient terms only and mixes the dark vertex into its triangles, which the
+// interpolated normal, shortened there, does not give (the can's highlights a third as wide).
 // Returns how many texels name a triangle.
 std::size_t reduceVertexNormals(const float* a, const float* b, const float* c, int n, int s, std::vector<std::uint8_t>& out)
 {
@@ -493,14 +498,15 @@ std::size_t reduceVertexNormals(const float* a, const float* b, const float* c, 
             for (const float* f : {a, b, c})
             {
                 const std::size_t q = 4 * g.first;
-                unit = unit && std::fabs(std::sqrt(f[q] * f[q] + f[q + 1] * f[q + 1] + f[q + 2] * f[q + 2]) - 1.0f) <= 0.03f;
+                const float length = std::sqrt(f[q] * f[q] + f[q + 1] * f[q + 1] + f[q + 2] * f[q + 2]);
+                unit = unit && (std::fabs(length - 1.0f) <= 0.03f || length == 0.0f);
             }
             if (!unit) continue;
             ++named;
             for (int v = 0; v < 3; ++v)
             {
                 const float* f = v == 0 ? a : v == 1 ? b : c;
-                detail::octahedral8(glm::vec3(f[4 * g.first], f[4 * g.first + 1], f[4 * g.first + 2]), o + 2 * v);
+                detail::octahedralOrZero8(glm::vec3(f[4 * g.first], f[4 * g.first + 1], f[4 * g.first + 2]), o + 2 * v);
             }
             const double b0 = std::clamp(g.b0 / g.count, 0.0, 1.0), b1 = std::clamp(g.b1 / g.count, 0.0, 1.0 - b0);
             o[6] = std::uint8_t(std::lround(b0 * 255.0));
@@ -1283,6 +1289,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
     if (vertexNormalTexels == 0)
         for (ReliefView& v : asset.views) v.vertexNormals.clear();
     // Checked: either no triangle's vertex normals disagree, or every view keeps them.
+    asset.zeroNormalCode = true; // reduceVertexNormals codes zero normals so
     asset.vertexNormalsChecked = !scene.triangleGraph.valid() ||
         std::all_of(asset.views.begin(), asset.views.end(), [](const ReliefView& v) { return !v.vertexNormals.empty(); });
     report.cpuSeconds += std::chrono::duration<double>(Clock::now() - precomputeStart).count();

@@ -801,6 +801,7 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             ss->setTextureAttribute(10, layered(layers.vertexNormals, false, false).get());
             ss->addUniform(new osg::Uniform("osgRelief_vertexNormals", 10));
             ss->setDefine("OSGRELIEF_VERTEX_NORMALS");
+            if (_asset->zeroNormalCode) ss->setDefine("OSGRELIEF_ZERO_NORMALS");
         }
         // Without them, where the baker checked: the triangles' vertex normals agree, and a short
         // baked normal is a crease averaged in a texel, lit as its faces are (no spread).
