@@ -108,7 +108,7 @@ case "$cmd" in
     install_packages
     fetch_corpus
     log "corpus: $(wc -l <"$BUILD_DIR/corpus/manifest.tsv") models in $BUILD_DIR/corpus; measure them with"
-    log "  $BUILD_DIR/examples/osgreliefbench --fidelity --corpus $BUILD_DIR/corpus --archetypes 4 --objects"
+    log "  OSG_LIBRARY_PATH=$BUILD_DIR/lib $BUILD_DIR/examples/osgreliefbench --fidelity --corpus $BUILD_DIR/corpus --archetypes 4 --objects"
     ;;
   sanitize)
     # CI's second stage (not one of the two set-up commands): the unit and gl tests again in a

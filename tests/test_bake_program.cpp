@@ -97,9 +97,16 @@ TEST(BakeProgram, FailsCleanlyAndLeavesNothing)
     EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --methods binary,fast"), 2);
     EXPECT_EQ(run((d.path / "lshape.obj").string() + " " + out.string() + " --frustum 1,2,3"), 2);
     EXPECT_EQ(run((d.path / "missing.obj").string() + " " + out.string()), 1);
+    // An unreadable input says why: missing, no plugin for its kind, or refused by its plugin.
+    std::string said;
+    EXPECT_EQ(runCapturing((d.path / "missing.obj").string() + " " + out.string(), said), 1);
+    EXPECT_NE(said.find("missing.obj: cannot read it (no such file)"), std::string::npos) << said;
+    { std::ofstream(d.path / "model.xyzzy") << "x"; }
+    EXPECT_EQ(runCapturing((d.path / "model.xyzzy").string() + " " + out.string(), said), 1);
+    EXPECT_NE(said.find("no osgDB plugin reads .xyzzy files here"), std::string::npos) << said;
+    EXPECT_FALSE(fs::exists(out));
     // Outputs that cannot be written are refused before anything is read or baked.
     const std::string obj = (d.path / "lshape.obj").string();
-    std::string said;
     EXPECT_EQ(runCapturing(obj + " " + (d.path / "no" / "dir" / "x.relief").string(), said), 2);
     EXPECT_NE(said.find("no/dir does not exist"), std::string::npos) << said;
     EXPECT_EQ(said.find("reading"), std::string::npos) << "refused before reading the input: " << said;

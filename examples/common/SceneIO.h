@@ -16,6 +16,23 @@
 
 namespace osgReliefExamples {
 
+/** Why a model may not have been read, for the error: no osgDB plugin for its extension (glTF's
+  * is this project's osgdb_gltf / osgdb_glb, found through OSG_LIBRARY_PATH=<build>/lib or once
+  * installed), else that the file is missing or malformed. */
+inline std::string unreadableWhy(const std::string& path)
+{
+    const std::string ext = osgDB::getLowerCaseFileExtension(path);
+    if (!std::filesystem::exists(path)) return "no such file";
+    if (!ext.empty() && !osgDB::Registry::instance()->getReaderWriterForExtension(ext))
+    {
+        std::string why = "no osgDB plugin reads ." + ext + " files here";
+        if (ext == "gltf" || ext == "glb")
+            why += " (this project's osgdb_" + ext + ": set OSG_LIBRARY_PATH to the build's lib folder, or install it)";
+        return why;
+    }
+    return "its plugin refused it, or it is malformed; see the messages above";
+}
+
 /** An output osgDB can write, in a folder that exists and can be written. */
 inline bool checkSceneOutput(const std::string& out, std::string& error)
 {

@@ -5,6 +5,7 @@
 //                 [--frustum cx,cy,cz,ux,uy,uz,vx,vy,vz,nx,ny,nz,apex,height] [--hull-views 6|10|18]
 //                 [--no-normals] [--quantize8] [--float32] [--no-measure] [--strict] [--threads N] [--quiet]
 #include "../common/CommandLine.h"
+#include "../common/SceneIO.h"
 
 #include <osgRelief/HeadlessContext>
 #include <osgRelief/ReliefAsset>
@@ -147,7 +148,7 @@ int main(int argc, char** argv)
 
     if (!quiet) std::cerr << "osgreliefbake " << osgReliefGetVersion() << ": reading " << input << "\n";
     osg::ref_ptr<osg::Node> node = osgDB::readRefNodeFile(input);
-    if (!node) return fail(input + ": cannot read it (no osgDB plugin took it, or it is malformed; see the messages above)");
+    if (!node) return fail(input + ": cannot read it (" + osgReliefExamples::unreadableWhy(input) + ")");
 
     std::string error;
     osg::ref_ptr<HeadlessContext> ctx = HeadlessContext::create(error);

@@ -349,7 +349,7 @@ Result measureModel(FidelityRun& run, const Model& model, bool first)
     osg::ref_ptr<osg::Node> mesh = r.model.generated.valid() ? r.model.generated : osgDB::readRefNodeFile(r.model.path);
     if (!mesh)
     {
-        r.error = "cannot read " + r.model.path;
+        r.error = "cannot read " + r.model.path + " (" + osgReliefExamples::unreadableWhy(r.model.path) + ")";
         std::cerr << "osgreliefbench:   " << r.model.name << ": " << r.error << "\n";
         return r;
     }

@@ -109,7 +109,7 @@ int main(int argc, char** argv)
 
     if (!quiet) std::cerr << "osgreliefize " << osgReliefGetVersion() << ": reading " << in << "\n";
     osg::ref_ptr<osg::Node> scene = osgDB::readRefNodeFile(in);
-    if (!scene) return fail(in + ": cannot read it (no osgDB plugin took it, or it is malformed; see the messages above)");
+    if (!scene) return fail(in + ": cannot read it (" + osgReliefExamples::unreadableWhy(in) + ")");
     if (!quiet) o.progress = osgReliefExamples::progressBar("objects");
     ReliefLODBuilderReport report;
     osg::ref_ptr<osg::Node> result = ReliefLODBuilder(o).build(scene.get(), report, error);
