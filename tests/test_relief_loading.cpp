@@ -218,10 +218,10 @@ TEST(ReliefLoading, ADamagedAssetDrawsItsMeshWithOneWarning)
     EXPECT_NE(rr.message().find("is not there to draw instead"), std::string::npos) << rr.message();
     // A damaged header names no mesh: the header's own error.
     std::vector<std::uint8_t> header = good;
-    header[8] = 9;
+    header[8] = std::uint8_t(kReliefAssetVersion + 1);
     install(header);
     rr = osgDB::Registry::instance()->readNode(file, nullptr);
-    EXPECT_NE(rr.message().find("version 9 is not supported"), std::string::npos) << rr.message();
+    EXPECT_NE(rr.message().find("version " + std::to_string(kReliefAssetVersion + 1) + " is not supported"), std::string::npos) << rr.message();
 }
 
 TEST(ReliefLoading, PseudoLoaderBakesOnLoadAndCachesNextToTheModel)
