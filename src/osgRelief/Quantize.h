@@ -76,14 +76,14 @@ inline bool coveredAt(const std::uint16_t* cover, int w, int h, double u, double
 /** A normal component as 8-bit signed normalized (OpenGL's decode: max(c / 127, -1)). */
 inline std::int8_t normalSnorm8(float n) { return std::int8_t(std::lround(std::clamp(n, -1.0f, 1.0f) * 127.0f)); }
 
-/** A direction as two octahedral components (Meyer et al., "On floating-point normal vectors",
-  * 2010), each 8-bit unsigned normalized: the direction over its L1 norm, the lower half folded
-  * over the diagonals. A zero vector gives +z. relief.frag's octahedralDecode is the inverse (to
-  * about a degree). */
 /** The octahedral code that stands for the zero vector where the asset says so
   * (ReliefAsset::zeroNormalCode): one of the four codes of -z, which octahedral8 never gives. */
 constexpr std::uint8_t kZeroNormalCode[2] = {0, 255};
 
+/** A direction as two octahedral components (Meyer et al., "On floating-point normal vectors",
+  * 2010), each 8-bit unsigned normalized: the direction over its L1 norm, the lower half folded
+  * over the diagonals. A zero vector gives +z. relief.frag's octahedralDecode is the inverse (to
+  * about a degree). */
 inline void octahedral8(const glm::vec3& n, std::uint8_t out[2])
 {
     const float l1 = std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z);

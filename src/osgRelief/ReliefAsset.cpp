@@ -812,12 +812,10 @@ struct AssetParser
         if (haveAsset) return fail("asset header (ASET): appears twice");
         haveAsset = true;
         const std::uint32_t flags = r.u32("flags");
-        const std::uint32_t known = version == 1 ? kQuantized
-            : version == 2                       ? kQuantized | kIntersection | kHeights16 | kNormals8
-            : version < kVersionBehindGlass      ? kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered
-            : version < kVersionVertexNormals    ? kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass
-            : version < kVersionZeroNormals      ? kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass | kNormalsChecked
-                                                 : kQuantized | kIntersection | kHeights16 | kNormals8 | kFiltered | kBehindGlass | kNormalsChecked | kZeroNormals;
+        // Each version knows its predecessor's flags and those it adds.
+        const std::uint32_t known = kQuantized | (version >= 2 ? kIntersection | kHeights16 | kNormals8 : 0u) |
+            (version >= kVersionDeflated ? kFiltered : 0u) | (version >= kVersionBehindGlass ? kBehindGlass : 0u) |
+            (version >= kVersionVertexNormals ? kNormalsChecked : 0u) | (version >= kVersionZeroNormals ? kZeroNormals : 0u);
         if (flags & ~known)
             r.fail("unknown flags 0x" + std::to_string(flags));
         else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8)))

@@ -1288,8 +1288,8 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
     // interpolated normals alone, which hold the length.
     if (vertexNormalTexels == 0)
         for (ReliefView& v : asset.views) v.vertexNormals.clear();
-    // Checked: either no triangle's vertex normals disagree, or every view keeps them.
     asset.zeroNormalCode = true; // reduceVertexNormals codes zero normals so
+    // Checked: either no triangle's vertex normals disagree, or every view keeps them.
     asset.vertexNormalsChecked = !scene.triangleGraph.valid() ||
         std::all_of(asset.views.begin(), asset.views.end(), [](const ReliefView& v) { return !v.vertexNormals.empty(); });
     report.cpuSeconds += std::chrono::duration<double>(Clock::now() - precomputeStart).count();
