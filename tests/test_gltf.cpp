@@ -1,4 +1,6 @@
 // osgdb_gltf, found through OSG_LIBRARY_PATH from the build tree, on glTF files made here.
+#include <osg/AlphaFunc>
+#include <osg/BlendFunc>
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/Material>
@@ -14,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 namespace fs = std::filesystem;
 
@@ -125,6 +128,36 @@ struct Files
         return (dir / name).string();
     }
 };
+
+// A 2x2 24-bit BMP (stb decodes it): red green / blue white.
+std::vector<std::uint8_t> bmp2x2()
+{
+    std::vector<std::uint8_t> bmp = {'B', 'M'};
+    auto u32 = [&](std::uint32_t v) {
+        for (int k = 0; k < 4; ++k) bmp.push_back(std::uint8_t(v >> (8 * k)));
+    };
+    auto u16 = [&](std::uint16_t v) {
+        bmp.push_back(std::uint8_t(v));
+        bmp.push_back(std::uint8_t(v >> 8));
+    };
+    u32(54 + 16);
+    u32(0);
+    u32(54);
+    u32(40);
+    u32(2);
+    u32(2);
+    u16(1);
+    u16(24);
+    u32(0);
+    u32(16);
+    u32(2835);
+    u32(2835);
+    u32(0);
+    u32(0);
+    // Rows bottom-up, BGR, each padded to 4 bytes: bottom row blue, white; top row red, green.
+    for (std::uint8_t b : {255, 0, 0, 255, 255, 255, 0, 0, 0, 0, 255, 0, 255, 0, 0, 0}) bmp.push_back(b);
+    return bmp;
+}
 
 osgDB::ReaderWriter::ReadResult read(const std::string& path) { return osgDB::Registry::instance()->readNode(path, nullptr); }
 
@@ -276,32 +309,7 @@ TEST(Gltf, MalformedFilesGetClearErrors)
 
 TEST(Gltf, BaseColorTextureAndTexcoords)
 {
-    // A 2x2 24-bit BMP (stb decodes it), red green / blue white, embedded as a data URI.
-    std::vector<std::uint8_t> bmp = {'B', 'M'};
-    auto u32 = [&](std::uint32_t v) {
-        for (int k = 0; k < 4; ++k) bmp.push_back(std::uint8_t(v >> (8 * k)));
-    };
-    auto u16 = [&](std::uint16_t v) {
-        bmp.push_back(std::uint8_t(v));
-        bmp.push_back(std::uint8_t(v >> 8));
-    };
-    u32(54 + 16);
-    u32(0);
-    u32(54);
-    u32(40);
-    u32(2);
-    u32(2);
-    u16(1);
-    u16(24);
-    u32(0);
-    u32(16);
-    u32(2835);
-    u32(2835);
-    u32(0);
-    u32(0);
-    // Rows bottom-up, BGR, each padded to 4 bytes: bottom row blue, white; top row red, green.
-    for (std::uint8_t b : {255, 0, 0, 255, 255, 255, 0, 0, 0, 0, 255, 0, 255, 0, 0, 0}) bmp.push_back(b);
-
+    const std::vector<std::uint8_t> bmp = bmp2x2();
     std::vector<std::uint8_t> buf(48 + 32 + 12);
     const float pos[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, uv[8] = {0, 0, 1, 0, 1, 1, 0, 1};
     const std::uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
@@ -343,6 +351,159 @@ TEST(Gltf, BaseColorTextureAndTexcoords)
     EXPECT_EQ(int(p[comps + 1]), 255) << "second texel of the top row is green";
 }
 
+// Six primitives of one quad, one material each, as fixed function must draw them: an alpha
+// test at MASK's cutoff with a clamped, mirrored, nearest sampler and a texture transform that
+// names another coordinate set; BLEND blended in the transparent bin; an emissive factor; an
+// unlit colour; a base colour factor times COLOR_0; an emissive texture's mean colour. And
+// what is not glTF refused by name.
+namespace {
+
+std::string materialsGltf(const std::string& alphaMode0, int wrapS)
+{
+    std::vector<std::uint8_t> buf(48 + 32 + 32 + 64 + 12);
+    const float pos[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, uv0[8] = {0.9f, 0.9f, 0.9f, 0.9f, 0.9f, 0.9f, 0.9f, 0.9f},
+                uv1[8] = {0, 0, 1, 0, 1, 1, 0, 1}, col[16] = {1, 1, 1, 1, 0.5f, 0.5f, 0.5f, 1, 1, 0, 0, 1, 0, 1, 0, 0.5f};
+    const std::uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+    std::memcpy(buf.data(), pos, 48);
+    std::memcpy(buf.data() + 48, uv0, 32);
+    std::memcpy(buf.data() + 80, uv1, 32);
+    std::memcpy(buf.data() + 112, col, 64);
+    std::memcpy(buf.data() + 176, idx, 12);
+    std::ostringstream j;
+    j << "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
+         "\"extensionsUsed\":[\"KHR_texture_transform\",\"KHR_materials_unlit\"],\"meshes\":[{\"primitives\":[";
+    for (int m = 0; m < 6; ++m)
+        j << (m ? "," : "") << "{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1,\"TEXCOORD_1\":2" << (m == 4 ? ",\"COLOR_0\":3" : "")
+          << "},\"indices\":4,\"material\":" << m << "}";
+    j << "]}],\"materials\":["
+         "{\"alphaMode\":\""
+      << alphaMode0
+      << "\",\"alphaCutoff\":0.3,\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0,"
+         "\"extensions\":{\"KHR_texture_transform\":{\"offset\":[0.5,0],\"scale\":[0.5,0.5],\"rotation\":1.5707963267948966,\"texCoord\":1}}}}},"
+         "{\"alphaMode\":\"BLEND\",\"pbrMetallicRoughness\":{\"baseColorFactor\":[1,1,1,0.5]}},"
+         "{\"emissiveFactor\":[0.5,0.25,0]},"
+         "{\"extensions\":{\"KHR_materials_unlit\":{}},\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.2,0.4,0.6,1]}},"
+         "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.5,1,1,0.5]}},"
+         "{\"emissiveFactor\":[1,1,0.5],\"emissiveTexture\":{\"index\":0}}],"
+         "\"samplers\":[{\"wrapS\":"
+      << wrapS
+      << ",\"wrapT\":33648,\"minFilter\":9728,\"magFilter\":9728}],"
+         "\"textures\":[{\"source\":0,\"sampler\":0}],\"images\":[{\"uri\":\"data:image/bmp;base64,"
+      << base64(bmp2x2())
+      << "\"}],"
+         "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,1,0]},"
+         "{\"bufferView\":1,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
+         "{\"bufferView\":2,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
+         "{\"bufferView\":3,\"componentType\":5126,\"count\":4,\"type\":\"VEC4\"},"
+         "{\"bufferView\":4,\"componentType\":5123,\"count\":6,\"type\":\"SCALAR\"}],"
+         "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":32},"
+         "{\"buffer\":0,\"byteOffset\":80,\"byteLength\":32},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":64},"
+         "{\"buffer\":0,\"byteOffset\":176,\"byteLength\":12}],"
+         "\"buffers\":[{\"byteLength\":188,\"uri\":\"data:application/octet-stream;base64,"
+      << base64(buf) << "\"}]}";
+    return j.str();
+}
+
+}
+
+TEST(Gltf, MaterialsAreDrawnAsFixedFunctionCan)
+{
+    Files f;
+    osg::ref_ptr<osg::Node> n = osgDB::readRefNodeFile(f.write("materials.gltf", materialsGltf("MASK", 33071)));
+    ASSERT_TRUE(n.valid());
+    osg::Matrixd w;
+    ASSERT_NE(firstGeometry(n.get(), w), nullptr);
+    const osg::Geode* geode = firstGeometry(n.get(), w)->getParent(0)->asGeode();
+    ASSERT_TRUE(geode && geode->getNumDrawables() == 6u);
+    auto geometry = [&](unsigned k) { return geode->getDrawable(k)->asGeometry(); };
+    auto material = [&](unsigned k) {
+        return dynamic_cast<const osg::Material*>(geometry(k)->getStateSet()->getAttribute(osg::StateAttribute::MATERIAL));
+    };
+    const osg::Vec4 black(0, 0, 0, 1);
+
+    // MASK: alpha test at the cutoff; the sampler's modes; the transform on TEXCOORD_1.
+    const osg::StateSet* mask = geometry(0)->getStateSet();
+    const auto* af = dynamic_cast<const osg::AlphaFunc*>(mask->getAttribute(osg::StateAttribute::ALPHAFUNC));
+    ASSERT_NE(af, nullptr);
+    EXPECT_EQ(af->getFunction(), osg::AlphaFunc::GEQUAL);
+    EXPECT_FLOAT_EQ(af->getReferenceValue(), 0.3f);
+    EXPECT_EQ(mask->getMode(GL_ALPHA_TEST) & osg::StateAttribute::ON, osg::StateAttribute::ON);
+    EXPECT_EQ(mask->getMode(GL_BLEND), osg::StateAttribute::INHERIT);
+    const auto* tex = dynamic_cast<const osg::Texture2D*>(mask->getTextureAttribute(0, osg::StateAttribute::TEXTURE));
+    ASSERT_NE(tex, nullptr);
+    EXPECT_EQ(tex->getWrap(osg::Texture::WRAP_S), osg::Texture::CLAMP_TO_EDGE);
+    EXPECT_EQ(tex->getWrap(osg::Texture::WRAP_T), osg::Texture::MIRROR);
+    EXPECT_EQ(tex->getFilter(osg::Texture::MIN_FILTER), osg::Texture::NEAREST);
+    EXPECT_EQ(tex->getFilter(osg::Texture::MAG_FILTER), osg::Texture::NEAREST);
+    const auto* uv = dynamic_cast<const osg::Vec2Array*>(geometry(0)->getTexCoordArray(0));
+    ASSERT_TRUE(uv && uv->size() == 4u);
+    // (u, v) of TEXCOORD_1 scaled by a half, turned a quarter counter-clockwise, moved by (0.5, 0):
+    // (0.5 v + 0.5, -0.5 u).
+    const osg::Vec2 expected[4] = {{0.5f, 0.0f}, {0.5f, -0.5f}, {1.0f, -0.5f}, {1.0f, 0.0f}};
+    for (int i = 0; i < 4; ++i)
+    {
+        EXPECT_NEAR((*uv)[i].x(), expected[i].x(), 1e-6) << "vertex " << i;
+        EXPECT_NEAR((*uv)[i].y(), expected[i].y(), 1e-6) << "vertex " << i;
+    }
+    // The other primitives have no transform: TEXCOORD_0 as it is.
+    const auto* plain = dynamic_cast<const osg::Vec2Array*>(geometry(1)->getTexCoordArray(0));
+    ASSERT_TRUE(plain && plain->size() == 4u);
+    EXPECT_FLOAT_EQ((*plain)[2].x(), 0.9f);
+
+    // BLEND: blended, in the transparent bin, no alpha test.
+    const osg::StateSet* blend = geometry(1)->getStateSet();
+    const auto* bf = dynamic_cast<const osg::BlendFunc*>(blend->getAttribute(osg::StateAttribute::BLENDFUNC));
+    ASSERT_NE(bf, nullptr);
+    EXPECT_EQ(bf->getSource(), GLenum(GL_SRC_ALPHA));
+    EXPECT_EQ(bf->getDestination(), GLenum(GL_ONE_MINUS_SRC_ALPHA));
+    EXPECT_EQ(blend->getMode(GL_BLEND) & osg::StateAttribute::ON, osg::StateAttribute::ON);
+    EXPECT_EQ(blend->getRenderingHint(), int(osg::StateSet::TRANSPARENT_BIN));
+    EXPECT_EQ(blend->getAttribute(osg::StateAttribute::ALPHAFUNC), nullptr);
+    ASSERT_NE(material(1), nullptr);
+    EXPECT_FLOAT_EQ(material(1)->getDiffuse(osg::Material::FRONT).a(), 0.5f);
+    EXPECT_EQ(material(1)->getEmission(osg::Material::FRONT), black);
+
+    // Emission.
+    ASSERT_NE(material(2), nullptr);
+    EXPECT_EQ(material(2)->getEmission(osg::Material::FRONT), osg::Vec4(0.5f, 0.25f, 0.0f, 1.0f));
+    EXPECT_EQ(material(2)->getEmission(osg::Material::BACK), osg::Vec4(0.5f, 0.25f, 0.0f, 1.0f));
+
+    // Unlit: lighting off, the base colour as the one colour, no material.
+    const osg::StateSet* unlit = geometry(3)->getStateSet();
+    EXPECT_EQ(unlit->getMode(GL_LIGHTING), osg::StateAttribute::OFF);
+    EXPECT_EQ(material(3), nullptr);
+    const auto* one = dynamic_cast<const osg::Vec4Array*>(geometry(3)->getColorArray());
+    ASSERT_TRUE(one && one->size() == 1u);
+    EXPECT_EQ(geometry(3)->getColorArray()->getBinding(), osg::Array::BIND_OVERALL);
+    EXPECT_EQ((*one)[0], osg::Vec4(0.2f, 0.4f, 0.6f, 1.0f));
+
+    // Factor x COLOR_0, the material taking its diffuse from the vertex colours.
+    ASSERT_NE(material(4), nullptr);
+    EXPECT_EQ(material(4)->getColorMode(), osg::Material::DIFFUSE);
+    const auto* colors = dynamic_cast<const osg::Vec4Array*>(geometry(4)->getColorArray());
+    ASSERT_TRUE(colors && colors->size() == 4u);
+    EXPECT_EQ((*colors)[1], osg::Vec4(0.25f, 0.5f, 0.5f, 0.5f));
+    EXPECT_EQ((*colors)[3], osg::Vec4(0.0f, 1.0f, 0.0f, 0.25f));
+    EXPECT_EQ(material(0)->getColorMode(), osg::Material::OFF) << "no vertex colours: the material's own diffuse";
+
+    // An emissive texture: the factor times its mean colour (red, green, blue, white: a half).
+    ASSERT_NE(material(5), nullptr);
+    const osg::Vec4 e = material(5)->getEmission(osg::Material::FRONT);
+    EXPECT_NEAR(e.r(), 0.5, 1e-6);
+    EXPECT_NEAR(e.g(), 0.5, 1e-6);
+    EXPECT_NEAR(e.b(), 0.25, 1e-6);
+
+    // Not glTF: refused, naming the field and the value.
+    for (const auto& [name, text, field] :
+         {std::tuple<std::string, std::string, std::string>{"badmode.gltf", materialsGltf("SOMETIMES", 33071), "alphaMode: \"SOMETIMES\""},
+          std::tuple<std::string, std::string, std::string>{"badwrap.gltf", materialsGltf("MASK", 1234), "wrapS: 1234"}})
+    {
+        osgDB::ReaderWriter::ReadResult r = read(f.write(name, text));
+        EXPECT_FALSE(r.validNode()) << name;
+        EXPECT_NE(r.message().find(field), std::string::npos) << name << ": " << r.message();
+    }
+}
+
 // Seeds for fuzz/fuzz_gltf: the quads above in every index type and mode, JSON and glb, and
 // broken ones, in <build>/fuzz-corpus/gltf.
 TEST(Gltf, WritesTheFuzzSeedCorpus)
@@ -369,7 +530,8 @@ TEST(Gltf, WritesTheFuzzSeedCorpus)
     bad = Quad();
     bad.index = {0, 1, 9};
     std::ofstream(dir / "bad_index.gltf") << bad.embedded();
-    EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), n + 2);
+    std::ofstream(dir / "materials.gltf") << materialsGltf("MASK", 33071);
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), n + 3);
 }
 
 // Inputs that crashed fuzz_gltf once (fuzz/regressions/gltf): a clear error now, no crash.

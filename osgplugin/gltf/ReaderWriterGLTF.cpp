@@ -1,7 +1,11 @@
 // osgdb_gltf: glTF 2.0 (.gltf with embedded or external buffers, .glb) into an OSG graph, through
 // tinygltf. Node hierarchy with matrices and TRS, all index types, triangles/strips/fans (and
-// points and lines), normals (generated where absent), texcoords, vertex colours, base colour
-// factor and texture. A malformed file gets one error naming the field and the value.
+// points and lines), normals (generated where absent), texcoords, vertex colours, and the
+// material as fixed function can draw it: base colour factor and texture (with its sampler and
+// KHR_texture_transform), emission, alpha modes (MASK as an alpha test, BLEND blended), double
+// sidedness and KHR_materials_unlit. A malformed file gets one error naming the field and value.
+#include <osg/AlphaFunc>
+#include <osg/BlendFunc>
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/Image>
@@ -371,13 +375,19 @@ private:
             if (prim.material >= int(_m.materials.size())) fail(where + ": material " + std::to_string(prim.material) + " does not exist");
             mat = &_m.materials[prim.material];
             texcoordSet = std::max(0, mat->pbrMetallicRoughness.baseColorTexture.texCoord);
+            const UvTransform u =
+                uvTransform(mat->pbrMetallicRoughness.baseColorTexture, where + " material " + std::to_string(prim.material));
+            if (u.texCoord >= 0) texcoordSet = u.texCoord;
         }
         if ((attr = prim.attributes.find("TEXCOORD_" + std::to_string(texcoordSet))) != prim.attributes.end())
         {
             const std::vector<float> t = floats(attr->second, 2, where + " TEXCOORD_" + std::to_string(texcoordSet), true);
             if (t.size() / 2 != n) fail(where + " TEXCOORD: " + str(t.size() / 2) + " texcoords for " + str(n) + " vertices");
             osg::ref_ptr<osg::Vec2Array> ta = new osg::Vec2Array(n);
-            for (std::size_t i = 0; i < n; ++i) (*ta)[i].set(t[2 * i], t[2 * i + 1]);
+            // KHR_texture_transform applied to the coordinates themselves, so that everything
+            // that draws or bakes the geometry sees it without a texture matrix.
+            const UvTransform u = mat ? uvTransform(mat->pbrMetallicRoughness.baseColorTexture, where) : UvTransform();
+            for (std::size_t i = 0; i < n; ++i) (*ta)[i] = u.apply(t[2 * i], t[2 * i + 1]);
             g->setTexCoordArray(0, ta.get(), osg::Array::BIND_PER_VERTEX);
         }
         if ((attr = prim.attributes.find("COLOR_0")) != prim.attributes.end())
@@ -439,34 +449,141 @@ private:
         return g;
     }
 
+    // The material as fixed function draws it. glTF's base colour is factor x texture x COLOR_0:
+    // the factor goes into the vertex colours where there are some (colour mode DIFFUSE), else
+    // into the material's diffuse; ambient is a fifth of it. Emission is the emissive factor,
+    // times the emissive texture's mean colour where there is one (fixed function has no unit
+    // for it). MASK is an alpha test at alphaCutoff, BLEND blending in the transparent bin;
+    // KHR_materials_unlit draws the base colour with lighting off.
     void applyMaterial(osg::Geometry& g, const tinygltf::Material& m, const std::string& where)
     {
         const std::vector<double>& f = m.pbrMetallicRoughness.baseColorFactor;
         osg::Vec4 color(1, 1, 1, 1);
         if (f.size() == 4) color.set(float(f[0]), float(f[1]), float(f[2]), float(f[3]));
-        osg::ref_ptr<osg::Material> om = new osg::Material;
-        om->setDiffuse(osg::Material::FRONT_AND_BACK, color);
-        om->setAmbient(osg::Material::FRONT_AND_BACK, color * 0.2f);
+        if (!color.valid()) fail(where + " baseColorFactor: has a value that is not finite");
         osg::StateSet* ss = g.getOrCreateStateSet();
-        ss->setAttribute(om.get());
+        auto* vertexColors = dynamic_cast<osg::Vec4Array*>(g.getColorArray());
+        if (vertexColors)
+            for (osg::Vec4& c : *vertexColors) c = osg::componentMultiply(c, color);
+        const bool unlit = m.extensions.count("KHR_materials_unlit") > 0;
+        if (unlit)
+        {
+            ss->setMode(GL_LIGHTING, osg::StateAttribute::OFF);
+            if (!vertexColors)
+            {
+                osg::ref_ptr<osg::Vec4Array> one = new osg::Vec4Array(1);
+                (*one)[0] = color;
+                g.setColorArray(one.get(), osg::Array::BIND_OVERALL);
+            }
+        }
+        else
+        {
+            osg::ref_ptr<osg::Material> om = new osg::Material;
+            om->setDiffuse(osg::Material::FRONT_AND_BACK, color);
+            om->setAmbient(osg::Material::FRONT_AND_BACK, color * 0.2f);
+            if (vertexColors) om->setColorMode(osg::Material::DIFFUSE);
+            osg::Vec4 emission(0, 0, 0, 1);
+            if (m.emissiveFactor.size() == 3)
+                emission.set(float(m.emissiveFactor[0]), float(m.emissiveFactor[1]), float(m.emissiveFactor[2]), 1.0f);
+            if (!emission.valid()) fail(where + " emissiveFactor: has a value that is not finite");
+            if (m.emissiveTexture.index >= 0 && emission != osg::Vec4(0, 0, 0, 1))
+                emission = osg::componentMultiply(emission, meanColor(m.emissiveTexture.index, where + " emissive texture"));
+            om->setEmission(osg::Material::FRONT_AND_BACK, emission);
+            ss->setAttribute(om.get());
+        }
         if (m.doubleSided) ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
+        if (m.alphaMode == "MASK")
+        {
+            if (!std::isfinite(m.alphaCutoff)) fail(where + " alphaCutoff: is not finite");
+            ss->setAttributeAndModes(new osg::AlphaFunc(osg::AlphaFunc::GEQUAL, float(m.alphaCutoff)), osg::StateAttribute::ON);
+        }
+        else if (m.alphaMode == "BLEND")
+        {
+            ss->setAttributeAndModes(new osg::BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA), osg::StateAttribute::ON);
+            ss->setRenderingHint(osg::StateSet::TRANSPARENT_BIN);
+        }
+        else if (m.alphaMode != "OPAQUE" && !m.alphaMode.empty())
+            fail(where + " alphaMode: \"" + m.alphaMode + "\" is not OPAQUE, MASK or BLEND");
         const int t = m.pbrMetallicRoughness.baseColorTexture.index;
         if (t >= 0) ss->setTextureAttributeAndModes(0, texture(t, where).get());
+    }
+
+    // KHR_texture_transform of a textureInfo: u' = R(rotation) S(scale) u + offset, the rotation
+    // turning the coordinates counter-clockwise as the extension's text and examples say
+    // (u' = cos u + sin v, v' = -sin u + cos v before the offset); identity where absent.
+    struct UvTransform
+    {
+        double ox = 0.0, oy = 0.0, rotation = 0.0, sx = 1.0, sy = 1.0;
+        int texCoord = -1; ///< the set it names instead of the textureInfo's, or -1
+        osg::Vec2 apply(float u, float v) const
+        {
+            const double su = sx * u, sv = sy * v, c = std::cos(rotation), s = std::sin(rotation);
+            return osg::Vec2(float(c * su + s * sv + ox), float(-s * su + c * sv + oy));
+        }
+    };
+
+    UvTransform uvTransform(const tinygltf::TextureInfo& info, const std::string& where)
+    {
+        UvTransform u;
+        const auto e = info.extensions.find("KHR_texture_transform");
+        if (e == info.extensions.end()) return u;
+        const std::string field = where + " base colour texture KHR_texture_transform";
+        const tinygltf::Value& v = e->second;
+        if (!v.IsObject()) fail(field + ": is not an object");
+        auto number = [&](const tinygltf::Value& x, const std::string& name) {
+            if (!x.IsNumber() || !std::isfinite(x.GetNumberAsDouble())) fail(field + " " + name + ": is not a finite number");
+            return x.GetNumberAsDouble();
+        };
+        auto pair = [&](const char* key, double& a, double& b) {
+            if (!v.Has(key)) return;
+            const tinygltf::Value& p = v.Get(key);
+            if (!p.IsArray() || p.ArrayLen() != 2) fail(field + " " + key + ": expected an array of two numbers");
+            a = number(p.Get(0), key);
+            b = number(p.Get(1), key);
+        };
+        pair("offset", u.ox, u.oy);
+        pair("scale", u.sx, u.sy);
+        if (v.Has("rotation")) u.rotation = number(v.Get("rotation"), "rotation");
+        if (v.Has("texCoord"))
+        {
+            const double c = number(v.Get("texCoord"), "texCoord");
+            if (c < 0 || c > 255 || c != std::floor(c))
+                fail(field + " texCoord: " + std::to_string(c) + " is not a texture coordinate set (0 to 255)");
+            u.texCoord = int(c);
+        }
+        return u;
+    }
+
+    // The decoded 8-bit image of texture `t`, checked.
+    const tinygltf::Image& imageOf(int t, const std::string& where)
+    {
+        if (t >= int(_m.textures.size())) fail(where + ": texture " + std::to_string(t) + " does not exist");
+        const int src = _m.textures[t].source;
+        if (src < 0 || src >= int(_m.images.size())) fail(where + ": image " + std::to_string(src) + " does not exist");
+        const tinygltf::Image& im = _m.images[src];
+        if (im.width <= 0 || im.height <= 0 || im.image.empty() || (im.component != 3 && im.component != 4) || im.bits != 8 ||
+            im.image.size() != std::size_t(im.width) * im.height * im.component)
+            fail(where + ": image " + std::to_string(src) + " is " + std::to_string(im.width) + "x" + std::to_string(im.height) + " with " +
+                 std::to_string(im.component) + " components of " + std::to_string(im.bits) +
+                 " bits, expected decoded 8-bit RGB or RGBA pixels");
+        return im;
+    }
+
+    osg::Vec4 meanColor(int t, const std::string& where)
+    {
+        const tinygltf::Image& im = imageOf(t, where);
+        double sum[3] = {0, 0, 0};
+        const std::size_t texels = std::size_t(im.width) * im.height;
+        for (std::size_t i = 0; i < texels; ++i)
+            for (int k = 0; k < 3; ++k) sum[k] += im.image[i * std::size_t(im.component) + std::size_t(k)];
+        return osg::Vec4(float(sum[0] / (255.0 * texels)), float(sum[1] / (255.0 * texels)), float(sum[2] / (255.0 * texels)), 1.0f);
     }
 
     osg::ref_ptr<osg::Texture2D> texture(int t, const std::string& where)
     {
         auto found = _textures.find(t);
         if (found != _textures.end()) return found->second;
-        if (t >= int(_m.textures.size())) fail(where + " base colour texture: texture " + std::to_string(t) + " does not exist");
-        const int src = _m.textures[t].source;
-        if (src < 0 || src >= int(_m.images.size())) fail(where + " base colour texture: image " + std::to_string(src) + " does not exist");
-        const tinygltf::Image& im = _m.images[src];
-        if (im.width <= 0 || im.height <= 0 || im.image.empty() || (im.component != 3 && im.component != 4) || im.bits != 8 ||
-            im.image.size() != std::size_t(im.width) * im.height * im.component)
-            fail(where + " base colour texture: image " + std::to_string(src) + " is " + std::to_string(im.width) + "x" +
-                 std::to_string(im.height) + " with " + std::to_string(im.component) + " components of " + std::to_string(im.bits) +
-                 " bits, expected decoded 8-bit RGB or RGBA pixels");
+        const tinygltf::Image& im = imageOf(t, where + " base colour texture");
         osg::ref_ptr<osg::Image> img = new osg::Image;
         const GLenum format = im.component == 4 ? GL_RGBA : GL_RGB;
         unsigned char* data = new unsigned char[im.image.size()];
@@ -474,9 +591,56 @@ private:
         img->setImage(im.width, im.height, 1, format, format, GL_UNSIGNED_BYTE, data, osg::Image::USE_NEW_DELETE);
         // Uploaded as decoded, row 0 (the image's top) at t = 0: that is where glTF puts v = 0.
         osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(img.get());
-        tex->setWrap(osg::Texture::WRAP_S, osg::Texture::REPEAT);
-        tex->setWrap(osg::Texture::WRAP_T, osg::Texture::REPEAT);
-        tex->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR_MIPMAP_LINEAR);
+        // The sampler: wrap modes and filters as given (glTF's defaults: repeat, and filters
+        // left to the viewer: trilinear here).
+        osg::Texture::WrapMode wrap[2] = {osg::Texture::REPEAT, osg::Texture::REPEAT};
+        osg::Texture::FilterMode minFilter = osg::Texture::LINEAR_MIPMAP_LINEAR, magFilter = osg::Texture::LINEAR;
+        const int sampler = _m.textures[t].sampler;
+        if (sampler >= int(_m.samplers.size()))
+            fail(where + " base colour texture: sampler " + std::to_string(sampler) + " does not exist");
+        if (sampler >= 0)
+        {
+            const tinygltf::Sampler& sm = _m.samplers[sampler];
+            const int given[2] = {sm.wrapS, sm.wrapT};
+            for (int k = 0; k < 2; ++k)
+            {
+                switch (given[k])
+                {
+                case TINYGLTF_TEXTURE_WRAP_REPEAT: wrap[k] = osg::Texture::REPEAT; break;
+                case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE: wrap[k] = osg::Texture::CLAMP_TO_EDGE; break;
+                case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT: wrap[k] = osg::Texture::MIRROR; break;
+                default:
+                    fail(where + " sampler " + std::to_string(sampler) + (k ? " wrapT: " : " wrapS: ") + std::to_string(given[k]) +
+                         " is not a glTF wrap mode");
+                }
+            }
+            switch (sm.minFilter)
+            {
+            case -1: break;
+            case TINYGLTF_TEXTURE_FILTER_NEAREST: minFilter = osg::Texture::NEAREST; break;
+            case TINYGLTF_TEXTURE_FILTER_LINEAR: minFilter = osg::Texture::LINEAR; break;
+            case TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_NEAREST: minFilter = osg::Texture::NEAREST_MIPMAP_NEAREST; break;
+            case TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_NEAREST: minFilter = osg::Texture::LINEAR_MIPMAP_NEAREST; break;
+            case TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_LINEAR: minFilter = osg::Texture::NEAREST_MIPMAP_LINEAR; break;
+            case TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR: minFilter = osg::Texture::LINEAR_MIPMAP_LINEAR; break;
+            default:
+                fail(where + " sampler " + std::to_string(sampler) + " minFilter: " + std::to_string(sm.minFilter) +
+                     " is not a glTF filter");
+            }
+            switch (sm.magFilter)
+            {
+            case -1: break;
+            case TINYGLTF_TEXTURE_FILTER_NEAREST: magFilter = osg::Texture::NEAREST; break;
+            case TINYGLTF_TEXTURE_FILTER_LINEAR: magFilter = osg::Texture::LINEAR; break;
+            default:
+                fail(where + " sampler " + std::to_string(sampler) + " magFilter: " + std::to_string(sm.magFilter) +
+                     " is not a glTF magnification filter");
+            }
+        }
+        tex->setWrap(osg::Texture::WRAP_S, wrap[0]);
+        tex->setWrap(osg::Texture::WRAP_T, wrap[1]);
+        tex->setFilter(osg::Texture::MIN_FILTER, minFilter);
+        tex->setFilter(osg::Texture::MAG_FILTER, magFilter);
         _textures[t] = tex;
         return tex;
     }
