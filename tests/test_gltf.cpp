@@ -351,10 +351,11 @@ TEST(Gltf, BaseColorTextureAndTexcoords)
     EXPECT_EQ(int(p[comps + 1]), 255) << "second texel of the top row is green";
 }
 
-// Six primitives of one quad, one material each, as fixed function must draw them: an alpha
+// Seven primitives of one quad, one material each, as fixed function must draw them: an alpha
 // test at MASK's cutoff with a clamped, mirrored, nearest sampler and a texture transform that
 // names another coordinate set; BLEND blended in the transparent bin; an emissive factor; an
-// unlit colour; a base colour factor times COLOR_0; an emissive texture's mean colour. And
+// unlit colour; a base colour factor times COLOR_0; an emissive texture's mean colour; a
+// specular-glossiness diffuse with an emissive strength. And
 // what is not glTF refused by name.
 namespace {
 
@@ -372,7 +373,7 @@ std::string materialsGltf(const std::string& alphaMode0, int wrapS)
     std::ostringstream j;
     j << "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
          "\"extensionsUsed\":[\"KHR_texture_transform\",\"KHR_materials_unlit\"],\"meshes\":[{\"primitives\":[";
-    for (int m = 0; m < 6; ++m)
+    for (int m = 0; m < 7; ++m)
         j << (m ? "," : "") << "{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1,\"TEXCOORD_1\":2" << (m == 4 ? ",\"COLOR_0\":3" : "")
           << "},\"indices\":4,\"material\":" << m << "}";
     j << "]}],\"materials\":["
@@ -384,7 +385,9 @@ std::string materialsGltf(const std::string& alphaMode0, int wrapS)
          "{\"emissiveFactor\":[0.5,0.25,0]},"
          "{\"extensions\":{\"KHR_materials_unlit\":{}},\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.2,0.4,0.6,1]}},"
          "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.5,1,1,0.5]}},"
-         "{\"emissiveFactor\":[1,1,0.5],\"emissiveTexture\":{\"index\":0}}],"
+         "{\"emissiveFactor\":[1,1,0.5],\"emissiveTexture\":{\"index\":0}},"
+         "{\"emissiveFactor\":[0.25,0,0],\"extensions\":{\"KHR_materials_emissive_strength\":{\"emissiveStrength\":4},"
+         "\"KHR_materials_pbrSpecularGlossiness\":{\"diffuseFactor\":[0.25,0.5,0.75,1],\"diffuseTexture\":{\"index\":0}}}}],"
          "\"samplers\":[{\"wrapS\":"
       << wrapS
       << ",\"wrapT\":33648,\"minFilter\":9728,\"magFilter\":9728}],"
@@ -414,7 +417,7 @@ TEST(Gltf, MaterialsAreDrawnAsFixedFunctionCan)
     osg::Matrixd w;
     ASSERT_NE(firstGeometry(n.get(), w), nullptr);
     const osg::Geode* geode = firstGeometry(n.get(), w)->getParent(0)->asGeode();
-    ASSERT_TRUE(geode && geode->getNumDrawables() == 6u);
+    ASSERT_TRUE(geode && geode->getNumDrawables() == 7u);
     auto geometry = [&](unsigned k) { return geode->getDrawable(k)->asGeometry(); };
     auto material = [&](unsigned k) {
         return dynamic_cast<const osg::Material*>(geometry(k)->getStateSet()->getAttribute(osg::StateAttribute::MATERIAL));
@@ -493,6 +496,13 @@ TEST(Gltf, MaterialsAreDrawnAsFixedFunctionCan)
     EXPECT_NEAR(e.g(), 0.5, 1e-6);
     EXPECT_NEAR(e.b(), 0.25, 1e-6);
 
+    // An older exporter's specular-glossiness material: its diffuse as the base colour; an
+    // emissive strength multiplying the emissive factor.
+    ASSERT_NE(material(6), nullptr);
+    EXPECT_EQ(material(6)->getDiffuse(osg::Material::FRONT), osg::Vec4(0.25f, 0.5f, 0.75f, 1.0f));
+    EXPECT_EQ(material(6)->getEmission(osg::Material::FRONT), osg::Vec4(1.0f, 0.0f, 0.0f, 1.0f));
+    EXPECT_NE(geometry(6)->getStateSet()->getTextureAttribute(0, osg::StateAttribute::TEXTURE), nullptr);
+
     // Not glTF: refused, naming the field and the value.
     for (const auto& [name, text, field] :
          {std::tuple<std::string, std::string, std::string>{"badmode.gltf", materialsGltf("SOMETIMES", 33071), "alphaMode: \"SOMETIMES\""},
@@ -502,6 +512,115 @@ TEST(Gltf, MaterialsAreDrawnAsFixedFunctionCan)
         EXPECT_FALSE(r.validNode()) << name;
         EXPECT_NE(r.message().find(field), std::string::npos) << name << ": " << r.message();
     }
+}
+
+namespace {
+
+// Three primitives of a quad: positions as unsigned shorts, normals as normalized bytes (a
+// stride of 4) and coordinates as normalized unsigned bytes (KHR_mesh_quantization); float
+// positions with a sparse substitution; a sparse accessor with no buffer view of its own.
+std::string quantizedGltf(int sparseIndex, int positionType)
+{
+    std::vector<std::uint8_t> b(124, 0);
+    const std::uint16_t qpos[12] = {0, 0, 0, 2, 0, 0, 2, 2, 0, 0, 2, 0}, idx[6] = {0, 1, 2, 0, 2, 3};
+    std::memcpy(b.data(), qpos, 24);
+    for (int v = 0; v < 4; ++v) b[std::size_t(24 + 4 * v + 2)] = 127;
+    const std::uint8_t uv[8] = {0, 0, 255, 0, 255, 255, 0, 255};
+    std::memcpy(b.data() + 40, uv, 8);
+    std::memcpy(b.data() + 48, idx, 12);
+    const float pos[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, moved[3] = {5, 5, 0};
+    std::memcpy(b.data() + 60, pos, 48);
+    const std::uint16_t si = std::uint16_t(sparseIndex);
+    std::memcpy(b.data() + 108, &si, 2);
+    std::memcpy(b.data() + 112, moved, 12);
+    const std::string sparse =
+        "\"sparse\":{\"count\":1,\"indices\":{\"bufferView\":5,\"componentType\":5123},\"values\":{\"bufferView\":6}}";
+    std::ostringstream j;
+    j << "{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"KHR_mesh_quantization\"],\"extensionsRequired\":[\"KHR_mesh_quantization\"],"
+         "\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],\"meshes\":[{\"primitives\":["
+         "{\"attributes\":{\"POSITION\":0,\"NORMAL\":1,\"TEXCOORD_0\":2},\"indices\":3},"
+         "{\"attributes\":{\"POSITION\":4},\"indices\":3},{\"attributes\":{\"POSITION\":5},\"indices\":3}]}],"
+         "\"accessors\":[{\"bufferView\":0,\"componentType\":"
+      << positionType
+      << ",\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[2,2,0]},"
+         "{\"bufferView\":1,\"componentType\":5120,\"normalized\":true,\"count\":4,\"type\":\"VEC3\"},"
+         "{\"bufferView\":2,\"componentType\":5121,\"normalized\":true,\"count\":4,\"type\":\"VEC2\"},"
+         "{\"bufferView\":3,\"componentType\":5123,\"count\":6,\"type\":\"SCALAR\"},"
+         "{\"bufferView\":4,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[5,5,0],"
+      << sparse
+      << "},"
+         "{\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[5,5,0],"
+      << sparse
+      << "}],"
+         "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":24},{\"buffer\":0,\"byteOffset\":24,\"byteLength\":16,\"byteStride\":4},"
+         "{\"buffer\":0,\"byteOffset\":40,\"byteLength\":8},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":12},"
+         "{\"buffer\":0,\"byteOffset\":60,\"byteLength\":48},"
+         "{\"buffer\":0,\"byteOffset\":108,\"byteLength\":2},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":12}],"
+         "\"buffers\":[{\"byteLength\":124,\"uri\":\"data:application/octet-stream;base64,"
+      << base64(b) << "\"}]}";
+    return j.str();
+}
+
+}
+
+TEST(Gltf, QuantizedAttributesAndSparseAccessors)
+{
+    Files f;
+    osg::ref_ptr<osg::Node> n = osgDB::readRefNodeFile(f.write("quantized.gltf", quantizedGltf(2, 5123)));
+    ASSERT_TRUE(n.valid());
+    osg::Matrixd w;
+    const osg::Geode* geode = firstGeometry(n.get(), w)->getParent(0)->asGeode();
+    ASSERT_TRUE(geode && geode->getNumDrawables() == 3u);
+    auto vertex = [&](unsigned prim, unsigned i) {
+        return (*dynamic_cast<const osg::Vec3Array*>(geode->getDrawable(prim)->asGeometry()->getVertexArray()))[i];
+    };
+    // Quantized: integers as they are, normalized ones mapped.
+    EXPECT_EQ(vertex(0, 1), osg::Vec3(2, 0, 0));
+    EXPECT_EQ(vertex(0, 2), osg::Vec3(2, 2, 0));
+    const auto* normals = dynamic_cast<const osg::Vec3Array*>(geode->getDrawable(0)->asGeometry()->getNormalArray());
+    ASSERT_TRUE(normals && normals->size() == 4u);
+    EXPECT_EQ((*normals)[3], osg::Vec3(0, 0, 1));
+    const auto* uv = dynamic_cast<const osg::Vec2Array*>(geode->getDrawable(0)->asGeometry()->getTexCoordArray(0));
+    ASSERT_TRUE(uv && uv->size() == 4u);
+    EXPECT_EQ((*uv)[2], osg::Vec2(1, 1));
+    // Sparse: vertex 2 substituted, over the accessor's own values or over zeros.
+    EXPECT_EQ(vertex(1, 1), osg::Vec3(1, 0, 0));
+    EXPECT_EQ(vertex(1, 2), osg::Vec3(5, 5, 0));
+    EXPECT_EQ(vertex(2, 1), osg::Vec3(0, 0, 0));
+    EXPECT_EQ(vertex(2, 2), osg::Vec3(5, 5, 0));
+
+    for (const auto& [name, text, field] :
+         {std::tuple<std::string, std::string, std::string>{"sparse-out-of-range.gltf", quantizedGltf(9, 5123),
+                                                            "sparse indices: index 9 at position 0 is out of range (4 elements)"},
+          std::tuple<std::string, std::string, std::string>{"int-positions.gltf", quantizedGltf(2, 5124),
+                                                            "POSITION: accessor 0 has component type INT"}})
+    {
+        osgDB::ReaderWriter::ReadResult r = read(f.write(name, text));
+        EXPECT_FALSE(r.validNode()) << name;
+        EXPECT_NE(r.message().find(field), std::string::npos) << name << ": " << r.message();
+    }
+}
+
+TEST(Gltf, CompressedGeometryIsNamedInTheError)
+{
+    // A Draco-compressed primitive as an exporter writes it: the accessors have no buffer view,
+    // the geometry is in the extension's own buffer view, which this reader does not decode.
+    Quad q;
+    std::string j = q.embedded();
+    const std::string view = "\"bufferView\":0,\"componentType\":5126";
+    ASSERT_NE(j.find(view), std::string::npos);
+    j.replace(j.find(view), view.size(), "\"componentType\":5126");
+    const std::string prim = "\"indices\":1,";
+    ASSERT_NE(j.find(prim), std::string::npos);
+    j.replace(j.find(prim), prim.size(),
+              prim + "\"extensions\":{\"KHR_draco_mesh_compression\":{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}},");
+    j.insert(1, "\"extensionsUsed\":[\"KHR_draco_mesh_compression\"],\"extensionsRequired\":[\"KHR_draco_mesh_compression\"],");
+    Files f;
+    osgDB::ReaderWriter::ReadResult r = read(f.write("draco.gltf", j));
+    EXPECT_FALSE(r.validNode());
+    EXPECT_NE(r.message().find("the file uses KHR_draco_mesh_compression, compressed geometry this reader does not decode"),
+              std::string::npos)
+        << r.message();
 }
 
 // Seeds for fuzz/fuzz_gltf: the quads above in every index type and mode, JSON and glb, and
@@ -531,7 +650,8 @@ TEST(Gltf, WritesTheFuzzSeedCorpus)
     bad.index = {0, 1, 9};
     std::ofstream(dir / "bad_index.gltf") << bad.embedded();
     std::ofstream(dir / "materials.gltf") << materialsGltf("MASK", 33071);
-    EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), n + 3);
+    std::ofstream(dir / "quantized.gltf") << quantizedGltf(2, 5123);
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), n + 4);
 }
 
 // Inputs that crashed fuzz_gltf once (fuzz/regressions/gltf): a clear error now, no crash.

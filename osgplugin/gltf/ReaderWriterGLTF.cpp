@@ -1,6 +1,7 @@
 // osgdb_gltf: glTF 2.0 (.gltf with embedded or external buffers, .glb) into an OSG graph, through
 // tinygltf. Node hierarchy with matrices and TRS, all index types, triangles/strips/fans (and
-// points and lines), normals (generated where absent), texcoords, vertex colours, and the
+// points and lines), normals (generated where absent), texcoords, vertex colours (quantized as
+// KHR_mesh_quantization allows, sparse or not), and the
 // material as fixed function can draw it: base colour factor and texture (with its sampler and
 // KHR_texture_transform), emission, alpha modes (MASK as an alpha test, BLEND blended), double
 // sidedness and KHR_materials_unlit. A malformed file gets one error naming the field and value.
@@ -45,6 +46,19 @@ bool isRegularFile(const std::string& path, std::uint64_t* size = nullptr)
     if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
     if (size) *size = std::uint64_t(st.st_size);
     return true;
+}
+
+// Whether the first 64 MiB of the regular file at `path` hold `text` (a .glb's JSON chunk is
+// at its start).
+bool mentions(const std::string& path, const std::string& text)
+{
+    std::uint64_t size = 0;
+    if (!isRegularFile(path, &size)) return false;
+    std::ifstream in(path, std::ios::binary);
+    std::string head(std::size_t(std::min<std::uint64_t>(size, std::uint64_t(64) << 20)), '\0');
+    in.read(head.data(), std::streamsize(head.size()));
+    head.resize(std::size_t(std::max<std::streamsize>(0, in.gcount())));
+    return head.find(text) != std::string::npos;
 }
 
 bool readExternalFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*)
@@ -158,6 +172,8 @@ const char* componentName(int c)
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return "UNSIGNED_SHORT";
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return "UNSIGNED_INT";
         case TINYGLTF_COMPONENT_TYPE_FLOAT: return "FLOAT";
+        case TINYGLTF_COMPONENT_TYPE_INT: return "INT";
+        case TINYGLTF_COMPONENT_TYPE_DOUBLE: return "DOUBLE";
         default: return "unknown";
     }
 }
@@ -233,41 +249,116 @@ private:
         return m; // OSG's row-vector convention: scale, then rotate, then translate (T R S)
     }
 
-    // Reads accessor `a` as `components` floats per element (normalized integers mapped to [0, 1]
-    // or [-1, 1]); `field` names it in errors.
-    std::vector<float> floats(int a, int components, const std::string& field, bool allowNormalized)
+    // Reads accessor `a` as `components` floats per element (a VEC3 read as four gets alpha 1):
+    // FLOAT as it is; the integer types (colours and texture coordinates in core glTF, and
+    // positions, normals and coordinates under KHR_mesh_quantization) mapped to [0, 1] or
+    // [-1, 1] where the accessor is normalized, else taken as they are; a sparse accessor's
+    // substitutions applied over its values (zeros where it has no buffer view). `field` names
+    // it in errors.
+    std::vector<float> floats(int a, int components, const std::string& field)
     {
-        const tinygltf::Accessor& acc = accessor(a, field);
+        const tinygltf::Accessor& acc = accessor(a, field, true);
         const int have = tinygltf::GetNumComponentsInType(std::uint32_t(acc.type));
         if (have != components && !(components == 4 && have == 3))
             fail(field + ": accessor " + std::to_string(a) + " has " + std::to_string(have) + " components per element, expected " + std::to_string(components));
-        const bool isFloat = acc.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
-        if (!isFloat && !(allowNormalized && acc.normalized))
+        const int size = tinygltf::GetComponentSizeInBytes(std::uint32_t(acc.componentType));
+        const int t = acc.componentType;
+        if (t != TINYGLTF_COMPONENT_TYPE_FLOAT && t != TINYGLTF_COMPONENT_TYPE_BYTE && t != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+            t != TINYGLTF_COMPONENT_TYPE_SHORT && t != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)
             fail(field + ": accessor " + std::to_string(a) + " has component type " + componentName(acc.componentType) +
-                 (allowNormalized ? ", expected FLOAT or a normalized integer type" : ", expected FLOAT"));
-        // The byte range is checked before anything is allocated: a count the buffer cannot hold
-        // is refused by name, not attempted.
-        const std::uint8_t* base;
-        std::size_t stride;
-        bytesOf(acc, a, field, base, stride);
-        std::vector<float> out(acc.count * std::size_t(components), 1.0f);
-        for (std::size_t e = 0; e < acc.count; ++e)
-            for (int c = 0; c < have; ++c)
+                 ", expected FLOAT, BYTE, UNSIGNED_BYTE, SHORT or UNSIGNED_SHORT");
+        const bool norm = acc.normalized;
+        auto decode = [&](const std::uint8_t* p) {
+            switch (acc.componentType)
             {
-                const std::uint8_t* p = base + e * stride;
-                float v = 0.0f;
-                switch (acc.componentType)
-                {
-                    case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&v, p + 4 * c, 4); break;
-                    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = p[c] / 255.0f; break;
-                    case TINYGLTF_COMPONENT_TYPE_BYTE: v = std::max(-1.0f, std::int8_t(p[c]) / 127.0f); break;
-                    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t s; std::memcpy(&s, p + 2 * c, 2); v = s / 65535.0f; break; }
-                    case TINYGLTF_COMPONENT_TYPE_SHORT: { std::int16_t s; std::memcpy(&s, p + 2 * c, 2); v = std::max(-1.0f, s / 32767.0f); break; }
-                    default: fail(field + ": accessor " + std::to_string(a) + " has unsupported component type " + std::to_string(acc.componentType));
-                }
-                out[e * components + c] = v;
+            case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+                float v;
+                std::memcpy(&v, p, 4);
+                return v;
             }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return norm ? p[0] / 255.0f : float(p[0]);
+            case TINYGLTF_COMPONENT_TYPE_BYTE: {
+                const auto b = std::int8_t(p[0]);
+                return norm ? std::max(-1.0f, b / 127.0f) : float(b);
+            }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+                std::uint16_t v;
+                std::memcpy(&v, p, 2);
+                return norm ? v / 65535.0f : float(v);
+            }
+            default: {
+                std::int16_t v;
+                std::memcpy(&v, p, 2);
+                return norm ? std::max(-1.0f, v / 32767.0f) : float(v);
+            }
+            }
+        };
+        std::vector<float> out;
+        if (acc.bufferView >= 0 || !acc.sparse.isSparse)
+        {
+            // The byte range is checked before anything is allocated: a count the buffer cannot
+            // hold is refused by name, not attempted.
+            const std::uint8_t* base;
+            std::size_t stride;
+            bytesOf(acc, a, field, base, stride);
+            out.assign(acc.count * std::size_t(components), 1.0f);
+            for (std::size_t e = 0; e < acc.count; ++e)
+                for (int c = 0; c < have; ++c) out[e * components + c] = decode(base + e * stride + std::size_t(c) * size);
+        }
+        else
+        {
+            // Zeros under the substitutions: as many as the substitutions could reach, at most.
+            if (acc.count > (std::size_t(1) << 26))
+                fail(field + ": accessor " + std::to_string(a) + " is sparse over " + str(acc.count) +
+                     " elements without a buffer view, more than this reader takes (2^26)");
+            out.assign(acc.count * std::size_t(components), 1.0f);
+            for (std::size_t e = 0; e < acc.count; ++e)
+                for (int c = 0; c < have; ++c) out[e * components + c] = 0.0f;
+        }
+        if (acc.sparse.isSparse)
+        {
+            const std::string where = field + ": accessor " + std::to_string(a) + " sparse";
+            const auto& sp = acc.sparse;
+            if (sp.count < 1 || std::size_t(sp.count) > acc.count)
+                fail(where + " count: " + std::to_string(sp.count) + ", expected 1 to the accessor's " + str(acc.count));
+            const int indexSize = sp.indices.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ? 1
+                : sp.indices.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT                ? 2
+                : sp.indices.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT                  ? 4
+                                                                                                    : 0;
+            if (!indexSize)
+                fail(where + " indices: component type " + componentName(sp.indices.componentType) +
+                     ", expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+            const std::size_t n = std::size_t(sp.count), element = std::size_t(size) * std::size_t(have);
+            const std::uint8_t* idx =
+                viewBytes(sp.indices.bufferView, sp.indices.byteOffset, n * std::size_t(indexSize), where + " indices");
+            const std::uint8_t* val = viewBytes(sp.values.bufferView, sp.values.byteOffset, n * element, where + " values");
+            for (std::size_t k = 0; k < n; ++k)
+            {
+                std::uint32_t i = 0;
+                std::memcpy(&i, idx + k * std::size_t(indexSize), std::size_t(indexSize)); // little-endian, as glTF
+                if (i >= acc.count)
+                    fail(where + " indices: index " + std::to_string(i) + " at position " + str(k) + " is out of range (" + str(acc.count) +
+                         " elements)");
+                for (int c = 0; c < have; ++c) out[std::size_t(i) * components + c] = decode(val + k * element + std::size_t(c) * size);
+            }
+        }
         return out;
+    }
+
+    // `need` bytes at `offset` in buffer view `view`, checked to lie inside it and its buffer.
+    const std::uint8_t* viewBytes(int view, std::int64_t offset, std::size_t need, const std::string& field)
+    {
+        if (view < 0 || view >= int(_m.bufferViews.size())) fail(field + ": buffer view " + std::to_string(view) + " does not exist");
+        const tinygltf::BufferView& bv = _m.bufferViews[view];
+        if (bv.buffer < 0 || bv.buffer >= int(_m.buffers.size()))
+            fail(field + ": buffer view " + std::to_string(view) + " refers to buffer " + std::to_string(bv.buffer) +
+                 ", which does not exist");
+        const tinygltf::Buffer& buf = _m.buffers[bv.buffer];
+        if (offset < 0 || bv.byteOffset > buf.data.size() || bv.byteLength > buf.data.size() - bv.byteOffset ||
+            std::uint64_t(offset) > bv.byteLength || need > bv.byteLength - std::size_t(offset))
+            fail(field + ": needs " + str(need) + " bytes at offset " + std::to_string(offset) + " of buffer view " + std::to_string(view) +
+                 " (" + str(bv.byteLength) + " bytes): the view or its buffer is too short");
+        return buf.data.data() + bv.byteOffset + std::size_t(offset);
     }
 
     std::vector<std::uint32_t> indices(int a, const std::string& field)
@@ -297,11 +388,12 @@ private:
         return out;
     }
 
-    const tinygltf::Accessor& accessor(int a, const std::string& field)
+    const tinygltf::Accessor& accessor(int a, const std::string& field, bool sparseAllowed = false)
     {
         if (a < 0 || a >= int(_m.accessors.size())) fail(field + ": accessor " + std::to_string(a) + " does not exist (" + str(_m.accessors.size()) + " accessors)");
         const tinygltf::Accessor& acc = _m.accessors[a];
-        if (acc.sparse.isSparse) fail(field + ": accessor " + std::to_string(a) + " is sparse, which this reader does not support");
+        if (acc.sparse.isSparse && !sparseAllowed)
+            fail(field + ": accessor " + std::to_string(a) + " is sparse, which indices may not be here");
         return acc;
     }
 
@@ -342,7 +434,7 @@ private:
     {
         auto attr = prim.attributes.find("POSITION");
         if (attr == prim.attributes.end()) fail(where + ": has no POSITION attribute");
-        const std::vector<float> pos = floats(attr->second, 3, where + " POSITION", false);
+        const std::vector<float> pos = floats(attr->second, 3, where + " POSITION");
         const std::size_t n = pos.size() / 3;
         osg::ref_ptr<osg::Vec3Array> v = new osg::Vec3Array(n);
         for (std::size_t i = 0; i < n; ++i)
@@ -361,7 +453,7 @@ private:
         bool haveNormals = false;
         if ((attr = prim.attributes.find("NORMAL")) != prim.attributes.end())
         {
-            const std::vector<float> nn = floats(attr->second, 3, where + " NORMAL", false);
+            const std::vector<float> nn = floats(attr->second, 3, where + " NORMAL");
             if (nn.size() != pos.size()) fail(where + " NORMAL: " + str(nn.size() / 3) + " normals for " + str(n) + " vertices");
             osg::ref_ptr<osg::Vec3Array> na = new osg::Vec3Array(n);
             for (std::size_t i = 0; i < n; ++i) (*na)[i].set(nn[3 * i], nn[3 * i + 1], nn[3 * i + 2]);
@@ -374,25 +466,22 @@ private:
         {
             if (prim.material >= int(_m.materials.size())) fail(where + ": material " + std::to_string(prim.material) + " does not exist");
             mat = &_m.materials[prim.material];
-            texcoordSet = std::max(0, mat->pbrMetallicRoughness.baseColorTexture.texCoord);
-            const UvTransform u =
-                uvTransform(mat->pbrMetallicRoughness.baseColorTexture, where + " material " + std::to_string(prim.material));
-            if (u.texCoord >= 0) texcoordSet = u.texCoord;
+            texcoordSet = baseColor(*mat, where).texCoord;
         }
         if ((attr = prim.attributes.find("TEXCOORD_" + std::to_string(texcoordSet))) != prim.attributes.end())
         {
-            const std::vector<float> t = floats(attr->second, 2, where + " TEXCOORD_" + std::to_string(texcoordSet), true);
+            const std::vector<float> t = floats(attr->second, 2, where + " TEXCOORD_" + std::to_string(texcoordSet));
             if (t.size() / 2 != n) fail(where + " TEXCOORD: " + str(t.size() / 2) + " texcoords for " + str(n) + " vertices");
             osg::ref_ptr<osg::Vec2Array> ta = new osg::Vec2Array(n);
             // KHR_texture_transform applied to the coordinates themselves, so that everything
             // that draws or bakes the geometry sees it without a texture matrix.
-            const UvTransform u = mat ? uvTransform(mat->pbrMetallicRoughness.baseColorTexture, where) : UvTransform();
+            const UvTransform u = mat ? baseColor(*mat, where).transform : UvTransform();
             for (std::size_t i = 0; i < n; ++i) (*ta)[i] = u.apply(t[2 * i], t[2 * i + 1]);
             g->setTexCoordArray(0, ta.get(), osg::Array::BIND_PER_VERTEX);
         }
         if ((attr = prim.attributes.find("COLOR_0")) != prim.attributes.end())
         {
-            const std::vector<float> c = floats(attr->second, 4, where + " COLOR_0", true);
+            const std::vector<float> c = floats(attr->second, 4, where + " COLOR_0");
             if (c.size() / 4 != n) fail(where + " COLOR_0: " + str(c.size() / 4) + " colours for " + str(n) + " vertices");
             osg::ref_ptr<osg::Vec4Array> ca = new osg::Vec4Array(n);
             for (std::size_t i = 0; i < n; ++i) (*ca)[i].set(c[4 * i], c[4 * i + 1], c[4 * i + 2], c[4 * i + 3]);
@@ -457,10 +546,8 @@ private:
     // KHR_materials_unlit draws the base colour with lighting off.
     void applyMaterial(osg::Geometry& g, const tinygltf::Material& m, const std::string& where)
     {
-        const std::vector<double>& f = m.pbrMetallicRoughness.baseColorFactor;
-        osg::Vec4 color(1, 1, 1, 1);
-        if (f.size() == 4) color.set(float(f[0]), float(f[1]), float(f[2]), float(f[3]));
-        if (!color.valid()) fail(where + " baseColorFactor: has a value that is not finite");
+        const BaseColor base = baseColor(m, where);
+        const osg::Vec4 color = base.factor;
         osg::StateSet* ss = g.getOrCreateStateSet();
         auto* vertexColors = dynamic_cast<osg::Vec4Array*>(g.getColorArray());
         if (vertexColors)
@@ -485,6 +572,15 @@ private:
             osg::Vec4 emission(0, 0, 0, 1);
             if (m.emissiveFactor.size() == 3)
                 emission.set(float(m.emissiveFactor[0]), float(m.emissiveFactor[1]), float(m.emissiveFactor[2]), 1.0f);
+            const auto strength = m.extensions.find("KHR_materials_emissive_strength");
+            if (strength != m.extensions.end() && strength->second.IsObject() && strength->second.Has("emissiveStrength"))
+            {
+                const tinygltf::Value& x = strength->second.Get("emissiveStrength");
+                if (!x.IsNumber() || !(x.GetNumberAsDouble() >= 0.0))
+                    fail(where + " KHR_materials_emissive_strength emissiveStrength: is not a number of 0 or more");
+                const float k = float(x.GetNumberAsDouble());
+                emission.set(emission.r() * k, emission.g() * k, emission.b() * k, 1.0f);
+            }
             if (!emission.valid()) fail(where + " emissiveFactor: has a value that is not finite");
             if (m.emissiveTexture.index >= 0 && emission != osg::Vec4(0, 0, 0, 1))
                 emission = osg::componentMultiply(emission, meanColor(m.emissiveTexture.index, where + " emissive texture"));
@@ -504,8 +600,7 @@ private:
         }
         else if (m.alphaMode != "OPAQUE" && !m.alphaMode.empty())
             fail(where + " alphaMode: \"" + m.alphaMode + "\" is not OPAQUE, MASK or BLEND");
-        const int t = m.pbrMetallicRoughness.baseColorTexture.index;
-        if (t >= 0) ss->setTextureAttributeAndModes(0, texture(t, where).get());
+        if (base.texture >= 0) ss->setTextureAttributeAndModes(0, texture(base.texture, where).get());
     }
 
     // KHR_texture_transform of a textureInfo: u' = R(rotation) S(scale) u + offset, the rotation
@@ -522,13 +617,70 @@ private:
         }
     };
 
-    UvTransform uvTransform(const tinygltf::TextureInfo& info, const std::string& where)
+    // The base colour: pbrMetallicRoughness's, or where the material has it the diffuse of
+    // KHR_materials_pbrSpecularGlossiness (older exporters' models), which takes its place.
+    struct BaseColor
+    {
+        osg::Vec4 factor{1, 1, 1, 1};
+        int texture = -1, texCoord = 0;
+        UvTransform transform;
+    };
+
+    BaseColor baseColor(const tinygltf::Material& m, const std::string& where)
+    {
+        BaseColor b;
+        const auto sg = m.extensions.find("KHR_materials_pbrSpecularGlossiness");
+        if (sg == m.extensions.end())
+        {
+            const std::vector<double>& f = m.pbrMetallicRoughness.baseColorFactor;
+            if (f.size() == 4) b.factor.set(float(f[0]), float(f[1]), float(f[2]), float(f[3]));
+            if (!b.factor.valid()) fail(where + " baseColorFactor: has a value that is not finite");
+            const tinygltf::TextureInfo& t = m.pbrMetallicRoughness.baseColorTexture;
+            b.texture = t.index;
+            b.texCoord = std::max(0, t.texCoord);
+            const auto e = t.extensions.find("KHR_texture_transform");
+            if (e != t.extensions.end()) b.transform = uvTransform(e->second, where + " base colour texture KHR_texture_transform");
+        }
+        else
+        {
+            const std::string field = where + " KHR_materials_pbrSpecularGlossiness";
+            const tinygltf::Value& v = sg->second;
+            if (!v.IsObject()) fail(field + ": is not an object");
+            if (v.Has("diffuseFactor"))
+            {
+                const tinygltf::Value& f = v.Get("diffuseFactor");
+                if (!f.IsArray() || f.ArrayLen() != 4) fail(field + " diffuseFactor: expected an array of four numbers");
+                for (int k = 0; k < 4; ++k)
+                {
+                    if (!f.Get(k).IsNumber() || !std::isfinite(f.Get(k).GetNumberAsDouble()))
+                        fail(field + " diffuseFactor: has a value that is not a finite number");
+                    b.factor[k] = float(f.Get(k).GetNumberAsDouble());
+                }
+            }
+            if (v.Has("diffuseTexture"))
+            {
+                const tinygltf::Value& t = v.Get("diffuseTexture");
+                if (!t.IsObject() || !t.Has("index") || !t.Get("index").IsInt() || t.Get("index").GetNumberAsInt() < 0)
+                    fail(field + " diffuseTexture: expected an object with a texture index");
+                b.texture = t.Get("index").GetNumberAsInt();
+                if (t.Has("texCoord"))
+                {
+                    if (!t.Get("texCoord").IsInt() || t.Get("texCoord").GetNumberAsInt() < 0 || t.Get("texCoord").GetNumberAsInt() > 255)
+                        fail(field + " diffuseTexture texCoord: is not a texture coordinate set (0 to 255)");
+                    b.texCoord = t.Get("texCoord").GetNumberAsInt();
+                }
+                if (t.Has("extensions") && t.Get("extensions").IsObject() && t.Get("extensions").Has("KHR_texture_transform"))
+                    b.transform =
+                        uvTransform(t.Get("extensions").Get("KHR_texture_transform"), field + " diffuseTexture KHR_texture_transform");
+            }
+        }
+        if (b.transform.texCoord >= 0) b.texCoord = b.transform.texCoord;
+        return b;
+    }
+
+    UvTransform uvTransform(const tinygltf::Value& v, const std::string& field)
     {
         UvTransform u;
-        const auto e = info.extensions.find("KHR_texture_transform");
-        if (e == info.extensions.end()) return u;
-        const std::string field = where + " base colour texture KHR_texture_transform";
-        const tinygltf::Value& v = e->second;
         if (!v.IsObject()) fail(field + ": is not an object");
         auto number = [&](const tinygltf::Value& x, const std::string& name) {
             if (!x.IsNumber() || !std::isfinite(x.GetNumberAsDouble())) fail(field + " " + name + ": is not a finite number");
@@ -682,7 +834,16 @@ public:
         else
             ok = makeLoader().LoadASCIIFromFile(&model, &err, &warn, path);
         if (!warn.empty()) OSG_NOTICE << "osgdb_gltf: " << path << ": " << warn << std::endl;
-        if (!ok) return ReadResult(path + ": " + (err.empty() ? std::string("tinygltf could not parse it") : err));
+        // Compressed geometry this reader cannot decode leaves accessors without data, which
+        // tinygltf or the conversion refuses: the error then says which extension it was.
+        auto compressedHint = [&path]() {
+            for (const char* compressed : {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"})
+                if (mentions(path, compressed))
+                    return std::string("; the file uses ") + compressed +
+                        ", compressed geometry this reader does not decode: decompress it first (for example with gltf-transform or gltfpack)";
+            return std::string();
+        };
+        if (!ok) return ReadResult(path + ": " + (err.empty() ? std::string("tinygltf could not parse it") : err) + compressedHint());
         try
         {
             Converter c(model);
@@ -694,8 +855,9 @@ public:
         }
         catch (const Failure& f)
         {
-            OSG_WARN << "osgdb_gltf: " << path << ": " << f.what << std::endl;
-            return ReadResult(path + ": " + f.what);
+            const std::string why = f.what + compressedHint();
+            OSG_WARN << "osgdb_gltf: " << path << ": " << why << std::endl;
+            return ReadResult(path + ": " + why);
         }
     }
 };
