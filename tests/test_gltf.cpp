@@ -518,10 +518,11 @@ namespace {
 
 // Three primitives of a quad: positions as unsigned shorts, normals as normalized bytes (a
 // stride of 4) and coordinates as normalized unsigned bytes (KHR_mesh_quantization); float
-// positions with a sparse substitution; a sparse accessor with no buffer view of its own.
+// positions with a sparse substitution and normalized byte colours without a material; a sparse
+// accessor with no buffer view of its own.
 std::string quantizedGltf(int sparseIndex, int positionType)
 {
-    std::vector<std::uint8_t> b(124, 0);
+    std::vector<std::uint8_t> b(140, 0);
     const std::uint16_t qpos[12] = {0, 0, 0, 2, 0, 0, 2, 2, 0, 0, 2, 0}, idx[6] = {0, 1, 2, 0, 2, 3};
     std::memcpy(b.data(), qpos, 24);
     for (int v = 0; v < 4; ++v) b[std::size_t(24 + 4 * v + 2)] = 127;
@@ -533,13 +534,15 @@ std::string quantizedGltf(int sparseIndex, int positionType)
     const std::uint16_t si = std::uint16_t(sparseIndex);
     std::memcpy(b.data() + 108, &si, 2);
     std::memcpy(b.data() + 112, moved, 12);
+    const std::uint8_t rgba[16] = {255, 0, 0, 255, 0, 255, 0, 255, 0, 255, 0, 255, 0, 255, 0, 255};
+    std::memcpy(b.data() + 124, rgba, 16);
     const std::string sparse =
         "\"sparse\":{\"count\":1,\"indices\":{\"bufferView\":5,\"componentType\":5123},\"values\":{\"bufferView\":6}}";
     std::ostringstream j;
     j << "{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"KHR_mesh_quantization\"],\"extensionsRequired\":[\"KHR_mesh_quantization\"],"
          "\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],\"meshes\":[{\"primitives\":["
          "{\"attributes\":{\"POSITION\":0,\"NORMAL\":1,\"TEXCOORD_0\":2},\"indices\":3},"
-         "{\"attributes\":{\"POSITION\":4},\"indices\":3},{\"attributes\":{\"POSITION\":5},\"indices\":3}]}],"
+         "{\"attributes\":{\"POSITION\":4,\"COLOR_0\":6},\"indices\":3},{\"attributes\":{\"POSITION\":5},\"indices\":3}]}],"
          "\"accessors\":[{\"bufferView\":0,\"componentType\":"
       << positionType
       << ",\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[2,2,0]},"
@@ -551,12 +554,13 @@ std::string quantizedGltf(int sparseIndex, int positionType)
       << "},"
          "{\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[5,5,0],"
       << sparse
-      << "}],"
+      << "},{\"bufferView\":7,\"componentType\":5121,\"normalized\":true,\"count\":4,\"type\":\"VEC4\"}],"
          "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":24},{\"buffer\":0,\"byteOffset\":24,\"byteLength\":16,\"byteStride\":4},"
          "{\"buffer\":0,\"byteOffset\":40,\"byteLength\":8},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":12},"
          "{\"buffer\":0,\"byteOffset\":60,\"byteLength\":48},"
-         "{\"buffer\":0,\"byteOffset\":108,\"byteLength\":2},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":12}],"
-         "\"buffers\":[{\"byteLength\":124,\"uri\":\"data:application/octet-stream;base64,"
+         "{\"buffer\":0,\"byteOffset\":108,\"byteLength\":2},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":12},"
+         "{\"buffer\":0,\"byteOffset\":124,\"byteLength\":16}],"
+         "\"buffers\":[{\"byteLength\":140,\"uri\":\"data:application/octet-stream;base64,"
       << base64(b) << "\"}]}";
     return j.str();
 }
@@ -586,6 +590,17 @@ TEST(Gltf, QuantizedAttributesAndSparseAccessors)
     // Sparse: vertex 2 substituted, over the accessor's own values or over zeros.
     EXPECT_EQ(vertex(1, 1), osg::Vec3(1, 0, 0));
     EXPECT_EQ(vertex(1, 2), osg::Vec3(5, 5, 0));
+    // COLOR_0 without a material: glTF's default material, white, so the colours are the diffuse.
+    const osg::Geometry* colored = geode->getDrawable(1)->asGeometry();
+    const auto* colors = dynamic_cast<const osg::Vec4Array*>(colored->getColorArray());
+    ASSERT_TRUE(colors && colors->size() == 4u);
+    EXPECT_EQ((*colors)[1], osg::Vec4(0, 1, 0, 1));
+    const auto* m = colored->getStateSet()
+        ? dynamic_cast<const osg::Material*>(colored->getStateSet()->getAttribute(osg::StateAttribute::MATERIAL))
+        : nullptr;
+    ASSERT_NE(m, nullptr);
+    EXPECT_EQ(m->getColorMode(), osg::Material::DIFFUSE);
+    EXPECT_EQ(geode->getDrawable(0)->getStateSet(), nullptr) << "no material and no colours: GL's state, as before";
     EXPECT_EQ(vertex(2, 1), osg::Vec3(0, 0, 0));
     EXPECT_EQ(vertex(2, 2), osg::Vec3(5, 5, 0));
 

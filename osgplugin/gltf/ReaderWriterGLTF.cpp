@@ -527,7 +527,9 @@ private:
             g->addPrimitiveSet(new osg::DrawArrays(mode, 0, GLsizei(n)));
         }
 
+        // Without a material glTF's default one applies: white, so COLOR_0 alone is the colour.
         if (mat) applyMaterial(*g, *mat, where);
+        else if (g->getColorArray()) applyMaterial(*g, tinygltf::Material(), where);
         // osgUtil's smoother sorts vertices by position: a NaN there breaks its ordering (found
         // by fuzz_gltf: a crash inside osgUtil). Such geometry keeps no normals; the baker drops
         // its non-finite triangles anyway.
