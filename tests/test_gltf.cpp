@@ -38,6 +38,12 @@ std::string base64(const std::vector<std::uint8_t>& d)
     return out;
 }
 
+// `b` as one glTF buffer embedded as a data URI: {"byteLength": ..., "uri": "data:..."}.
+std::string embeddedBuffer(const std::vector<std::uint8_t>& b)
+{
+    return "{\"byteLength\":" + std::to_string(b.size()) + ",\"uri\":\"data:application/octet-stream;base64," + base64(b) + "\"}";
+}
+
 // A unit quad (4 vertices, 2 triangles) in a node with a translation, under a parent with a matrix.
 struct Quad
 {
@@ -88,7 +94,7 @@ struct Quad
     std::string embedded() const
     {
         const std::vector<std::uint8_t> b = buffer();
-        return json("{\"byteLength\":" + std::to_string(b.size()) + ",\"uri\":\"data:application/octet-stream;base64," + base64(b) + "\"}");
+        return json(embeddedBuffer(b));
     }
     std::vector<std::uint8_t> glb() const
     {
@@ -328,8 +334,8 @@ TEST(Gltf, BaseColorTextureAndTexcoords)
          "{\"bufferView\":2,\"componentType\":5123,\"count\":6,\"type\":\"SCALAR\"}],"
          "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":32},"
          "{\"buffer\":0,\"byteOffset\":80,\"byteLength\":12}],"
-         "\"buffers\":[{\"byteLength\":92,\"uri\":\"data:application/octet-stream;base64,"
-      << base64(buf) << "\"}]}";
+         "\"buffers\":["
+      << embeddedBuffer(buf) << "]}";
     Files f;
     osg::ref_ptr<osg::Node> n = osgDB::readRefNodeFile(f.write("textured.gltf", j.str()));
     ASSERT_TRUE(n.valid());
@@ -402,8 +408,8 @@ std::string materialsGltf(const std::string& alphaMode0, int wrapS)
          "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":32},"
          "{\"buffer\":0,\"byteOffset\":80,\"byteLength\":32},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":64},"
          "{\"buffer\":0,\"byteOffset\":176,\"byteLength\":12}],"
-         "\"buffers\":[{\"byteLength\":188,\"uri\":\"data:application/octet-stream;base64,"
-      << base64(buf) << "\"}]}";
+         "\"buffers\":["
+      << embeddedBuffer(buf) << "]}";
     return j.str();
 }
 
@@ -560,8 +566,8 @@ std::string quantizedGltf(int sparseIndex, int positionType)
          "{\"buffer\":0,\"byteOffset\":60,\"byteLength\":48},"
          "{\"buffer\":0,\"byteOffset\":108,\"byteLength\":2},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":12},"
          "{\"buffer\":0,\"byteOffset\":124,\"byteLength\":16}],"
-         "\"buffers\":[{\"byteLength\":140,\"uri\":\"data:application/octet-stream;base64,"
-      << base64(b) << "\"}]}";
+         "\"buffers\":["
+      << embeddedBuffer(b) << "]}";
     return j.str();
 }
 
