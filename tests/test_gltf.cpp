@@ -697,4 +697,8 @@ TEST(Gltf, FuzzRegressionsGiveErrorsNotCrashes)
     // An accessor count no buffer holds: refused by its byte range before anything is allocated.
     r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/accessor-count-beyond-its-buffer.gltf").string());
     EXPECT_NE(r.message().find("POSITION: accessor 0 needs"), std::string::npos) << r.message();
+    // An embedded BMP whose header claims 49153 x 4098 texels: refused from its header, not
+    // decoded (the decoder asked for 800 MB).
+    r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/image-header-claims-800-MB.gltf").string());
+    EXPECT_NE(r.message().find("image 0: BMP of 49153 x 4098 texels, more than this reader decodes"), std::string::npos) << r.message();
 }

@@ -78,9 +78,126 @@ bool readExternalFile(std::vector<unsigned char>* out, std::string* err, const s
     return true;
 }
 
-tinygltf::TinyGLTF makeLoader()
+// An image's size from its header, before anything is decoded: a header may claim any size,
+// and the decoder allocates what it claims (found by fuzz_gltf: a 2x2 BMP whose header said
+// 49153 x 4098 asked for 800 MB). PNG and JPEG (glTF's own formats), BMP, GIF, PSD and TGA;
+// false for anything else, and for a header that is cut short.
+bool imageSize(const unsigned char* d, std::size_t n, std::uint64_t& w, std::uint64_t& h, std::string& format)
+{
+    auto be16 = [&](std::size_t i) { return std::uint64_t(d[i]) << 8 | d[i + 1]; };
+    auto be32 = [&](std::size_t i) { return be16(i) << 16 | be16(i + 2); };
+    auto le16 = [&](std::size_t i) { return std::uint64_t(d[i + 1]) << 8 | d[i]; };
+    auto le32 = [&](std::size_t i) { return le16(i + 2) << 16 | le16(i); };
+    static const unsigned char png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (n >= 24 && std::memcmp(d, png, 8) == 0)
+    {
+        format = "PNG";
+        w = be32(16);
+        h = be32(20);
+        return true;
+    }
+    if (n >= 4 && d[0] == 0xff && d[1] == 0xd8)
+    {
+        format = "JPEG";
+        for (std::size_t i = 2; i + 4 <= n;)
+        {
+            if (d[i] != 0xff) return false;
+            const unsigned char m = d[i + 1];
+            if (m == 0xff)
+            {
+                ++i; // fill byte
+                continue;
+            }
+            if (m == 0x01 || (m >= 0xd0 && m <= 0xd8)) // no length
+            {
+                i += 2;
+                continue;
+            }
+            if (m >= 0xc0 && m <= 0xcf && m != 0xc4 && m != 0xc8 && m != 0xcc) // a start of frame
+            {
+                if (i + 9 > n) return false;
+                h = be16(i + 5);
+                w = be16(i + 7);
+                return true;
+            }
+            i += 2 + std::size_t(be16(i + 2));
+        }
+        return false;
+    }
+    if (n >= 26 && d[0] == 'B' && d[1] == 'M')
+    {
+        format = "BMP";
+        if (le32(14) == 12)
+        {
+            w = le16(18);
+            h = le16(20);
+            return true;
+        }
+        const std::int32_t sw = std::int32_t(std::uint32_t(le32(18))), sh = std::int32_t(std::uint32_t(le32(22)));
+        w = std::uint64_t(sw < 0 ? -std::int64_t(sw) : sw);
+        h = std::uint64_t(sh < 0 ? -std::int64_t(sh) : sh);
+        return true;
+    }
+    if (n >= 10 && std::memcmp(d, "GIF8", 4) == 0)
+    {
+        format = "GIF";
+        w = le16(6);
+        h = le16(8);
+        return true;
+    }
+    if (n >= 22 && std::memcmp(d, "8BPS", 4) == 0)
+    {
+        format = "PSD";
+        h = be32(14);
+        w = be32(18);
+        return true;
+    }
+    // Formats whose headers this does not read (PNM, Radiance HDR, Softimage PIC): refused.
+    if (n >= 2 && ((d[0] == 'P' && d[1] >= '1' && d[1] <= '7') || (d[0] == '#' && d[1] == '?'))) return false;
+    if (n >= 4 && d[0] == 0x53 && d[1] == 0x80 && d[2] == 0xf6 && d[3] == 0x34) return false;
+    if (n >= 18) // TGA has no magic: its header's size, which is what its decoder reads
+    {
+        format = "TGA";
+        w = le16(12);
+        h = le16(14);
+        return true;
+    }
+    return false;
+}
+
+// The texels this reader decodes: per image and per file (tinygltf's image callback).
+struct ImageBudget
+{
+    std::uint64_t perImage, perFile, used = 0;
+};
+
+bool loadImage(tinygltf::Image* image, const int index, std::string* err, std::string* warn, int reqWidth, int reqHeight,
+               const unsigned char* bytes, int size, void* user)
+{
+    auto* budget = static_cast<ImageBudget*>(user);
+    std::uint64_t w = 0, h = 0;
+    std::string format;
+    auto refuse = [&](const std::string& why) {
+        if (err) *err += "image " + std::to_string(index) + ": " + why + "\n";
+        return false;
+    };
+    if (!bytes || size <= 0 || !imageSize(bytes, std::size_t(size), w, h, format))
+        return refuse("not a PNG or JPEG image (nor BMP, GIF, PSD or TGA) whose header gives its size");
+    if (w == 0 || h == 0 || w > 32768 || h > 32768 || w * h > budget->perImage)
+        return refuse(format + " of " + std::to_string(w) + " x " + std::to_string(h) + " texels, more than this reader decodes (" +
+                      std::to_string(budget->perImage) + " texels, 32768 a side)");
+    if (budget->used + w * h > budget->perFile)
+        return refuse(format + " of " + std::to_string(w) + " x " + std::to_string(h) + " texels after " + std::to_string(budget->used) +
+                      " in the file's other images, more than this reader decodes for one file (" + std::to_string(budget->perFile) + ")");
+    budget->used += w * h;
+    // tinygltf's own decoder, as it would be called without this check (RGBA, as before).
+    return tinygltf::LoadImageData(image, index, err, warn, reqWidth, reqHeight, bytes, size, nullptr);
+}
+
+tinygltf::TinyGLTF makeLoader(ImageBudget& images)
 {
     tinygltf::TinyGLTF loader;
+    loader.SetImageLoader(loadImage, &images);
     tinygltf::FsCallbacks fs{};
     fs.FileExists = [](const std::string& path, void*) { return isRegularFile(path); };
     fs.ExpandFilePath = [](const std::string& path, void*) { return path; };
@@ -136,10 +253,13 @@ bool checkGlb(const unsigned char* data, std::size_t size, std::string& error)
     return error.empty();
 }
 
+// What a file's images may decode to: a 16384^2 image, 2^30 texels (4 GiB as RGBA) in all.
+ImageBudget fileImageBudget() { return ImageBudget{std::uint64_t(1) << 28, std::uint64_t(1) << 30}; }
+
 // glb (its container checked first) or JSON from bytes in memory; external files relative to
-// baseDir.
-bool loadModel(const unsigned char* data, std::size_t size, bool glb, const std::string& baseDir, tinygltf::Model& model,
-               std::string& warn, std::string& error)
+// baseDir; images within `images`.
+bool loadModel(const unsigned char* data, std::size_t size, bool glb, const std::string& baseDir, tinygltf::Model& model, std::string& warn,
+               std::string& error, ImageBudget images)
 {
     if (glb && !checkGlb(data, size, error)) return false;
     if (size > 0xffffffffu)
@@ -147,7 +267,7 @@ bool loadModel(const unsigned char* data, std::size_t size, bool glb, const std:
         error = "larger than 4 GiB";
         return false;
     }
-    tinygltf::TinyGLTF loader = makeLoader();
+    tinygltf::TinyGLTF loader = makeLoader(images);
     return glb ? loader.LoadBinaryFromMemory(&model, &error, &warn, data, static_cast<unsigned int>(size), baseDir)
                : loader.LoadASCIIFromString(&model, &error, &warn, reinterpret_cast<const char*>(data), static_cast<unsigned int>(size),
                                             baseDir);
@@ -831,10 +951,13 @@ public:
             std::ifstream in(path, std::ios::binary);
             const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
             if (!in.good() && !in.eof()) return ReadResult(path + ": cannot be read");
-            ok = loadModel(bytes.data(), bytes.size(), true, osgDB::getFilePath(path), model, warn, err);
+            ok = loadModel(bytes.data(), bytes.size(), true, osgDB::getFilePath(path), model, warn, err, fileImageBudget());
         }
         else
-            ok = makeLoader().LoadASCIIFromFile(&model, &err, &warn, path);
+        {
+            ImageBudget images = fileImageBudget();
+            ok = makeLoader(images).LoadASCIIFromFile(&model, &err, &warn, path);
+        }
         if (!warn.empty()) OSG_NOTICE << "osgdb_gltf: " << path << ": " << warn << std::endl;
         // Compressed geometry this reader cannot decode leaves accessors without data, which
         // tinygltf or the conversion refuses: the error then says which extension it was.
@@ -871,7 +994,9 @@ osg::ref_ptr<osg::Node> osgReliefGltfFromMemory(const unsigned char* data, std::
     tinygltf::Model model;
     std::string warn;
     const bool glb = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
-    if (!loadModel(data, size, glb, "", model, warn, error)) return nullptr;
+    // Images within what an input of the fuzzer's size should need (4M texels, 8M in all), so
+    // that a header's claim is refused before the fuzzer's memory limit is reached.
+    if (!loadModel(data, size, glb, "", model, warn, error, ImageBudget{std::uint64_t(1) << 22, std::uint64_t(1) << 23})) return nullptr;
     try
     {
         return Converter(model).scene();
