@@ -701,4 +701,9 @@ TEST(Gltf, FuzzRegressionsGiveErrorsNotCrashes)
     // decoded (the decoder asked for 800 MB).
     r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/image-header-claims-800-MB.gltf").string());
     EXPECT_NE(r.message().find("image 0: BMP of 49153 x 4098 texels, more than this reader decodes"), std::string::npos) << r.message();
+    // An image in a buffer view that runs past its buffer: this tinygltf hands the decoder the
+    // view's range unchecked.
+    r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/image-buffer-view-past-its-buffer.gltf").string());
+    EXPECT_NE(r.message().find("image 1: its buffer view 4 (21 bytes at offset 176) runs past its buffer (188 bytes)"), std::string::npos)
+        << r.message();
 }

@@ -169,6 +169,7 @@ bool imageSize(const unsigned char* d, std::size_t n, std::uint64_t& w, std::uin
 struct ImageBudget
 {
     std::uint64_t perImage, perFile, used = 0;
+    const tinygltf::Model* model = nullptr; ///< the model being read: its buffers hold images given by buffer view
 };
 
 bool loadImage(tinygltf::Image* image, const int index, std::string* err, std::string* warn, int reqWidth, int reqHeight,
@@ -181,6 +182,18 @@ bool loadImage(tinygltf::Image* image, const int index, std::string* err, std::s
         if (err) *err += "image " + std::to_string(index) + ": " + why + "\n";
         return false;
     };
+    // An image in a buffer view: this tinygltf passes the view's range without checking that it
+    // lies in its buffer (found by fuzz_gltf: a read past a 188-byte buffer).
+    if (image && image->bufferView >= 0 && budget->model)
+    {
+        const tinygltf::Model& m = *budget->model;
+        const tinygltf::BufferView& bv = m.bufferViews[std::size_t(image->bufferView)]; // tinygltf checked the index
+        const std::size_t have = m.buffers[std::size_t(bv.buffer)].data.size(); // and this one
+        if (bv.byteOffset > have || bv.byteLength > have - bv.byteOffset)
+            return refuse("its buffer view " + std::to_string(image->bufferView) + " (" + std::to_string(bv.byteLength) +
+                          " bytes at offset " + std::to_string(bv.byteOffset) + ") runs past its buffer (" + std::to_string(have) +
+                          " bytes)");
+    }
     if (!bytes || size <= 0 || !imageSize(bytes, std::size_t(size), w, h, format))
         return refuse("not a PNG or JPEG image (nor BMP, GIF, PSD or TGA) whose header gives its size");
     if (w == 0 || h == 0 || w > 32768 || h > 32768 || w * h > budget->perImage)
@@ -267,6 +280,7 @@ bool loadModel(const unsigned char* data, std::size_t size, bool glb, const std:
         error = "larger than 4 GiB";
         return false;
     }
+    images.model = &model;
     tinygltf::TinyGLTF loader = makeLoader(images);
     return glb ? loader.LoadBinaryFromMemory(&model, &error, &warn, data, static_cast<unsigned int>(size), baseDir)
                : loader.LoadASCIIFromString(&model, &error, &warn, reinterpret_cast<const char*>(data), static_cast<unsigned int>(size),
@@ -956,6 +970,7 @@ public:
         else
         {
             ImageBudget images = fileImageBudget();
+            images.model = &model;
             ok = makeLoader(images).LoadASCIIFromFile(&model, &err, &warn, path);
         }
         if (!warn.empty()) OSG_NOTICE << "osgdb_gltf: " << path << ": " << warn << std::endl;
