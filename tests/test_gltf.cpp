@@ -365,8 +365,10 @@ TEST(Gltf, BaseColorTextureAndTexcoords)
 // what is not glTF refused by name.
 namespace {
 
-std::string materialsGltf(const std::string& alphaMode0, int wrapS)
+std::string materialsGltf(const std::string& alphaMode0, int wrapS, std::string image = "")
 {
+    // The image: a 2x2 BMP embedded, unless another image object is given.
+    if (image.empty()) image = "{\"uri\":\"data:image/bmp;base64," + base64(bmp2x2()) + "\"}";
     std::vector<std::uint8_t> buf(48 + 32 + 32 + 64 + 12);
     const float pos[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, uv0[8] = {0.9f, 0.9f, 0.9f, 0.9f, 0.9f, 0.9f, 0.9f, 0.9f},
                 uv1[8] = {0, 0, 1, 0, 1, 1, 0, 1}, col[16] = {1, 1, 1, 1, 0.5f, 0.5f, 0.5f, 1, 1, 0, 0, 1, 0, 1, 0, 0.5f};
@@ -397,9 +399,9 @@ std::string materialsGltf(const std::string& alphaMode0, int wrapS)
          "\"samplers\":[{\"wrapS\":"
       << wrapS
       << ",\"wrapT\":33648,\"minFilter\":9728,\"magFilter\":9728}],"
-         "\"textures\":[{\"source\":0,\"sampler\":0}],\"images\":[{\"uri\":\"data:image/bmp;base64,"
-      << base64(bmp2x2())
-      << "\"}],"
+         "\"textures\":[{\"source\":0,\"sampler\":0}],\"images\":["
+      << image
+      << "],"
          "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,1,0]},"
          "{\"bufferView\":1,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
          "{\"bufferView\":2,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
@@ -407,7 +409,7 @@ std::string materialsGltf(const std::string& alphaMode0, int wrapS)
          "{\"bufferView\":4,\"componentType\":5123,\"count\":6,\"type\":\"SCALAR\"}],"
          "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":32},"
          "{\"buffer\":0,\"byteOffset\":80,\"byteLength\":32},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":64},"
-         "{\"buffer\":0,\"byteOffset\":176,\"byteLength\":12}],"
+         "{\"buffer\":0,\"byteOffset\":176,\"byteLength\":12},{\"buffer\":0,\"byteOffset\":176,\"byteLength\":21}],"
          "\"buffers\":["
       << embeddedBuffer(buf) << "]}";
     return j.str();
@@ -644,6 +646,38 @@ TEST(Gltf, CompressedGeometryIsNamedInTheError)
         << r.message();
 }
 
+TEST(Gltf, AnImageThatCannotBeDecodedLeavesItsMaterialUntextured)
+{
+    // A BMP whose header claims 49153 x 4098 texels (the decoder asked for 800 MB: found by
+    // fuzz_gltf), an image in a buffer view that runs past its buffer (this tinygltf hands the
+    // decoder the view unchecked: a read past the buffer), a format that is no image: each is
+    // refused before it is decoded, and the model reads without it.
+    std::vector<std::uint8_t> huge = bmp2x2();
+    const std::uint32_t w = 49153, h = 4098;
+    std::memcpy(huge.data() + 18, &w, 4);
+    std::memcpy(huge.data() + 22, &h, 4);
+    std::vector<std::uint8_t> webp = {'R', 'I', 'F', 'F', 0, 0, 0, 0, 'W', 'E', 'B', 'P'};
+    Files f;
+    for (const std::string& image :
+         {"{\"uri\":\"data:image/bmp;base64," + base64(huge) + "\"}", std::string("{\"bufferView\":5,\"mimeType\":\"image/png\"}"),
+          "{\"uri\":\"data:image/webp;base64," + base64(webp) + "\"}"})
+    {
+        osgDB::ReaderWriter::ReadResult r = read(f.write("untextured.gltf", materialsGltf("MASK", 33071, image)));
+        ASSERT_TRUE(r.validNode()) << image << ": " << r.message();
+        osg::Matrixd m;
+        const osg::Geode* geode = firstGeometry(r.getNode(), m)->getParent(0)->asGeode();
+        ASSERT_TRUE(geode && geode->getNumDrawables() == 7u);
+        const osg::StateSet* ss = geode->getDrawable(0)->asGeometry()->getStateSet();
+        EXPECT_EQ(ss->getTextureAttribute(0, osg::StateAttribute::TEXTURE), nullptr) << image;
+        EXPECT_NE(ss->getAttribute(osg::StateAttribute::ALPHAFUNC), nullptr) << "the rest of its material is kept";
+        // The emissive texture's mean is white without its pixels: the factor alone.
+        const auto* em = dynamic_cast<const osg::Material*>(
+            geode->getDrawable(5)->asGeometry()->getStateSet()->getAttribute(osg::StateAttribute::MATERIAL));
+        ASSERT_NE(em, nullptr);
+        EXPECT_EQ(em->getEmission(osg::Material::FRONT), osg::Vec4(1.0f, 1.0f, 0.5f, 1.0f));
+    }
+}
+
 // Seeds for fuzz/fuzz_gltf: the quads above in every index type and mode, JSON and glb, and
 // broken ones, in <build>/fuzz-corpus/gltf.
 TEST(Gltf, WritesTheFuzzSeedCorpus)
@@ -697,13 +731,4 @@ TEST(Gltf, FuzzRegressionsGiveErrorsNotCrashes)
     // An accessor count no buffer holds: refused by its byte range before anything is allocated.
     r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/accessor-count-beyond-its-buffer.gltf").string());
     EXPECT_NE(r.message().find("POSITION: accessor 0 needs"), std::string::npos) << r.message();
-    // An embedded BMP whose header claims 49153 x 4098 texels: refused from its header, not
-    // decoded (the decoder asked for 800 MB).
-    r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/image-header-claims-800-MB.gltf").string());
-    EXPECT_NE(r.message().find("image 0: BMP of 49153 x 4098 texels, more than this reader decodes"), std::string::npos) << r.message();
-    // An image in a buffer view that runs past its buffer: this tinygltf hands the decoder the
-    // view's range unchecked.
-    r = read((fs::path(OSGRELIEF_SOURCE_DIR) / "fuzz/regressions/gltf/image-buffer-view-past-its-buffer.gltf").string());
-    EXPECT_NE(r.message().find("image 1: its buffer view 4 (21 bytes at offset 176) runs past its buffer (188 bytes)"), std::string::npos)
-        << r.message();
 }

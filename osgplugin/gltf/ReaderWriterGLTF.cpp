@@ -178,9 +178,12 @@ bool loadImage(tinygltf::Image* image, const int index, std::string* err, std::s
     auto* budget = static_cast<ImageBudget*>(user);
     std::uint64_t w = 0, h = 0;
     std::string format;
+    // An image this reader will not decode is left empty, with a warning, and the model is
+    // read without it (its materials drawn untextured), as a viewer would rather than refuse
+    // the whole file for one texture (a WebP or KTX2 one, a damaged one).
     auto refuse = [&](const std::string& why) {
-        if (err) *err += "image " + std::to_string(index) + ": " + why + "\n";
-        return false;
+        if (warn) *warn += "image " + std::to_string(index) + ": " + why + "; drawn without it\n";
+        return true;
     };
     // An image in a buffer view: this tinygltf passes the view's range without checking that it
     // lies in its buffer (found by fuzz_gltf: a read past a 188-byte buffer).
@@ -204,7 +207,14 @@ bool loadImage(tinygltf::Image* image, const int index, std::string* err, std::s
                       " in the file's other images, more than this reader decodes for one file (" + std::to_string(budget->perFile) + ")");
     budget->used += w * h;
     // tinygltf's own decoder, as it would be called without this check (RGBA, as before).
-    return tinygltf::LoadImageData(image, index, err, warn, reqWidth, reqHeight, bytes, size, nullptr);
+    std::string decodeError;
+    if (!tinygltf::LoadImageData(image, index, &decodeError, warn, reqWidth, reqHeight, bytes, size, nullptr))
+    {
+        image->image.clear();
+        return refuse(format + " that cannot be decoded (" + decodeError.substr(0, decodeError.find('\n')) + ")");
+    }
+    (void)err;
+    return true;
 }
 
 tinygltf::TinyGLTF makeLoader(ImageBudget& images)
@@ -315,7 +325,8 @@ const char* componentName(int c)
 class Converter
 {
 public:
-    explicit Converter(const tinygltf::Model& m) : _m(m) {}
+    /** `file` names the source in warnings. */
+    explicit Converter(const tinygltf::Model& m, const std::string& file = "glTF") : _m(m), _file(file) {}
 
     osg::ref_ptr<osg::Node> scene()
     {
@@ -330,8 +341,10 @@ public:
 
 private:
     const tinygltf::Model& _m;
+    const std::string _file;
     std::set<int> _path;
     std::map<int, osg::ref_ptr<osg::Texture2D>> _textures;
+    std::set<int> _unusable; ///< images already warned of
 
     osg::ref_ptr<osg::Node> node(int index, int depth)
     {
@@ -736,7 +749,8 @@ private:
         }
         else if (m.alphaMode != "OPAQUE" && !m.alphaMode.empty())
             fail(where + " alphaMode: \"" + m.alphaMode + "\" is not OPAQUE, MASK or BLEND");
-        if (base.texture >= 0) ss->setTextureAttributeAndModes(0, texture(base.texture, where).get());
+        if (base.texture >= 0)
+            if (osg::ref_ptr<osg::Texture2D> tex = texture(base.texture, where)) ss->setTextureAttributeAndModes(0, tex.get());
     }
 
     // KHR_texture_transform of a textureInfo: u' = R(rotation) S(scale) u + offset, the rotation
@@ -843,27 +857,43 @@ private:
     }
 
     // The decoded 8-bit image of texture `t`, checked.
-    const tinygltf::Image& imageOf(int t, const std::string& where)
+    // Texture `t`'s decoded image as 8-bit RGB or RGBA (16-bit images keep their high bytes), or
+    // false with a warning where it has none this reader can draw (left empty by loadImage).
+    bool pixels8(int t, const std::string& where, int& w, int& h, int& components, std::vector<unsigned char>& out)
     {
         if (t >= int(_m.textures.size())) fail(where + ": texture " + std::to_string(t) + " does not exist");
         const int src = _m.textures[t].source;
         if (src < 0 || src >= int(_m.images.size())) fail(where + ": image " + std::to_string(src) + " does not exist");
         const tinygltf::Image& im = _m.images[src];
-        if (im.width <= 0 || im.height <= 0 || im.image.empty() || (im.component != 3 && im.component != 4) || im.bits != 8 ||
-            im.image.size() != std::size_t(im.width) * im.height * im.component)
-            fail(where + ": image " + std::to_string(src) + " is " + std::to_string(im.width) + "x" + std::to_string(im.height) + " with " +
-                 std::to_string(im.component) + " components of " + std::to_string(im.bits) +
-                 " bits, expected decoded 8-bit RGB or RGBA pixels");
-        return im;
+        const std::size_t bytes = im.bits == 16 ? 2 : 1;
+        if (im.width <= 0 || im.height <= 0 || im.image.empty() || (im.component != 3 && im.component != 4) ||
+            (im.bits != 8 && im.bits != 16) ||
+            im.image.size() != std::size_t(im.width) * std::size_t(im.height) * std::size_t(im.component) * bytes)
+        {
+            if (_unusable.insert(src).second)
+                OSG_WARN << "osgdb_gltf: " << _file << ": " << where << ": image " << src << " has no pixels this reader can draw ("
+                         << im.width << " x " << im.height << ", " << im.component << " components of " << im.bits
+                         << " bits); drawn without it" << std::endl;
+            return false;
+        }
+        w = im.width;
+        h = im.height;
+        components = im.component;
+        out.resize(im.image.size() / bytes);
+        for (std::size_t i = 0; i < out.size(); ++i) out[i] = im.image[i * bytes + bytes - 1]; // little-endian: the high byte last
+        return true;
     }
 
+    // Texture `t`'s mean colour, or white where it has no pixels (the factor alone).
     osg::Vec4 meanColor(int t, const std::string& where)
     {
-        const tinygltf::Image& im = imageOf(t, where);
+        int w = 0, h = 0, c = 0;
+        std::vector<unsigned char> px;
+        if (!pixels8(t, where, w, h, c, px)) return osg::Vec4(1, 1, 1, 1);
         double sum[3] = {0, 0, 0};
-        const std::size_t texels = std::size_t(im.width) * im.height;
+        const std::size_t texels = std::size_t(w) * std::size_t(h);
         for (std::size_t i = 0; i < texels; ++i)
-            for (int k = 0; k < 3; ++k) sum[k] += im.image[i * std::size_t(im.component) + std::size_t(k)];
+            for (int k = 0; k < 3; ++k) sum[k] += px[i * std::size_t(c) + std::size_t(k)];
         return osg::Vec4(float(sum[0] / (255.0 * texels)), float(sum[1] / (255.0 * texels)), float(sum[2] / (255.0 * texels)), 1.0f);
     }
 
@@ -871,12 +901,14 @@ private:
     {
         auto found = _textures.find(t);
         if (found != _textures.end()) return found->second;
-        const tinygltf::Image& im = imageOf(t, where + " base colour texture");
+        int w = 0, h = 0, components = 0;
+        std::vector<unsigned char> px;
+        if (!pixels8(t, where + " base colour texture", w, h, components, px)) return _textures[t] = nullptr;
         osg::ref_ptr<osg::Image> img = new osg::Image;
-        const GLenum format = im.component == 4 ? GL_RGBA : GL_RGB;
-        unsigned char* data = new unsigned char[im.image.size()];
-        std::memcpy(data, im.image.data(), im.image.size());
-        img->setImage(im.width, im.height, 1, format, format, GL_UNSIGNED_BYTE, data, osg::Image::USE_NEW_DELETE);
+        const GLenum format = components == 4 ? GL_RGBA : GL_RGB;
+        unsigned char* data = new unsigned char[px.size()];
+        std::memcpy(data, px.data(), px.size());
+        img->setImage(w, h, 1, format, format, GL_UNSIGNED_BYTE, data, osg::Image::USE_NEW_DELETE);
         // Uploaded as decoded, row 0 (the image's top) at t = 0: that is where glTF puts v = 0.
         osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(img.get());
         // The sampler: wrap modes and filters as given (glTF's defaults: repeat, and filters
@@ -986,7 +1018,7 @@ public:
         if (!ok) return ReadResult(path + ": " + (err.empty() ? std::string("tinygltf could not parse it") : err) + compressedHint());
         try
         {
-            Converter c(model);
+            Converter c(model, path);
             osg::ref_ptr<osg::Node> root = c.scene();
             root->setName(root->getName().empty() ? osgDB::getSimpleFileName(path) : root->getName());
             // Where it came from, so that writing it as a .relief can record its source.
