@@ -1,10 +1,10 @@
 // osgdb_gltf: glTF 2.0 (.gltf with embedded or external buffers, .glb) into an OSG graph, through
 // tinygltf. Node hierarchy with matrices and TRS, all index types, triangles/strips/fans (and
 // points and lines), normals (generated where absent), texcoords, vertex colours (quantized as
-// KHR_mesh_quantization allows, sparse or not), and the
-// material as fixed function can draw it: base colour factor and texture (with its sampler and
-// KHR_texture_transform), emission, alpha modes (MASK as an alpha test, BLEND blended), double
-// sidedness and KHR_materials_unlit. A malformed file gets one error naming the field and value.
+// KHR_mesh_quantization allows, sparse or not), and the material as fixed function can draw it:
+// base colour factor and texture (with its sampler and KHR_texture_transform), emission, alpha
+// modes (MASK as an alpha test, BLEND blended), double sidedness and KHR_materials_unlit
+// (doc/design.md, "The glTF reader"). A malformed file gets one error naming the field and value.
 #include <osg/AlphaFunc>
 #include <osg/BlendFunc>
 #include <osg/Geode>
@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <initializer_list>
 #include <iterator>
 #include <map>
 #include <set>
@@ -48,17 +49,19 @@ bool isRegularFile(const std::string& path, std::uint64_t* size = nullptr)
     return true;
 }
 
-// Whether the first 64 MiB of the regular file at `path` hold `text` (a .glb's JSON chunk is
-// at its start).
-bool mentions(const std::string& path, const std::string& text)
+// The first of `texts` that the first 64 MiB of the regular file at `path` hold (a .glb's JSON
+// chunk is at its start), or null.
+const char* firstMentioned(const std::string& path, std::initializer_list<const char*> texts)
 {
     std::uint64_t size = 0;
-    if (!isRegularFile(path, &size)) return false;
+    if (!isRegularFile(path, &size)) return nullptr;
     std::ifstream in(path, std::ios::binary);
     std::string head(std::size_t(std::min<std::uint64_t>(size, std::uint64_t(64) << 20)), '\0');
     in.read(head.data(), std::streamsize(head.size()));
     head.resize(std::size_t(std::max<std::streamsize>(0, in.gcount())));
-    return head.find(text) != std::string::npos;
+    for (const char* t : texts)
+        if (head.find(t) != std::string::npos) return t;
+    return nullptr;
 }
 
 bool readExternalFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*)
@@ -346,6 +349,28 @@ private:
     std::map<int, osg::ref_ptr<osg::Texture2D>> _textures;
     std::set<int> _unusable; ///< images already warned of
 
+    // KHR_texture_transform of a textureInfo: u' = R(rotation) S(scale) u + offset, the rotation
+    // turning the coordinates counter-clockwise as the extension's text and examples say
+    // (u' = cos u + sin v, v' = -sin u + cos v before the offset); identity where absent.
+    struct UvTransform
+    {
+        double ox = 0.0, oy = 0.0, rotation = 0.0, sx = 1.0, sy = 1.0;
+        int texCoord = -1; ///< the set it names instead of the textureInfo's, or -1
+        osg::Vec2 apply(float u, float v) const
+        {
+            const double su = sx * u, sv = sy * v, c = std::cos(rotation), s = std::sin(rotation);
+            return osg::Vec2(float(c * su + s * sv + ox), float(-s * su + c * sv + oy));
+        }
+    };
+
+    // A material's base colour (baseColor()).
+    struct BaseColor
+    {
+        osg::Vec4 factor{1, 1, 1, 1};
+        int texture = -1, texCoord = 0;
+        UvTransform transform;
+    };
+
     osg::ref_ptr<osg::Node> node(int index, int depth)
     {
         if (index < 0 || index >= int(_m.nodes.size())) fail("node " + std::to_string(index) + ": does not exist (" + str(_m.nodes.size()) + " nodes)");
@@ -607,14 +632,16 @@ private:
             g->setNormalArray(na.get(), osg::Array::BIND_PER_VERTEX);
             haveNormals = true;
         }
-        int texcoordSet = 0;
+        // Without a material glTF's default one applies: white, so COLOR_0 alone is the colour.
+        static const tinygltf::Material defaultMaterial;
         const tinygltf::Material* mat = nullptr;
         if (prim.material >= 0)
         {
             if (prim.material >= int(_m.materials.size())) fail(where + ": material " + std::to_string(prim.material) + " does not exist");
             mat = &_m.materials[prim.material];
-            texcoordSet = baseColor(*mat, where).texCoord;
         }
+        const BaseColor base = baseColor(mat ? *mat : defaultMaterial, where);
+        const int texcoordSet = base.texCoord;
         if ((attr = prim.attributes.find("TEXCOORD_" + std::to_string(texcoordSet))) != prim.attributes.end())
         {
             const std::vector<float> t = floats(attr->second, 2, where + " TEXCOORD_" + std::to_string(texcoordSet));
@@ -622,8 +649,7 @@ private:
             osg::ref_ptr<osg::Vec2Array> ta = new osg::Vec2Array(n);
             // KHR_texture_transform applied to the coordinates themselves, so that everything
             // that draws or bakes the geometry sees it without a texture matrix.
-            const UvTransform u = mat ? baseColor(*mat, where).transform : UvTransform();
-            for (std::size_t i = 0; i < n; ++i) (*ta)[i] = u.apply(t[2 * i], t[2 * i + 1]);
+            for (std::size_t i = 0; i < n; ++i) (*ta)[i] = base.transform.apply(t[2 * i], t[2 * i + 1]);
             g->setTexCoordArray(0, ta.get(), osg::Array::BIND_PER_VERTEX);
         }
         if ((attr = prim.attributes.find("COLOR_0")) != prim.attributes.end())
@@ -674,9 +700,7 @@ private:
             g->addPrimitiveSet(new osg::DrawArrays(mode, 0, GLsizei(n)));
         }
 
-        // Without a material glTF's default one applies: white, so COLOR_0 alone is the colour.
-        if (mat) applyMaterial(*g, *mat, where);
-        else if (g->getColorArray()) applyMaterial(*g, tinygltf::Material(), where);
+        if (mat || g->getColorArray()) applyMaterial(*g, mat ? *mat : defaultMaterial, base, where);
         // osgUtil's smoother sorts vertices by position: a NaN there breaks its ordering (found
         // by fuzz_gltf: a crash inside osgUtil). Such geometry keeps no normals; the baker drops
         // its non-finite triangles anyway.
@@ -693,9 +717,8 @@ private:
     // times the emissive texture's mean colour where there is one (fixed function has no unit
     // for it). MASK is an alpha test at alphaCutoff, BLEND blending in the transparent bin;
     // KHR_materials_unlit draws the base colour with lighting off.
-    void applyMaterial(osg::Geometry& g, const tinygltf::Material& m, const std::string& where)
+    void applyMaterial(osg::Geometry& g, const tinygltf::Material& m, const BaseColor& base, const std::string& where)
     {
-        const BaseColor base = baseColor(m, where);
         const osg::Vec4 color = base.factor;
         osg::StateSet* ss = g.getOrCreateStateSet();
         auto* vertexColors = dynamic_cast<osg::Vec4Array*>(g.getColorArray());
@@ -753,29 +776,8 @@ private:
             if (osg::ref_ptr<osg::Texture2D> tex = texture(base.texture, where)) ss->setTextureAttributeAndModes(0, tex.get());
     }
 
-    // KHR_texture_transform of a textureInfo: u' = R(rotation) S(scale) u + offset, the rotation
-    // turning the coordinates counter-clockwise as the extension's text and examples say
-    // (u' = cos u + sin v, v' = -sin u + cos v before the offset); identity where absent.
-    struct UvTransform
-    {
-        double ox = 0.0, oy = 0.0, rotation = 0.0, sx = 1.0, sy = 1.0;
-        int texCoord = -1; ///< the set it names instead of the textureInfo's, or -1
-        osg::Vec2 apply(float u, float v) const
-        {
-            const double su = sx * u, sv = sy * v, c = std::cos(rotation), s = std::sin(rotation);
-            return osg::Vec2(float(c * su + s * sv + ox), float(-s * su + c * sv + oy));
-        }
-    };
-
     // The base colour: pbrMetallicRoughness's, or where the material has it the diffuse of
     // KHR_materials_pbrSpecularGlossiness (older exporters' models), which takes its place.
-    struct BaseColor
-    {
-        osg::Vec4 factor{1, 1, 1, 1};
-        int texture = -1, texCoord = 0;
-        UvTransform transform;
-    };
-
     BaseColor baseColor(const tinygltf::Material& m, const std::string& where)
     {
         BaseColor b;
@@ -1009,11 +1011,11 @@ public:
         // Compressed geometry this reader cannot decode leaves accessors without data, which
         // tinygltf or the conversion refuses: the error then says which extension it was.
         auto compressedHint = [&path]() {
-            for (const char* compressed : {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"})
-                if (mentions(path, compressed))
-                    return std::string("; the file uses ") + compressed +
-                        ", compressed geometry this reader does not decode: decompress it first (for example with gltf-transform or gltfpack)";
-            return std::string();
+            const char* compressed =
+                firstMentioned(path, {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"});
+            return compressed ? std::string("; the file uses ") + compressed +
+                    ", compressed geometry this reader does not decode: decompress it first (for example with gltf-transform or gltfpack)"
+                              : std::string();
         };
         if (!ok) return ReadResult(path + ": " + (err.empty() ? std::string("tinygltf could not parse it") : err) + compressedHint());
         try
