@@ -1,5 +1,5 @@
 #version 330 compatibility
-#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE, OSGRELIEF_COVER, OSGRELIEF_SEE_THROUGH_VIEWS, OSGRELIEF_SEE_THROUGH_CULLED, OSGRELIEF_VERTEX_NORMALS, OSGRELIEF_NORMALS_AGREE, OSGRELIEF_ZERO_NORMALS)
+#pragma import_defines(OSGRELIEF_METHOD, OSGRELIEF_OUTPUT_HIT, OSGRELIEF_OUTPUT_VIEW, OSGRELIEF_OUTPUT_ITERATIONS, OSGRELIEF_EXACT_DEPTH, OSGRELIEF_FROM_EYE, OSGRELIEF_SELF_SHADOW, OSGRELIEF_CROSSFADE, OSGRELIEF_NORMALS, OSGRELIEF_COLOR, OSGRELIEF_PERSPECTIVE_VIEW, OSGRELIEF_HULL, OSGRELIEF_MATERIALS, OSGRELIEF_VERTEX_COLOR, OSGRELIEF_PER_VERTEX_COLOR, OSGRELIEF_SEE_THROUGH, OSGRELIEF_CARVE, OSGRELIEF_COVER, OSGRELIEF_SEE_THROUGH_VIEWS, OSGRELIEF_SEE_THROUGH_CULLED, OSGRELIEF_VERTEX_NORMALS, OSGRELIEF_NORMALS_AGREE, OSGRELIEF_ZERO_NORMALS, OSGRELIEF_PARTITION)
 // Level 0 of the max pyramid is read from the heights, four texels in one gather where it exists.
 #extension GL_ARB_texture_gather : enable
 #if defined(OSGRELIEF_EXACT_DEPTH) && defined(GL_ARB_conservative_depth)
@@ -12,13 +12,16 @@ layout(depth_greater) out float gl_FragDepth;
 // MaxMipSearch.cpp), in float. Every loop has a hard bound; every division by a ray component
 // has a result for 0 and -0.
 //
-// One view (box, frustum, cube6, box6): the ray is cast through this view's heightfield.
+// One view (box, frustum, cube6): the ray is cast through this view's heightfield.
 // OSGRELIEF_HULL = n: n orthographic views of the whole object, each a heightfield solid; the
 // object is their intersection (the depth hull). The ray advances through each view's own
 // search until a point lies inside every solid; the view that sees the hit most head-on gives
-// its colour, normal and material. OSGRELIEF_SEE_THROUGH_VIEWS: n more views, the same hull with the
-// mesh's glass and culled sides seen through, after the first n in every array and layer; a ray
-// that meets glass or a culled side goes on through them to what it covers.
+// its colour, normal and material. OSGRELIEF_PARTITION (the faces layout): the same views and
+// shading, but each view holds only the pyramid from the partition box's centre to its face, and
+// the ray is cast through the pyramids it crosses, each in its own view (hullCast).
+// OSGRELIEF_SEE_THROUGH_VIEWS: n more views, the same hull with the mesh's glass and culled sides
+// seen through, after the first n in every array and layer; a ray that meets glass or a culled
+// side goes on through them to what it covers.
 // Shading is OSG's fixed-function equation from baked per-texel terms (OSGRELIEF_MATERIALS):
 // emission, ambient with the light model's, diffuse, specular with shininess, every enabled
 // light, two-sided where the light model is, the colour mode, texture 0 and its mode.
@@ -67,6 +70,11 @@ uniform sampler2DArray osgRelief_vertexNormals;
 #endif
 uniform sampler2D osgRelief_materials;     // RGBA32F, 9 texels per material (row)
 uniform float osgRelief_inset;        // rays keep to u, v in [inset, 1 - inset]
+#ifdef OSGRELIEF_PARTITION
+uniform vec3 osgRelief_partitionCentre; // the partition's box: centre and half extents (local)
+uniform vec3 osgRelief_partitionHalf;
+uniform int osgRelief_faceLayer[6];     // the view of face +x, -x, +y, -y, +z, -z (-1: none)
+#endif
 uniform float osgRelief_fade;         // cross-fade: the fraction of pixels the imposter keeps
 uniform vec4 osgRelief_tint;          // multiplies the colour (1 by default; placements recolour with it)
 // Set at each draw from the state the imposter is drawn in (ReliefImposter's draw callback).
@@ -555,7 +563,105 @@ bool gCoverMoved = false; // whether the last hullCast moved on through an empty
 float gCoverFrom = INF;
 int gCoverFromOwner = -1; // and the view that owned the cast there
 int gStartOwner = -1;     // a cast that resumes another: its owner at the start (-1: none)
+#ifdef OSGRELIEF_PARTITION
+// The face whose pyramid holds local point p: that of its largest offset from the partition
+// box's centre, in half extents.
+int partitionFaceAt(vec3 p)
+{
+    vec3 d = (p - osgRelief_partitionCentre) / osgRelief_partitionHalf;
+    vec3 a = abs(d);
+    int axis = a.x >= a.y && a.x >= a.z ? 0 : a.y >= a.z ? 1 : 2;
+    return 2 * axis + (d[axis] < 0.0 ? 1 : 0);
+}
+
+// Where the local ray lo + t ld leaves face f's pyramid: the four planes s d[axis] = +-d[b] (b
+// the other two axes), each linear in t; INF where it never does. A direction parallel to a
+// plane (0 or -0) divides nothing.
+float partitionExit(int f, vec3 lo, vec3 ld)
+{
+    int axis = f / 2;
+    float s = f % 2 == 0 ? 1.0 : -1.0;
+    vec3 d0 = (lo - osgRelief_partitionCentre) / osgRelief_partitionHalf, d1 = ld / osgRelief_partitionHalf;
+    float tOut = INF;
+    for (int b = 0; b < 3; ++b)
+    {
+        if (b == axis) continue;
+        for (int sb = -1; sb <= 1; sb += 2)
+        {
+            float g0 = s * d0[axis] - float(sb) * d0[b], g1 = s * d1[axis] - float(sb) * d1[b];
+            if (g1 < 0.0) tOut = min(tOut, -g0 / g1);
+        }
+    }
+    return tOut;
+}
+
+float intersectionCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wall);
+
+// Whether local point p lies in every view's solid to a texel across: under the largest of
+// the four heights around it in each (a surface another view sees edge-on lies within a texel
+// of the cliff that view's bilinear heights make of it).
+bool insideEveryView(vec3 p)
+{
+    ivec2 sz = fieldSize();
+    for (int k = 0; k < VIEWS; ++k)
+    {
+        vec3 no = viewPoint(k, p);
+        gLayer = k;
+        vec2 c = clamp(vec2(no.x * float(sz.x) - 0.5, no.y * float(sz.y) - 0.5), vec2(0.0), vec2(sz - 1));
+        vec4 h = corners(min(int(c.x), max(sz.x - 2, 0)), min(int(c.y), max(sz.y - 2, 0)));
+        if (no.z > max(max(h.x, h.y), max(h.z, h.w)) + 1e-3) return false;
+    }
+    return true;
+}
+
+// The partition's cast: through the pyramids the ray crosses, in order (a line crosses each
+// convex one at most once, so six segments at most), each cast in the view of its face. A hit
+// that some other view's solid leaves out is no surface of the object (the top of a parapet's
+// slab in the side view's pyramid, above a roof the top view sees lower): from there the depth
+// hull's cast, the intersection of every view, finds the surface instead.
 float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wall)
+{
+    wall = vec3(0.0);
+    gCoverMoved = false;
+    gCoverFrom = INF;
+    ivec2 psz = fieldSize();
+    owner = osgRelief_faceLayer[partitionFaceAt(lo + t0 * ld)];
+    float t = t0;
+    for (int segment = 0; segment < 8 && t <= t1; ++segment)
+    {
+        // The face a little into the segment decides it (at its start the point is on a plane).
+        float span = t1 - t;
+        int f = partitionFaceAt(lo + (t + 1e-4 * span) * ld);
+        float te = min(max(partitionExit(f, lo + t * ld, ld) + t, t), t1);
+        int k = osgRelief_faceLayer[f];
+        if (k >= 0)
+        {
+            vec3 no = viewPoint(k, lo), nd = viewDirection(k, ld);
+            gLayer = k;
+            O = vec3(no.x * float(psz.x) - 0.5, no.y * float(psz.y) - 0.5, no.z);
+            D = vec3(nd.x * float(psz.x), nd.y * float(psz.y), nd.z);
+            // Entering the pyramid inside its view's solid: the hit is there.
+            float tk = gap(t) <= 1e-5 ? t : search(t, te);
+            if (tk < INF && at(tk).z > GROUND)
+            {
+                if (insideEveryView(lo + tk * ld))
+                {
+                    owner = k;
+                    return tk;
+                }
+                return intersectionCast(lo, ld, tk, t1, owner, wall);
+            }
+        }
+        // On past the exit (at least a little, so that rounding cannot hold the walk in place).
+        t = max(te, t + 1e-4 * span);
+    }
+    return INF;
+}
+
+float intersectionCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wall)
+#else
+float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wall)
+#endif
 {
     wall = vec3(0.0);
     gCoverMoved = false;
@@ -1077,6 +1183,12 @@ int chooseView(vec3 localHit, vec3 toEye, int owner, vec3 wall, out float chosen
             agree = abs(dot(nk, hullN));
         }
         float error = abs(p.z - seen) * slope / tolerance;
+#ifdef OSGRELIEF_PARTITION
+        // A partition's hit lies on its owner's surface, the first the owner meets along its
+        // axis: the owner sees it, though its surface texel (at the colour resolution, the
+        // deepest of the texel) may hold the wall behind a ledge.
+        if (k == owner) error = 0.0;
+#endif
         float score = error <= 1.0 ? 4.0 + facing + sameSide + 2.0 * agree : facing - 2.0 * (error - 1.0);
         if (score > best) { best = score; chosen = k; chosenError = error; }
     }

@@ -939,7 +939,7 @@ TEST(Layouts, EveryViewOfASixViewBakeDrawsAtTheSwitchSize)
     osg::ref_ptr<osg::Geode> tower = new osg::Geode;
     tower->addDrawable(boxGeometry({0, 0, 0}, {1.0f, 0.8f, 2.0f}, true).get());
     tower->addDrawable(boxGeometry({0.2f, 0.2f, 2.0f}, {0.8f, 0.6f, 3.0f}, true).get());
-    for (BakeLayout layout : {BakeLayout::Cube6, BakeLayout::Box6})
+    for (BakeLayout layout : {BakeLayout::Cube6, BakeLayout::Box6, BakeLayout::Faces})
     {
         Baked b = bake(ctx.get(), tower.get(), 128, layout);
         FidelityOptions o;
@@ -952,6 +952,38 @@ TEST(Layouts, EveryViewOfASixViewBakeDrawsAtTheSwitchSize)
         EXPECT_GT(s.medianPsnr, 20.0) << bakeLayoutName(layout) << ": " << s.text();
         meter->release(b.imposter.get());
     }
+}
+
+TEST(Layouts, FacesKeepLedgesAtTheirWallsWhereBox6SmearsThem)
+{
+    osg::ref_ptr<HeadlessContext> ctx = context();
+    ASSERT_TRUE(ctx.valid());
+    // A tower with a thin ledge round it at every storey, the city's balconies and cornices. A
+    // box6 view's rays run toward the centre, so under each ledge its solid reaches down the
+    // wall; the faces layout looks at each wall square on, and a ledge is extruded straight back.
+    osg::ref_ptr<osg::Geode> tower = new osg::Geode;
+    tower->addDrawable(boxGeometry({0, 0, 0}, {1.0f, 1.0f, 4.0f}, true).get());
+    for (float z : {0.5f, 1.0f, 1.5f, 2.0f, 2.5f, 3.0f, 3.5f})
+        tower->addDrawable(boxGeometry({-0.08f, -0.08f, z}, {1.08f, 1.08f, z + 0.04f}, true).get());
+    FidelityOptions o;
+    o.diameter = 200;
+    o.supersample = 2;
+    osg::ref_ptr<FidelityMeter> meter = new FidelityMeter(ctx.get(), o);
+    FidelitySummary s[2];
+    const BakeLayout layouts[2] = {BakeLayout::Box6, BakeLayout::Faces};
+    for (int k = 0; k < 2; ++k)
+    {
+        Baked b = bake(ctx.get(), tower.get(), 128, layouts[k]);
+        ASSERT_TRUE(b.imposter.valid()) << bakeLayoutName(layouts[k]);
+        EXPECT_EQ(b.asset.combine, layouts[k] == BakeLayout::Faces ? ReliefAsset::Combine::Partition : ReliefAsset::Combine::Union);
+        s[k] = meter->measure(tower.get(), b.imposter.get());
+        std::cout << bakeLayoutName(layouts[k]) << ": " << s[k].text() << std::endl;
+        meter->release(b.imposter.get());
+    }
+    // Measured (llvmpipe): box6 18.9 / 17.9 dB, 1.42 / 1.51%; faces 21.3 / 18.4 dB, 0.42 / 0.59%.
+    EXPECT_GT(s[1].medianPsnr, s[0].medianPsnr + 1.5) << s[0].text() << " | " << s[1].text();
+    EXPECT_GE(s[1].worstPsnr, s[0].worstPsnr) << s[0].text() << " | " << s[1].text();
+    EXPECT_LT(s[1].worstCoverageMismatch, 0.5 * s[0].worstCoverageMismatch) << s[0].text() << " | " << s[1].text();
 }
 
 TEST(Shading, TheMeshsOwnLightTravelsWithTheImposter)

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -955,6 +957,65 @@ TEST(ReliefAsset, OctahedralNormalsDecodeWithinADegree)
     }
 }
 
+// The faces layout's partition (version 10): two of the hull asset's views, looking from +z and
+// from -z, each holding the pyramid from the box's centre to its face.
+ReliefAsset partitionAsset()
+{
+    ReliefAsset a = hullAsset();
+    a.combine = ReliefAsset::Combine::Partition;
+    a.partitionMin = {0.0, 0.0, 0.0};
+    a.partitionMax = {1.0, 1.0, 2.0};
+    a.views[0].worldToNormalized = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0, 1.0, 0.5));
+    // w = 1 - z / 2: w grows toward -z, the face it looks from.
+    a.views[1].worldToNormalized =
+        glm::translate(glm::dmat4(1.0), glm::dvec3(0.0, 0.0, 1.0)) * glm::scale(glm::dmat4(1.0), glm::dvec3(1.0, 1.0, -0.5));
+    return a;
+}
+
+TEST(ReliefAsset, APartitionRoundTripsInVersion10AndIsChecked)
+{
+    const ReliefAsset a = partitionAsset();
+    ASSERT_EQ(validateReliefAsset(a), "");
+    std::string why;
+    EXPECT_EQ(partitionFace(a.views[0], why), 4) << why; // +z
+    EXPECT_EQ(partitionFace(a.views[1], why), 5) << why; // -z
+    const std::vector<std::uint8_t> z = encodeReliefAsset(a);
+    ASSERT_EQ(z[8], kReliefAssetVersion);
+    ReliefAsset back;
+    std::string error;
+    ASSERT_TRUE(parseReliefAsset(z.data(), z.size(), "faces.relief", back, error)) << error;
+    EXPECT_EQ(back.combine, ReliefAsset::Combine::Partition);
+    EXPECT_EQ(back.partitionMin, a.partitionMin);
+    EXPECT_EQ(back.partitionMax, a.partitionMax);
+    EXPECT_EQ(encodeReliefAsset(back), z);
+    // Version 9 knows no partition: refused, naming the file and the flags.
+    const std::vector<std::uint8_t> v9 = asVersion(z, 9);
+    EXPECT_FALSE(parseReliefAsset(v9.data(), v9.size(), "v9.relief", back, error));
+    EXPECT_NE(error.find("v9.relief"), std::string::npos) << error;
+    EXPECT_NE(error.find("unknown flags"), std::string::npos) << error;
+    // Version 2 (uncompressed) cannot hold it: refused before writing, nothing written.
+    TempDir dir;
+    EXPECT_FALSE(writeReliefAsset(a, (dir.path / "v2.relief").string(), plain(), error));
+    EXPECT_NE(error.find("needs version 10"), std::string::npos) << error;
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "v2.relief"));
+    // Inconsistent partitions, refused by name: two views of one face, a view off the axes, a
+    // box of no size; and when read, a file that holds one.
+    ReliefAsset bad = a;
+    bad.views[1].worldToNormalized = bad.views[0].worldToNormalized;
+    EXPECT_NE(validateReliefAsset(bad).find("view 1: a second view of face +z"), std::string::npos) << validateReliefAsset(bad);
+    const std::vector<std::uint8_t> twice = encodeReliefAsset(bad);
+    EXPECT_FALSE(parseReliefAsset(twice.data(), twice.size(), "twice.relief", back, error));
+    EXPECT_NE(error.find("twice.relief"), std::string::npos) << error;
+    EXPECT_NE(error.find("a second view of face +z"), std::string::npos) << error;
+    bad = a;
+    bad.views[0].worldToNormalized = glm::rotate(glm::dmat4(1.0), 0.5, glm::dvec3(1.0, 0.0, 0.0));
+    EXPECT_NE(validateReliefAsset(bad).find("view 0: a partition's view must look along an axis"), std::string::npos)
+        << validateReliefAsset(bad);
+    bad = a;
+    bad.partitionMax.y = bad.partitionMin.y;
+    EXPECT_NE(validateReliefAsset(bad).find("is not a finite box of positive size"), std::string::npos) << validateReliefAsset(bad);
+}
+
 TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
 {
     const fs::path dir = fs::path(OSGRELIEF_CORPUS_DIR) / "relief";
@@ -982,6 +1043,7 @@ TEST(ReliefAsset, WritesTheFuzzSeedCorpus)
     for (std::size_t k = 0, n = glass.views.size(); k < n; ++k) glass.views.push_back(glass.views[k]);
     glass.seeThrough = true;
     put("see-through.relief", encodeReliefAsset(glass));
+    put("partition.relief", encodeReliefAsset(partitionAsset()));
     put("baked.relief", encodeReliefAsset(bakedLikeAsset(32)));
     put("version1.relief", asVersion1(encodeReliefAsset(sampleAsset(), exact())));
     put("truncated.relief", std::vector<std::uint8_t>(valid.begin(), valid.begin() + std::ptrdiff_t(valid.size() / 2)));

@@ -1,6 +1,6 @@
 // osgreliefbake: any file osgDB reads (glTF through osgdb_gltf) into a .relief asset.
 //
-//   osgreliefbake INPUT OUTPUT.relief [--layout auto|hull|box|frustum|cube6|box6] [--depth-res N] [--switch-size PX]
+//   osgreliefbake INPUT OUTPUT.relief [--layout auto|hull|faces|box|frustum|cube6|box6] [--depth-res N] [--switch-size PX]
 //                 [--color-res N] [--methods binary,exact,robust,analytic,maxmip] [--epsilon E]
 //                 [--frustum cx,cy,cz,ux,uy,uz,vx,vy,vz,nx,ny,nz,apex,height] [--hull-views 6|10|18]
 //                 [--no-normals] [--quantize8] [--float32] [--no-measure] [--strict] [--threads N] [--quiet]
@@ -64,7 +64,7 @@ int main(int argc, char** argv)
              "pyramids), box6",
              [&](const std::string& v) {
                  if (!parseBakeLayout(v, options.layout))
-                     throw std::runtime_error("--layout expects auto, hull, box, frustum, cube6 or box6, got '" + v + "'");
+                     throw std::runtime_error("--layout expects auto, hull, faces, box, frustum, cube6 or box6, got '" + v + "'");
              });
     cl.value("--switch-size", "<PX>", "the ReliefLOD threshold it will be shown below (default 200): sizes the default --depth-res",
              [&](const std::string& v) { options.switchDiameter = CommandLine::number("--switch-size", v, 1.0, 100000.0); });

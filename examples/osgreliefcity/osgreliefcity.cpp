@@ -114,7 +114,7 @@ bool parse(int& argc, char** argv, Settings& s, std::string& error)
     cl.flag("--no-cache", "bake everything, keep nothing (wins over --cache)", [&] { s.city.cacheDir.clear(); });
     cl.value("--jobs", "<N>", "bake threads, each with its own GL context (default: cores)", integer("--jobs", 1, 256, s.city.jobs));
     cl.value("--layout", "<L>",
-             "how the archetypes are baked: box6 (default), hull, cube6, box; a scene's objects also auto (their default)",
+             "how the archetypes are baked: box6 (default), faces, hull, cube6, box; a scene's objects also auto (their default)",
              [&](const std::string& v) {
                  if (!osgRelief::parseBakeLayout(v, s.city.layout) || s.city.layout == osgRelief::BakeLayout::Frustum)
                      throw std::runtime_error("--layout expects auto, hull, box6, cube6 or box, got '" + v + "'");

@@ -62,7 +62,7 @@ int main(int argc, char** argv)
     cl.value("--shard", "<K/N>", "bake only part K of N (1 <= K <= N) into the cache; write no scene", [&](const std::string& v) { shard = v; });
     cl.value("--threshold", "<PX>", "each ReliefLOD's switch diameter in pixels (default 200)",
              [&](const std::string& v) { o.threshold = CommandLine::number("--threshold", v, 0.0, 1e6); });
-    cl.value("--layout", "<L>", "bake layout: auto (default), hull, box, cube6, box6", [&](const std::string& v) {
+    cl.value("--layout", "<L>", "bake layout: auto (default), hull, faces, box, cube6, box6", [&](const std::string& v) {
         if (!parseBakeLayout(v, o.bake.layout) || o.bake.layout == BakeLayout::Frustum)
             throw std::runtime_error("--layout expects auto, hull, box, cube6 or box6, got '" + v + "'");
     });

@@ -43,7 +43,7 @@ bool bakeOptions(const osgDB::Options* options, osgRelief::BakeOptions& bake, st
     const std::string layout = option(options, "layout");
     if (!layout.empty() && (!osgRelief::parseBakeLayout(layout, bake.layout) || bake.layout == osgRelief::BakeLayout::Frustum))
     {
-        error = "option layout=" + layout + " is not one of auto, hull, box, cube6, box6" +
+        error = "option layout=" + layout + " is not one of auto, hull, faces, box, cube6, box6" +
             (layout == "frustum" ? " (a frustum needs its 14 numbers: use osgreliefbake --layout frustum --frustum F)" : "");
         return false;
     }
@@ -76,12 +76,16 @@ bool bakeMatches(const osgRelief::ReliefAsset& asset, const osgDB::Options* opti
     else if (!option(options, "layout").empty() && asked.layout != osgRelief::BakeLayout::Auto)
     {
         const bool hull = asset.combine == osgRelief::ReliefAsset::Combine::Intersection;
+        const bool faces = asset.combine == osgRelief::ReliefAsset::Combine::Partition;
         const bool wanted = asked.layout == osgRelief::BakeLayout::Hull ? hull
-            : asked.layout == osgRelief::BakeLayout::Box                ? !hull && asset.views.size() == 1
-                                                                        : !hull && asset.views.size() == 6;
+            : asked.layout == osgRelief::BakeLayout::Faces              ? faces
+            : asked.layout == osgRelief::BakeLayout::Box                ? !hull && !faces && asset.views.size() == 1
+                                                                        : !hull && !faces && asset.views.size() == 6;
         if (!wanted)
             why = "layout=" + option(options, "layout") + ", cached " +
-                (hull ? std::string("hull") : std::to_string(asset.views.size()) + " view(s)");
+                (hull        ? std::string("hull")
+                     : faces ? std::string("faces")
+                             : std::to_string(asset.views.size()) + " view(s)");
     }
     return why.empty();
 }

@@ -73,7 +73,7 @@ public:
             return ReadResult(file + ": " + error);
         const std::string layout = option(options, "layout");
         if (!layout.empty() && (!osgRelief::parseBakeLayout(layout, o.bake.layout) || o.bake.layout == osgRelief::BakeLayout::Frustum))
-            return ReadResult(file + ": option layout=" + layout + " is not one of auto, hull, box, cube6, box6");
+            return ReadResult(file + ": option layout=" + layout + " is not one of auto, hull, faces, box, cube6, box6");
         o.minTriangles = unsigned(minTriangles);
         o.jobs = int(jobs);
         o.bake.depthResolution = int(depth);

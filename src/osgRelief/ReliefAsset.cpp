@@ -27,9 +27,10 @@ namespace osgRelief {
 //         depth hull; bit 2: 16-bit heights and surfaces; bit 3: 8-bit normals; bit 5, version 7:
 //         the second half of the hull's views is its see-through views; bit 6, version 8: the
 //         vertex normals were checked, ReliefAsset::vertexNormalsChecked; bit 7, version 9: the
-//         vertex normals' code (0, 255) is a zero normal, ReliefAsset::zeroNormalCode),
+//         vertex normals' code (0, 255) is a zero normal, ReliefAsset::zeroNormalCode; bit 8,
+//         version 10, without bits 1 and 5: a partition, ReliefAsset::Combine::Partition),
 //         source (u32 length + bytes), f64 x3 bounds min, f64 x3 bounds max, u32 method count,
-//         u8 methods
+//         u8 methods; with bit 8, f64 x3 the partition box's min, f64 x3 its max
 //   MATL  u32 count, per material: u8 inherit, u8 colour mode, u8 lighting, u8 texture, u8 flags
 //         (bit 0: blended; bit 1, version 6: hidden, a side the mesh culls), then for front and back: f32 x4 emission, ambient, diffuse, specular,
 //         f32 shininess; then f32 x4 the part's one vertex colour
@@ -72,15 +73,18 @@ namespace osgRelief {
 // Version 4 is version 3 with the CARV part (parts bit 64) allowed; its inflated content says 4
 // too. Version 5 is version 4 with the COVR part (parts bit 128) allowed. Version 6 is version 5
 // with the LITE chunk and MATL flag bit 1 allowed. Version 7 is version 6
-// with ASET flag bit 5 allowed. Version 8 (written by default) is version 7 with the VNRM part
-// (parts bit 256) allowed.
+// with ASET flag bit 5 allowed. Version 8 is version 7 with the VNRM part
+// (parts bit 256) allowed. Version 9 allows ASET flag bit 7; version 10 (written by default)
+// bit 8, Combine::Partition (the faces layout), with neither bit 1 nor bit 5.
 namespace {
 
 const char kMagic[8] = {'O', 'S', 'G', 'R', 'L', 'F', '\r', '\n'};
 constexpr std::uint32_t kQuantized = 1u, kIntersection = 2u, kHeights16 = 4u, kNormals8 = 8u, kFiltered = 16u, kBehindGlass = 32u,
-                        kNormalsChecked = 64u, kZeroNormals = 128u;
-constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4, kVersionCover = 5, kVersionLights = 6,
-                        kVersionBehindGlass = 7, kVersionVertexNormals = 8, kVersionZeroNormals = 9; ///< the first deflated version; with CARV; with COVR; with LITE; with ASET bit 5; with VNRM; with ASET bit 7
+                        kNormalsChecked = 64u, kZeroNormals = 128u, kPartition = 256u;
+// The first deflated version; with CARV; with COVR; with LITE; with ASET bit 5; with VNRM; with
+// ASET bit 7; with ASET bit 8.
+constexpr std::uint32_t kVersionDeflated = 3, kVersionCarve = 4, kVersionCover = 5, kVersionLights = 6, kVersionBehindGlass = 7,
+                        kVersionVertexNormals = 8, kVersionZeroNormals = 9, kVersionPartition = 10;
 constexpr std::size_t kMaxLights = 8;
 constexpr std::uint32_t kHasNormals = 1u, kHasRadius = 2u, kHasColor = 4u, kHasSurface = 8u, kHasVertexColor = 16u, kHasMaterialIndex = 32u,
                         kHasCarve = 64u, kHasCover = 128u, kHasVertexNormals = 256u;
@@ -391,13 +395,19 @@ std::vector<std::uint8_t> encodeBody(const ReliefAsset& asset, const ReliefWrite
         const std::size_t c = w.begin("ASET");
         w.u32(storage | (asset.combine == ReliefAsset::Combine::Intersection ? kIntersection : 0u) | (filtered ? kFiltered : 0u) |
               (filtered && asset.seeThrough ? kBehindGlass : 0u) | (filtered && asset.vertexNormalsChecked ? kNormalsChecked : 0u) |
-              (filtered && asset.zeroNormalCode ? kZeroNormals : 0u));
+              (filtered && asset.zeroNormalCode ? kZeroNormals : 0u) |
+              (asset.combine == ReliefAsset::Combine::Partition ? kPartition : 0u));
         w.u32(std::uint32_t(asset.source.size()));
         w.bytes(asset.source.data(), asset.source.size());
         for (int k = 0; k < 3; ++k) w.f64(asset.boundsMin[k]);
         for (int k = 0; k < 3; ++k) w.f64(asset.boundsMax[k]);
         w.u32(std::uint32_t(asset.methods.size()));
         for (Method m : asset.methods) w.u8(std::uint8_t(m));
+        if (asset.combine == ReliefAsset::Combine::Partition)
+        {
+            for (int k = 0; k < 3; ++k) w.f64(asset.partitionMin[k]);
+            for (int k = 0; k < 3; ++k) w.f64(asset.partitionMax[k]);
+        }
         w.end(c);
     }
     if (!asset.materials.empty())
@@ -815,18 +825,24 @@ struct AssetParser
         // Each version knows its predecessor's flags and those it adds.
         const std::uint32_t known = kQuantized | (version >= 2 ? kIntersection | kHeights16 | kNormals8 : 0u) |
             (version >= kVersionDeflated ? kFiltered : 0u) | (version >= kVersionBehindGlass ? kBehindGlass : 0u) |
-            (version >= kVersionVertexNormals ? kNormalsChecked : 0u) | (version >= kVersionZeroNormals ? kZeroNormals : 0u);
+            (version >= kVersionVertexNormals ? kNormalsChecked : 0u) | (version >= kVersionZeroNormals ? kZeroNormals : 0u) |
+            (version >= kVersionPartition ? kPartition : 0u);
         if (flags & ~known)
             r.fail("unknown flags 0x" + std::to_string(flags));
         else if ((flags & kQuantized) && (flags & (kHeights16 | kNormals8)))
             r.fail("flags 0x" + std::to_string(flags) + " ask for 8-bit and 16-bit heights at once");
+        else if ((flags & kPartition) && (flags & (kIntersection | kBehindGlass)))
+            r.fail("flags 0x" + std::to_string(flags) +
+                   " ask for a partition (bit 8) with a depth hull or its see-through views (bits 1, 5)");
         else if ((flags & kBehindGlass) && !(flags & kIntersection))
             r.fail("flags 0x" + std::to_string(flags) + " ask for see-through views (bit 5) in a layout that is not a depth hull (bit 1)");
         quantized = flags & kQuantized;
         heights16 = flags & kHeights16;
         normals8 = quantized || (flags & kNormals8);
         filtered = flags & kFiltered;
-        asset.combine = flags & kIntersection ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
+        asset.combine = flags & kIntersection ? ReliefAsset::Combine::Intersection
+            : flags & kPartition              ? ReliefAsset::Combine::Partition
+                                              : ReliefAsset::Combine::Union;
         asset.seeThrough = flags & kBehindGlass;
         asset.vertexNormalsChecked = flags & kNormalsChecked;
         asset.zeroNormalCode = flags & kZeroNormals;
@@ -851,6 +867,11 @@ struct AssetParser
             const std::uint8_t v = r.u8("method");
             if (v > std::uint8_t(Method::MaxMip)) r.fail("method " + std::to_string(k) + " has unknown code " + std::to_string(v));
             else asset.methods.push_back(Method(v));
+        }
+        if (asset.combine == ReliefAsset::Combine::Partition)
+        {
+            for (int k = 0; k < 3; ++k) asset.partitionMin[k] = r.f64("partition box min");
+            for (int k = 0; k < 3; ++k) asset.partitionMax[k] = r.f64("partition box max");
         }
         r.done();
         return r.error.empty() || fail(r.error);
@@ -1212,6 +1233,7 @@ struct AssetParser
             for (std::size_t i = 0; i < asset.views.size(); ++i)
                 if (asset.views[i].kind != ReliefProjection::Kind::Orthographic)
                     return fail(viewField(std::uint32_t(i), "header (VIEW)") + ": a depth hull's views must be orthographic");
+        if (const std::string bad = partitionProblem(asset); !bad.empty()) return fail(bad);
         return true;
     }
 };
@@ -1332,6 +1354,52 @@ std::string reliefLightProblem(const ReliefLight& l)
     return std::string();
 }
 
+int partitionFace(const ReliefView& view, std::string& error)
+{
+    if (view.kind != ReliefProjection::Kind::Orthographic)
+    {
+        error = "a partition's views must be orthographic";
+        return -1;
+    }
+    // The direction the view looks from: w grows toward the face it is baked from.
+    const glm::dvec3 out = glm::dvec3(glm::inverse(view.worldToNormalized) * glm::dvec4(0.0, 0.0, 1.0, 0.0));
+    int axis = 0;
+    for (int a = 1; a < 3; ++a)
+        if (std::fabs(out[a]) > std::fabs(out[axis])) axis = a;
+    const double len = glm::length(out);
+    if (!(len > 0.0) || !std::isfinite(len) || std::fabs(out[axis]) < (1.0 - 1e-9) * len)
+    {
+        error =
+            "a partition's view must look along an axis (its depth axis is (" + num(out.x) + ", " + num(out.y) + ", " + num(out.z) + "))";
+        return -1;
+    }
+    return 2 * axis + (out[axis] > 0.0 ? 0 : 1);
+}
+
+std::string partitionProblem(const ReliefAsset& asset)
+{
+    if (asset.combine != ReliefAsset::Combine::Partition) return std::string();
+    if (asset.views.size() > 6)
+        return "a partition of " + std::to_string(asset.views.size()) + " views, more than 6 (one per face of the box)";
+    const glm::dvec3 e = asset.partitionMax - asset.partitionMin;
+    const double big = std::max({std::fabs(e.x), std::fabs(e.y), std::fabs(e.z)});
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(asset.partitionMin[a]) || !std::isfinite(asset.partitionMax[a]) || !(e[a] > 1e-6 * big))
+            return "the partition's box (" + num(asset.partitionMin.x) + ", " + num(asset.partitionMin.y) + ", " +
+                num(asset.partitionMin.z) + ") to (" + num(asset.partitionMax.x) + ", " + num(asset.partitionMax.y) + ", " +
+                num(asset.partitionMax.z) + ") is not a finite box of positive size";
+    int seen = 0;
+    for (std::size_t i = 0; i < asset.views.size(); ++i)
+    {
+        std::string why;
+        const int f = partitionFace(asset.views[i], why);
+        if (f < 0) return "view " + std::to_string(i) + ": " + why;
+        if (seen & (1 << f)) return "view " + std::to_string(i) + ": a second view of face " + "+-"[f % 2] + std::string(1, "xyz"[f / 2]);
+        seen |= 1 << f;
+    }
+    return std::string();
+}
+
 std::string seeThroughViewsProblem(const ReliefAsset& asset)
 {
     if (asset.seeThrough && asset.combine != ReliefAsset::Combine::Intersection) return "see-through views in a layout that is not a depth hull";
@@ -1342,6 +1410,7 @@ std::string seeThroughViewsProblem(const ReliefAsset& asset)
 
 std::string validateReliefAsset(const ReliefAsset& asset)
 {
+    if (const std::string bad = partitionProblem(asset); !bad.empty()) return bad;
     if (asset.materials.size() > kMaxMaterials)
         return std::to_string(asset.materials.size()) + " materials, more than " + std::to_string(kMaxMaterials);
     if (asset.lights.size() > kMaxLights) return std::to_string(asset.lights.size()) + " lights, more than " + std::to_string(kMaxLights);
@@ -1407,7 +1476,10 @@ std::string validateReliefAsset(const ReliefAsset& asset)
 bool writeReliefAsset(const ReliefAsset& asset, const std::string& path, const ReliefWriteOptions& options, std::string& error)
 {
     if (!checkReliefAssetTarget(path, error)) return false;
-    const std::string bad = validateReliefAsset(asset);
+    std::string bad = validateReliefAsset(asset);
+    if (bad.empty() && !options.compress && asset.combine == ReliefAsset::Combine::Partition)
+        bad = "a partition (the faces layout) needs version " + std::to_string(kVersionPartition) +
+            "; ReliefWriteOptions::compress off writes version 2, which cannot hold it";
     if (!bad.empty())
     {
         error = path + ": " + bad + "; nothing written";

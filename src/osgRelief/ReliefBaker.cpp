@@ -47,13 +47,15 @@ const char* bakeLayoutName(BakeLayout layout)
     case BakeLayout::Box6: return "box6";
     case BakeLayout::Auto: return "auto";
     case BakeLayout::Hull: return "hull";
+    case BakeLayout::Faces: return "faces";
     }
     return "unknown";
 }
 
 bool parseBakeLayout(const std::string& name, BakeLayout& layout)
 {
-    for (BakeLayout l : {BakeLayout::Box, BakeLayout::Frustum, BakeLayout::Cube6, BakeLayout::Box6, BakeLayout::Auto, BakeLayout::Hull})
+    for (BakeLayout l :
+         {BakeLayout::Box, BakeLayout::Frustum, BakeLayout::Cube6, BakeLayout::Box6, BakeLayout::Auto, BakeLayout::Hull, BakeLayout::Faces})
         if (name == bakeLayoutName(l))
         {
             layout = l;
@@ -223,6 +225,7 @@ struct PlannedView
     ReliefProjection projection;
     bool cube = false; ///< one of the six cube views: a texel wider than its pyramid
     bool hull = false; ///< a depth-hull view: conservative heights, the whole object
+    bool partition = false; ///< a faces view: heights the largest over each texel's own square, a surface
 };
 
 // The depth hull's box: the bounds grown so that every view's zero border and the texel beyond
@@ -252,11 +255,12 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
     const glm::dvec3 lo(bb.xMin(), bb.yMin(), bb.zMin()), hi(bb.xMax(), bb.yMax(), bb.zMax());
     const glm::dvec3 c = 0.5 * (lo + hi);
     const double pad = paddedScale(o.depthResolution);
-    if (layout == BakeLayout::Hull)
+    if (layout == BakeLayout::Hull || layout == BakeLayout::Faces)
     {
         // Each view covers the whole object from one face of the grown box, looking across it;
         // w runs from the opposite face (0) to this one (1). Together they intersect to the
-        // depth hull (doc/design.md, "Layouts").
+        // depth hull; in faces each holds only the pyramid from the centre to its face, the
+        // partition (doc/design.md, "Layouts").
         glm::dvec3 blo, bhi;
         hullBox(bb, o.depthResolution, blo, bhi);
         const glm::dvec3 e = bhi - blo;
@@ -271,9 +275,11 @@ std::vector<PlannedView> planViews(BakeLayout layout, const osg::BoundingBox& bb
             w[axis] = positive ? e[axis] : -e[axis];
             if (!positive) origin[axis] = bhi[axis];
             PlannedView pv{names[k], ReliefProjection::orthographic(origin, u, v, w)};
-            pv.hull = true;
+            pv.hull = layout == BakeLayout::Hull;
+            pv.partition = layout == BakeLayout::Faces;
             views.push_back(pv);
         }
+        if (layout == BakeLayout::Faces) return views;
         // Oblique views along the box's diagonals, for what the six leave filled (hollows seen
         // only at an angle, the corners of round parts). Each covers the whole grown box.
         // 10: the twelve edge diagonals and four toward the corners (a tetrahedron's) are
@@ -664,6 +670,25 @@ double distanceToRelief(const glm::dvec3& q, const ReliefProjection& p, const He
     }
 }
 
+// The partition box of the faces layout (ReliefAsset::partitionMin, partitionMax): the bounds,
+// each side kept to at least a twentieth of the largest so that no pyramid is degenerate. (Each
+// face put where its view sees most of the surface, a roof rather than the chimneys on it, was
+// tried: it moves the bottom face into a building without a floor, whose view from below sees
+// the roof's underside, and cut its ground floor away; doc/city.md.)
+void partitionBox(const osg::BoundingBox& bb, glm::dvec3& lo, glm::dvec3& hi)
+{
+    lo = glm::dvec3(bb.xMin(), bb.yMin(), bb.zMin());
+    hi = glm::dvec3(bb.xMax(), bb.yMax(), bb.zMax());
+    const double big = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-9});
+    for (int a = 0; a < 3; ++a)
+        if (!(hi[a] - lo[a] >= 0.05 * big))
+        {
+            const double mid = 0.5 * (lo[a] + hi[a]);
+            lo[a] = mid - 0.025 * big;
+            hi[a] = mid + 0.025 * big;
+        }
+}
+
 // The mesh samples: each triangle's corners and centroid.
 std::vector<glm::dvec3> meshSamples(const std::vector<glm::dvec3>& corners)
 {
@@ -761,13 +786,13 @@ public:
     bool render(const PlannedView& view, bool withColor, Rendered& r, std::string& error)
     {
         const int n = _o.depthResolution;
-        const int s = view.hull ? hullSupersample(n) : 1, S = n * s;
+        const int s = view.hull || view.partition ? hullSupersample(n) : 1, S = n * s;
         // Colour at cs x cs samples per texel, box-filtered below: a texel holds the mean over
         // its area, as the mesh's pixel does when supersampled, not the colour at its centre.
         const int cs = _o.colorResolution > 0 ? colorSupersample(_o.colorResolution) : 1;
         const int cr = _o.colorResolution * cs;
         const glm::dmat4& M = view.projection.worldToNormalized();
-        if ((!_passes || _passes->S != S || _passes->hull != view.hull) && !setUp(view, M, S, cr, error)) return false;
+        if ((!_passes || _passes->S != S || _passes->hull != (view.hull || view.partition)) && !setUp(view, M, S, cr, error)) return false;
         Passes& p = *_passes;
         setPassProjection(*p.heightCam, M);
         p.heightCam->getOrCreateStateSet()->getOrCreateUniform("osgRelief_samples", osg::Uniform::FLOAT_VEC2)->set(osg::Vec2(float(S), float(S)));
@@ -800,11 +825,26 @@ public:
             for (int j = 0; j < n; ++j)
                 for (int i = 0; i < n; ++i)
                 {
-                    const std::size_t t = std::size_t(j) * n + i;
-                    const float h = std::clamp(d[t], 0.0f, 1.0f);
-                    r.heights.at(i, j) = std::isfinite(h) ? h : 0.0f;
+                    // The largest of the texel's own s x s samples (one where s is 1): a surface
+                    // at the view's face then ends where the mesh does to half a texel, not half a
+                    // texel short of it on average, as the centre sample alone leaves it.
+                    std::size_t t = std::size_t(j) * S * s + std::size_t(i) * s;
+                    float h = -1.0f;
+                    for (int y = j * s; y < j * s + s; ++y)
+                        for (int x = i * s; x < i * s + s; ++x)
+                        {
+                            const std::size_t q = std::size_t(y) * S + x;
+                            const float dq = std::isfinite(d[q]) ? std::clamp(d[q], 0.0f, 1.0f) : 0.0f;
+                            if (dq > h)
+                            {
+                                h = dq;
+                                t = q;
+                            }
+                        }
+                    r.heights.at(i, j) = h;
                     if (heightNormals)
-                        r.normals[t] = nm[4 * t + 3] > 0.0f ? glm::vec3(nm[4 * t], nm[4 * t + 1], nm[4 * t + 2]) : glm::vec3(0.0f);
+                        r.normals[std::size_t(j) * n + i] =
+                            nm[4 * t + 3] > 0.0f ? glm::vec3(nm[4 * t], nm[4 * t + 1], nm[4 * t + 2]) : glm::vec3(0.0f);
                     const bool border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
                     if (border && r.heights.at(i, j) > 0.0f) ++r.borderTexels;
                 }
@@ -818,7 +858,7 @@ public:
             r.colorRes = _o.colorResolution;
             boxFilterColor(color->data(), vci->data(), reinterpret_cast<const float*>(colorNormals->data()),
                            reinterpret_cast<const float*>(colorDepth->data()), r.colorRes, cs, r.rgba, r.vci,
-                           _o.normals ? &r.normals : nullptr, view.hull ? &r.surface : nullptr);
+                           _o.normals ? &r.normals : nullptr, view.hull || view.partition ? &r.surface : nullptr);
             r.normalRes = r.colorRes;
             if (p.vertexCam.valid())
                 r.vertexNormalTexels =
@@ -846,7 +886,9 @@ private:
         Passes& p = *_passes;
         p.S = S;
         p.cr = cr;
-        p.hull = view.hull;
+        // Hull and partition views draw the mesh as lines and points too: a surface seen edge-on
+        // (a wall from below in a building without a floor) still gives samples.
+        p.hull = view.hull || view.partition;
         _context->setUpViewer(p.viewer, 1, 1);
         osg::ref_ptr<osg::Image> dummy = new osg::Image;
         dummy->allocateImage(1, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE);
@@ -872,7 +914,7 @@ private:
         p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_seeThroughPass", _seeThrough));
         p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_keepFaintGlass", _keepFaintGlass));
         p.heightCam->addChild(_graph.get());
-        if (view.hull)
+        if (p.hull)
         {
             p.heightCam->addChild(_lines.get());
             p.heightCam->addChild(_points.get());
@@ -1086,6 +1128,18 @@ std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<P
         }
         return owner;
     };
+    // faces: the view whose pyramid holds the sample (the largest offset from the centre, in
+    // half extents), as relief.frag's partitionFaceAt draws it.
+    glm::dvec3 partitionLo, partitionHi;
+    partitionBox(bb, partitionLo, partitionHi);
+    const glm::dvec3 partitionHalf = 0.5 * (partitionHi - partitionLo), partitionCentre = 0.5 * (partitionLo + partitionHi);
+    auto partitionOwner = [&](const glm::dvec3& q) {
+        const glm::dvec3 d = (q - partitionCentre) / partitionHalf;
+        int axis = 0;
+        for (int a = 1; a < 3; ++a)
+            if (std::fabs(d[a]) > std::fabs(d[axis])) axis = a;
+        return int(plan.size()) == 6 ? 2 * axis + (d[axis] < 0.0 ? 1 : 0) : -1;
+    };
     auto texelOf = [&](std::size_t k) {
         const ReliefProjection& p = plan[k].projection;
         return glm::length(p.toWorld({1.0 / o.depthResolution, 0.0, 1.0}) - p.toWorld({0.0, 0.0, 1.0}));
@@ -1108,7 +1162,7 @@ std::vector<double> BakeJob::measureViews(BakeLayout layout, const std::vector<P
         {
             if (!hull)
             {
-                const int k = ownerOf(samples[q]);
+                const int k = layout == BakeLayout::Faces ? partitionOwner(samples[q]) : ownerOf(samples[q]);
                 sampleOwner[q] = k;
                 if (k >= 0) sampleGap[q] = distanceToRelief(samples[q], plan[k].projection, rendered[k].heights, overlapped);
                 continue;
@@ -1190,7 +1244,10 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
     asset = ReliefAsset();
     asset.boundsMin = {bb.xMin(), bb.yMin(), bb.zMin()};
     asset.boundsMax = {bb.xMax(), bb.yMax(), bb.zMax()};
-    asset.combine = hull ? ReliefAsset::Combine::Intersection : ReliefAsset::Combine::Union;
+    asset.combine = hull              ? ReliefAsset::Combine::Intersection
+        : layout == BakeLayout::Faces ? ReliefAsset::Combine::Partition
+                                      : ReliefAsset::Combine::Union;
+    if (layout == BakeLayout::Faces) partitionBox(bb, asset.partitionMin, asset.partitionMax);
     asset.methods = o.methods;
     std::sort(asset.methods.begin(), asset.methods.end());
     asset.methods.erase(std::unique(asset.methods.begin(), asset.methods.end()), asset.methods.end());
@@ -1227,7 +1284,7 @@ bool BakeJob::buildAsset(BakeLayout layout, const std::vector<PlannedView>& plan
         double covered = 0;
         for (float h : r.heights.data()) covered += h > 0.0f;
         const double coverage = covered / r.heights.size();
-        if ((layout == BakeLayout::Cube6 || layout == BakeLayout::Box6) && coverage == 0.0)
+        if ((layout == BakeLayout::Cube6 || layout == BakeLayout::Box6 || layout == BakeLayout::Faces) && coverage == 0.0)
         {
             report.leftOut.push_back("view " + plan[k].name + ": holds nothing");
             continue;

@@ -684,7 +684,15 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
         error = "osgRelief::ReliefImposter: the asset has no views";
         return false;
     }
-    const bool hull = asset.combine == ReliefAsset::Combine::Intersection;
+    // A partition is drawn as a hull is (one drawable, the views as layers, each hit coloured by
+    // the view that sees it most head-on); only its cast differs (relief.frag, hullCast).
+    const bool partition = asset.combine == ReliefAsset::Combine::Partition;
+    const bool hull = asset.combine == ReliefAsset::Combine::Intersection || partition;
+    if (const std::string bad = partitionProblem(asset); !bad.empty())
+    {
+        error = "osgRelief::ReliefImposter: " + bad;
+        return false;
+    }
     // Some part's culled side (ReliefMaterial::hidden): a hull looks through it.
     const bool someHidden = std::any_of(asset.materials.begin(), asset.materials.end(), [](const ReliefMaterial& m) { return m.hidden; });
     if (hull && !hullViewsAgree(asset))
@@ -815,6 +823,24 @@ bool ReliefImposter::setAsset(const ReliefAsset& asset, const osgDB::Options* op
             ss->setTextureAttribute(6, layered(layers.surfaces, false, false).get());
             ss->addUniform(new osg::Uniform("osgRelief_surface", 6));
             ss->setDefine("OSGRELIEF_HULL", std::to_string(hullViews));
+            if (partition)
+            {
+                // The box's centre and half extents (centred coordinates), and each face's layer.
+                ss->setDefine("OSGRELIEF_PARTITION");
+                const glm::dvec3 c = 0.5 * (_asset->partitionMin + _asset->partitionMax) - centre,
+                                 half = 0.5 * (_asset->partitionMax - _asset->partitionMin);
+                ss->addUniform(new osg::Uniform("osgRelief_partitionCentre", osg::Vec3(float(c.x), float(c.y), float(c.z))));
+                ss->addUniform(new osg::Uniform("osgRelief_partitionHalf", osg::Vec3(float(half.x), float(half.y), float(half.z))));
+                osg::ref_ptr<osg::Uniform> faces = new osg::Uniform(osg::Uniform::INT, "osgRelief_faceLayer", 6);
+                for (unsigned f = 0; f < 6; ++f) faces->setElement(f, -1);
+                for (std::size_t q = 0; q < group.size(); ++q)
+                {
+                    std::string why;
+                    const int f = partitionFace(_asset->views[group[q]], why);
+                    if (f >= 0) faces->setElement(unsigned(f), int(q));
+                }
+                ss->addUniform(faces.get());
+            }
             // The see-through views follow the hull's in every array and layer (doc/design.md,
             // "Behind glass and culled sides").
             if (_asset->seeThrough) ss->setDefine("OSGRELIEF_SEE_THROUGH_VIEWS");

@@ -348,7 +348,10 @@ public:
                         imposter->setName(result.name + " imposter");
                         u.imposter = imposter;
                         result.wrapped = true;
-                        if (result.layout.empty()) result.layout = asset.combine == ReliefAsset::Combine::Intersection ? "hull" : "";
+                        if (result.layout.empty())
+                            result.layout = asset.combine == ReliefAsset::Combine::Intersection ? "hull"
+                                : asset.combine == ReliefAsset::Combine::Partition              ? "faces"
+                                                                                                : "";
                     }
                     else
                     {
