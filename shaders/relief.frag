@@ -160,11 +160,19 @@ uniform sampler2DArray osgRelief_cover;
 // Bilinear at continuous texel coordinates, clamped to the edge texels (Heightfield::sample);
 // in a carved hull no higher than the carve of the texel the point lies in (the solid is
 // w <= min(bilinear, carve): doc/design.md, "The hull").
+// The cell (its lower-left texel) that texel-space point c, clamped to the field, lies in.
+ivec2 cellOf(vec2 c)
+{
+    ivec2 s = fieldSize();
+    return ivec2(min(int(c.x), max(s.x - 2, 0)), min(int(c.y), max(s.y - 2, 0)));
+}
+
 float sampleH(vec2 p)
 {
     ivec2 s = fieldSize();
     vec2 c = clamp(p, vec2(0.0), vec2(s - 1));
-    int i = min(int(c.x), max(s.x - 2, 0)), j = min(int(c.y), max(s.y - 2, 0));
+    ivec2 cell = cellOf(c);
+    int i = cell.x, j = cell.y;
     vec2 f = c - vec2(i, j);
     vec4 h = corners(i, j);
     float a = mix(h.x, h.y, f.x), b = mix(h.z, h.w, f.x);
@@ -607,8 +615,8 @@ bool insideEveryView(vec3 p)
     {
         vec3 no = viewPoint(k, p);
         gLayer = k;
-        vec2 c = clamp(vec2(no.x * float(sz.x) - 0.5, no.y * float(sz.y) - 0.5), vec2(0.0), vec2(sz - 1));
-        vec4 h = corners(min(int(c.x), max(sz.x - 2, 0)), min(int(c.y), max(sz.y - 2, 0)));
+        ivec2 cell = cellOf(clamp(vec2(no.x * float(sz.x) - 0.5, no.y * float(sz.y) - 0.5), vec2(0.0), vec2(sz - 1)));
+        vec4 h = corners(cell.x, cell.y);
         if (no.z > max(max(h.x, h.y), max(h.z, h.w)) + 1e-3) return false;
     }
     return true;
@@ -624,8 +632,7 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wal
     wall = vec3(0.0);
     gCoverMoved = false;
     gCoverFrom = INF;
-    ivec2 psz = fieldSize();
-    owner = osgRelief_faceLayer[partitionFaceAt(lo + t0 * ld)];
+    owner = 0; // (set with every hit; a miss returns INF)
     float t = t0;
     for (int segment = 0; segment < 8 && t <= t1; ++segment)
     {
@@ -636,10 +643,7 @@ float hullCast(vec3 lo, vec3 ld, float t0, float t1, out int owner, out vec3 wal
         int k = osgRelief_faceLayer[f];
         if (k >= 0)
         {
-            vec3 no = viewPoint(k, lo), nd = viewDirection(k, ld);
-            gLayer = k;
-            O = vec3(no.x * float(psz.x) - 0.5, no.y * float(psz.y) - 0.5, no.z);
-            D = vec3(nd.x * float(psz.x), nd.y * float(psz.y), nd.z);
+            useView(k, viewPoint(k, lo), viewDirection(k, ld));
             // Entering the pyramid inside its view's solid: the hit is there.
             float tk = gap(t) <= 1e-5 ? t : search(t, te);
             if (tk < INF && at(tk).z > GROUND)

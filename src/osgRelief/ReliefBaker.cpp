@@ -226,6 +226,9 @@ struct PlannedView
     bool cube = false; ///< one of the six cube views: a texel wider than its pyramid
     bool hull = false; ///< a depth-hull view: conservative heights, the whole object
     bool partition = false; ///< a faces view: heights the largest over each texel's own square, a surface
+    /** A view of the whole object (hull, faces): its heights supersampled, with the mesh drawn as
+      * lines and points too, and a surface. */
+    bool wholeObject() const { return hull || partition; }
 };
 
 // The depth hull's box: the bounds grown so that every view's zero border and the texel beyond
@@ -786,13 +789,13 @@ public:
     bool render(const PlannedView& view, bool withColor, Rendered& r, std::string& error)
     {
         const int n = _o.depthResolution;
-        const int s = view.hull || view.partition ? hullSupersample(n) : 1, S = n * s;
+        const int s = view.wholeObject() ? hullSupersample(n) : 1, S = n * s;
         // Colour at cs x cs samples per texel, box-filtered below: a texel holds the mean over
         // its area, as the mesh's pixel does when supersampled, not the colour at its centre.
         const int cs = _o.colorResolution > 0 ? colorSupersample(_o.colorResolution) : 1;
         const int cr = _o.colorResolution * cs;
         const glm::dmat4& M = view.projection.worldToNormalized();
-        if ((!_passes || _passes->S != S || _passes->hull != (view.hull || view.partition)) && !setUp(view, M, S, cr, error)) return false;
+        if ((!_passes || _passes->S != S || _passes->wholeObject != view.wholeObject()) && !setUp(view, M, S, cr, error)) return false;
         Passes& p = *_passes;
         setPassProjection(*p.heightCam, M);
         p.heightCam->getOrCreateStateSet()->getOrCreateUniform("osgRelief_samples", osg::Uniform::FLOAT_VEC2)->set(osg::Vec2(float(S), float(S)));
@@ -858,7 +861,7 @@ public:
             r.colorRes = _o.colorResolution;
             boxFilterColor(color->data(), vci->data(), reinterpret_cast<const float*>(colorNormals->data()),
                            reinterpret_cast<const float*>(colorDepth->data()), r.colorRes, cs, r.rgba, r.vci,
-                           _o.normals ? &r.normals : nullptr, view.hull || view.partition ? &r.surface : nullptr);
+                           _o.normals ? &r.normals : nullptr, view.wholeObject() ? &r.surface : nullptr);
             r.normalRes = r.colorRes;
             if (p.vertexCam.valid())
                 r.vertexNormalTexels =
@@ -876,7 +879,7 @@ private:
         osg::ref_ptr<osg::Camera> heightCam, colorCam, vertexCam;
         osg::ref_ptr<osg::Image> depth, normals, color, vci, colorNormals, colorDepth, vertexA, vertexB, vertexC;
         int S = 0, cr = 0;
-        bool hull = false;
+        bool wholeObject = false; ///< set up for PlannedView::wholeObject views
     };
 
     // The viewer and pass cameras for views of S x S height samples and cr x cr colour ones.
@@ -888,7 +891,7 @@ private:
         p.cr = cr;
         // Hull and partition views draw the mesh as lines and points too: a surface seen edge-on
         // (a wall from below in a building without a floor) still gives samples.
-        p.hull = view.hull || view.partition;
+        p.wholeObject = view.wholeObject();
         _context->setUpViewer(p.viewer, 1, 1);
         osg::ref_ptr<osg::Image> dummy = new osg::Image;
         dummy->allocateImage(1, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE);
@@ -914,7 +917,7 @@ private:
         p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_seeThroughPass", _seeThrough));
         p.heightCam->getOrCreateStateSet()->addUniform(new osg::Uniform("osgRelief_keepFaintGlass", _keepFaintGlass));
         p.heightCam->addChild(_graph.get());
-        if (p.hull)
+        if (p.wholeObject)
         {
             p.heightCam->addChild(_lines.get());
             p.heightCam->addChild(_points.get());
